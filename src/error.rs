@@ -1,0 +1,36 @@
+//! Error types shared by every module.
+
+use std::fmt;
+
+/// Bad input: names the JSON path, the value found and what is allowed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputError {
+    /// JSON path, e.g. `plant.liquid.depth` or `designs[2].tau`.
+    pub path: String,
+    /// The offending value as written (JSON text), or empty when the field is missing.
+    pub value: String,
+    /// What is allowed.
+    pub allowed: String,
+}
+
+impl InputError {
+    pub fn new(path: impl Into<String>, value: impl Into<String>, allowed: impl Into<String>) -> Self {
+        InputError {
+            path: path.into(),
+            value: value.into(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.value.is_empty() {
+            write!(f, "{}: {}", self.path, self.allowed)
+        } else {
+            write!(f, "{} = {}: {}", self.path, self.value, self.allowed)
+        }
+    }
+}
+
+impl std::error::Error for InputError {}

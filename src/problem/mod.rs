@@ -1,0 +1,312 @@
+//! Problem files: the JSON schema (SI units everywhere) and its validation.
+//!
+//! Parsing is strict: unknown fields are rejected, and every error names the JSON
+//! path, the value found and what is allowed. `load_problem` is the one entry point.
+
+use serde::{Deserialize, Serialize};
+
+/// Default gravitational acceleration (m/s²).
+pub const DEFAULT_GRAVITY: f64 = 9.81;
+/// Default output sample step of the simulator (s): the paper's actuator sampling.
+pub const DEFAULT_DT: f64 = 0.01;
+/// Default grid for the τ search (s).
+pub const DEFAULT_TAU_GRID: f64 = 0.01;
+/// Most sloshing modes a tank plant may retain.
+pub const MAX_MODES: usize = 20;
+/// Most coordinates of a `matrices` or `modal` plant.
+pub const MAX_COORDINATES: usize = 40;
+/// Most extra polynomial degrees of a design.
+pub const MAX_EXTRA_DEGREES: usize = 24;
+
+/// One problem file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Problem {
+    /// Output file stem: `<name>.json`, `<name>.md`, …
+    pub name: String,
+    #[serde(default)]
+    pub description: Option<String>,
+    pub plant: PlantSpec,
+    pub limits: Limits,
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+    #[serde(default)]
+    pub designs: Vec<DesignSpec>,
+    #[serde(default)]
+    pub robustness: Option<RobustnessSpec>,
+    /// Classical shapers applied to the bang–coast–bang command: "zv", "zvd", "ei", "2hump_ei", "3hump_ei", "mzv".
+    #[serde(default)]
+    pub baselines: Vec<String>,
+    #[serde(default)]
+    pub check: CheckSpec,
+}
+
+/// The plant, tagged by `"kind"`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlantSpec {
+    /// Container on a rigid cable with Graham–Rodriguez sloshing modes (Eq. 18, 19, 26).
+    SuspendedTank {
+        container: Container,
+        liquid: Liquid,
+        /// Cable length l (m), jib to container top.
+        cable_length: f64,
+        #[serde(default = "default_gravity")]
+        gravity: f64,
+        /// Retained sloshing modes n (N = n + 1 coordinates).
+        #[serde(default = "default_modes")]
+        modes: usize,
+    },
+    /// Generic M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1).
+    Matrices {
+        #[serde(rename = "M")]
+        m: Vec<Vec<f64>>,
+        #[serde(rename = "C", default)]
+        c: Option<Vec<Vec<f64>>>,
+        #[serde(rename = "K")]
+        k: Vec<Vec<f64>>,
+        #[serde(rename = "B")]
+        b: Vec<f64>,
+    },
+    /// Decoupled modes ψ̈ + 2ζωψ̇ + ω²ψ = p ü.
+    Modal {
+        /// Natural frequencies ω (rad/s).
+        frequencies: Vec<f64>,
+        #[serde(default)]
+        damping_ratios: Option<Vec<f64>>,
+        #[serde(default)]
+        participation: Option<Vec<f64>>,
+    },
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Container {
+    /// Width W (m), in the direction of motion.
+    pub width: f64,
+    /// Height H (m).
+    pub height: f64,
+    /// Mass m_c (kg).
+    pub mass: f64,
+    /// Moment of inertia I_c about its own centre of mass (kg m²).
+    pub inertia: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Liquid {
+    /// Filling depth h (m).
+    pub depth: f64,
+    /// Density ρ (kg/m³).
+    pub density: f64,
+    /// Liquid damping ratio ζ of every sloshing mode.
+    #[serde(default)]
+    pub damping_ratio: f64,
+}
+
+/// Jib kinematics.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    /// Travel distance d (m).
+    pub distance: f64,
+    /// Cruise velocity v_f (m/s).
+    pub max_velocity: f64,
+    /// Acceleration bound a_max (m/s²).
+    pub max_acceleration: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Sloshing modes of the simulated tank (default: the design plant's).
+    #[serde(default)]
+    pub modes: Option<usize>,
+    /// Output sample step (s), default 0.01.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Integrator relative tolerance, default 1e-10 (at most 1e-6).
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// Integrator absolute tolerance, default 1e-12 (at most 1e-6).
+    #[serde(default)]
+    pub atol: Option<f64>,
+    /// Liquid damping ratio of the simulated tank (default: the design plant's).
+    #[serde(default)]
+    pub damping_ratio: Option<f64>,
+}
+
+/// What "checked" means for a design.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckSpec {
+    /// Largest nonlinear Vib% of TORB on the design plant before a design is `check_failed` (default 5).
+    #[serde(default)]
+    pub max_vib_pct: Option<f64>,
+    /// Largest linear residual relative to TORB's (default 1e-6).
+    #[serde(default)]
+    pub max_linear_residual: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Smoothness {
+    /// Eq. 20–21: rest-to-rest rows and the velocity row.
+    Unsmooth,
+    /// Adds ü(0) = ü(τ) = 0 (Eq. 22).
+    Semismooth,
+    /// Adds zero jerk at both ends (Eq. 23).
+    Smooth,
+}
+
+impl Smoothness {
+    /// Boundary rows beyond the velocity row.
+    pub fn boundary_rows(self) -> usize {
+        match self {
+            Smoothness::Unsmooth => 0,
+            Smoothness::Semismooth => 2,
+            Smoothness::Smooth => 4,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Smoothness::Unsmooth => "unsmooth",
+            Smoothness::Semismooth => "semismooth",
+            Smoothness::Smooth => "smooth",
+        }
+    }
+}
+
+/// `"tau": 1.23` (seconds) or `"tau": "min"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TauSpec {
+    Seconds(f64),
+    Keyword(TauKeyword),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TauKeyword {
+    Min,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignSpec {
+    pub label: String,
+    pub smoothness: Smoothness,
+    pub tau: TauSpec,
+    /// Grid of the τ search (s), default 0.01.
+    #[serde(default)]
+    pub tau_grid: Option<f64>,
+    /// Also report the feasible manoeuvre-time range on the grid (Table 4).
+    #[serde(default)]
+    pub scan: bool,
+    /// Polynomial degrees beyond the minimal 2N+1 / 2N+3 / 2N+5 coefficients.
+    #[serde(default)]
+    pub extra_degrees: usize,
+    #[serde(default)]
+    pub objective: Option<ObjectiveSpec>,
+    /// With `"tau": "min"` and a robustness objective: the 5% depth-band width to reach.
+    #[serde(default)]
+    pub width_target: Option<f64>,
+}
+
+/// Robust objectives (issue 3), tagged by `"kind"`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObjectiveSpec {
+    /// Minimise ∫ü² dt (`"measure": "acceleration"`, default) or ∫(dü/dt)² dt (`"jerk"`).
+    Energy {
+        #[serde(default)]
+        measure: Option<String>,
+    },
+    /// Minimise the derivative of the residual with respect to the modelled frequencies
+    /// and/or physical parameters ("frequencies", "depth", "cable_length").
+    Derivative {
+        #[serde(default)]
+        parameters: Option<Vec<String>>,
+        #[serde(default)]
+        as_rows: bool,
+    },
+    /// Zero (or ≤ v_tol) residual at ω_i(1 ± Δ) next to the chosen modes (0-based, default all).
+    Fictitious {
+        #[serde(default = "default_delta")]
+        delta: f64,
+        #[serde(default)]
+        modes: Option<Vec<usize>>,
+        #[serde(default)]
+        v_tol: f64,
+    },
+    /// Minimise max_t |Σ q_i(t)| over the manoeuvre; optional hard cap (m).
+    PeakElevation {
+        #[serde(default)]
+        max_surface: Option<f64>,
+    },
+    /// Minimise the worst Eq.-25-weighted residual over a band of depth and/or cable length (relative half-widths).
+    Minimax {
+        #[serde(default)]
+        depth: Option<f64>,
+        #[serde(default)]
+        cable_length: Option<f64>,
+        #[serde(default = "default_points")]
+        points: usize,
+    },
+}
+
+/// Sweeps of Vib% of TORB (issue 4).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustnessSpec {
+    #[serde(default)]
+    pub depth: Option<SweepSpec>,
+    #[serde(default)]
+    pub cable_length: Option<SweepSpec>,
+    #[serde(default)]
+    pub frequency: Option<SweepSpec>,
+    #[serde(default)]
+    pub grid: Option<GridSpec>,
+    #[serde(default = "default_tolerance_pct")]
+    pub tolerance_pct: f64,
+}
+
+/// Relative factors: the parameter is nominal × (1 + factor).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    pub range: [f64; 2],
+    pub points: usize,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    pub depth_points: usize,
+    pub cable_points: usize,
+    /// Relative depth range, default the depth sweep's or [-0.3, 0.3].
+    #[serde(default)]
+    pub depth_range: Option<[f64; 2]>,
+    /// Relative cable range, default the cable sweep's or [-0.5, 0.5].
+    #[serde(default)]
+    pub cable_range: Option<[f64; 2]>,
+}
+
+fn default_gravity() -> f64 {
+    DEFAULT_GRAVITY
+}
+fn default_modes() -> usize {
+    1
+}
+fn default_delta() -> f64 {
+    0.1
+}
+fn default_points() -> usize {
+    7
+}
+fn default_tolerance_pct() -> f64 {
+    5.0
+}
+
+mod validate;
+pub use validate::{load_problem, validate_problem};
