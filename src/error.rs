@@ -14,7 +14,11 @@ pub struct InputError {
 }
 
 impl InputError {
-    pub fn new(path: impl Into<String>, value: impl Into<String>, allowed: impl Into<String>) -> Self {
+    pub fn new(
+        path: impl Into<String>,
+        value: impl Into<String>,
+        allowed: impl Into<String>,
+    ) -> Self {
         InputError {
             path: path.into(),
             value: value.into(),

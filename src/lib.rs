@@ -5,5 +5,15 @@
 //! → [`command`] (basis, profile, manoeuvre, baselines) → [`sim`] (integrator, metrics) →
 //! [`robustness`] (sweeps, widths) → [`report`] (JSON, Markdown, CSV, SVG) → [`cli`].
 
+// Index loops mirror the paper's sums (Σ_i m_i l_i …) and keep several arrays in step.
+#![allow(clippy::needless_range_loop)]
+
+pub mod cli;
+pub mod command;
+pub mod design;
 pub mod error;
+pub mod plant;
 pub mod problem;
+pub mod report;
+pub mod run;
+pub mod sim;

@@ -1,13 +1,1147 @@
-//! Placeholder: replaced by the validation module.
-use super::Problem;
-use crate::error::InputError;
+//! Strict loading and validation of problem files.
+//!
+//! [`load_problem`] parses with `serde_path_to_error` so that every parse error names the
+//! JSON path (`plant.liquid.depth`, `designs[2].tau`) and, for malformed JSON, the line and
+//! column. [`validate_problem`] then checks the physics and the structure; the first error
+//! wins and names the path, the value found (as JSON text) and what is allowed.
 
+use super::{
+    DEFAULT_DT, DesignSpec, MAX_COORDINATES, MAX_EXTRA_DEGREES, MAX_MODES, ObjectiveSpec,
+    PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword, TauSpec,
+};
+use crate::error::InputError;
+use serde::Serialize;
+use serde_json::Value;
+use serde_path_to_error::Segment;
+
+type Check = Result<(), InputError>;
+
+/// Name shown for the document itself when an error has no deeper path.
+const ROOT: &str = "(root)";
+/// Longest `name` (it becomes a file stem).
+const MAX_NAME_LEN: usize = 100;
+/// Longest design label.
+const MAX_LABEL_LEN: usize = 64;
+/// Relative tolerance of the symmetry test, times the largest absolute entry.
+const SYMMETRY_RTOL: f64 = 1e-9;
+/// A Cholesky pivot at or below this, times the largest absolute entry, counts as singular.
+const PIVOT_RTOL: f64 = 1e-12;
+
+const BASELINES: &[&str] = &["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"];
+const ENERGY_MEASURES: &[&str] = &["acceleration", "jerk"];
+const DERIVATIVE_PARAMETERS: &[&str] = &["frequencies", "depth", "cable_length"];
+
+/// Parses a problem file strictly and validates it.
 pub fn load_problem(text: &str) -> Result<Problem, InputError> {
-    let p: Problem = serde_json::from_str(text).map_err(|e| InputError::new("", "", e.to_string()))?;
-    validate_problem(&p)?;
-    Ok(p)
+    let mut de = serde_json::Deserializer::from_str(text);
+    let parsed: Result<Problem, _> = serde_path_to_error::deserialize(&mut de);
+    // A second, untyped parse: used to check the document's shape and to pin down paths
+    // that serde loses inside internally tagged enums (`plant`, `objective`).
+    let tree: Option<Value> = serde_json::from_str(text).ok();
+    if let Some(v) = &tree
+        && !v.is_object()
+    {
+        let allowed = format!("must be a JSON object (the problem), found {}", kind_of(v));
+        return fail(ROOT, "", allowed);
+    }
+    let problem = match parsed {
+        Ok(p) => p,
+        Err(e) => return Err(parse_error(&e, tree.as_ref())),
+    };
+    de.end()
+        .map_err(|e| InputError::new(ROOT, "", e.to_string()))?;
+    if let Some(v) = &tree {
+        let canonical =
+            serde_json::to_value(&problem).map_err(|e| InputError::new(ROOT, "", e.to_string()))?;
+        check_shapes(v, &canonical, "")?;
+    }
+    validate_problem(&problem)?;
+    Ok(problem)
 }
 
-pub fn validate_problem(_p: &Problem) -> Result<(), InputError> {
+/// Physical and structural validation; the first error wins.
+pub fn validate_problem(p: &Problem) -> Check {
+    validate_name(&p.name)?;
+    let plant = validate_plant(&p.plant)?;
+    positive("limits.distance", p.limits.distance)?;
+    positive("limits.max_velocity", p.limits.max_velocity)?;
+    positive("limits.max_acceleration", p.limits.max_acceleration)?;
+    let dt = validate_simulation(&p.simulation, &plant)?;
+    check_opt("check.max_vib_pct", p.check.max_vib_pct, POSITIVE)?;
+    check_opt(
+        "check.max_linear_residual",
+        p.check.max_linear_residual,
+        POSITIVE,
+    )?;
+    validate_designs(&p.designs, &plant, dt)?;
+    if let Some(r) = &p.robustness {
+        validate_robustness(r, &plant)?;
+    }
+    validate_baselines(&p.baselines)
+}
+
+// ---------------------------------------------------------------------------------------
+// Small checks shared by every rule.
+
+fn fail<T>(
+    path: impl Into<String>,
+    value: impl Into<String>,
+    allowed: impl Into<String>,
+) -> Result<T, InputError> {
+    Err(InputError::new(path, value, allowed))
+}
+
+/// A value as JSON text (non-finite floats as Rust prints them, since JSON has no spelling).
+fn json<T: Serialize + ?Sized>(x: &T) -> String {
+    serde_json::to_string(x).unwrap_or_default()
+}
+
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        json(&x)
+    } else {
+        format!("{x}")
+    }
+}
+
+/// An interval of allowed reals; an infinite `hi` means unbounded above.
+#[derive(Clone, Copy)]
+struct Interval {
+    lo: f64,
+    lo_closed: bool,
+    hi: f64,
+    hi_closed: bool,
+}
+
+const fn interval(lo: f64, lo_closed: bool, hi: f64, hi_closed: bool) -> Interval {
+    Interval {
+        lo,
+        lo_closed,
+        hi,
+        hi_closed,
+    }
+}
+
+/// Any finite number (finiteness is checked before the interval).
+const ANY: Interval = interval(f64::NEG_INFINITY, false, f64::INFINITY, false);
+const POSITIVE: Interval = interval(0.0, false, f64::INFINITY, false);
+const NON_NEGATIVE: Interval = interval(0.0, true, f64::INFINITY, false);
+/// Damping ratios and similar fractions: [0, 1).
+const FRACTION: Interval = interval(0.0, true, 1.0, false);
+/// Integrator tolerances: (0, 1e-6].
+const TOLERANCE: Interval = interval(0.0, false, 1e-6, true);
+/// Relative band half-widths of robust objectives: (0, 0.9).
+const HALF_WIDTH: Interval = interval(0.0, false, 0.9, false);
+
+impl Interval {
+    fn contains(self, x: f64) -> bool {
+        let above = if self.lo_closed {
+            x >= self.lo
+        } else {
+            x > self.lo
+        };
+        let below = if self.hi_closed {
+            x <= self.hi
+        } else {
+            x < self.hi
+        };
+        above && below
+    }
+
+    fn describe(self) -> String {
+        if self.hi.is_infinite() {
+            let op = if self.lo_closed { "≥" } else { ">" };
+            format!("must be {op} {}", bound(self.lo))
+        } else {
+            let open = if self.lo_closed { '[' } else { '(' };
+            let close = if self.hi_closed { ']' } else { ')' };
+            format!(
+                "must be in {open}{}, {}{close}",
+                bound(self.lo),
+                bound(self.hi)
+            )
+        }
+    }
+}
+
+/// An interval bound as people write it: `0`, `1000`, `0.9`, `1e-6`.
+fn bound(x: f64) -> String {
+    if x == x.trunc() && x.abs() < 1e15 {
+        format!("{x}")
+    } else {
+        num(x)
+    }
+}
+
+fn finite(path: &str, x: f64) -> Check {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        fail(path, num(x), "must be a finite number")
+    }
+}
+
+fn check_in(path: &str, x: f64, range: Interval) -> Check {
+    finite(path, x)?;
+    if range.contains(x) {
+        Ok(())
+    } else {
+        fail(path, num(x), range.describe())
+    }
+}
+
+fn positive(path: &str, x: f64) -> Check {
+    check_in(path, x, POSITIVE)
+}
+
+fn check_opt(path: &str, x: Option<f64>, range: Interval) -> Check {
+    x.map_or(Ok(()), |x| check_in(path, x, range))
+}
+
+/// Every entry of a list: `path[i]`.
+fn each_in(path: &str, xs: &[f64], range: Interval) -> Check {
+    xs.iter()
+        .enumerate()
+        .try_for_each(|(i, &x)| check_in(&format!("{path}[{i}]"), x, range))
+}
+
+fn count_in(path: &str, n: usize, lo: usize, hi: usize) -> Check {
+    if (lo..=hi).contains(&n) {
+        Ok(())
+    } else {
+        fail(
+            path,
+            n.to_string(),
+            format!("must be an integer from {lo} to {hi}"),
+        )
+    }
+}
+
+fn one_of(path: &str, s: &str, allowed: &[&str]) -> Check {
+    if allowed.contains(&s) {
+        return Ok(());
+    }
+    let list: Vec<String> = allowed.iter().map(json).collect();
+    fail(path, json(s), format!("must be one of {}", list.join(", ")))
+}
+
+/// Rejects the second occurrence of a string; items are (path, value).
+fn no_duplicates<'a>(items: impl IntoIterator<Item = (String, &'a str)>) -> Check {
+    let mut seen: Vec<(String, &str)> = Vec::new();
+    for (path, s) in items {
+        if let Some((first, _)) = seen.iter().find(|(_, t)| *t == s) {
+            return fail(path, json(s), format!("duplicates {first}"));
+        }
+        seen.push((path, s));
+    }
     Ok(())
+}
+
+/// A list that, when given, must not be empty.
+fn non_empty<T: Serialize>(path: &str, xs: &[T], what: &str) -> Check {
+    if xs.is_empty() {
+        fail(
+            path,
+            "[]",
+            format!("must list at least one {what} (or be omitted)"),
+        )
+    } else {
+        Ok(())
+    }
+}
+
+/// A list that must have one entry per coordinate/mode.
+fn same_length(path: &str, len: usize, n: usize, what: &str) -> Check {
+    if len == n {
+        Ok(())
+    } else {
+        fail(
+            path,
+            "",
+            format!("must have {n} entries, one per {what}, found {len}"),
+        )
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Plant.
+
+/// What later rules need to know about the plant.
+struct PlantInfo {
+    kind: &'static str,
+    /// Nominal (depth, container height) of a tank plant.
+    tank: Option<(f64, f64)>,
+    /// Coordinates / modes of the design plant (N).
+    coordinates: usize,
+}
+
+impl PlantInfo {
+    fn tank_only(&self, path: &str, value: String, hint: &str) -> Check {
+        if self.tank.is_some() {
+            return Ok(());
+        }
+        fail(
+            path,
+            value,
+            format!(
+                "only allowed for a suspended_tank plant (this plant is `{}`){hint}",
+                self.kind
+            ),
+        )
+    }
+}
+
+fn validate_name(name: &str) -> Check {
+    let bad = |allowed: &str| {
+        fail(
+            "name",
+            json(name),
+            format!("{allowed} (it becomes the output file stem)"),
+        )
+    };
+    if name.is_empty() {
+        return bad("must not be empty");
+    }
+    if name.chars().count() > MAX_NAME_LEN {
+        return bad(&format!("must be at most {MAX_NAME_LEN} characters"));
+    }
+    if !name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'))
+    {
+        return bad("must use only the characters A-Z a-z 0-9 . _ -");
+    }
+    if name.starts_with('.') {
+        return bad("must not start with '.'");
+    }
+    Ok(())
+}
+
+fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
+    match plant {
+        PlantSpec::SuspendedTank {
+            container,
+            liquid,
+            cable_length,
+            gravity,
+            modes,
+        } => {
+            positive("plant.container.width", container.width)?;
+            positive("plant.container.height", container.height)?;
+            positive("plant.container.mass", container.mass)?;
+            check_in("plant.container.inertia", container.inertia, NON_NEGATIVE)?;
+            let (depth, height) = (liquid.depth, container.height);
+            if !(depth > 0.0 && depth < height) {
+                let allowed = format!("must be > 0 and < plant.container.height ({})", num(height));
+                return fail("plant.liquid.depth", num(depth), allowed);
+            }
+            positive("plant.liquid.density", liquid.density)?;
+            check_in("plant.liquid.damping_ratio", liquid.damping_ratio, FRACTION)?;
+            positive("plant.cable_length", *cable_length)?;
+            positive("plant.gravity", *gravity)?;
+            count_in("plant.modes", *modes, 1, MAX_MODES)?;
+            Ok(PlantInfo {
+                kind: "suspended_tank",
+                tank: Some((depth, height)),
+                coordinates: modes + 1,
+            })
+        }
+        PlantSpec::Matrices { m, c, k, b } => {
+            let n = m.len();
+            if !(1..=MAX_COORDINATES).contains(&n) {
+                let allowed = format!(
+                    "must have 1 to {MAX_COORDINATES} rows (one per coordinate), found {n}"
+                );
+                return fail("plant.M", "", allowed);
+            }
+            square("plant.M", m, n)?;
+            square("plant.K", k, n)?;
+            if let Some(c) = c {
+                square("plant.C", c, n)?;
+            }
+            same_length("plant.B", b.len(), n, "coordinate (N from plant.M)")?;
+            each_in("plant.B", b, ANY)?;
+            symmetric("plant.M", m)?;
+            positive_definite("plant.M", m, "")?;
+            symmetric("plant.K", k)?;
+            let why = ": a rest-to-rest design needs a non-singular K (no rigid-body mode)";
+            positive_definite("plant.K", k, why)?;
+            Ok(PlantInfo {
+                kind: "matrices",
+                tank: None,
+                coordinates: n,
+            })
+        }
+        PlantSpec::Modal {
+            frequencies,
+            damping_ratios,
+            participation,
+        } => {
+            let n = frequencies.len();
+            if !(1..=MAX_COORDINATES).contains(&n) {
+                let allowed = format!("must list 1 to {MAX_COORDINATES} frequencies, found {n}");
+                return fail("plant.frequencies", "", allowed);
+            }
+            each_in("plant.frequencies", frequencies, POSITIVE)?;
+            if let Some(z) = damping_ratios {
+                same_length("plant.damping_ratios", z.len(), n, "frequency")?;
+                each_in("plant.damping_ratios", z, FRACTION)?;
+            }
+            if let Some(p) = participation {
+                same_length("plant.participation", p.len(), n, "frequency")?;
+                each_in("plant.participation", p, ANY)?;
+                if p.iter().all(|&x| x == 0.0) {
+                    return fail(
+                        "plant.participation",
+                        json(p),
+                        "must not be all zero: no mode would be excited",
+                    );
+                }
+            }
+            Ok(PlantInfo {
+                kind: "modal",
+                tank: None,
+                coordinates: n,
+            })
+        }
+    }
+}
+
+/// An N×N matrix with finite entries.
+fn square(path: &str, a: &[Vec<f64>], n: usize) -> Check {
+    if a.len() != n {
+        return fail(
+            path,
+            "",
+            format!(
+                "must have {n} rows (N = {n} from plant.M), found {}",
+                a.len()
+            ),
+        );
+    }
+    for (i, row) in a.iter().enumerate() {
+        let row_path = format!("{path}[{i}]");
+        if row.len() != n {
+            let allowed = format!(
+                "must have {n} entries (N = {n} from plant.M), found {}",
+                row.len()
+            );
+            return fail(row_path, json(row), allowed);
+        }
+        each_in(&row_path, row, ANY)?;
+    }
+    Ok(())
+}
+
+fn max_abs(a: &[Vec<f64>]) -> f64 {
+    a.iter().flatten().fold(0.0, |m: f64, x| m.max(x.abs()))
+}
+
+fn symmetric(path: &str, a: &[Vec<f64>]) -> Check {
+    let tol = SYMMETRY_RTOL * max_abs(a);
+    let pairs = (0..a.len()).flat_map(|i| (i + 1..a.len()).map(move |j| (i, j)));
+    for (i, j) in pairs {
+        let (upper, lower) = (a[i][j], a[j][i]);
+        if (upper - lower).abs() > tol {
+            let allowed = format!(
+                "must equal {path}[{j}][{i}] ({}): the matrix must be symmetric",
+                num(lower)
+            );
+            return fail(format!("{path}[{i}][{j}]"), num(upper), allowed);
+        }
+    }
+    Ok(())
+}
+
+/// The first Cholesky pivot that is not clearly positive: (index, pivot).
+fn cholesky_failure(a: &[Vec<f64>]) -> Option<(usize, f64)> {
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
+    let tol = PIVOT_RTOL * max_abs(a);
+    // Rows of the lower factor L, built one at a time: L[i][..=i].
+    let mut l: Vec<Vec<f64>> = Vec::with_capacity(a.len());
+    for (i, row) in a.iter().enumerate() {
+        let mut li = Vec::with_capacity(i + 1);
+        for (j, lj) in l.iter().enumerate() {
+            li.push((row[j] - dot(&li, &lj[..j])) / lj[j]);
+        }
+        let d = row[i] - dot(&li, &li);
+        if d.is_nan() || d <= tol {
+            return Some((i, d));
+        }
+        li.push(d.sqrt());
+        l.push(li);
+    }
+    None
+}
+
+fn positive_definite(path: &str, a: &[Vec<f64>], why: &str) -> Check {
+    match cholesky_failure(a) {
+        None => Ok(()),
+        Some((j, d)) => {
+            let allowed = format!(
+                "must be positive definite (Cholesky pivot {j} is {}){why}",
+                num(d)
+            );
+            fail(path, "", allowed)
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Simulation, designs, objectives.
+
+/// Returns the effective output step.
+fn validate_simulation(s: &SimulationSpec, plant: &PlantInfo) -> Result<f64, InputError> {
+    if let Some(m) = s.modes {
+        plant.tank_only("simulation.modes", m.to_string(), "")?;
+        count_in("simulation.modes", m, 1, MAX_MODES)?;
+    }
+    let dt = s.dt.unwrap_or(DEFAULT_DT);
+    check_in("simulation.dt", dt, interval(0.0, false, 1.0, true))?;
+    check_opt("simulation.rtol", s.rtol, TOLERANCE)?;
+    check_opt("simulation.atol", s.atol, TOLERANCE)?;
+    if let Some(z) = s.damping_ratio {
+        plant.tank_only("simulation.damping_ratio", num(z), "")?;
+        check_in("simulation.damping_ratio", z, FRACTION)?;
+    }
+    Ok(dt)
+}
+
+fn validate_designs(designs: &[DesignSpec], plant: &PlantInfo, dt: f64) -> Check {
+    if designs.is_empty() {
+        return fail("designs", "", "must list at least one design");
+    }
+    for (i, d) in designs.iter().enumerate() {
+        validate_design(&format!("designs[{i}]"), d, plant, dt)?;
+    }
+    no_duplicates(
+        designs
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (format!("designs[{i}].label"), d.label.as_str())),
+    )
+}
+
+fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Check {
+    let label = format!("{at}.label");
+    if d.label.is_empty() {
+        return fail(label, "\"\"", "must not be empty");
+    }
+    if d.label.chars().count() > MAX_LABEL_LEN {
+        return fail(
+            label,
+            json(&d.label),
+            format!("must be at most {MAX_LABEL_LEN} characters"),
+        );
+    }
+    let is_min = d.tau == TauSpec::Keyword(TauKeyword::Min);
+    if let TauSpec::Seconds(tau) = d.tau {
+        let path = format!("{at}.tau");
+        check_in(&path, tau, interval(0.0, false, 1000.0, true))?;
+        if tau < dt {
+            let allowed = format!(
+                "must be ≥ simulation.dt ({}): the command needs at least one sample",
+                num(dt)
+            );
+            return fail(path, num(tau), allowed);
+        }
+    }
+    check_opt(
+        &format!("{at}.tau_grid"),
+        d.tau_grid,
+        interval(0.0, false, 10.0, true),
+    )?;
+    if d.extra_degrees > MAX_EXTRA_DEGREES {
+        let allowed = format!("must be at most {MAX_EXTRA_DEGREES}");
+        return fail(
+            format!("{at}.extra_degrees"),
+            d.extra_degrees.to_string(),
+            allowed,
+        );
+    }
+    let min_only = "only allowed with \"tau\": \"min\"";
+    if let Some(w) = d.width_target {
+        let path = format!("{at}.width_target");
+        if !is_min {
+            return fail(
+                path,
+                num(w),
+                format!("{min_only} (the τ search stops at the target width)"),
+            );
+        }
+        check_in(&path, w, interval(0.0, false, 2.0, true))?;
+    }
+    if d.scan && !is_min {
+        return fail(
+            format!("{at}.scan"),
+            "true",
+            format!("{min_only} (a fixed τ has no range to scan)"),
+        );
+    }
+    match &d.objective {
+        Some(o) => validate_objective(&format!("{at}.objective"), o, plant, d, at),
+        None => Ok(()),
+    }
+}
+
+fn objective_kind(o: &ObjectiveSpec) -> &'static str {
+    match o {
+        ObjectiveSpec::Energy { .. } => "energy",
+        ObjectiveSpec::Derivative { .. } => "derivative",
+        ObjectiveSpec::Fictitious { .. } => "fictitious",
+        ObjectiveSpec::PeakElevation { .. } => "peak_elevation",
+        ObjectiveSpec::Minimax { .. } => "minimax",
+    }
+}
+
+fn validate_objective(
+    at: &str,
+    o: &ObjectiveSpec,
+    plant: &PlantInfo,
+    d: &DesignSpec,
+    design_at: &str,
+) -> Check {
+    let kind = objective_kind(o);
+    let field = |name: &str| format!("{at}.{name}");
+    match o {
+        ObjectiveSpec::Energy { measure } => {
+            return measure
+                .as_deref()
+                .map_or(Ok(()), |m| one_of(&field("measure"), m, ENERGY_MEASURES));
+        }
+        ObjectiveSpec::Derivative {
+            parameters: Some(ps),
+            ..
+        } => {
+            let path = field("parameters");
+            non_empty(&path, ps, "parameter")?;
+            for (k, p) in ps.iter().enumerate() {
+                let item = format!("{path}[{k}]");
+                one_of(&item, p, DERIVATIVE_PARAMETERS)?;
+                if p != "frequencies" {
+                    plant.tank_only(&item, json(p), "; use \"frequencies\"")?;
+                }
+            }
+            no_duplicates(
+                ps.iter()
+                    .enumerate()
+                    .map(|(k, p)| (format!("{path}[{k}]"), p.as_str())),
+            )?;
+        }
+        ObjectiveSpec::Derivative {
+            parameters: None, ..
+        } => {}
+        ObjectiveSpec::Fictitious {
+            delta,
+            modes,
+            v_tol,
+        } => {
+            check_in(&field("delta"), *delta, HALF_WIDTH)?;
+            check_in(&field("v_tol"), *v_tol, FRACTION)?;
+            if let Some(ms) = modes {
+                let path = field("modes");
+                non_empty(&path, ms, "mode index")?;
+                let n = plant.coordinates;
+                if let Some((k, m)) = ms.iter().enumerate().find(|(_, m)| **m >= n) {
+                    let allowed = format!(
+                        "must be a mode index below {n} (0-based; the plant has {n} modes)"
+                    );
+                    return fail(format!("{path}[{k}]"), m.to_string(), allowed);
+                }
+            }
+        }
+        ObjectiveSpec::PeakElevation { max_surface } => {
+            plant.tank_only(&field("kind"), json(kind), "")?;
+            check_opt(&field("max_surface"), *max_surface, POSITIVE)?;
+        }
+        ObjectiveSpec::Minimax {
+            depth,
+            cable_length,
+            points,
+        } => {
+            plant.tank_only(&field("kind"), json(kind), "")?;
+            if depth.is_none() && cable_length.is_none() {
+                return fail(
+                    at,
+                    "",
+                    "minimax needs `depth` and/or `cable_length` (relative half-widths of the band)",
+                );
+            }
+            check_opt(&field("depth"), *depth, HALF_WIDTH)?;
+            check_opt(&field("cable_length"), *cable_length, HALF_WIDTH)?;
+            count_in(&field("points"), *points, 2, 41)?;
+        }
+    }
+    if d.extra_degrees == 0 {
+        let allowed = format!(
+            "objective `{kind}` needs extra_degrees ≥ 1: the minimal PSC has no free coefficient"
+        );
+        return fail(format!("{design_at}.extra_degrees"), "0", allowed);
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Robustness sweeps and baselines.
+
+fn validate_robustness(r: &RobustnessSpec, plant: &PlantInfo) -> Check {
+    check_in(
+        "robustness.tolerance_pct",
+        r.tolerance_pct,
+        interval(0.0, false, 100.0, true),
+    )?;
+    let hint = format!("; a `{}` plant may only sweep `frequency`", plant.kind);
+    if let Some(s) = &r.depth {
+        plant.tank_only("robustness.depth", json(s), &hint)?;
+        sweep("robustness.depth", s)?;
+        depth_fits("robustness.depth.range", s.range, plant, "")?;
+    }
+    if let Some(s) = &r.cable_length {
+        plant.tank_only("robustness.cable_length", json(s), &hint)?;
+        sweep("robustness.cable_length", s)?;
+    }
+    if let Some(s) = &r.frequency {
+        sweep("robustness.frequency", s)?;
+    }
+    if let Some(g) = &r.grid {
+        plant.tank_only("robustness.grid", json(g), &hint)?;
+        count_in("robustness.grid.depth_points", g.depth_points, 2, 201)?;
+        count_in("robustness.grid.cable_points", g.cable_points, 2, 201)?;
+        if let Some(range) = g.depth_range {
+            relative_range("robustness.grid.depth_range", range)?;
+        }
+        if let Some(range) = g.cable_range {
+            relative_range("robustness.grid.cable_range", range)?;
+        }
+        let sweep_range = r.depth.as_ref().map(|s| s.range);
+        let effective = g.depth_range.or(sweep_range).unwrap_or([-0.3, 0.3]);
+        let note = " (the grid's depth range defaults to the depth sweep's, else [-0.3, 0.3])";
+        depth_fits("robustness.grid.depth_range", effective, plant, note)?;
+    }
+    Ok(())
+}
+
+fn sweep(at: &str, s: &SweepSpec) -> Check {
+    relative_range(&format!("{at}.range"), s.range)?;
+    count_in(&format!("{at}.points"), s.points, 3, 2001)
+}
+
+/// Relative factors [a, b] around the nominal 0.
+fn relative_range(path: &str, [a, b]: [f64; 2]) -> Check {
+    finite(&format!("{path}[0]"), a)?;
+    finite(&format!("{path}[1]"), b)?;
+    if -0.95 < a && a < 0.0 && 0.0 < b && b <= 3.0 {
+        return Ok(());
+    }
+    let value = format!("[{}, {}]", num(a), num(b));
+    fail(
+        path,
+        value,
+        "must be [a, b] with -0.95 < a < 0 < b ≤ 3 (relative factors; the nominal 0 must lie inside)",
+    )
+}
+
+/// The deepest swept depth must stay inside the container.
+fn depth_fits(path: &str, [a, b]: [f64; 2], plant: &PlantInfo, note: &str) -> Check {
+    let Some((depth, height)) = plant.tank else {
+        return Ok(());
+    };
+    let deepest = depth * (1.0 + b);
+    if deepest < height {
+        return Ok(());
+    }
+    let allowed = format!(
+        "the deepest swept depth {}·(1 + {}) = {} must stay below plant.container.height ({}){note}",
+        num(depth),
+        num(b),
+        num(deepest),
+        num(height)
+    );
+    fail(path, format!("[{}, {}]", num(a), num(b)), allowed)
+}
+
+fn validate_baselines(baselines: &[String]) -> Check {
+    for (i, b) in baselines.iter().enumerate() {
+        one_of(&format!("baselines[{i}]"), b, BASELINES)?;
+    }
+    no_duplicates(
+        baselines
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (format!("baselines[{i}]"), b.as_str())),
+    )
+}
+
+// ---------------------------------------------------------------------------------------
+// Parse errors: paths, and the shape of the document.
+
+fn kind_of(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+fn join_key(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+fn or_root(path: String) -> String {
+    if path.is_empty() {
+        ROOT.to_string()
+    } else {
+        path
+    }
+}
+
+/// Where the input has an array but the schema an object (serde accepts a struct written
+/// as a sequence of its fields; the problem format does not).
+fn check_shapes(input: &Value, canonical: &Value, path: &str) -> Check {
+    match (input, canonical) {
+        (Value::Array(_), Value::Object(_)) => fail(
+            or_root(path.to_string()),
+            "",
+            "must be a JSON object, not an array",
+        ),
+        (Value::Object(a), Value::Object(b)) => a
+            .iter()
+            .filter_map(|(k, v)| b.get(k).map(|c| (k, v, c)))
+            .try_for_each(|(k, v, c)| check_shapes(v, c, &join_key(path, k))),
+        (Value::Array(a), Value::Array(b)) => a
+            .iter()
+            .zip(b)
+            .enumerate()
+            .try_for_each(|(i, (v, c))| check_shapes(v, c, &format!("{path}[{i}]"))),
+        _ => Ok(()),
+    }
+}
+
+fn parse_error(
+    e: &serde_path_to_error::Error<serde_json::Error>,
+    tree: Option<&Value>,
+) -> InputError {
+    let segments: Vec<&Segment> = e
+        .path()
+        .iter()
+        .filter(|s| !matches!(s, Segment::Unknown))
+        .collect();
+    let mut path = String::new();
+    let mut node = tree;
+    for s in &segments {
+        match s {
+            Segment::Seq { index } => {
+                path.push_str(&format!("[{index}]"));
+                node = node.and_then(|v| v.get(index));
+            }
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                path = join_key(&path, key);
+                node = node.and_then(|v| v.get(key));
+            }
+            Segment::Unknown => {}
+        }
+    }
+    let inner = e.inner();
+    let message = inner.to_string();
+    if let Some(v) = node {
+        if message.starts_with("data did not match any variant of untagged enum TauSpec") {
+            let allowed = format!(
+                "must be a number of seconds or \"min\" at line {} column {}",
+                inner.line(),
+                inner.column()
+            );
+            return InputError::new(or_root(path), json(v), allowed);
+        }
+        if v.is_array() && message.contains("expected struct ") {
+            return InputError::new(or_root(path), "", "must be a JSON object, not an array");
+        }
+        // Inside internally tagged enums serde buffers the object and loses the path:
+        // find the offending field in the subtree.
+        if let Some(sub) = locate(v, &message) {
+            path.push_str(&sub);
+        }
+    }
+    InputError::new(or_root(path), "", message)
+}
+
+/// The relative path (".a.b", "[2]") inside `v` that a serde message most likely refers to.
+fn locate(v: &Value, message: &str) -> Option<String> {
+    if let Some(rest) = message.strip_prefix("unknown field `") {
+        let name = rest.split('`').next()?;
+        let expected: Vec<&str> = rest.split('`').skip(2).step_by(2).collect();
+        // An object holding the unknown field whose other keys the message's list allows.
+        let fits = |o: &Value| {
+            o.as_object().is_some_and(|m| {
+                m.contains_key(name)
+                    && m.keys()
+                        .all(|k| k == name || k == "kind" || expected.contains(&k.as_str()))
+            })
+        };
+        let found = find_all(v, "", &fits);
+        let at = found.first()?;
+        return Some(format!("{at}.{name}"));
+    }
+    let unexpected = message
+        .strip_prefix("invalid type: ")
+        .or_else(|| message.strip_prefix("invalid value: "))?;
+    let matches = |x: &Value| {
+        describe(x)
+            .iter()
+            .any(|d| unexpected.starts_with(&format!("{d}, expected")))
+    };
+    let found: Vec<String> = children(v, "")
+        .into_iter()
+        .flat_map(|(p, c)| find_all(c, &p, &matches))
+        .collect();
+    // Only a unique match is trusted: otherwise keep the enclosing path.
+    match found.as_slice() {
+        [one] => Some(one.clone()),
+        _ => None,
+    }
+}
+
+/// Pre-order search for every node satisfying `pred`; returns their relative paths.
+fn find_all(v: &Value, at: &str, pred: &dyn Fn(&Value) -> bool) -> Vec<String> {
+    let mut found = Vec::new();
+    if pred(v) {
+        found.push(at.to_string());
+    }
+    for (p, c) in children(v, at) {
+        found.extend(find_all(c, &p, pred));
+    }
+    found
+}
+
+fn children<'a>(v: &'a Value, at: &str) -> Vec<(String, &'a Value)> {
+    match v {
+        Value::Object(m) => m.iter().map(|(k, c)| (format!("{at}.{k}"), c)).collect(),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (format!("{at}[{i}]"), c))
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// How serde describes a value in "invalid type/value" messages.
+fn describe(v: &Value) -> Vec<String> {
+    use serde::de::Unexpected as U;
+    match v {
+        Value::Null => vec![
+            "null".to_string(),
+            U::Unit.to_string(),
+            U::Option.to_string(),
+        ],
+        Value::Bool(b) => vec![U::Bool(*b).to_string()],
+        Value::Number(n) => {
+            let mut d = Vec::new();
+            if let Some(u) = n.as_u64() {
+                d.push(U::Unsigned(u).to_string());
+            }
+            if let Some(i) = n.as_i64() {
+                d.push(U::Signed(i).to_string());
+            }
+            if let Some(f) = n.as_f64() {
+                d.push(U::Float(f).to_string());
+            }
+            d
+        }
+        Value::String(s) => vec![U::Str(s).to_string()],
+        Value::Array(_) => vec![U::Seq.to_string()],
+        Value::Object(_) => vec![U::Map.to_string()],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: &str = r#"{ "name": "paper-table3",
+  "plant": { "kind": "suspended_tank", "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+             "liquid": {"depth": 0.025, "density": 1000.0, "damping_ratio": 0.0}, "cable_length": 0.3, "gravity": 9.81, "modes": 1 },
+  "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+  "simulation": {"modes": 1, "dt": 0.01},
+  "designs": [ {"label": "unsmooth", "smoothness": "unsmooth", "tau": "min"},
+               {"label": "semismooth", "smoothness": "semismooth", "tau": 1.23},
+               {"label": "smooth", "smoothness": "smooth", "tau": "min", "tau_grid": 0.01, "scan": true} ] }"#;
+
+    fn paper() -> Problem {
+        load_problem(PAPER).expect("the paper problem is valid")
+    }
+
+    fn error_of(p: &Problem) -> String {
+        validate_problem(p)
+            .expect_err("should be rejected")
+            .to_string()
+    }
+
+    fn modal() -> Problem {
+        let mut p = paper();
+        p.plant = PlantSpec::Modal {
+            frequencies: vec![2.0, 5.0],
+            damping_ratios: None,
+            participation: None,
+        };
+        p.simulation = SimulationSpec::default();
+        p
+    }
+
+    #[test]
+    fn paper_problem_loads() {
+        let p = paper();
+        assert_eq!(p.name, "paper-table3");
+        assert_eq!(p.designs.len(), 3);
+        assert_eq!(p.designs[1].tau, TauSpec::Seconds(1.23));
+        assert!(p.designs[2].scan);
+    }
+
+    #[test]
+    fn depth_above_height() {
+        let mut p = paper();
+        if let PlantSpec::SuspendedTank { liquid, .. } = &mut p.plant {
+            liquid.depth = 0.6;
+        }
+        assert_eq!(
+            error_of(&p),
+            "plant.liquid.depth = 0.6: must be > 0 and < plant.container.height (0.5)"
+        );
+    }
+
+    #[test]
+    fn non_finite_numbers() {
+        let mut p = paper();
+        p.limits.distance = f64::NAN;
+        assert_eq!(
+            error_of(&p),
+            "limits.distance = NaN: must be a finite number"
+        );
+        let mut p = paper();
+        p.simulation.rtol = Some(f64::INFINITY);
+        assert_eq!(
+            error_of(&p),
+            "simulation.rtol = inf: must be a finite number"
+        );
+    }
+
+    #[test]
+    fn duplicate_labels_and_baselines() {
+        let mut p = paper();
+        p.designs[2].label = "unsmooth".into();
+        assert_eq!(
+            error_of(&p),
+            "designs[2].label = \"unsmooth\": duplicates designs[0].label"
+        );
+        let mut p = paper();
+        p.baselines = vec!["zv".into(), "ei".into(), "zv".into()];
+        assert_eq!(
+            error_of(&p),
+            "baselines[2] = \"zv\": duplicates baselines[0]"
+        );
+    }
+
+    #[test]
+    fn objectives_need_free_coefficients() {
+        let mut p = paper();
+        p.designs[0].objective = Some(ObjectiveSpec::Fictitious {
+            delta: 0.1,
+            modes: None,
+            v_tol: 0.0,
+        });
+        assert!(error_of(&p).starts_with(
+            "designs[0].extra_degrees = 0: objective `fictitious` needs extra_degrees ≥ 1"
+        ));
+        p.designs[0].extra_degrees = 2;
+        assert!(validate_problem(&p).is_ok());
+        p.designs[0].objective = Some(ObjectiveSpec::Energy { measure: None });
+        p.designs[0].extra_degrees = 0;
+        assert!(validate_problem(&p).is_ok());
+    }
+
+    #[test]
+    fn modal_plant_rules() {
+        let p = modal();
+        assert!(validate_problem(&p).is_ok());
+        let mut q = modal();
+        q.simulation.modes = Some(2);
+        assert!(
+            error_of(&q)
+                .starts_with("simulation.modes = 2: only allowed for a suspended_tank plant")
+        );
+        let mut q = modal();
+        q.plant = PlantSpec::Modal {
+            frequencies: vec![2.0, 5.0],
+            damping_ratios: None,
+            participation: Some(vec![0.0, 0.0]),
+        };
+        assert!(error_of(&q).starts_with("plant.participation = [0.0,0.0]: must not be all zero"));
+    }
+
+    #[test]
+    fn matrices_need_spd() {
+        let mut p = modal();
+        let spd = vec![vec![2.0, -1.0], vec![-1.0, 2.0]];
+        p.plant = PlantSpec::Matrices {
+            m: spd.clone(),
+            c: None,
+            k: spd.clone(),
+            b: vec![1.0, 0.0],
+        };
+        assert!(validate_problem(&p).is_ok());
+        p.plant = PlantSpec::Matrices {
+            m: spd.clone(),
+            c: None,
+            k: vec![vec![1.0, 1.0], vec![1.0, 1.0]],
+            b: vec![1.0, 0.0],
+        };
+        assert!(error_of(&p).starts_with("plant.K: must be positive definite"));
+        p.plant = PlantSpec::Matrices {
+            m: vec![vec![2.0, 0.5], vec![0.0, 2.0]],
+            c: None,
+            k: spd,
+            b: vec![1.0, 0.0],
+        };
+        assert!(error_of(&p).starts_with("plant.M[0][1] = 0.5: must equal plant.M[1][0] (0.0)"));
+    }
+
+    #[test]
+    fn parse_errors_name_paths() {
+        let nested = PAPER.replace(
+            "\"damping_ratio\": 0.0}",
+            "\"damping_ratio\": 0.0, \"foo\": 1}",
+        );
+        let e = load_problem(&nested).unwrap_err().to_string();
+        assert!(
+            e.starts_with("plant.liquid.foo: unknown field `foo`, expected one of"),
+            "{e}"
+        );
+        let e = load_problem(&PAPER.replace("\"depth\": 0.025", "\"depth\": \"deep\""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("plant.liquid.depth: invalid type: string \"deep\", expected f64"),
+            "{e}"
+        );
+        let e = load_problem(&PAPER.replace("\"tau\": 1.23", "\"tau\": \"max\""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("designs[1].tau = \"max\": must be a number of seconds or \"min\""),
+            "{e}"
+        );
+        let e = load_problem("{\"name\": ").unwrap_err().to_string();
+        assert!(e.contains("line 1 column"), "{e}");
+        let e = load_problem("[]").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "(root): must be a JSON object (the problem), found an array"
+        );
+    }
 }

@@ -1,0 +1,319 @@
+//! Shifted Legendre basis P̃_j(s) = P_j(2s − 1) on scaled time s = t/τ ∈ [0, 1].
+//!
+//! All design computations use these coefficients; monomial coefficients in seconds
+//! (the paper's Eq. 5) are produced only as an output for comparison with Table 3.
+
+/// Human-readable name and interval of the basis, written into every result.
+pub const BASIS_NAME: &str = "legendre on s = t/tau in [0, 1]";
+
+/// Values P̃_0(s), …, P̃_m(s) (three-term recurrence).
+pub fn values(s: f64, m: usize) -> Vec<f64> {
+    let mut out = vec![0.0; m + 1];
+    values_into(s, &mut out);
+    out
+}
+
+/// Values P̃_0(s), …, P̃_{len−1}(s) written into `out`.
+pub fn values_into(s: f64, out: &mut [f64]) {
+    let x = 2.0 * s - 1.0;
+    if out.is_empty() {
+        return;
+    }
+    out[0] = 1.0;
+    if out.len() > 1 {
+        out[1] = x;
+    }
+    for j in 1..out.len().saturating_sub(1) {
+        let jf = j as f64;
+        out[j + 1] = ((2.0 * jf + 1.0) * x * out[j] - jf * out[j - 1]) / (jf + 1.0);
+    }
+}
+
+/// First derivatives d/ds P̃_j(s), j = 0..=m (P'_{j+1} = P'_{j−1} + (2j+1) P_j, times 2).
+pub fn derivatives(s: f64, m: usize) -> Vec<f64> {
+    let p = values(s, m);
+    let mut d = vec![0.0; m + 1];
+    for j in 1..=m {
+        let prev = if j >= 2 { d[j - 2] } else { 0.0 };
+        d[j] = prev + 2.0 * (2.0 * (j as f64) - 1.0) * p[j - 1];
+    }
+    d
+}
+
+/// p(s) = Σ c_j P̃_j(s) (Clenshaw).
+pub fn eval(c: &[f64], s: f64) -> f64 {
+    let x = 2.0 * s - 1.0;
+    let (mut b1, mut b2) = (0.0, 0.0);
+    for j in (0..c.len()).rev() {
+        let jf = j as f64;
+        // Legendre recurrence in Clenshaw form: α_j(x) = (2j+1)x/(j+1), β_{j+1} = −(j+1)/(j+2).
+        let alpha = (2.0 * jf + 1.0) * x / (jf + 1.0);
+        let beta = -(jf + 1.0) / (jf + 2.0);
+        let b0 = c[j] + alpha * b1 + beta * b2;
+        b2 = b1;
+        b1 = b0;
+    }
+    b1
+}
+
+/// Legendre coefficients of d/ds Σ c_j P̃_j.
+pub fn derivative_coefficients(c: &[f64]) -> Vec<f64> {
+    let n = c.len();
+    let mut d = vec![0.0; n.max(1)];
+    // d_j = 2 (2j+1) Σ_{k > j, k − j odd} c_k
+    for j in 0..n {
+        let mut acc = 0.0;
+        let mut k = j + 1;
+        while k < n {
+            acc += c[k];
+            k += 2;
+        }
+        d[j] = 2.0 * (2.0 * j as f64 + 1.0) * acc;
+    }
+    if n > 0 {
+        d.truncate(n - 1);
+    }
+    d
+}
+
+/// ∫₀¹ P̃_j(s) ds = δ_{j0}: the velocity row is τ c_0 = v_f (Eq. 21).
+pub fn integral_row(m: usize) -> Vec<f64> {
+    let mut r = vec![0.0; m + 1];
+    r[0] = 1.0;
+    r
+}
+
+/// ∫₀¹ (1 − s) P̃_j(s) ds: s_a = τ² Σ c_j r_j (Eq. 24); only j = 0 (1/2) and j = 1 (−1/6) survive.
+pub fn distance_row(m: usize) -> Vec<f64> {
+    let mut r = vec![0.0; m + 1];
+    r[0] = 0.5;
+    if m >= 1 {
+        r[1] = -1.0 / 6.0;
+    }
+    r
+}
+
+/// ∫₀¹ P̃_j P̃_k ds = δ_jk / (2j + 1).
+pub fn gram_diagonal(m: usize) -> Vec<f64> {
+    (0..=m).map(|j| 1.0 / (2.0 * j as f64 + 1.0)).collect()
+}
+
+/// Gauss–Legendre nodes and weights on [0, 1] (Newton on the Legendre recurrence).
+pub fn gauss_legendre01(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut xs = vec![0.0; n];
+    let mut ws = vec![0.0; n];
+    let nf = n as f64;
+    for i in 0..n.div_ceil(2) {
+        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (nf + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for j in 1..n {
+                let jf = j as f64;
+                let p2 = ((2.0 * jf + 1.0) * x * p1 - jf * p0) / (jf + 1.0);
+                p0 = p1;
+                p1 = p2;
+            }
+            let (pn, pn1) = if n == 1 { (x, 1.0) } else { (p1, p0) };
+            dp = nf * (x * pn - pn1) / (x * x - 1.0);
+            let dx = pn / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        let w = 2.0 / ((1.0 - x * x) * dp * dp);
+        xs[i] = (1.0 - x) / 2.0;
+        xs[n - 1 - i] = (1.0 + x) / 2.0;
+        ws[i] = w / 2.0;
+        ws[n - 1 - i] = w / 2.0;
+    }
+    (xs, ws)
+}
+
+/// Monomial coefficients b_k of Σ c_j P̃_j(s) in powers of s. Output only: the conversion
+/// loses about log10((3+2√2)^m) digits, so nothing feeds these back into computation.
+pub fn to_monomial_s(c: &[f64]) -> Vec<f64> {
+    let n = c.len();
+    let mut out = vec![0.0; n];
+    // P̃_j as monomials in s via P̃_{j+1} = ((2j+1)(2s−1)P̃_j − j P̃_{j−1})/(j+1).
+    let mut prev: Vec<f64> = vec![1.0];
+    let mut cur: Vec<f64> = vec![-1.0, 2.0];
+    for (j, &cj) in c.iter().enumerate() {
+        let pj: &Vec<f64> = if j == 0 { &prev } else { &cur };
+        for (k, &v) in pj.iter().enumerate() {
+            out[k] += cj * v;
+        }
+        if j >= 1 {
+            let jf = j as f64;
+            let mut next = vec![0.0; j + 2];
+            for (k, &v) in cur.iter().enumerate() {
+                next[k] -= (2.0 * jf + 1.0) * v / (jf + 1.0);
+                next[k + 1] += 2.0 * (2.0 * jf + 1.0) * v / (jf + 1.0);
+            }
+            for (k, &v) in prev.iter().enumerate() {
+                next[k] -= jf * v / (jf + 1.0);
+            }
+            prev = std::mem::replace(&mut cur, next);
+        }
+    }
+    out
+}
+
+/// Monomial coefficients a_k of ü(t) = Σ a_k t^k with t in seconds (the paper's Eq. 5, Table 3).
+pub fn to_monomial_seconds(c: &[f64], tau: f64) -> Vec<f64> {
+    to_monomial_s(c)
+        .iter()
+        .enumerate()
+        .map(|(k, b)| b / tau.powi(k as i32))
+        .collect()
+}
+
+/// Local maxima of |Σ c_j P̃_j(s)| on [0, 1], endpoints included: every sign change of the
+/// derivative on a grid of 32(m+1) cells is refined by bisection to rounding.
+pub fn local_extrema(c: &[f64]) -> Vec<(f64, f64)> {
+    let mut out = vec![(0.0, eval(c, 0.0).abs()), (1.0, eval(c, 1.0).abs())];
+    if c.len() <= 2 {
+        return out;
+    }
+    let d = derivative_coefficients(c);
+    let n = 32 * c.len();
+    let mut s0 = 0.0;
+    let mut d0 = eval(&d, 0.0);
+    for i in 1..=n {
+        let s1 = i as f64 / n as f64;
+        let d1 = eval(&d, s1);
+        if d0 != 0.0 && d1 != 0.0 && d0.signum() != d1.signum() {
+            let (mut a, mut b, mut da) = (s0, s1, d0);
+            for _ in 0..60 {
+                let mid = 0.5 * (a + b);
+                let dm = eval(&d, mid);
+                if dm == 0.0 {
+                    a = mid;
+                    b = mid;
+                    break;
+                }
+                if dm.signum() == da.signum() {
+                    a = mid;
+                    da = dm;
+                } else {
+                    b = mid;
+                }
+            }
+            let s = 0.5 * (a + b);
+            out.push((s, eval(c, s).abs()));
+        } else if d1 == 0.0 && i < n {
+            out.push((s1, eval(c, s1).abs()));
+        }
+        s0 = s1;
+        d0 = d1;
+    }
+    out
+}
+
+/// max_{s∈[0,1]} |Σ c_j P̃_j(s)| and its location s, exact to rounding (see [`local_extrema`]).
+pub fn max_abs(c: &[f64]) -> (f64, f64) {
+    local_extrema(c)
+        .into_iter()
+        .fold((f64::NEG_INFINITY, 0.0), |best, (s, v)| {
+            if v > best.0 || v.is_nan() {
+                (v, s)
+            } else {
+                best
+            }
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clenshaw_matches_recurrence() {
+        let c = [0.3, -1.2, 0.7, 2.5, -0.4, 0.9];
+        for i in 0..=20 {
+            let s = i as f64 / 20.0;
+            let v = values(s, 5);
+            let direct: f64 = c.iter().zip(&v).map(|(a, b)| a * b).sum();
+            assert!((eval(&c, s) - direct).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn endpoint_values_and_slopes() {
+        let m = 12;
+        let v0 = values(0.0, m);
+        let v1 = values(1.0, m);
+        let d0 = derivatives(0.0, m);
+        let d1 = derivatives(1.0, m);
+        for j in 0..=m {
+            let jf = j as f64;
+            let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+            assert!((v1[j] - 1.0).abs() < 1e-13);
+            assert!((v0[j] - sign).abs() < 1e-13);
+            assert!((d1[j] - jf * (jf + 1.0)).abs() < 1e-10);
+            assert!((d0[j] + sign * jf * (jf + 1.0)).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn derivative_coefficients_match_finite_difference() {
+        let c = [0.1, 0.4, -0.3, 0.8, 0.2, -0.6, 0.05];
+        let d = derivative_coefficients(&c);
+        let h = 1e-6;
+        for i in 1..10 {
+            let s = i as f64 / 10.0;
+            let fd = (eval(&c, s + h) - eval(&c, s - h)) / (2.0 * h);
+            assert!((eval(&d, s) - fd).abs() < 1e-7, "{s}");
+        }
+    }
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials_exactly() {
+        let (x, w) = gauss_legendre01(7);
+        for k in 0..=13 {
+            let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(k)).sum();
+            assert!((q - 1.0 / (k as f64 + 1.0)).abs() < 1e-15, "k = {k}");
+        }
+        let gram = gram_diagonal(6);
+        for j in 0..=6 {
+            let q: f64 = x
+                .iter()
+                .zip(&w)
+                .map(|(x, w)| w * values(*x, 6)[j].powi(2))
+                .sum();
+            assert!((q - gram[j]).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn monomial_conversion_reproduces_values() {
+        let c = [0.2, -0.5, 0.3, 0.1, -0.05];
+        let b = to_monomial_s(&c);
+        for i in 0..=10 {
+            let s = i as f64 / 10.0;
+            let mono: f64 = b
+                .iter()
+                .enumerate()
+                .map(|(k, bk)| bk * s.powi(k as i32))
+                .sum();
+            assert!((mono - eval(&c, s)).abs() < 1e-13);
+        }
+        // P̃_2(s) = 6s² − 6s + 1
+        let b2 = to_monomial_s(&[0.0, 0.0, 1.0]);
+        assert_eq!(b2, vec![1.0, -6.0, 6.0]);
+    }
+
+    #[test]
+    fn max_abs_finds_interior_extremum() {
+        // P̃_2 has its minimum −1/2 at s = 1/2 and |P̃_2| = 1 at the ends; −P̃_2 + 0 shifted:
+        let c = [0.6, 0.0, 1.0]; // 0.6 + P̃_2: max 1.6 at ends, min 0.1 at 1/2
+        let (m, _) = max_abs(&c);
+        assert!((m - 1.6).abs() < 1e-14);
+        let c = [-0.4, 0.0, -1.0]; // −0.4 − P̃_2: at s = 1/2 value 0.1; ends −1.4
+        assert!((max_abs(&c).0 - 1.4).abs() < 1e-14);
+        // A sine-like interior peak: P̃_3 has interior extrema ±… at s = (1 ± 1/√5)/2
+        let (m3, s3) = max_abs(&[0.0, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0]);
+        assert!((m3 - 0.2).abs() < 1e-14 && (s3 == 0.0 || s3 == 1.0));
+    }
+}

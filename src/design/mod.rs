@@ -1,0 +1,310 @@
+//! Design: exact rows, objectives, the convex program and the τ search.
+//!
+//! Every design is one convex program in the Legendre coefficients c of ü(s):
+//! the exact PSC rows are equality rows (eliminated through a null-space basis), |ü| ≤ a_max
+//! is enforced on an exchange grid until the exact maximum (roots of the jerk polynomial)
+//! satisfies it, and an [`Objective`] spends the free coefficients.
+
+pub mod objectives;
+pub mod program;
+pub mod rows;
+
+use crate::command::basis;
+use crate::plant::{Plant, StateSpace};
+use crate::problem::{Limits, Smoothness};
+use nalgebra::{DMatrix, DVector};
+pub use objectives::{Objective, objective_from_spec};
+use program::{Cone, Program, Solved, SolverReport};
+
+/// Relative slack allowed on |ü| ≤ a_max in the final exact check.
+pub const ACCEL_TOLERANCE: f64 = 1e-9;
+/// The program enforces |ü(s_k)| ≤ a_max (1 − margin) so that solver tolerances never push
+/// the final, exactly checked maximum over a_max.
+const ACCEL_MARGIN: f64 = 1e-8;
+
+/// Everything an objective may need to add rows to the program.
+pub struct DesignContext<'a> {
+    pub plant: &'a Plant,
+    pub ss: &'a StateSpace,
+    pub tau: f64,
+    /// Highest Legendre degree m (m + 1 coefficients).
+    pub degree: usize,
+    pub smoothness: Smoothness,
+    pub limits: &'a Limits,
+}
+
+/// A solved design at one τ.
+#[derive(Debug, Clone)]
+pub struct DesignSolution {
+    pub tau: f64,
+    /// Legendre coefficients of ü(s) (m/s²), the full-precision solution.
+    pub coefficients: Vec<f64>,
+    /// Exact max |ü| over [0, τ] (m/s²).
+    pub max_abs_acceleration: f64,
+    /// Largest |E c − f| of the scaled equality rows.
+    pub row_residual: f64,
+    /// Residual state x(τ) = R(τ) c of the acceleration stage (design plant, from the rows).
+    pub stage_residual: Vec<f64>,
+    /// Distance covered while accelerating, s_a (Eq. 24), and the cruise s_c = d − 2 s_a.
+    pub accel_distance: f64,
+    pub cruise_distance: f64,
+    pub free_coefficients: usize,
+    /// How |ü| ≤ a_max was assured.
+    pub bound_assurance: String,
+    pub solver: Option<SolverReport>,
+    /// The objective's own measure at the solution (None for a square system).
+    pub objective_value: Option<f64>,
+}
+
+impl DesignSolution {
+    pub fn cruise_time(&self, v_f: f64) -> f64 {
+        self.cruise_distance / v_f
+    }
+    /// T = 2τ + t_c.
+    pub fn manoeuvre_time(&self, v_f: f64) -> f64 {
+        2.0 * self.tau + self.cruise_time(v_f)
+    }
+}
+
+#[derive(Debug, Clone)]
+pub enum DesignOutcome {
+    Ok(DesignSolution),
+    Infeasible {
+        reason: String,
+        solver: Option<SolverReport>,
+    },
+}
+
+/// Solves one design at a fixed τ.
+pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome {
+    let m = ctx.degree;
+    let lim = ctx.limits;
+    let rows = rows::exact_rows(ctx.ss, ctx.tau, ctx.smoothness, m, lim.max_velocity);
+    let (mut e, mut f) = (rows.matrix.clone(), rows.rhs.clone());
+    if let Some((e2, f2)) = objective.extra_equalities(ctx) {
+        e = stack(&e, &e2);
+        f = DVector::from_iterator(f.len() + f2.len(), f.iter().chain(f2.iter()).copied());
+    }
+    let (cp, z) = match program::eliminate(&e, &f, 1e-9 * (1.0 + f.amax())) {
+        Ok(v) => v,
+        Err(reason) => {
+            return DesignOutcome::Infeasible {
+                reason,
+                solver: None,
+            };
+        }
+    };
+    let a_max = lim.max_acceleration;
+    let (c, report, assurance) = if z.ncols() == 0 {
+        // No free coefficient: the program's feasible set is the single point c_p, so the
+        // direct solve is its exact solution; only the bound remains to be checked.
+        (
+            cp.as_slice().to_vec(),
+            None,
+            "unique solution of the square system; exact max |ü| checked".to_string(),
+        )
+    } else {
+        let mut grid: Vec<f64> = (0..(2 * (m + 1) + 8))
+            .map(|k| {
+                0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (2 * (m + 1) + 7) as f64).cos())
+            })
+            .collect();
+        let mut rounds = 0;
+        loop {
+            rounds += 1;
+            let mut prog = Program::new(m + 1);
+            if let Err(reason) = objective.build(ctx, &mut prog) {
+                return DesignOutcome::Infeasible {
+                    reason,
+                    solver: None,
+                };
+            }
+            let bound = a_max * (1.0 - ACCEL_MARGIN);
+            let mut acc_rows = Vec::with_capacity(2 * grid.len());
+            for &s in &grid {
+                let v = basis::values(s, m);
+                let plus: Vec<(usize, f64)> = v.iter().enumerate().map(|(j, &x)| (j, x)).collect();
+                let minus: Vec<(usize, f64)> = plus.iter().map(|&(j, x)| (j, -x)).collect();
+                acc_rows.push((plus, bound));
+                acc_rows.push((minus, bound));
+            }
+            prog.add_block(Cone::Nonneg, acc_rows);
+            match prog.solve(&cp, &z) {
+                Solved::Optimal { x, report } => {
+                    let c = x[..=m].to_vec();
+                    let viol: Vec<f64> = basis::local_extrema(&c)
+                        .into_iter()
+                        .filter(|&(_, v)| v > a_max * (1.0 + ACCEL_TOLERANCE * 0.1))
+                        .map(|(s, _)| s)
+                        .collect();
+                    if viol.is_empty() || rounds >= 40 {
+                        let msg = format!(
+                            "|ü| ≤ a_max on {} exchange points ({} rounds), then the exact maximum from the roots of the jerk polynomial",
+                            grid.len(),
+                            rounds
+                        );
+                        break (c, Some(report), msg);
+                    }
+                    grid.extend(viol);
+                }
+                Solved::Infeasible { report } => {
+                    return DesignOutcome::Infeasible {
+                        reason: format!(
+                            "no command meets the exact rows with |ü| ≤ a_max = {a_max} at tau = {} s (clarabel: {})",
+                            fmt_s(ctx.tau),
+                            report.status
+                        ),
+                        solver: Some(report),
+                    };
+                }
+                Solved::Trouble { report } => {
+                    return DesignOutcome::Infeasible {
+                        reason: format!(
+                            "solver did not converge: clarabel status {}",
+                            report.status
+                        ),
+                        solver: Some(report),
+                    };
+                }
+            }
+        }
+    };
+    let (max_acc, s_at) = basis::max_abs(&c);
+    if max_acc.is_nan() || max_acc > a_max * (1.0 + ACCEL_TOLERANCE) {
+        return DesignOutcome::Infeasible {
+            reason: format!(
+                "max |ü| = {max_acc:.6} m/s² at t = {:.4} s exceeds a_max = {a_max} m/s² at tau = {} s",
+                s_at * ctx.tau,
+                fmt_s(ctx.tau)
+            ),
+            solver: report,
+        };
+    }
+    let cv = DVector::from_column_slice(&c);
+    let row_residual = (&rows.matrix * &cv - &rows.rhs).amax();
+    let stage = &rows.residual * &cv;
+    let accel_distance = ctx.tau
+        * ctx.tau
+        * basis::distance_row(m)
+            .iter()
+            .zip(&c)
+            .map(|(a, b)| a * b)
+            .sum::<f64>();
+    let mut cruise = lim.distance - 2.0 * accel_distance;
+    if cruise < 0.0 && cruise > -1e-12 * lim.distance {
+        cruise = 0.0; // s_c = 0 up to rounding: the deceleration starts as the acceleration ends
+    }
+    if cruise < 0.0 {
+        return DesignOutcome::Infeasible {
+            reason: format!(
+                "the acceleration stage covers s_a = {accel_distance:.6} m, more than half the distance d = {} m (s_c = {cruise:.6} m < 0)",
+                lim.distance
+            ),
+            solver: report,
+        };
+    }
+    let objective_value = if z.ncols() == 0 {
+        None
+    } else {
+        Some(objective.measure(ctx, &c))
+    };
+    DesignOutcome::Ok(DesignSolution {
+        tau: ctx.tau,
+        coefficients: c,
+        max_abs_acceleration: max_acc,
+        row_residual,
+        stage_residual: stage.as_slice().to_vec(),
+        accel_distance,
+        cruise_distance: cruise,
+        free_coefficients: z.ncols(),
+        bound_assurance: assurance,
+        solver: report,
+        objective_value,
+    })
+}
+
+fn stack(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(a.nrows() + b.nrows(), a.ncols());
+    out.view_mut((0, 0), a.shape()).copy_from(a);
+    out.view_mut((a.nrows(), 0), b.shape()).copy_from(b);
+    out
+}
+
+/// τ formatted on the grid (no binary noise in messages).
+pub fn fmt_s(t: f64) -> String {
+    let r = format!("{t:.6}");
+    let r = r.trim_end_matches('0');
+    r.trim_end_matches('.').to_string()
+}
+
+/// The τ grid k·Δ (k integer), from the first point with τ ≥ v_f/a_max (below it ∫ü = v_f is
+/// impossible under |ü| ≤ a_max) up to `hi`.
+pub fn tau_grid(grid: f64, lo: f64, hi: f64) -> Vec<f64> {
+    let k0 = (lo / grid - 1e-9).ceil().max(1.0) as usize;
+    let k1 = (hi / grid + 1e-9).floor() as usize;
+    (k0..=k1).map(|k| round_grid(k as f64 * grid)).collect()
+}
+
+/// Rounds a grid value to 12 significant decimals so that 1.23 is 1.23, not 1.2300000000000002.
+fn round_grid(t: f64) -> f64 {
+    (t * 1e12).round() / 1e12
+}
+
+/// Result of a τ search.
+#[derive(Debug, Clone)]
+pub struct TauSearch {
+    /// The chosen design (the smallest feasible τ on the grid).
+    pub best: Option<DesignSolution>,
+    /// Feasible grid points (τ, T) when scanning.
+    pub feasible: Vec<(f64, f64)>,
+    /// Why the first infeasible candidates failed (the last reason seen below the minimum).
+    pub last_reason: Option<String>,
+    pub candidates: usize,
+}
+
+/// Upper end of the τ search: beyond d/v_f an undamped PSC has s_a = v_f τ/2 > d/2; damped
+/// plants shift s_a slightly, so the search runs to 1.5 d/v_f.
+pub fn tau_upper(limits: &Limits) -> f64 {
+    1.5 * limits.distance / limits.max_velocity
+}
+
+/// Smallest feasible τ on the grid; with `scan`, every feasible grid point.
+pub fn search_tau<F>(grid: f64, limits: &Limits, scan: bool, mut solve: F) -> TauSearch
+where
+    F: FnMut(f64) -> DesignOutcome,
+{
+    let taus = tau_grid(
+        grid,
+        limits.max_velocity / limits.max_acceleration,
+        tau_upper(limits),
+    );
+    let mut out = TauSearch {
+        best: None,
+        feasible: Vec::new(),
+        last_reason: None,
+        candidates: 0,
+    };
+    for tau in taus {
+        out.candidates += 1;
+        match solve(tau) {
+            DesignOutcome::Ok(sol) => {
+                if scan {
+                    out.feasible
+                        .push((tau, sol.manoeuvre_time(limits.max_velocity)));
+                }
+                if out.best.is_none() {
+                    out.best = Some(sol);
+                    if !scan {
+                        break;
+                    }
+                }
+            }
+            DesignOutcome::Infeasible { reason, .. } => {
+                if out.best.is_none() {
+                    out.last_reason = Some(reason);
+                }
+            }
+        }
+    }
+    out
+}

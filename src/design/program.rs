@@ -1,0 +1,259 @@
+//! A small convex-program assembly in clarabel's form (A x + s = b, s ∈ K; minimise ½xᵀPx + qᵀx),
+//! built in the coefficient space c and solved after eliminating the equality rows through a
+//! null-space basis: c = c_p + Z y. The program then has only y and auxiliary variables.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT,
+    SolverStatus, SupportedConeT, ZeroConeT,
+};
+use nalgebra::{DMatrix, DVector};
+
+/// One cone block of rows: Σ_k a_k x_k + s = b with s in the cone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cone {
+    /// s = 0.
+    Zero,
+    /// s ≥ 0, i.e. a·x ≤ b row by row.
+    Nonneg,
+    /// (s_0, s_1..) with s_0 ≥ ‖s_1..‖₂; the block has exactly `dim` rows.
+    Soc(usize),
+}
+
+/// A sparse row: (variable, coefficient) pairs and the right-hand side.
+pub type Row = (Vec<(usize, f64)>, f64);
+
+#[derive(Debug, Clone)]
+pub struct Program {
+    /// Number of variables; the first `coefficients` are the Legendre coefficients c.
+    pub variables: usize,
+    pub coefficients: usize,
+    /// Symmetric quadratic term (full matrix, grown with the variables).
+    p: Vec<(usize, usize, f64)>,
+    q: Vec<f64>,
+    blocks: Vec<(Cone, Vec<Row>)>,
+}
+
+/// What clarabel said.
+#[derive(Debug, Clone)]
+pub struct SolverReport {
+    pub status: String,
+    pub iterations: u32,
+    pub objective: f64,
+    pub solve_time_s: f64,
+}
+
+#[derive(Debug, Clone)]
+pub enum Solved {
+    Optimal { x: Vec<f64>, report: SolverReport },
+    Infeasible { report: SolverReport },
+    Trouble { report: SolverReport },
+}
+
+impl Program {
+    pub fn new(coefficients: usize) -> Program {
+        Program {
+            variables: coefficients,
+            coefficients,
+            p: Vec::new(),
+            q: vec![0.0; coefficients],
+            blocks: Vec::new(),
+        }
+    }
+
+    /// A new auxiliary variable (epigraph variables and the like); returns its index.
+    pub fn add_variable(&mut self) -> usize {
+        self.variables += 1;
+        self.q.push(0.0);
+        self.variables - 1
+    }
+
+    /// Adds v·x_i x_j to ½xᵀPx (both triangles are kept symmetric).
+    pub fn add_quadratic(&mut self, i: usize, j: usize, v: f64) {
+        if i == j {
+            self.p.push((i, i, v));
+        } else {
+            self.p.push((i, j, v));
+            self.p.push((j, i, v));
+        }
+    }
+
+    pub fn add_linear(&mut self, i: usize, v: f64) {
+        self.q[i] += v;
+    }
+
+    pub fn add_block(&mut self, cone: Cone, rows: Vec<Row>) {
+        if let Cone::Soc(d) = cone {
+            assert_eq!(d, rows.len(), "second-order cone block size");
+        }
+        if !rows.is_empty() {
+            self.blocks.push((cone, rows));
+        }
+    }
+
+    /// Solves with c = c_p + Z y substituted.
+    pub fn solve(&self, cp: &DVector<f64>, z: &DMatrix<f64>) -> Solved {
+        let nc = self.coefficients;
+        let k = z.ncols();
+        let naux = self.variables - nc;
+        let n = k + naux;
+        let map = |v: usize| v - nc + k; // auxiliary variable → new index
+        // Quadratic part.
+        let mut pfull = DMatrix::<f64>::zeros(self.variables, self.variables);
+        for &(i, j, v) in &self.p {
+            pfull[(i, j)] += v;
+        }
+        let mut t = DMatrix::<f64>::zeros(self.variables, n); // x_old = T x_new + x0
+        t.view_mut((0, 0), (nc, k)).copy_from(z);
+        for a in 0..naux {
+            t[(nc + a, k + a)] = 1.0;
+        }
+        let mut x0 = DVector::<f64>::zeros(self.variables);
+        x0.rows_mut(0, nc).copy_from(cp);
+        let pnew = t.transpose() * &pfull * &t;
+        let qold = DVector::from_column_slice(&self.q);
+        let qnew = t.transpose() * (qold + &pfull * &x0);
+        // Rows.
+        let mut dense_rows: Vec<Vec<f64>> = Vec::new();
+        let mut rhs = Vec::new();
+        let mut cones: Vec<SupportedConeT<f64>> = Vec::new();
+        for (cone, rows) in &self.blocks {
+            for (entries, b) in rows {
+                let mut r = vec![0.0; n];
+                let mut b = *b;
+                for &(v, a) in entries {
+                    if v < nc {
+                        b -= a * cp[v];
+                        for col in 0..k {
+                            r[col] += a * z[(v, col)];
+                        }
+                    } else {
+                        r[map(v)] += a;
+                    }
+                }
+                dense_rows.push(r);
+                rhs.push(b);
+            }
+            cones.push(match cone {
+                Cone::Zero => ZeroConeT(rows.len()),
+                Cone::Nonneg => NonnegativeConeT(rows.len()),
+                Cone::Soc(d) => SecondOrderConeT(*d),
+            });
+        }
+        let a = csc_from_rows(&dense_rows, n);
+        let mut pu = DMatrix::<f64>::zeros(n, n);
+        for j in 0..n {
+            for i in 0..=j {
+                pu[(i, j)] = 0.5 * (pnew[(i, j)] + pnew[(j, i)]);
+            }
+        }
+        let p = csc_from_dense(&pu);
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .max_iter(300)
+            .build()
+            .expect("static clarabel settings are valid");
+        let mut solver = match DefaultSolver::new(&p, qnew.as_slice(), &a, &rhs, &cones, settings) {
+            Ok(s) => s,
+            Err(e) => {
+                return Solved::Trouble {
+                    report: SolverReport {
+                        status: format!("setup error: {e}"),
+                        iterations: 0,
+                        objective: f64::NAN,
+                        solve_time_s: 0.0,
+                    },
+                };
+            }
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        let report = SolverReport {
+            status: format!("{:?}", sol.status),
+            iterations: sol.iterations,
+            objective: sol.obj_val,
+            solve_time_s: sol.solve_time,
+        };
+        match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                let y = DVector::from_column_slice(&sol.x);
+                let x = &t * y + x0;
+                Solved::Optimal {
+                    x: x.as_slice().to_vec(),
+                    report,
+                }
+            }
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                Solved::Infeasible { report }
+            }
+            _ => Solved::Trouble { report },
+        }
+    }
+}
+
+fn csc_from_rows(rows: &[Vec<f64>], n: usize) -> CscMatrix<f64> {
+    let m = rows.len();
+    let mut colptr = vec![0usize];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for j in 0..n {
+        for (i, r) in rows.iter().enumerate() {
+            if r[j] != 0.0 {
+                rowval.push(i);
+                nzval.push(r[j]);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
+}
+
+fn csc_from_dense(a: &DMatrix<f64>) -> CscMatrix<f64> {
+    let rows: Vec<Vec<f64>> = (0..a.nrows())
+        .map(|i| a.row(i).iter().copied().collect())
+        .collect();
+    csc_from_rows(&rows, a.ncols())
+}
+
+/// Particular solution and null-space basis of E c = f (SVD of E padded to square).
+/// Returns None when the rows are contradictory (least-squares residual above `tol`).
+pub fn eliminate(
+    e: &DMatrix<f64>,
+    f: &DVector<f64>,
+    tol: f64,
+) -> Result<(DVector<f64>, DMatrix<f64>), String> {
+    let (r, n) = e.shape();
+    let rows = r.max(n);
+    let mut sq = DMatrix::<f64>::zeros(rows, n);
+    sq.view_mut((0, 0), (r, n)).copy_from(e);
+    let mut fs = DVector::<f64>::zeros(rows);
+    fs.rows_mut(0, r).copy_from(f);
+    let svd = sq.svd(true, true);
+    let u = svd.u.as_ref().expect("requested U");
+    let vt = svd.v_t.as_ref().expect("requested Vᵀ");
+    let smax = svd.singular_values.max();
+    let cut = smax * 1e-12 * (n as f64);
+    let mut cp = DVector::<f64>::zeros(n);
+    let mut null = Vec::new();
+    for (i, &s) in svd.singular_values.iter().enumerate() {
+        if s > cut {
+            let coef = u.column(i).dot(&fs) / s;
+            cp += vt.row(i).transpose() * coef;
+        } else {
+            null.push(i);
+        }
+    }
+    let resid = (e * &cp - f).amax();
+    if resid > tol {
+        return Err(format!(
+            "the equality rows are contradictory (least-squares residual {resid:.3e}); rank {} of {} rows",
+            n - null.len(),
+            r
+        ));
+    }
+    let mut z = DMatrix::<f64>::zeros(n, null.len());
+    for (k, &i) in null.iter().enumerate() {
+        z.set_column(k, &vt.row(i).transpose());
+    }
+    Ok((cp, z))
+}

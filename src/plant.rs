@@ -1,0 +1,516 @@
+//! Plants: the suspended tank (Graham–Rodriguez sloshing modes coupled to the pendulum),
+//! generic M, C, K, B matrices and decoupled modal data.
+//!
+//! Every plant yields its linear model M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1) and a right-hand side
+//! of its nonlinear equations (the tank's Eq. 18; generic plants have none and use Eq. 1).
+//! State vectors are x = [Θ; Θ̇] (2N entries).
+
+use crate::error::InputError;
+use crate::problem::{PlantSpec, SimulationSpec};
+use nalgebra::{DMatrix, DVector};
+
+/// M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1).
+#[derive(Debug, Clone)]
+pub struct LinearModel {
+    pub m: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    pub k: DMatrix<f64>,
+    pub b: DVector<f64>,
+}
+
+/// ẋ = A x + b ü with A = [[0, I], [−M⁻¹K, −M⁻¹C]], b = [0; M⁻¹B].
+#[derive(Debug, Clone)]
+pub struct StateSpace {
+    pub a: DMatrix<f64>,
+    pub b: DVector<f64>,
+    /// max |λ(A)|: sets the quadrature resolution of the residual rows.
+    pub spectral_radius: f64,
+}
+
+impl LinearModel {
+    pub fn coordinates(&self) -> usize {
+        self.b.len()
+    }
+
+    pub fn state_space(&self) -> StateSpace {
+        let n = self.coordinates();
+        let chol = self
+            .m
+            .clone()
+            .cholesky()
+            .expect("M is validated positive definite");
+        let mk = chol.solve(&self.k);
+        let mc = chol.solve(&self.c);
+        let mb = chol.solve(&self.b);
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        let mut b = DVector::zeros(2 * n);
+        for i in 0..n {
+            a[(i, n + i)] = 1.0;
+            b[n + i] = mb[i];
+            for j in 0..n {
+                a[(n + i, j)] = -mk[(i, j)];
+                a[(n + i, n + j)] = -mc[(i, j)];
+            }
+        }
+        let spectral_radius = a
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max);
+        StateSpace {
+            a,
+            b,
+            spectral_radius,
+        }
+    }
+
+    /// Undamped natural frequencies ω_n,i (rad/s, ascending) from (K − ω² M) Φ = 0 (Eq. 2),
+    /// solved as the symmetric problem L⁻¹ K L⁻ᵀ with M = L Lᵀ.
+    pub fn natural_frequencies(&self) -> Vec<f64> {
+        let chol = self
+            .m
+            .clone()
+            .cholesky()
+            .expect("M is validated positive definite");
+        let l = chol.l();
+        let linv = l
+            .clone()
+            .try_inverse()
+            .expect("Cholesky factor of a positive definite M is invertible");
+        let ks = &linv * &self.k * linv.transpose();
+        let ks = (&ks + ks.transpose()) * 0.5;
+        let mut w: Vec<f64> = ks
+            .symmetric_eigenvalues()
+            .iter()
+            .map(|&l| l.max(0.0).sqrt())
+            .collect();
+        w.sort_by(f64::total_cmp);
+        w
+    }
+}
+
+/// Equivalent mechanical model of a 2-D rectangular tank (Graham & Rodriguez, Eq. 26a–26i),
+/// per unit depth (m_f = ρ W h), and its coupling to the pendulum (Eq. 15–19).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TankParams {
+    pub width: f64,
+    pub height: f64,
+    pub container_mass: f64,
+    pub container_inertia: f64,
+    pub depth: f64,
+    pub density: f64,
+    pub damping_ratio: f64,
+    pub cable_length: f64,
+    pub gravity: f64,
+    pub modes: usize,
+}
+
+/// Derived quantities of the tank model.
+#[derive(Debug, Clone)]
+pub struct TankPlant {
+    pub params: TankParams,
+    /// m_f = ρ W h (kg per unit depth).
+    pub liquid_mass: f64,
+    /// Sloshing masses m_i (Eq. 26a).
+    pub masses: Vec<f64>,
+    /// Heights h_i of m_i above the liquid centre of mass (Eq. 26b).
+    pub heights: Vec<f64>,
+    /// Lateral sloshing frequencies ω_i (Eq. 26e).
+    pub lateral_frequencies: Vec<f64>,
+    /// Rigid liquid mass m_0 (Eq. 26f), its height h_0 (Eq. 26g) and inertia I_0 (Eq. 26h).
+    pub m0: f64,
+    pub h0: f64,
+    pub i0: f64,
+    /// I_F of the whole liquid (Eq. 26i).
+    pub i_f: f64,
+    /// Lever arms from the jib: l_c = l + H/2, l_0 = l + H − h/2 + h_0, l_i = l + H − h/2 − h_i.
+    pub lc: f64,
+    pub l0: f64,
+    pub li: Vec<f64>,
+    /// I_eq and M_l of Eq. 18a.
+    pub i_eq: f64,
+    pub m_l: f64,
+    linear: LinearModel,
+}
+
+impl TankPlant {
+    pub fn new(p: TankParams) -> TankPlant {
+        use std::f64::consts::PI;
+        let (w, h, g, n) = (p.width, p.depth, p.gravity, p.modes);
+        let mf = p.density * w * h;
+        let mut masses = Vec::with_capacity(n);
+        let mut heights = Vec::with_capacity(n);
+        let mut lateral = Vec::with_capacity(n);
+        let mut sum5 = 0.0;
+        for i in 1..=n {
+            let k = (2 * i - 1) as f64;
+            let th = (k * PI * h / w).tanh();
+            masses.push(8.0 * mf * th / (PI.powi(3) * k.powi(3) * h / w));
+            let x = k * PI * h / (2.0 * w);
+            heights.push(h * (0.5 - x.tanh() / x));
+            // ω_i² = k_i/m_i (Eq. 26c / 26a) = (π g / W) k tanh(k π h / W) (Eq. 26e)
+            lateral.push((PI * g / w * k * th).sqrt());
+            sum5 += x.tanh() / k.powi(5);
+        }
+        let m0 = mf - masses.iter().sum::<f64>();
+        let h0 = -masses
+            .iter()
+            .zip(&heights)
+            .map(|(m, hi)| m * hi)
+            .sum::<f64>()
+            / m0;
+        let i_f = mf / 12.0 * (h * h - 3.0 * w * w + 768.0 * w.powi(3) / (PI.powi(5) * h) * sum5);
+        let i0 = i_f
+            - m0 * h0 * h0
+            - masses
+                .iter()
+                .zip(&heights)
+                .map(|(m, hi)| m * hi * hi)
+                .sum::<f64>();
+        let l = p.cable_length;
+        let lc = l + p.height / 2.0;
+        let l0 = l + p.height - h / 2.0 + h0;
+        let li: Vec<f64> = heights
+            .iter()
+            .map(|hi| l + p.height - h / 2.0 - hi)
+            .collect();
+        let i_eq = p.container_inertia
+            + p.container_mass * lc * lc
+            + i0
+            + m0 * l0 * l0
+            + masses.iter().zip(&li).map(|(m, l)| m * l * l).sum::<f64>();
+        let m_l = p.container_mass * lc
+            + m0 * l0
+            + masses.iter().zip(&li).map(|(m, l)| m * l).sum::<f64>();
+
+        // Eq. 19a/19b in matrix form, Θ = [θ, q_1..q_n].
+        let nn = n + 1;
+        let mut mm = DMatrix::zeros(nn, nn);
+        let mut cc = DMatrix::zeros(nn, nn);
+        let mut kk = DMatrix::zeros(nn, nn);
+        let mut bb = DVector::zeros(nn);
+        mm[(0, 0)] = i_eq;
+        kk[(0, 0)] = m_l * g;
+        bb[0] = m_l;
+        for i in 0..n {
+            let (mi, l_i, wi) = (masses[i], li[i], lateral[i]);
+            mm[(0, i + 1)] = -mi * l_i;
+            mm[(i + 1, 0)] = -mi * l_i;
+            mm[(i + 1, i + 1)] = mi;
+            kk[(0, i + 1)] = -g * mi;
+            kk[(i + 1, 0)] = -g * mi;
+            kk[(i + 1, i + 1)] = wi * wi * mi;
+            cc[(i + 1, i + 1)] = 2.0 * p.damping_ratio * wi * mi; // Eq. 26d
+            bb[i + 1] = -mi;
+        }
+        TankPlant {
+            params: p,
+            liquid_mass: mf,
+            masses,
+            heights,
+            lateral_frequencies: lateral,
+            m0,
+            h0,
+            i0,
+            i_f,
+            lc,
+            l0,
+            li,
+            i_eq,
+            m_l,
+            linear: LinearModel {
+                m: mm,
+                c: cc,
+                k: kk,
+                b: bb,
+            },
+        }
+    }
+
+    /// The pendulum estimate ω_0 = sqrt(g / l_eff), l_eff = l_c (jib to container centre of mass).
+    pub fn pendulum_frequency(&self) -> f64 {
+        (self.params.gravity / self.lc).sqrt()
+    }
+
+    /// Total mechanical energy (ü = 0): kinetic + gravity + spring. Conserved by Eq. 18 when ζ = 0.
+    pub fn energy(&self, x: &[f64]) -> f64 {
+        let n = self.params.modes;
+        let g = self.params.gravity;
+        let (th, dth) = (x[0], x[n + 1]);
+        let rigid_inertia = self.params.container_inertia
+            + self.params.container_mass * self.lc * self.lc
+            + self.i0
+            + self.m0 * self.l0 * self.l0;
+        let mut e = 0.5 * rigid_inertia * dth * dth
+            - (self.params.container_mass * self.lc + self.m0 * self.l0) * g * th.cos();
+        for i in 0..n {
+            let (m, l, w) = (self.masses[i], self.li[i], self.lateral_frequencies[i]);
+            let (q, dq) = (x[1 + i], x[n + 2 + i]);
+            e += 0.5 * m * ((dq - l * dth).powi(2) + (q * dth).powi(2))
+                - m * g * (l * th.cos() + q * th.sin())
+                + 0.5 * m * w * w * q * q;
+        }
+        e
+    }
+}
+
+/// The plant as the rest of psc sees it.
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // built once per problem, never copied in hot loops
+pub enum Plant {
+    Tank(TankPlant),
+    Matrices(LinearModel),
+    Modal {
+        frequencies: Vec<f64>,
+        linear: LinearModel,
+    },
+}
+
+impl Plant {
+    /// Builds the design plant from a validated spec.
+    pub fn from_spec(spec: &PlantSpec) -> Result<Plant, InputError> {
+        Ok(match spec {
+            PlantSpec::SuspendedTank {
+                container,
+                liquid,
+                cable_length,
+                gravity,
+                modes,
+            } => Plant::Tank(TankPlant::new(TankParams {
+                width: container.width,
+                height: container.height,
+                container_mass: container.mass,
+                container_inertia: container.inertia,
+                depth: liquid.depth,
+                density: liquid.density,
+                damping_ratio: liquid.damping_ratio,
+                cable_length: *cable_length,
+                gravity: *gravity,
+                modes: *modes,
+            })),
+            PlantSpec::Matrices { m, c, k, b } => {
+                let n = b.len();
+                let mat = |rows: &Vec<Vec<f64>>| DMatrix::from_fn(n, n, |i, j| rows[i][j]);
+                Plant::Matrices(LinearModel {
+                    m: mat(m),
+                    c: c.as_ref().map(mat).unwrap_or_else(|| DMatrix::zeros(n, n)),
+                    k: mat(k),
+                    b: DVector::from_column_slice(b),
+                })
+            }
+            PlantSpec::Modal {
+                frequencies,
+                damping_ratios,
+                participation,
+            } => {
+                let n = frequencies.len();
+                let z = |i: usize| damping_ratios.as_ref().map_or(0.0, |d| d[i]);
+                let p = |i: usize| participation.as_ref().map_or(1.0, |p| p[i]);
+                Plant::Modal {
+                    frequencies: frequencies.clone(),
+                    linear: LinearModel {
+                        m: DMatrix::identity(n, n),
+                        c: DMatrix::from_fn(n, n, |i, j| {
+                            if i == j {
+                                2.0 * z(i) * frequencies[i]
+                            } else {
+                                0.0
+                            }
+                        }),
+                        k: DMatrix::from_fn(n, n, |i, j| {
+                            if i == j { frequencies[i].powi(2) } else { 0.0 }
+                        }),
+                        b: DVector::from_fn(n, |i, _| p(i)),
+                    },
+                }
+            }
+        })
+    }
+
+    /// The simulated plant: the design plant with `simulation.modes` / `damping_ratio` applied.
+    pub fn simulation_plant(&self, sim: &SimulationSpec) -> Plant {
+        match self {
+            Plant::Tank(t) => {
+                let mut p = t.params.clone();
+                if let Some(n) = sim.modes {
+                    p.modes = n;
+                }
+                if let Some(z) = sim.damping_ratio {
+                    p.damping_ratio = z;
+                }
+                Plant::Tank(TankPlant::new(p))
+            }
+            other => other.clone(),
+        }
+    }
+
+    pub fn linear(&self) -> &LinearModel {
+        match self {
+            Plant::Tank(t) => &t.linear,
+            Plant::Matrices(l) => l,
+            Plant::Modal { linear, .. } => linear,
+        }
+    }
+
+    pub fn coordinates(&self) -> usize {
+        self.linear().coordinates()
+    }
+
+    /// Whether a nonlinear model exists (only the tank's Eq. 18).
+    pub fn has_nonlinear_model(&self) -> bool {
+        matches!(self, Plant::Tank(_))
+    }
+
+    /// Frequencies used to weight velocities in the vibration amplitude (Eq. 25): the coupled
+    /// natural frequencies (ascending) for tanks and matrices, each mode's own ω for modal plants.
+    pub fn vib_frequencies(&self) -> Vec<f64> {
+        match self {
+            Plant::Modal { frequencies, .. } => frequencies.clone(),
+            _ => self.linear().natural_frequencies(),
+        }
+    }
+
+    /// Weights of each coordinate in Eq. 25: 1 for θ, 1/h for each q_i of a tank; 1 otherwise.
+    pub fn vib_weights(&self) -> Vec<f64> {
+        match self {
+            Plant::Tank(t) => {
+                let mut w = vec![1.0 / t.params.depth; t.params.modes + 1];
+                w[0] = 1.0;
+                w
+            }
+            _ => vec![1.0; self.coordinates()],
+        }
+    }
+
+    /// Nonlinear right-hand side ẋ = f(x, ü): Eq. 18a/18b for a tank, Eq. 1 otherwise.
+    pub fn nonlinear_rhs(&self, ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
+        match self {
+            Plant::Tank(t) => tank_rhs(t, x, acc, dx),
+            _ => linear_rhs(ss, x, acc, dx),
+        }
+    }
+}
+
+/// ẋ = A x + b ü.
+pub fn linear_rhs(ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
+    let n = x.len();
+    for (i, d) in dx.iter_mut().enumerate() {
+        let row = ss.a.row(i);
+        let mut s = ss.b[i] * acc;
+        for j in 0..n {
+            s += row[j] * x[j];
+        }
+        *d = s;
+    }
+}
+
+/// Eq. 18a/18b solved for θ̈ and q̈_i: the mass matrix is an arrowhead
+/// [[I_eq + Σ m q², −m lᵀ], [−m l, diag(m)]], eliminated in O(n).
+fn tank_rhs(t: &TankPlant, x: &[f64], acc: f64, dx: &mut [f64]) {
+    let n = t.params.modes;
+    let g = t.params.gravity;
+    let zeta = t.params.damping_ratio;
+    let th = x[0];
+    let dth = x[n + 1];
+    let (s, c) = th.sin_cos();
+    let mut sum_mq = 0.0;
+    let mut sum_mqq = 0.0;
+    let mut sum_mqdq = 0.0;
+    for i in 0..n {
+        let (m, q, dq) = (t.masses[i], x[1 + i], x[n + 2 + i]);
+        sum_mq += m * q;
+        sum_mqq += m * q * q;
+        sum_mqdq += m * q * dq;
+    }
+    let a = t.i_eq + sum_mqq;
+    let r_th =
+        t.m_l * acc * c - 2.0 * sum_mqdq * dth - (t.m_l * g - acc * sum_mq) * s + sum_mq * g * c;
+    let mut num = r_th;
+    let mut den = a;
+    for i in 0..n {
+        let (m, l, w) = (t.masses[i], t.li[i], t.lateral_frequencies[i]);
+        let (q, dq) = (x[1 + i], x[n + 2 + i]);
+        let r_i = -m * acc * c - 2.0 * zeta * w * m * dq - (w * w - dth * dth) * m * q + m * g * s;
+        // q̈_i = r_i / m_i + l_i θ̈
+        num += l * r_i;
+        den -= m * l * l;
+        dx[n + 2 + i] = r_i / m; // completed below once θ̈ is known
+    }
+    let ddth = num / den;
+    dx[0] = dth;
+    dx[n + 1] = ddth;
+    for i in 0..n {
+        dx[1 + i] = x[n + 2 + i];
+        dx[n + 2 + i] += t.li[i] * ddth;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub fn paper_params(modes: usize) -> TankParams {
+        TankParams {
+            width: 0.25,
+            height: 0.5,
+            container_mass: 10.0,
+            container_inertia: 0.01,
+            depth: 0.025,
+            density: 1000.0,
+            damping_ratio: 0.0,
+            cable_length: 0.3,
+            gravity: 9.81,
+            modes,
+        }
+    }
+
+    #[test]
+    fn graham_rodriguez_masses_sum_below_liquid_mass() {
+        // For a deep tank the first mode carries m_1/m_f = 8 tanh(π h/W)/(π³ h/W): REFERENCES gives
+        // W = 1, h = 0.5 → f_1 = 0.84616 Hz, m_1/m_f = 0.47327.
+        let mut p = paper_params(1);
+        p.width = 1.0;
+        p.depth = 0.5;
+        p.height = 1.0;
+        let t = TankPlant::new(p);
+        let f1 = t.lateral_frequencies[0] / (2.0 * std::f64::consts::PI);
+        assert!((f1 - 0.84616).abs() < 5e-6, "f1 = {f1}");
+        assert!((t.masses[0] / t.liquid_mass - 0.47327).abs() < 5e-6);
+    }
+
+    #[test]
+    fn paper_table2_frequencies() {
+        // Lateral sloshing frequency (Eq. 26e) for h/W = 0.1 and the pendulum estimate.
+        let t = TankPlant::new(paper_params(1));
+        let expect =
+            (std::f64::consts::PI * 9.81 / 0.25 * (std::f64::consts::PI * 0.1).tanh()).sqrt();
+        assert!((t.lateral_frequencies[0] - expect).abs() < 1e-12);
+        assert!((t.pendulum_frequency() - (9.81f64 / 0.55).sqrt()).abs() < 1e-12);
+        let w = Plant::Tank(t).vib_frequencies();
+        assert_eq!(w.len(), 2);
+        // Coupled frequencies bracket the uncoupled ones (interlacing for this positive-definite pair).
+        assert!(w[0] < 4.2233 && w[1] > 6.1239, "{w:?}");
+    }
+
+    #[test]
+    fn nonlinear_rhs_linearises_to_eq19() {
+        let t = TankPlant::new(paper_params(3));
+        let plant = Plant::Tank(t);
+        let ss = plant.linear().state_space();
+        let x: Vec<f64> = (0..8)
+            .map(|i| 1e-7 * (i as f64 + 1.0) * if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let mut dn = vec![0.0; 8];
+        let mut dl = vec![0.0; 8];
+        plant.nonlinear_rhs(&ss, &x, 0.37, &mut dn);
+        linear_rhs(&ss, &x, 0.37, &mut dl);
+        for i in 0..8 {
+            assert!(
+                (dn[i] - dl[i]).abs() < 1e-11 * (1.0 + dl[i].abs()),
+                "{i}: {} vs {}",
+                dn[i],
+                dl[i]
+            );
+        }
+    }
+}

@@ -1,0 +1,175 @@
+//! Reports: the complete result JSON, a Markdown summary per problem, and SUMMARY.md.
+//! Every file is written atomically (temporary file in the same folder, then rename).
+
+pub mod svg;
+
+use crate::problem::Problem;
+use crate::run::ProblemResult;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Result JSON, pretty-printed; refuses to write a non-finite number (serde_json would write null).
+pub fn to_json(result: &ProblemResult) -> Result<String, String> {
+    let v =
+        serde_json::to_value(result).map_err(|e| format!("serialising {}: {e}", result.name))?;
+    if let Some(path) = first_null(&v, String::new()) {
+        return Err(format!(
+            "internal error: non-finite number at {path} in result {}",
+            result.name
+        ));
+    }
+    let mut s = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
+    s.push('\n');
+    Ok(s)
+}
+
+fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
+    match v {
+        serde_json::Value::Null => Some(path),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_null(x, format!("{path}[{i}]"))),
+        serde_json::Value::Object(o) => o
+            .iter()
+            .find_map(|(k, x)| first_null(x, format!("{path}.{k}"))),
+        _ => None,
+    }
+}
+
+/// Writes `text` to `path` atomically.
+pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, text).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("{}: cannot rename into place: {e}", path.display())
+    })
+}
+
+/// All files of one problem: `<name>.json` and `<name>.md`.
+pub fn write_all(dir: &Path, _problem: &Problem, result: &ProblemResult) -> Result<(), String> {
+    let json = to_json(result)?;
+    let md = markdown(result);
+    write_atomic(&dir.join(format!("{}.json", result.name)), &json)?;
+    write_atomic(&dir.join(format!("{}.md", result.name)), &md)
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".into(), |x| format!("{x:.digits$}"))
+}
+
+/// Markdown summary of one problem.
+pub fn markdown(r: &ProblemResult) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}\n", r.name);
+    let _ = writeln!(
+        s,
+        "Plant: {} with {} coordinates; natural frequencies (rad/s): {}.",
+        r.plant.kind,
+        r.plant.coordinates,
+        r.plant
+            .natural_frequencies
+            .iter()
+            .map(|w| format!("{w:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "Simulation: {} coordinates, {}, dt = {} s.\n",
+        r.simulation.coordinates, r.simulation.model, r.simulation.dt
+    );
+    let _ = writeln!(
+        s,
+        "| design | status | smoothness | coefficients | τ (s) | T (s) | max abs ü (m/s²) | Q (mm) | peak surface (mm) | peak swing (rad) | Vib% of TORB | T range (s) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let t = &r.torb;
+    let _ = writeln!(
+        s,
+        "| TORB | ok | bang-coast-bang | – | – | {:.4} | {:.4} | {} | {} | {} | 100 | – |",
+        t.manoeuvre_time,
+        t.max_abs_acceleration,
+        opt(t.metrics.q_rms_mm, 3),
+        opt(t.metrics.peak_surface_mm, 3),
+        opt(t.metrics.peak_swing, 5)
+    );
+    for d in &r.designs {
+        let m = d.metrics.as_ref();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            d.label,
+            d.status,
+            d.smoothness,
+            d.coefficient_count,
+            opt(d.tau, 2),
+            opt(d.manoeuvre_time, 4),
+            opt(d.max_abs_acceleration, 4),
+            opt(m.and_then(|m| m.q_rms_mm), 3),
+            opt(m.and_then(|m| m.peak_surface_mm), 3),
+            opt(m.and_then(|m| m.peak_swing), 5),
+            opt(m.map(|m| m.vib_pct_of_torb), 4),
+            d.feasible_range
+                .map_or("–".into(), |r| format!("[{:.2}, {:.2}]", r[0], r[1]))
+        );
+    }
+    for d in r.designs.iter().filter(|d| d.reason.is_some()) {
+        let _ = writeln!(
+            s,
+            "\n- **{}** ({}): {}",
+            d.label,
+            d.status,
+            d.reason.as_deref().unwrap_or("")
+        );
+    }
+    s
+}
+
+/// One line of SUMMARY.md.
+pub enum SummaryRow {
+    Done(String, Box<ProblemResult>),
+    Failed(String, String),
+}
+
+pub fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), String> {
+    let mut s = String::from(
+        "# psc batch summary\n\n| problem | design | status | τ (s) | T (s) | max abs ü (m/s²) | Q (mm) | Vib% of TORB |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for row in rows {
+        match row {
+            SummaryRow::Done(_, r) => {
+                for d in &r.designs {
+                    let _ = writeln!(
+                        s,
+                        "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                        r.name,
+                        d.label,
+                        d.status,
+                        opt(d.tau, 2),
+                        opt(d.manoeuvre_time, 4),
+                        opt(d.max_abs_acceleration, 4),
+                        opt(d.metrics.as_ref().and_then(|m| m.q_rms_mm), 3),
+                        opt(d.metrics.as_ref().map(|m| m.vib_pct_of_torb), 4)
+                    );
+                }
+            }
+            SummaryRow::Failed(file, e) => {
+                let _ = writeln!(
+                    s,
+                    "| {file} | – | bad input: {} | – | – | – | – | – |",
+                    e.replace('|', "\\|")
+                );
+            }
+        }
+    }
+    write_atomic(&dir.join("SUMMARY.md"), &s)
+}

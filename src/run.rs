@@ -1,0 +1,498 @@
+//! One problem from file to result: design every command, simulate it (linear and nonlinear),
+//! and collect the numbers the reports print. Plain data in, plain data out.
+
+use crate::command::{self, Command, basis};
+use crate::design::{
+    self, DesignContext, DesignOutcome, DesignSolution, objective_from_spec, rows,
+};
+use crate::plant::{Plant, StateSpace};
+use crate::problem::{DEFAULT_DT, DEFAULT_TAU_GRID, DesignSpec, Problem, TauSpec};
+use crate::sim::{self, Metrics, SimOptions};
+use serde::Serialize;
+
+/// Default Vib% tolerance of the nonlinear check (the paper's 5% band).
+pub const DEFAULT_CHECK_VIB_PCT: f64 = 5.0;
+/// Default tolerance of the linear check, relative to TORB's residual.
+pub const DEFAULT_CHECK_LINEAR: f64 = 1e-6;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ProblemResult {
+    pub name: String,
+    pub psc_version: String,
+    pub plant: PlantSummary,
+    pub simulation: SimulationSummary,
+    pub torb: BaselineResult,
+    pub designs: Vec<DesignResult>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct PlantSummary {
+    pub kind: String,
+    pub coordinates: usize,
+    /// Coupled natural frequencies (rad/s, ascending), Eq. 2.
+    pub natural_frequencies: Vec<f64>,
+    /// Lateral sloshing frequencies ω_i (rad/s), Eq. 26e (tanks).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lateral_frequencies: Option<Vec<f64>>,
+    /// sqrt(g / l_c) (rad/s) (tanks).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pendulum_frequency: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sloshing_masses: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub liquid_mass: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationSummary {
+    pub coordinates: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes: Option<usize>,
+    pub natural_frequencies: Vec<f64>,
+    pub model: String,
+    pub integrator: String,
+    pub dt: f64,
+    pub rtol: f64,
+    pub atol: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MetricsOut {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q_rms_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_surface_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_swing: Option<f64>,
+    pub vib_amp: f64,
+    pub vib_pct_of_torb: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BaselineResult {
+    pub label: String,
+    pub manoeuvre_time: f64,
+    pub max_abs_acceleration: f64,
+    pub metrics: MetricsOut,
+    /// Largest |state| at T of the linear model (Eq. 19) on the design plant.
+    pub linear_residual: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SolverOut {
+    pub status: String,
+    pub iterations: u32,
+    pub objective: f64,
+    /// Wall-clock solve time (s): only with `--timings`, since it would break byte-identical output.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solve_time_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckOut {
+    /// Linear residual at T (design plant, simulated) relative to TORB's.
+    pub linear_residual_rel: f64,
+    /// Nonlinear Vib% of TORB on the design plant.
+    pub nonlinear_vib_pct_design_plant: f64,
+    pub max_vib_pct: f64,
+    pub max_linear_residual: f64,
+    pub passed: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TauSearchOut {
+    pub grid: f64,
+    pub candidates: usize,
+    /// Feasible manoeuvre-time range [T_min, T_max] on the grid (with `scan`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasible_taus: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DesignResult {
+    pub label: String,
+    /// "ok", "infeasible" (with `reason`) or "check_failed" (with `reason`).
+    pub status: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    pub smoothness: String,
+    pub objective: String,
+    pub extra_degrees: usize,
+    pub coefficient_count: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub smallest_feasible_tau: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub manoeuvre_time: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cruise_time: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_distance: Option<f64>,
+    /// Monomial a_0..a_m of ü(t) = Σ a_k t^k, t in seconds (Eq. 5): output only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coefficients: Option<Vec<f64>>,
+    pub basis: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub basis_coefficients: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_acceleration: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acceleration_bound: Option<String>,
+    /// Largest |state| at T of the simulated linear model (Eq. 19) on the design plant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub linear_residual: Option<f64>,
+    /// Largest |E c − f| of the scaled exact rows.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub row_residual: Option<f64>,
+    /// Nonlinear simulation (Eq. 18) on the simulation plant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metrics: Option<MetricsOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub check: Option<CheckOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasible_range: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau_search: Option<TauSearchOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solver: Option<SolverOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objective_value: Option<f64>,
+}
+
+/// Everything shared by the designs of one problem.
+pub struct Setup {
+    pub problem: Problem,
+    pub plant: Plant,
+    pub ss: StateSpace,
+    pub sim_plant: Plant,
+    pub sim_ss: StateSpace,
+    pub opts: SimOptions,
+    pub torb_cmd: Command,
+    /// TORB's Vib.Amp on the simulation plant (nonlinear) and on the design plant (nonlinear).
+    pub torb_vib_sim: f64,
+    pub torb_vib_design: f64,
+    /// TORB's linear residual on the design plant.
+    pub torb_linear: f64,
+}
+
+impl Setup {
+    pub fn new(problem: &Problem) -> Setup {
+        let plant = Plant::from_spec(&problem.plant).expect("validated plant");
+        let ss = plant.linear().state_space();
+        let sim_plant = plant.simulation_plant(&problem.simulation);
+        let sim_ss = sim_plant.linear().state_space();
+        let opts = SimOptions {
+            dt: problem.simulation.dt.unwrap_or(DEFAULT_DT),
+            rtol: problem.simulation.rtol.unwrap_or(1e-10),
+            atol: problem.simulation.atol.unwrap_or(1e-12),
+        };
+        let torb_cmd = command::torb(&problem.limits);
+        let torb_vib_sim = sim::vib_amp(
+            &sim_plant,
+            &sim::simulate(&sim_plant, &sim_ss, &torb_cmd, true, opts).final_state,
+        );
+        let torb_vib_design = sim::vib_amp(
+            &plant,
+            &sim::simulate(&plant, &ss, &torb_cmd, true, opts).final_state,
+        );
+        let torb_linear = max_abs(&sim::simulate(&plant, &ss, &torb_cmd, false, opts).final_state);
+        Setup {
+            problem: problem.clone(),
+            plant,
+            ss,
+            sim_plant,
+            sim_ss,
+            opts,
+            torb_cmd,
+            torb_vib_sim,
+            torb_vib_design,
+            torb_linear,
+        }
+    }
+
+    /// Nonlinear metrics of a command on the simulation plant, Vib% relative to TORB there.
+    pub fn metrics(&self, cmd: &Command) -> MetricsOut {
+        let traj = sim::simulate(&self.sim_plant, &self.sim_ss, cmd, true, self.opts);
+        metrics_out(&sim::metrics(&self.sim_plant, &traj), self.torb_vib_sim)
+    }
+}
+
+fn metrics_out(m: &Metrics, torb_vib: f64) -> MetricsOut {
+    MetricsOut {
+        q_rms_mm: m.q_rms_mm,
+        peak_surface_mm: m.peak_surface_mm,
+        peak_swing: m.peak_swing,
+        vib_amp: m.vib_amp,
+        vib_pct_of_torb: 100.0 * m.vib_amp / torb_vib,
+    }
+}
+
+fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0f64, |a, b| a.max(b.abs()))
+}
+
+/// Runs one validated problem.
+pub fn run_problem(problem: &Problem) -> ProblemResult {
+    let setup = Setup::new(problem);
+    let designs: Vec<DesignResult> = {
+        use rayon::prelude::*;
+        problem
+            .designs
+            .par_iter()
+            .map(|d| run_design(&setup, d))
+            .collect()
+    };
+    ProblemResult {
+        name: problem.name.clone(),
+        psc_version: env!("CARGO_PKG_VERSION").to_string(),
+        plant: plant_summary(&setup.plant),
+        simulation: SimulationSummary {
+            coordinates: setup.sim_plant.coordinates(),
+            modes: match &setup.sim_plant {
+                Plant::Tank(t) => Some(t.params.modes),
+                _ => None,
+            },
+            natural_frequencies: setup.sim_plant.vib_frequencies(),
+            model: if setup.sim_plant.has_nonlinear_model() {
+                "nonlinear Eq. 18".into()
+            } else {
+                "linear Eq. 1 (no nonlinear model for this plant kind)".into()
+            },
+            integrator:
+                "Dormand-Prince 5(4), adaptive, steps land on every sample and stage boundary"
+                    .into(),
+            dt: setup.opts.dt,
+            rtol: setup.opts.rtol,
+            atol: setup.opts.atol,
+        },
+        torb: BaselineResult {
+            label: "torb".into(),
+            manoeuvre_time: setup.torb_cmd.duration(),
+            max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
+            metrics: setup.metrics(&setup.torb_cmd),
+            linear_residual: setup.torb_linear,
+        },
+        designs,
+    }
+}
+
+pub fn plant_summary(plant: &Plant) -> PlantSummary {
+    let (kind, lateral, pend, masses, mf) = match plant {
+        Plant::Tank(t) => (
+            "suspended_tank",
+            Some(t.lateral_frequencies.clone()),
+            Some(t.pendulum_frequency()),
+            Some(t.masses.clone()),
+            Some(t.liquid_mass),
+        ),
+        Plant::Matrices(_) => ("matrices", None, None, None, None),
+        Plant::Modal { .. } => ("modal", None, None, None, None),
+    };
+    PlantSummary {
+        kind: kind.into(),
+        coordinates: plant.coordinates(),
+        natural_frequencies: plant.vib_frequencies(),
+        lateral_frequencies: lateral,
+        pendulum_frequency: pend,
+        sloshing_masses: masses,
+        liquid_mass: mf,
+    }
+}
+
+/// The polynomial degree m of a design (m + 1 coefficients).
+pub fn design_degree(plant: &Plant, spec: &DesignSpec) -> usize {
+    rows::minimal_coefficients(plant.coordinates(), spec.smoothness) + spec.extra_degrees - 1
+}
+
+/// Solves a design spec on the setup's plant: fixed τ or the τ search.
+pub fn solve_spec(
+    setup: &Setup,
+    spec: &DesignSpec,
+) -> (DesignOutcome, Option<TauSearchOut>, Option<f64>) {
+    let objective = objective_from_spec(spec.objective.as_ref());
+    let degree = design_degree(&setup.plant, spec);
+    let limits = &setup.problem.limits;
+    let solve = |tau: f64| {
+        let ctx = DesignContext {
+            plant: &setup.plant,
+            ss: &setup.ss,
+            tau,
+            degree,
+            smoothness: spec.smoothness,
+            limits,
+        };
+        design::solve_at(&ctx, objective.as_ref())
+    };
+    let grid = spec.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
+    match spec.tau {
+        TauSpec::Seconds(tau) => {
+            let out = solve(tau);
+            let smallest = match &out {
+                DesignOutcome::Infeasible { .. } => design::search_tau(grid, limits, false, solve)
+                    .best
+                    .map(|s| s.tau),
+                _ => None,
+            };
+            (out, None, smallest)
+        }
+        TauSpec::Keyword(_) => {
+            let search = design::search_tau(grid, limits, spec.scan, solve);
+            let info = TauSearchOut {
+                grid,
+                candidates: search.candidates,
+                feasible_taus: spec
+                    .scan
+                    .then(|| search.feasible.iter().map(|f| f.0).collect()),
+            };
+            let outcome = match search.best {
+                Some(sol) => DesignOutcome::Ok(sol),
+                None => DesignOutcome::Infeasible {
+                    reason: format!(
+                        "no feasible tau on the {} s grid up to {} s; last reason: {}",
+                        design::fmt_s(grid),
+                        design::fmt_s(design::tau_upper(limits)),
+                        search.last_reason.unwrap_or_default()
+                    ),
+                    solver: None,
+                },
+            };
+            let range = spec.scan.then(|| search.feasible.clone());
+            let mut info = info;
+            if let Some(r) = range {
+                info.feasible_taus = Some(r.iter().map(|f| f.0).collect());
+            }
+            (outcome, Some(info), None)
+        }
+    }
+}
+
+pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
+    let (outcome, search, smallest) = solve_spec(setup, spec);
+    let objective = objective_from_spec(spec.objective.as_ref());
+    let degree = design_degree(&setup.plant, spec);
+    let mut r = DesignResult {
+        label: spec.label.clone(),
+        status: "ok".into(),
+        reason: None,
+        smoothness: spec.smoothness.name().into(),
+        objective: if spec.extra_degrees == 0 && spec.objective.is_none() {
+            "none (square system: the exact rows fix every coefficient)".into()
+        } else {
+            objective.name()
+        },
+        extra_degrees: spec.extra_degrees,
+        coefficient_count: degree + 1,
+        tau: None,
+        smallest_feasible_tau: smallest,
+        manoeuvre_time: None,
+        cruise_time: None,
+        accel_distance: None,
+        coefficients: None,
+        basis: basis::BASIS_NAME.into(),
+        basis_coefficients: None,
+        max_abs_acceleration: None,
+        acceleration_bound: None,
+        linear_residual: None,
+        row_residual: None,
+        metrics: None,
+        check: None,
+        feasible_range: None,
+        tau_search: None,
+        solver: None,
+        objective_value: None,
+    };
+    let sol: DesignSolution = match outcome {
+        DesignOutcome::Ok(s) => s,
+        DesignOutcome::Infeasible { reason, solver } => {
+            r.status = "infeasible".into();
+            r.reason = Some(reason);
+            r.solver = solver.map(solver_out);
+            r.tau_search = search;
+            return r;
+        }
+    };
+    let v_f = setup.problem.limits.max_velocity;
+    if let Some(f) = search.as_ref().and_then(|s| s.feasible_taus.as_ref())
+        && let (Some(lo), Some(hi)) = (f.first(), f.last())
+    {
+        let t = |tau: f64| -> f64 {
+            match solve_spec_at(setup, spec, tau) {
+                Some(x) => x.manoeuvre_time(v_f),
+                None => f64::NAN,
+            }
+        };
+        r.feasible_range = Some([round_time(t(*lo)), round_time(t(*hi))]);
+    }
+    r.tau_search = search;
+    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
+    let lin = sim::simulate(&setup.plant, &setup.ss, &cmd, false, setup.opts);
+    let lin_res = max_abs(&lin.final_state);
+    let nl_design = sim::vib_amp(
+        &setup.plant,
+        &sim::simulate(&setup.plant, &setup.ss, &cmd, true, setup.opts).final_state,
+    );
+    let check = &setup.problem.check;
+    let max_vib = check.max_vib_pct.unwrap_or(DEFAULT_CHECK_VIB_PCT);
+    let max_lin = check.max_linear_residual.unwrap_or(DEFAULT_CHECK_LINEAR);
+    let lin_rel = lin_res / setup.torb_linear;
+    let nl_pct = 100.0 * nl_design / setup.torb_vib_design;
+    let passed = lin_rel <= max_lin && nl_pct <= max_vib;
+    if !passed {
+        r.status = "check_failed".into();
+        r.reason = Some(format!(
+            "simulated check failed: linear residual {lin_rel:.3e} of TORB's (allowed {max_lin:.1e}), nonlinear Vib% {nl_pct:.3} on the design plant (allowed {max_vib})"
+        ));
+    }
+    r.check = Some(CheckOut {
+        linear_residual_rel: lin_rel,
+        nonlinear_vib_pct_design_plant: nl_pct,
+        max_vib_pct: max_vib,
+        max_linear_residual: max_lin,
+        passed,
+    });
+    r.tau = Some(sol.tau);
+    r.manoeuvre_time = Some(sol.manoeuvre_time(v_f));
+    r.cruise_time = Some(sol.cruise_time(v_f));
+    r.accel_distance = Some(sol.accel_distance);
+    r.coefficients = Some(basis::to_monomial_seconds(&sol.coefficients, sol.tau));
+    r.basis_coefficients = Some(sol.coefficients.clone());
+    r.max_abs_acceleration = Some(sol.max_abs_acceleration);
+    r.acceleration_bound = Some(sol.bound_assurance.clone());
+    r.linear_residual = Some(lin_res);
+    r.row_residual = Some(sol.row_residual);
+    r.metrics = Some(setup.metrics(&cmd));
+    r.solver = sol.solver.clone().map(solver_out);
+    r.objective_value = sol.objective_value;
+    r
+}
+
+fn solve_spec_at(setup: &Setup, spec: &DesignSpec, tau: f64) -> Option<DesignSolution> {
+    let objective = objective_from_spec(spec.objective.as_ref());
+    let ctx = DesignContext {
+        plant: &setup.plant,
+        ss: &setup.ss,
+        tau,
+        degree: design_degree(&setup.plant, spec),
+        smoothness: spec.smoothness,
+        limits: &setup.problem.limits,
+    };
+    match design::solve_at(&ctx, objective.as_ref()) {
+        DesignOutcome::Ok(s) => Some(s),
+        DesignOutcome::Infeasible { .. } => None,
+    }
+}
+
+/// Manoeuvre times on the grid are reported to 1e-9 s (binary noise removed).
+fn round_time(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
+}
+
+fn solver_out(s: design::program::SolverReport) -> SolverOut {
+    SolverOut {
+        status: s.status,
+        iterations: s.iterations,
+        objective: s.objective,
+        solve_time_s: None,
+    }
+}
