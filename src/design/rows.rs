@@ -8,17 +8,27 @@ use nalgebra::{DMatrix, DVector};
 /// Residual state after the acceleration stage, x(τ) = ∫₀^τ e^{A(τ−t)} b ü(t) dt = R(τ) c:
 /// the state-space form of the paper's Eq. 10–12, valid for any damping (non-proportional,
 /// over- or critically damped alike). Column j is the response to P̃_j(t/τ).
+pub fn residual_rows(ss: &StateSpace, tau: f64, m: usize) -> DMatrix<f64> {
+    response_rows(ss, tau, tau, m)
+}
+
+/// State at time t_end ≤ τ of the acceleration stage from rest, x(t_end) = ∫₀^{t_end}
+/// e^{A(t_end−t)} b ü(t) dt, as rows in the coefficients c (column j: response to P̃_j(t/τ)).
 ///
 /// The integrand is entire, so composite Gauss–Legendre quadrature converges geometrically:
 /// panels of length H with ρ(A)·H ≤ 2 and ⌈(m+1)/2⌉ + 14 nodes each make the truncation error
 /// of the exponential factor below 3e-17 relative, while the polynomial factor is integrated
 /// exactly. Kernel values come from G matrix exponentials e^{A H (1 − x_g)} b and powers of
 /// e^{A H}, so no eigen-decomposition (and no diagonalisability) is needed.
-pub fn residual_rows(ss: &StateSpace, tau: f64, m: usize) -> DMatrix<f64> {
+pub fn response_rows(ss: &StateSpace, tau: f64, t_end: f64, m: usize) -> DMatrix<f64> {
     let ns = ss.b.len();
-    let panels = ((ss.spectral_radius * tau / 2.0).ceil() as usize).max(1);
+    let mut r = DMatrix::zeros(ns, m + 1);
+    if t_end <= 0.0 {
+        return r;
+    }
+    let panels = ((ss.spectral_radius * t_end / 2.0).ceil() as usize).max(1);
     let nodes = (m + 1).div_ceil(2) + 14;
-    let h = tau / panels as f64;
+    let h = t_end / panels as f64;
     let (x, w) = basis::gauss_legendre01(nodes);
     let phi = (&ss.a * h).exp();
     let mut kernel = DMatrix::zeros(ns, nodes);
@@ -26,12 +36,11 @@ pub fn residual_rows(ss: &StateSpace, tau: f64, m: usize) -> DMatrix<f64> {
         let v = (&ss.a * (h * (1.0 - x[g]))).exp() * &ss.b;
         kernel.set_column(g, &v);
     }
-    let mut r = DMatrix::zeros(ns, m + 1);
     let mut vals = vec![0.0; m + 1];
     for p in (0..panels).rev() {
-        // kernel holds e^{A(τ − t)} b at the nodes t = (p + x_g) H of panel p.
+        // kernel holds e^{A(t_end − t)} b at the nodes t = (p + x_g) H of panel p.
         for g in 0..nodes {
-            basis::values_into((p as f64 + x[g]) / panels as f64, &mut vals);
+            basis::values_into((p as f64 + x[g]) * h / tau, &mut vals);
             let wg = w[g] * h;
             let col = kernel.column(g);
             for (j, &pj) in vals.iter().enumerate() {
@@ -136,6 +145,9 @@ mod tests {
         for &(w, z, tau) in &[(3.8, 0.0, 1.3), (7.7, 0.02, 2.1), (40.0, 0.1, 1.7)] {
             let ss = single_mode(w, z, 0.7);
             let r = residual_rows(&ss, tau, 3);
+            // A partial interval of a constant input is the same closed form at t_end.
+            let half = response_rows(&ss, 2.0 * tau, tau, 3);
+            assert!((half[(0, 0)] - r[(0, 0)]).abs() < 1e-15);
             let wd = w * (1.0f64 - z * z).sqrt();
             let e = (-z * w * tau).exp();
             let psi =
