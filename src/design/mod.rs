@@ -85,11 +85,16 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
         e = stack(&e, &e2);
         f = DVector::from_iterator(f.len() + f2.len(), f.iter().chain(f2.iter()).copied());
     }
+    // The objective's own hard rows, named in the reason when the program is infeasible.
+    let hinted = |reason: String| match objective.infeasible_hint(ctx) {
+        Some(h) => format!("{reason}; {h}"),
+        None => reason,
+    };
     let (cp, z) = match program::eliminate(&e, &f, 1e-9 * (1.0 + f.amax())) {
         Ok(v) => v,
         Err(reason) => {
             return DesignOutcome::Infeasible {
-                reason,
+                reason: hinted(reason),
                 solver: None,
             };
         }
@@ -149,20 +154,20 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
                 }
                 Solved::Infeasible { report } => {
                     return DesignOutcome::Infeasible {
-                        reason: format!(
+                        reason: hinted(format!(
                             "no command meets the exact rows with |ü| ≤ a_max = {a_max} at tau = {} s (clarabel: {})",
                             fmt_s(ctx.tau),
                             report.status
-                        ),
+                        )),
                         solver: Some(report),
                     };
                 }
                 Solved::Trouble { report } => {
                     return DesignOutcome::Infeasible {
-                        reason: format!(
+                        reason: hinted(format!(
                             "solver did not converge: clarabel status {}",
                             report.status
-                        ),
+                        )),
                         solver: Some(report),
                     };
                 }

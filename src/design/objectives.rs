@@ -18,6 +18,11 @@ pub trait Objective: Sync {
     }
     /// The measure the objective minimises, evaluated on a coefficient vector (SI units).
     fn measure(&self, ctx: &DesignContext, c: &[f64]) -> f64;
+    /// Appended to the reason when the program is infeasible: which of the objective's own
+    /// rows or cones made it so (None: the objective adds no hard constraint).
+    fn infeasible_hint(&self, _ctx: &DesignContext) -> Option<String> {
+        None
+    }
 }
 
 /// Minimise ∫₀^τ ü² dt (m²/s³) or ∫₀^τ (dü/dt)² dt (m²/s⁵): the gentlest command that meets the rows.

@@ -215,45 +215,67 @@ fn csc_from_dense(a: &DMatrix<f64>) -> CscMatrix<f64> {
     csc_from_rows(&rows, a.ncols())
 }
 
-/// Particular solution and null-space basis of E c = f (SVD of E padded to square).
-/// Returns None when the rows are contradictory (least-squares residual above `tol`).
+/// Particular solution and orthonormal null-space basis of E c = f (r × n, r ≤ n), from the
+/// Householder QR of [Eᵀ 0] (n × n): Eᵀ = Q₁R₁, so c_p = Q₁ R₁⁻ᵀ f and Z = Q₂.
+/// Backward stable (nalgebra's SVD was seen to stall on these rows). Rows that are linearly
+/// dependent at this τ are reported as an error, as is a system with more rows than unknowns
+/// whose least-squares residual exceeds `tol`.
 pub fn eliminate(
     e: &DMatrix<f64>,
     f: &DVector<f64>,
     tol: f64,
 ) -> Result<(DVector<f64>, DMatrix<f64>), String> {
     let (r, n) = e.shape();
-    let rows = r.max(n);
-    let mut sq = DMatrix::<f64>::zeros(rows, n);
-    sq.view_mut((0, 0), (r, n)).copy_from(e);
-    let mut fs = DVector::<f64>::zeros(rows);
-    fs.rows_mut(0, r).copy_from(f);
-    let svd = sq.svd(true, true);
-    let u = svd.u.as_ref().expect("requested U");
-    let vt = svd.v_t.as_ref().expect("requested Vᵀ");
-    let smax = svd.singular_values.max();
-    let cut = smax * 1e-12 * (n as f64);
-    let mut cp = DVector::<f64>::zeros(n);
-    let mut null = Vec::new();
-    for (i, &s) in svd.singular_values.iter().enumerate() {
-        if s > cut {
-            let coef = u.column(i).dot(&fs) / s;
-            cp += vt.row(i).transpose() * coef;
-        } else {
-            null.push(i);
-        }
-    }
-    let resid = (e * &cp - f).amax();
-    if resid > tol {
+    if r > n {
         return Err(format!(
-            "the equality rows are contradictory (least-squares residual {resid:.3e}); rank {} of {} rows",
-            n - null.len(),
-            r
+            "{r} equality rows for only {n} coefficients: add extra_degrees"
         ));
     }
-    let mut z = DMatrix::<f64>::zeros(n, null.len());
-    for (k, &i) in null.iter().enumerate() {
-        z.set_column(k, &vt.row(i).transpose());
+    let mut et = DMatrix::<f64>::zeros(n, n);
+    et.view_mut((0, 0), (n, r)).copy_from(&e.transpose());
+    let qr = et.qr();
+    let q = qr.q();
+    let rr = qr.r();
+    let rmax = (0..r).map(|i| rr[(i, i)].abs()).fold(0.0, f64::max);
+    if let Some(i) = (0..r).find(|&i| rr[(i, i)].abs() <= 1e-13 * (n as f64) * rmax) {
+        return Err(format!(
+            "the equality rows are linearly dependent at this tau (pivot {i} of {r} is {:.3e} of the largest)",
+            rr[(i, i)].abs() / rmax
+        ));
     }
-    Ok((cp, z))
+    // R₁ᵀ y = f by forward substitution (R₁ = leading r × r block of R).
+    let mut y = DVector::<f64>::zeros(r);
+    for i in 0..r {
+        let mut acc = f[i];
+        for k in 0..i {
+            acc -= rr[(k, i)] * y[k];
+        }
+        y[i] = acc / rr[(i, i)];
+    }
+    let cp = q.columns(0, r) * y;
+    let resid = (e * &cp - f).amax();
+    if !(resid <= tol) {
+        return Err(format!(
+            "the equality rows cannot be met to {tol:.1e} (residual {resid:.3e})"
+        ));
+    }
+    Ok((cp, q.columns(r, n - r).into_owned()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eliminate_gives_exact_rows_and_orthonormal_null_space() {
+        let e = DMatrix::from_row_slice(2, 4, &[1.0, 2.0, 0.5, -1.0, 0.0, 1.0, 3.0, 2.0]);
+        let f = DVector::from_vec(vec![0.3, -1.2]);
+        let (cp, z) = eliminate(&e, &f, 1e-12).unwrap();
+        assert!((&e * &cp - &f).amax() < 1e-15);
+        assert_eq!(z.ncols(), 2);
+        assert!((&e * &z).amax() < 1e-15);
+        assert!((z.transpose() * &z - DMatrix::<f64>::identity(2, 2)).amax() < 1e-15);
+        let dep = DMatrix::from_row_slice(2, 3, &[1.0, 2.0, 3.0, 2.0, 4.0, 6.0]);
+        assert!(eliminate(&dep, &DVector::from_vec(vec![1.0, 2.0]), 1e-12).is_err());
+    }
 }

@@ -1,0 +1,276 @@
+//! Criterion benches of the psc hot paths (see benches/README.md for the numbers and targets).
+//!
+//! Run: `cargo bench --bench psc` (short: `cargo bench --bench psc -- --warm-up-time 1 --measurement-time 3`).
+//! Filter one group: `cargo bench --bench psc -- exact_design`.
+//!
+//! Every input is built from the paper's plant (Table 1) through the public API; the feasible
+//! τ of each exact design is found once with `"tau": "min"` outside the timed loop.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use psc::command::Command;
+use psc::design::{self, DesignContext, DesignOutcome, DesignSolution, objective_from_spec, rows};
+use psc::plant::{Plant, TankParams, TankPlant};
+use psc::problem::{Problem, Smoothness, load_problem};
+use psc::run::{self, Setup};
+use psc::sim::{self, SimOptions};
+use std::hint::black_box;
+
+const SMOOTHNESS: [(Smoothness, &str); 3] = [
+    (Smoothness::Unsmooth, "unsmooth"),
+    (Smoothness::Semismooth, "semismooth"),
+    (Smoothness::Smooth, "smooth"),
+];
+
+/// The paper's plant with `modes` sloshing modes (design and simulation), one design.
+fn problem_json(modes: usize, design: &str) -> String {
+    format!(
+        r#"{{ "name": "bench",
+  "plant": {{ "kind": "suspended_tank",
+             "container": {{"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01}},
+             "liquid": {{"depth": 0.025, "density": 1000.0, "damping_ratio": 0.0}},
+             "cable_length": 0.3, "gravity": 9.81, "modes": {modes} }},
+  "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+  "simulation": {{"modes": {modes}, "dt": 0.01}},
+  "designs": [ {design} ] }}"#
+    )
+}
+
+fn load(modes: usize, design: &str) -> Problem {
+    let text = problem_json(modes, design);
+    load_problem(&text).unwrap_or_else(|e| panic!("bench problem rejected: {e:?}\n{text}"))
+}
+
+fn paper_params(modes: usize) -> TankParams {
+    TankParams {
+        width: 0.25,
+        height: 0.5,
+        container_mass: 10.0,
+        container_inertia: 0.01,
+        depth: 0.025,
+        density: 1000.0,
+        damping_ratio: 0.0,
+        cable_length: 0.3,
+        gravity: 9.81,
+        modes,
+    }
+}
+
+/// Smallest feasible τ on the 0.01 s grid of the minimal (square) design.
+fn min_tau_design(modes: usize, smooth: &str) -> (Setup, DesignSolution) {
+    let p = load(
+        modes,
+        &format!(r#"{{"label": "d", "smoothness": "{smooth}", "tau": "min"}}"#),
+    );
+    let setup = Setup::new(&p);
+    let (out, _, _) = run::solve_spec(&setup, &p.designs[0]);
+    match out {
+        DesignOutcome::Ok(sol) => (setup, sol),
+        DesignOutcome::Infeasible { reason, .. } => {
+            panic!("n = {modes} {smooth}: no feasible tau: {reason}")
+        }
+    }
+}
+
+/// Exact design (square system, no free degrees) at a fixed feasible τ.
+fn exact_design(c: &mut Criterion) {
+    let mut g = c.benchmark_group("exact_design");
+    for modes in [1usize, 5, 9] {
+        for (smoothness, name) in SMOOTHNESS {
+            let (setup, sol) = min_tau_design(modes, name);
+            let spec = &setup.problem.designs[0];
+            let degree = run::design_degree(&setup.plant, spec);
+            let objective = objective_from_spec(None);
+            let ctx = DesignContext {
+                plant: &setup.plant,
+                ss: &setup.ss,
+                tau: sol.tau,
+                degree,
+                smoothness,
+                limits: &setup.problem.limits,
+            };
+            eprintln!(
+                "exact_design n={modes} {name}: tau = {} s, {} coefficients",
+                sol.tau,
+                degree + 1
+            );
+            g.bench_function(BenchmarkId::new(name, format!("n{modes}")), |b| {
+                b.iter(|| {
+                    let out = design::solve_at(black_box(&ctx), objective.as_ref());
+                    assert!(matches!(out, DesignOutcome::Ok(_)));
+                    out
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+/// `"tau": "min"` search (n = 1, smooth): the grid scan up to the first feasible τ.
+fn tau_min_search(c: &mut Criterion) {
+    let p = load(1, r#"{"label": "d", "smoothness": "smooth", "tau": "min"}"#);
+    let setup = Setup::new(&p);
+    let mut g = c.benchmark_group("tau_min_search");
+    g.sample_size(20);
+    g.bench_function("n1_smooth", |b| {
+        b.iter(|| run::solve_spec(black_box(&setup), &p.designs[0]))
+    });
+    g.finish();
+}
+
+/// The residual rows R(τ) alone (n = 5, smooth minimal degree, τ = 1.6 s).
+fn residual_rows(c: &mut Criterion) {
+    let plant = Plant::Tank(TankPlant::new(paper_params(5)));
+    let ss = plant.linear().state_space();
+    let m = rows::minimal_coefficients(plant.coordinates(), Smoothness::Smooth) - 1;
+    let mut g = c.benchmark_group("residual_rows");
+    g.bench_function(format!("n5_m{m}"), |b| {
+        b.iter(|| rows::residual_rows(black_box(&ss), black_box(1.6), m))
+    });
+    g.finish();
+}
+
+/// One full nonlinear manoeuvre (Eq. 18, DOP 5(4), rtol 1e-10, dt 0.01), n = 5 smooth PSC.
+fn nonlinear_sim(c: &mut Criterion) {
+    let (setup, sol) = min_tau_design(5, "smooth");
+    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+    let traj = sim::simulate(&setup.plant, &setup.ss, &cmd, true, SimOptions::default());
+    eprintln!(
+        "nonlinear_sim n=5 smooth tau = {}: T = {:.3} s, {} steps, {} rejected",
+        sol.tau,
+        cmd.duration(),
+        traj.steps,
+        traj.rejected
+    );
+    let mut g = c.benchmark_group("nonlinear_sim");
+    g.bench_function("n5_smooth", |b| {
+        b.iter(|| {
+            sim::simulate(
+                black_box(&setup.plant),
+                &setup.ss,
+                black_box(&cmd),
+                true,
+                SimOptions::default(),
+            )
+        })
+    });
+    g.finish();
+}
+
+/// `run_problem` on problems/paper-table3.json (three τ scans, checks, TORB, metrics).
+fn run_problem_table3(c: &mut Criterion) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
+    let text = std::fs::read_to_string(path).expect("problems/paper-table3.json");
+    let problem = load_problem(&text).expect("paper-table3.json is valid");
+    let mut g = c.benchmark_group("run_problem");
+    g.sample_size(10);
+    g.bench_function("paper_table3", |b| {
+        b.iter(|| run::run_problem(black_box(&problem)))
+    });
+    g.finish();
+}
+
+/// Robust objectives: n = 5, 8 extra degrees, smooth, τ = 1.6 s, one SOCP/LP/QP design each.
+/// An objective not implemented yet falls back to energy inside `objective_from_spec`.
+pub const ROBUST_OBJECTIVES: [(&str, &str); 5] = [
+    ("energy", r#"{"kind": "energy"}"#),
+    ("derivative", r#"{"kind": "derivative"}"#),
+    (
+        "fictitious",
+        r#"{"kind": "fictitious", "delta": 0.1, "modes": [0]}"#,
+    ),
+    ("peak_elevation", r#"{"kind": "peak_elevation"}"#),
+    (
+        "minimax",
+        r#"{"kind": "minimax", "depth": 0.3, "points": 7}"#,
+    ),
+];
+
+fn robust_objectives(c: &mut Criterion) {
+    let mut g = c.benchmark_group("robust_design");
+    g.sample_size(10);
+    for (name, obj) in ROBUST_OBJECTIVES {
+        let p = load(
+            5,
+            &format!(
+                r#"{{"label": "{name}", "smoothness": "smooth", "tau": 1.6, "extra_degrees": 8, "objective": {obj}}}"#
+            ),
+        );
+        let setup = Setup::new(&p);
+        let spec = &p.designs[0];
+        let (out, _, _) = run::solve_spec(&setup, spec);
+        match &out {
+            DesignOutcome::Ok(s) => eprintln!(
+                "robust_design {name} ({}): ok, objective value {:?}, clarabel {:?}",
+                objective_from_spec(spec.objective.as_ref()).name(),
+                s.objective_value,
+                s.solver.as_ref().map(|r| (&r.status, r.iterations))
+            ),
+            DesignOutcome::Infeasible { reason, .. } => {
+                eprintln!("robust_design {name}: INFEASIBLE ({reason}); timing the failure path")
+            }
+        }
+        g.bench_function(format!("n5_extra8_smooth_tau1.6/{name}"), |b| {
+            b.iter(|| run::solve_spec(black_box(&setup), spec))
+        });
+    }
+    g.finish();
+}
+
+/// Figure-11 style robustness sweep: one n = 5 smooth design simulated (nonlinear) on 61
+/// depths (±30 %) and 61 cable lengths (±50 %), plant construction and Vib.Amp included,
+/// 2 × 61 simulations in parallel with rayon.
+fn figure11_sweep(c: &mut Criterion) {
+    use rayon::prelude::*;
+    let (_, sol) = min_tau_design(5, "smooth");
+    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+    let cases: Vec<TankParams> = (0..61)
+        .map(|k| {
+            let f = -0.3 + 0.6 * k as f64 / 60.0;
+            let mut p = paper_params(5);
+            p.depth *= 1.0 + f;
+            p
+        })
+        .chain((0..61).map(|k| {
+            let f = -0.5 + 1.0 * k as f64 / 60.0;
+            let mut p = paper_params(5);
+            p.cable_length *= 1.0 + f;
+            p
+        }))
+        .collect();
+    let sweep = |cases: &[TankParams], cmd: &Command| -> Vec<f64> {
+        cases
+            .par_iter()
+            .map(|p| {
+                let plant = Plant::Tank(TankPlant::new(p.clone()));
+                let ss = plant.linear().state_space();
+                let traj = sim::simulate(&plant, &ss, cmd, true, SimOptions::default());
+                sim::vib_amp(&plant, &traj.final_state)
+            })
+            .collect()
+    };
+    let v = sweep(&cases, &cmd);
+    let worst = v.iter().cloned().fold(0.0f64, f64::max);
+    eprintln!(
+        "figure11_sweep: {} simulations on {} rayon threads, worst Vib.Amp {worst:.3e}",
+        v.len(),
+        rayon::current_num_threads()
+    );
+    let mut g = c.benchmark_group("figure11_sweep");
+    g.sample_size(10);
+    g.bench_function("2x61_n5_smooth", |b| {
+        b.iter(|| sweep(black_box(&cases), black_box(&cmd)))
+    });
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    exact_design,
+    tau_min_search,
+    residual_rows,
+    nonlinear_sim,
+    run_problem_table3,
+    robust_objectives,
+    figure11_sweep
+);
+criterion_main!(benches);
