@@ -15,5 +15,6 @@ pub mod error;
 pub mod plant;
 pub mod problem;
 pub mod report;
+pub mod robustness;
 pub mod run;
 pub mod sim;

@@ -1,12 +1,14 @@
 //! One problem from file to result: design every command, simulate it (linear and nonlinear),
 //! and collect the numbers the reports print. Plain data in, plain data out.
 
+use crate::command::shapers::{Shaper, ShaperKind};
 use crate::command::{self, Command, basis};
 use crate::design::{
     self, DesignContext, DesignOutcome, DesignSolution, objective_from_spec, rows,
 };
 use crate::plant::{Plant, StateSpace};
 use crate::problem::{DEFAULT_DT, DEFAULT_TAU_GRID, DesignSpec, Problem, TauSpec};
+use crate::robustness::{RobustnessOut, SweepPlan};
 use crate::sim::{self, Metrics, SimOptions};
 use serde::Serialize;
 
@@ -23,6 +25,8 @@ pub struct ProblemResult {
     pub simulation: SimulationSummary,
     pub torb: BaselineResult,
     pub designs: Vec<DesignResult>,
+    /// Classical input shapers applied to TORB (problem field `baselines`).
+    pub baselines: Vec<BaselineResult>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -76,6 +80,16 @@ pub struct BaselineResult {
     pub metrics: MetricsOut,
     /// Largest |state| at T of the linear model (Eq. 19) on the design plant.
     pub linear_residual: f64,
+    /// Shaper impulses (amplitude, time in s) convolved with TORB; empty for TORB itself.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub impulses: Vec<[f64; 2]>,
+    /// Frequencies (rad/s) the shaper was designed on.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub design_frequencies: Vec<f64>,
+    /// The command as (time in s, jump in ü in m/s²) steps: `Command::from_steps` rebuilds it.
+    pub steps: Vec<(f64, f64)>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robustness: Option<RobustnessOut>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -158,6 +172,8 @@ pub struct DesignResult {
     pub solver: Option<SolverOut>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub objective_value: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robustness: Option<RobustnessOut>,
 }
 
 /// Everything shared by the designs of one problem.
@@ -235,14 +251,34 @@ fn max_abs(x: &[f64]) -> f64 {
 /// Runs one validated problem.
 pub fn run_problem(problem: &Problem) -> ProblemResult {
     let setup = Setup::new(problem);
+    let plan = problem
+        .robustness
+        .as_ref()
+        .map(|r| SweepPlan::new(&setup, r));
     let designs: Vec<DesignResult> = {
         use rayon::prelude::*;
         problem
             .designs
             .par_iter()
-            .map(|d| run_design(&setup, d))
+            .map(|d| {
+                let mut r = run_design(&setup, d);
+                if let (Some(plan), Some(c), Some(tau), Some(tc)) =
+                    (&plan, &r.basis_coefficients, r.tau, r.cruise_time)
+                {
+                    r.robustness = Some(plan.evaluate(&Command::psc(c, tau, tc), setup.opts));
+                }
+                r
+            })
             .collect()
     };
+    let baselines: Vec<BaselineResult> = problem
+        .baselines
+        .iter()
+        .map(|name| {
+            let kind = ShaperKind::parse(name).expect("validated baseline name");
+            run_baseline(&setup, kind, plan.as_ref())
+        })
+        .collect();
     ProblemResult {
         name: problem.name.clone(),
         psc_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -272,8 +308,58 @@ pub fn run_problem(problem: &Problem) -> ProblemResult {
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
             metrics: setup.metrics(&setup.torb_cmd),
             linear_residual: setup.torb_linear,
+            impulses: Vec::new(),
+            design_frequencies: Vec::new(),
+            steps: command::torb_steps(&problem.limits),
+            robustness: None,
         },
         designs,
+        baselines,
+    }
+}
+
+/// Residual-vibration tolerance of the EI family of shapers.
+pub const SHAPER_V_TOL: f64 = 0.05;
+
+/// A classical shaper designed on every natural frequency of the design plant (multi-mode by
+/// convolution), applied to TORB. Damping ratios: a modal plant's own; a tank's liquid damping
+/// for its sloshing-dominated modes (all but the first); zero otherwise.
+pub fn run_baseline(setup: &Setup, kind: ShaperKind, plan: Option<&SweepPlan>) -> BaselineResult {
+    let freqs = setup.plant.vib_frequencies();
+    let zeta = |k: usize| -> f64 {
+        match &setup.problem.plant {
+            crate::problem::PlantSpec::Modal {
+                damping_ratios: Some(z),
+                ..
+            } => z[k],
+            crate::problem::PlantSpec::SuspendedTank { liquid, .. } if k > 0 => {
+                liquid.damping_ratio
+            }
+            _ => 0.0,
+        }
+    };
+    let mut shaper = Shaper::design(kind, freqs[0], zeta(0), SHAPER_V_TOL);
+    for (k, &w) in freqs.iter().enumerate().skip(1) {
+        shaper = shaper.convolve(&Shaper::design(kind, w, zeta(k), SHAPER_V_TOL));
+    }
+    let steps = shaper.shape_steps(&command::torb_steps(&setup.problem.limits));
+    let cmd = Command::from_steps(&steps);
+    let lin = sim::simulate(&setup.plant, &setup.ss, &cmd, false, setup.opts);
+    BaselineResult {
+        label: kind.name().to_string(),
+        manoeuvre_time: cmd.duration(),
+        max_abs_acceleration: cmd.max_abs_acceleration(),
+        metrics: setup.metrics(&cmd),
+        linear_residual: max_abs(&lin.final_state),
+        impulses: shaper
+            .amplitudes
+            .iter()
+            .zip(&shaper.times)
+            .map(|(a, t)| [*a, *t])
+            .collect(),
+        design_frequencies: freqs,
+        steps,
+        robustness: plan.map(|p| p.evaluate(&cmd, setup.opts)),
     }
 }
 
@@ -401,6 +487,7 @@ pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
         tau_search: None,
         solver: None,
         objective_value: None,
+        robustness: None,
     };
     let sol: DesignSolution = match outcome {
         DesignOutcome::Ok(s) => s,
