@@ -174,7 +174,7 @@ fn batch(args: &[String]) -> Result<Result<Exit, (Exit, String)>, String> {
                     eprintln!("{}: ok ({} designs)", file.display(), res.designs.len());
                 }
                 rows.push(report::SummaryRow::Done(
-                    file.display().to_string(),
+                    file_label(file),
                     Box::new(res.clone()),
                 ));
             }
@@ -182,7 +182,7 @@ fn batch(args: &[String]) -> Result<Result<Exit, (Exit, String)>, String> {
                 failed += 1;
                 eprintln!("{}: bad input\n  {e}", file.display());
                 rows.push(report::SummaryRow::Failed(
-                    file.display().to_string(),
+                    file_label(file),
                     e.to_string(),
                 ));
             }
@@ -226,4 +226,9 @@ pub fn collect_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
         return Err("no problem files found".into());
     }
     Ok(files)
+}
+
+/// A file's name without its folder, so that SUMMARY.md does not depend on how the batch was invoked.
+fn file_label(file: &Path) -> String {
+    file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().to_string())
 }

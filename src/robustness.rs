@@ -73,12 +73,14 @@ pub struct SweepPoint {
     pub torb_vib: Option<f64>,
 }
 
+/// (depth factors, cable factors, points[cable][depth]).
+pub type GridPlan = (Vec<f64>, Vec<f64>, Vec<Vec<SweepPoint>>);
+
 /// All perturbed plants of a problem's robustness block.
 pub struct SweepPlan {
     pub tolerance_pct: f64,
     pub sweeps: Vec<(Parameter, Vec<SweepPoint>)>,
-    /// (depth factors, cable factors, points[cable][depth]).
-    pub grid: Option<(Vec<f64>, Vec<f64>, Vec<Vec<SweepPoint>>)>,
+    pub grid: Option<GridPlan>,
 }
 
 /// `points` factors evenly spaced over `range`, with 0 (nominal) snapped exactly when it is on the grid.

@@ -254,7 +254,7 @@ pub fn eliminate(
     }
     let cp = q.columns(0, r) * y;
     let resid = (e * &cp - f).amax();
-    if !(resid <= tol) {
+    if resid.is_nan() || resid > tol {
         return Err(format!(
             "the equality rows cannot be met to {tol:.1e} (residual {resid:.3e})"
         ));

@@ -1,0 +1,101 @@
+//! The binary as users meet it: exit codes, no partial output, determinism across thread
+//! counts, and committed results that match what the code writes now.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_psc");
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("psc-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let out = tmp("bad");
+    let bad = root().join("tests/bad_inputs/01-malformed-json.json");
+    let r = Command::new(BIN).args(["run"]).arg(&bad).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("bad input") && err.contains("line"), "{err}");
+    assert!(files(&out).is_empty());
+    let r = Command::new(BIN).args(["frobnicate"]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let r = Command::new(BIN).args(["run", "/no/such/file.json"]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+}
+
+#[test]
+fn batch_goes_on_past_a_bad_file_and_says_so() {
+    let input = tmp("mixed-in");
+    std::fs::copy(root().join("problems/paper-table3.json"), input.join("a-good.json")).unwrap();
+    std::fs::copy(root().join("tests/bad_inputs/01-malformed-json.json"), input.join("b-bad.json")).unwrap();
+    let out = tmp("mixed-out");
+    let r = Command::new(BIN).arg("batch").arg(&input).arg("--out").arg(&out).arg("--quiet").output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let names: Vec<String> = files(&out).into_iter().map(|f| f.0).collect();
+    assert!(names.contains(&"paper-table3.json".to_string()), "{names:?}");
+    let summary = std::fs::read_to_string(out.join("SUMMARY.md")).unwrap();
+    assert!(summary.contains("b-bad.json") && summary.contains("bad input"));
+    assert!(!names.iter().any(|n| n.contains(".tmp")), "{names:?}");
+}
+
+#[test]
+fn one_and_two_threads_write_identical_files() {
+    let a = tmp("t1");
+    let b = tmp("t2");
+    let problems = ["problems/paper-table3.json", "problems/paper-table4-n3.json", "problems/robust-vs-minimal-hw01.json"];
+    for (dir, threads) in [(&a, "1"), (&b, "2")] {
+        let mut cmd = Command::new(BIN);
+        cmd.arg("batch");
+        for p in problems {
+            if root().join(p).exists() {
+                cmd.arg(root().join(p));
+            }
+        }
+        let r = cmd.arg("--out").arg(dir).args(["--threads", threads, "--quiet"]).output().unwrap();
+        assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    assert_eq!(files(&a), files(&b));
+}
+
+/// results/ is what `psc batch problems --out results` writes now, byte for byte.
+#[test]
+fn committed_results_are_current() {
+    let out = tmp("results");
+    let r = Command::new(BIN)
+        .arg("batch")
+        .arg(root().join("problems"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stderr));
+    let fresh = files(&out);
+    let committed = files(&root().join("results"));
+    let names = |v: &[(String, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&fresh), names(&committed), "results/ lists other files: rerun `cargo run --release -- batch problems --out results`");
+    for ((name, a), (_, b)) in fresh.iter().zip(&committed) {
+        assert!(a == b, "results/{name} is stale: rerun `cargo run --release -- batch problems --out results`");
+    }
+}

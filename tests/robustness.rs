@@ -1,0 +1,102 @@
+//! Sweeps and classical-shaper baselines against published numbers and an independent
+//! re-simulation of the reported coefficients.
+
+use psc::command::Command;
+use psc::plant::{Plant, TankPlant};
+use psc::problem::load_problem;
+use psc::robustness::band_width;
+use psc::run::run_problem;
+use psc::sim::{self, SimOptions};
+
+/// A frequency sweep on one undamped modal plant reproduces the published 5% insensitivity of
+/// the classical shapers (REFERENCES.md) within ±0.005. Vib% of TORB is the sweep quantity;
+/// points where TORB's own residual vanishes are left out.
+#[test]
+fn shaper_widths_match_published_values() {
+    let p = load_problem(
+        r#"{"name":"modal-shapers","plant":{"kind":"modal","frequencies":[6.0]},
+            "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
+            "designs":[{"label":"smooth","smoothness":"smooth","tau":"min"}],
+            "robustness":{"frequency":{"range":[-0.5,0.5],"points":201}},
+            "baselines":["zv","mzv","zvd","zvdd","ei","2hump_ei","3hump_ei"]}"#,
+    )
+    .unwrap();
+    let r = run_problem(&p);
+    let published = [
+        ("zv", 0.064),
+        ("mzv", 0.104),
+        ("zvd", 0.287),
+        ("zvdd", 0.480),
+        ("ei", 0.399),
+        ("2hump_ei", 0.725),
+        ("3hump_ei", 0.964),
+    ];
+    for (label, width) in published {
+        let b = r.baselines.iter().find(|b| b.label == label).unwrap();
+        let w = b.robustness.as_ref().unwrap().frequency.as_ref().unwrap().width;
+        assert!((w - width).abs() <= 0.005, "{label}: {w} vs {width}");
+        assert!(b.max_abs_acceleration <= 0.9 + 1e-12);
+    }
+}
+
+/// Reported depth and cable widths agree with an independent re-simulation of the reported
+/// coefficients (rebuilt from the JSON numbers, plants rebuilt from scratch) within 0.01.
+#[test]
+fn reported_widths_match_independent_resimulation() {
+    let text = std::fs::read_to_string(format!("{}/problems/figure11-hw01.json", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let p = load_problem(&text).unwrap();
+    let r = run_problem(&p);
+    let json: serde_json::Value = serde_json::to_value(&r).unwrap();
+    let base = match Plant::from_spec(&p.plant).unwrap() {
+        Plant::Tank(t) => t.params,
+        _ => unreachable!(),
+    };
+    let opts = SimOptions::default();
+    let lim = &p.limits;
+    let torb = psc::command::torb(lim);
+    for d in json["designs"].as_array().unwrap() {
+        let c: Vec<f64> = d["basis_coefficients"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let tau = d["tau"].as_f64().unwrap();
+        let tc = d["cruise_time"].as_f64().unwrap();
+        let cmd = Command::psc(&c, tau, tc);
+        for (param, key) in [(0, "depth"), (1, "cable_length")] {
+            let sweep = &d["robustness"][key];
+            let pts: Vec<[f64; 2]> = sweep["points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|pt| {
+                    let f = pt[0].as_f64().unwrap();
+                    let mut q = base.clone();
+                    if param == 0 {
+                        q.depth *= 1.0 + f;
+                    } else {
+                        q.cable_length *= 1.0 + f;
+                    }
+                    let plant = Plant::Tank(TankPlant::new(q));
+                    let ss = plant.linear().state_space();
+                    let v = sim::vib_amp(&plant, &sim::simulate(&plant, &ss, &cmd, true, opts).final_state);
+                    let t = sim::vib_amp(&plant, &sim::simulate(&plant, &ss, &torb, true, opts).final_state);
+                    [f, 100.0 * v / t]
+                })
+                .collect();
+            let (w, _, _) = band_width(&pts, 5.0);
+            let reported = sweep["width"].as_f64().unwrap();
+            assert!((w - reported).abs() <= 0.01, "{} {key}: {w} vs {reported}", d["label"]);
+        }
+    }
+}
+
+/// Figure 11: longer commands are more robust (the paper's main sensitivity finding).
+#[test]
+fn longer_commands_widen_the_depth_band() {
+    let text = std::fs::read_to_string(format!("{}/problems/figure11-hw01.json", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let r = run_problem(&load_problem(&text).unwrap());
+    let w: Vec<f64> = r
+        .designs
+        .iter()
+        .map(|d| d.robustness.as_ref().unwrap().depth.as_ref().unwrap().width)
+        .collect();
+    assert!(w.windows(2).all(|p| p[1] >= p[0]), "widths by increasing tau: {w:?}");
+    assert!(w.last().unwrap() > w.first().unwrap());
+}
