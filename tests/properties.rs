@@ -1,0 +1,106 @@
+//! Property tests: random tank and modal plants with random τ. Every returned design meets its
+//! exact rows to 1e-8 and |ü| ≤ a_max (1 + 1e-9), or is a typed infeasible with a reason.
+//! Default 48 cases per property; `PROPTEST_CASES=10000 cargo test --release --test properties`
+//! runs ten thousand.
+
+use nalgebra::DVector;
+use proptest::prelude::*;
+use psc::command::{Command, basis};
+use psc::design::{DesignContext, DesignOutcome, objectives::Energy, rows, solve_at};
+use psc::plant::{Plant, TankParams, TankPlant};
+use psc::problem::{Limits, Smoothness};
+use psc::sim::{self, SimOptions};
+
+fn smoothness(k: u8) -> Smoothness {
+    [
+        Smoothness::Unsmooth,
+        Smoothness::Semismooth,
+        Smoothness::Smooth,
+    ][k as usize % 3]
+}
+
+/// Checks a design outcome: Ok designs meet the rows and the bound; returns the solution.
+fn check(
+    plant: &Plant,
+    tau: f64,
+    sm: Smoothness,
+    extra: usize,
+    lim: &Limits,
+) -> Option<psc::design::DesignSolution> {
+    let ss = plant.linear().state_space();
+    let degree = rows::minimal_coefficients(plant.coordinates(), sm) + extra - 1;
+    let ctx = DesignContext {
+        plant,
+        ss: &ss,
+        tau,
+        degree,
+        smoothness: sm,
+        limits: lim,
+    };
+    match solve_at(&ctx, &Energy { jerk: false }) {
+        DesignOutcome::Ok(sol) => {
+            let r = rows::exact_rows(&ss, tau, sm, degree, lim.max_velocity);
+            let c = DVector::from_column_slice(&sol.coefficients);
+            let resid = (&r.matrix * &c - &r.rhs).amax();
+            assert!(
+                resid <= 1e-8,
+                "rows residual {resid:e} (tau {tau}, {sm:?}, extra {extra})"
+            );
+            let (amax, _) = basis::max_abs(&sol.coefficients);
+            assert!(
+                amax <= lim.max_acceleration * (1.0 + 1e-9),
+                "max |ü| {amax} > {}",
+                lim.max_acceleration
+            );
+            // Independent dense sampling agrees with the exact maximum.
+            let dense = (0..=4000)
+                .map(|i| basis::eval(&sol.coefficients, i as f64 / 4000.0).abs())
+                .fold(0.0, f64::max);
+            assert!(dense <= amax * (1.0 + 1e-12));
+            Some(sol)
+        }
+        DesignOutcome::Infeasible { reason, .. } => {
+            assert!(!reason.is_empty());
+            None
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_tanks(modes in 1usize..=10, depth_ratio in 0.02f64..0.8, cable in 0.1f64..2.0,
+                    zeta in 0.0f64..0.1, tau in 0.4f64..2.5, sm in 0u8..3, extra in 0usize..4) {
+        let width = 0.25;
+        let plant = Plant::Tank(TankPlant::new(TankParams {
+            width, height: width * depth_ratio * 1.5 + 0.05, container_mass: 10.0, container_inertia: 0.01,
+            depth: width * depth_ratio, density: 1000.0, damping_ratio: zeta, cable_length: cable,
+            gravity: 9.81, modes,
+        }));
+        let lim = Limits { distance: 0.6, max_velocity: 0.3, max_acceleration: 0.9 };
+        if let Some(sol) = check(&plant, tau, smoothness(sm), extra, &lim) {
+            // Where the linearisation holds (small swing), the nonlinear residual stays small.
+            let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(lim.max_velocity));
+            let ss = plant.linear().state_space();
+            let lin = sim::simulate(&plant, &ss, &cmd, false, SimOptions::default());
+            let torb = sim::simulate(&plant, &ss, &psc::command::torb(&lim), false, SimOptions::default());
+            let rel = sim::vib_amp(&plant, &lin.final_state) / sim::vib_amp(&plant, &torb.final_state);
+            prop_assert!(rel < 1e-6, "linear residual {rel:e} of TORB's");
+        }
+    }
+
+    #[test]
+    fn random_modal_plants(freqs in proptest::collection::vec(0.5f64..60.0, 1..8),
+                           zeta in 0.0f64..0.3, tau in 0.4f64..3.0, sm in 0u8..3, extra in 0usize..3) {
+        let n = freqs.len();
+        let spec = psc::problem::PlantSpec::Modal {
+            frequencies: freqs.clone(),
+            damping_ratios: Some(vec![zeta; n]),
+            participation: Some((0..n).map(|i| 1.0 / (1.0 + i as f64)).collect()),
+        };
+        let plant = Plant::from_spec(&spec).unwrap();
+        let lim = Limits { distance: 1.0, max_velocity: 0.4, max_acceleration: 1.2 };
+        check(&plant, tau, smoothness(sm), extra, &lim);
+    }
+}
