@@ -73,14 +73,105 @@ pub struct SweepPoint {
     pub torb_vib: Option<f64>,
 }
 
-/// (depth factors, cable factors, points[cable][depth]).
-pub type GridPlan = (Vec<f64>, Vec<f64>, Vec<Vec<SweepPoint>>);
-
-/// All perturbed plants of a problem's robustness block.
-pub struct SweepPlan {
+/// The factors of a robustness block, derived from the problem alone (no simulation): the
+/// layout of the work units that `evaluate`, sharded batches and `psc merge` share.
+#[derive(Debug, Clone)]
+pub struct SweepShape {
     pub tolerance_pct: f64,
-    pub sweeps: Vec<(Parameter, Vec<SweepPoint>)>,
-    pub grid: Option<GridPlan>,
+    pub sweeps: Vec<(Parameter, Vec<f64>)>,
+    /// (depth factors, cable factors).
+    pub grid: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+impl SweepShape {
+    pub fn new(spec: &RobustnessSpec) -> SweepShape {
+        let list: [(Parameter, &Option<SweepSpec>); 3] = [
+            (Parameter::Depth, &spec.depth),
+            (Parameter::CableLength, &spec.cable_length),
+            (Parameter::Frequency, &spec.frequency),
+        ];
+        let sweeps = list
+            .iter()
+            .filter_map(|(p, s)| s.as_ref().map(|s| (*p, factors(s.range, s.points))))
+            .collect();
+        let grid = spec.grid.as_ref().map(|g| {
+            let dr = g
+                .depth_range
+                .or(spec.depth.as_ref().map(|d| d.range))
+                .unwrap_or([-0.3, 0.3]);
+            let cr = g
+                .cable_range
+                .or(spec.cable_length.as_ref().map(|d| d.range))
+                .unwrap_or([-0.5, 0.5]);
+            (factors(dr, g.depth_points), factors(cr, g.cable_points))
+        });
+        SweepShape {
+            tolerance_pct: spec.tolerance_pct,
+            sweeps,
+            grid,
+        }
+    }
+
+    /// Work units per command: every sweep point, then the grid row by row ([cable][depth]).
+    pub fn unit_count(&self) -> usize {
+        self.sweeps.iter().map(|s| s.1.len()).sum::<usize>()
+            + self.grid.as_ref().map_or(0, |(d, c)| d.len() * c.len())
+    }
+
+    /// Builds the report of one command from the values of all its units (None: TORB's
+    /// residual vanishes there, the point is left out; a grid cell then reads 0).
+    pub fn assemble(&self, values: &[Option<f64>]) -> RobustnessOut {
+        assert_eq!(values.len(), self.unit_count(), "one value per work unit");
+        let mut out = RobustnessOut {
+            tolerance_pct: self.tolerance_pct,
+            depth: None,
+            cable_length: None,
+            frequency: None,
+            grid: None,
+        };
+        let mut k = 0;
+        for (param, fs) in &self.sweeps {
+            let points: Vec<[f64; 2]> = fs
+                .iter()
+                .zip(&values[k..k + fs.len()])
+                .filter_map(|(f, v)| v.map(|v| [*f, v]))
+                .collect();
+            k += fs.len();
+            let (width, band, open) = band_width(&points, self.tolerance_pct);
+            let s = Some(SweepOut {
+                points,
+                width,
+                band,
+                open,
+            });
+            match param {
+                Parameter::Depth => out.depth = s,
+                Parameter::CableLength => out.cable_length = s,
+                Parameter::Frequency => out.frequency = s,
+            }
+        }
+        if let Some((df, cf)) = &self.grid {
+            let z = (0..cf.len())
+                .map(|ic| {
+                    (0..df.len())
+                        .map(|id| values[k + ic * df.len() + id].unwrap_or(0.0))
+                        .collect()
+                })
+                .collect();
+            out.grid = Some(GridOut {
+                depth_factors: df.clone(),
+                cable_factors: cf.clone(),
+                vib_pct: z,
+            });
+        }
+        out
+    }
+}
+
+/// All perturbed plants of a problem's robustness block, in unit order.
+pub struct SweepPlan {
+    pub shape: SweepShape,
+    points: Vec<SweepPoint>,
 }
 
 /// `points` factors evenly spaced over `range`, with 0 (nominal) snapped exactly when it is on the grid.
@@ -138,124 +229,73 @@ fn scaled(l: &LinearModel, s: f64) -> LinearModel {
 }
 
 impl SweepPlan {
+    /// Builds every perturbed plant and simulates TORB on it (in parallel).
     pub fn new(setup: &Setup, spec: &RobustnessSpec) -> SweepPlan {
+        let shape = SweepShape::new(spec);
         let base = &setup.sim_plant;
-        let point = |param: Parameter, f: f64| -> SweepPoint {
-            let plant = perturbed(base, param, f);
-            let nonlinear = param != Parameter::Frequency && plant.has_nonlinear_model();
-            let ss = plant.linear().state_space();
-            let torb = sim::simulate(&plant, &ss, &setup.torb_cmd, nonlinear, setup.opts);
-            let torb_vib = defined(sim::vib_amp(&plant, &torb.final_state), setup);
-            SweepPoint {
-                factor: f,
-                plant,
-                ss,
-                nonlinear,
-                torb_vib,
-            }
-        };
-        let mut sweeps = Vec::new();
-        let list: [(Parameter, &Option<SweepSpec>); 3] = [
-            (Parameter::Depth, &spec.depth),
-            (Parameter::CableLength, &spec.cable_length),
-            (Parameter::Frequency, &spec.frequency),
-        ];
-        for (param, s) in list {
-            if let Some(s) = s {
-                let pts: Vec<SweepPoint> = factors(s.range, s.points)
-                    .into_par_iter()
-                    .map(|f| point(param, f))
-                    .collect();
-                sweeps.push((param, pts));
+        let mut jobs: Vec<(Plant, f64, bool)> = Vec::with_capacity(shape.unit_count());
+        for (param, fs) in &shape.sweeps {
+            for &f in fs {
+                let p = perturbed(base, *param, f);
+                let nonlinear = *param != Parameter::Frequency && p.has_nonlinear_model();
+                jobs.push((p, f, nonlinear));
             }
         }
-        let grid = spec.grid.as_ref().map(|g| {
-            let dr = g
-                .depth_range
-                .or(spec.depth.as_ref().map(|d| d.range))
-                .unwrap_or([-0.3, 0.3]);
-            let cr = g
-                .cable_range
-                .or(spec.cable_length.as_ref().map(|d| d.range))
-                .unwrap_or([-0.5, 0.5]);
-            let df = factors(dr, g.depth_points);
-            let cf = factors(cr, g.cable_points);
-            let pts: Vec<Vec<SweepPoint>> = cf
-                .par_iter()
-                .map(|&fc| {
-                    df.iter()
-                        .map(|&fd| {
-                            let p = perturbed(
-                                &perturbed(base, Parameter::CableLength, fc),
-                                Parameter::Depth,
-                                fd,
-                            );
-                            let ss = p.linear().state_space();
-                            let torb = sim::simulate(&p, &ss, &setup.torb_cmd, true, setup.opts);
-                            SweepPoint {
-                                factor: fd,
-                                torb_vib: defined(sim::vib_amp(&p, &torb.final_state), setup),
-                                plant: p,
-                                ss,
-                                nonlinear: true,
-                            }
-                        })
-                        .collect()
-                })
-                .collect();
-            (df, cf, pts)
-        });
-        SweepPlan {
-            tolerance_pct: spec.tolerance_pct,
-            sweeps,
-            grid,
+        if let Some((df, cf)) = &shape.grid {
+            for &fc in cf {
+                for &fd in df {
+                    let p = perturbed(
+                        &perturbed(base, Parameter::CableLength, fc),
+                        Parameter::Depth,
+                        fd,
+                    );
+                    let nonlinear = p.has_nonlinear_model();
+                    jobs.push((p, fd, nonlinear));
+                }
+            }
         }
+        let points = jobs
+            .into_par_iter()
+            .map(|(plant, factor, nonlinear)| {
+                let ss = plant.linear().state_space();
+                let torb = sim::simulate(&plant, &ss, &setup.torb_cmd, nonlinear, setup.opts);
+                let torb_vib = defined(sim::vib_amp(&plant, &torb.final_state), setup);
+                SweepPoint {
+                    factor,
+                    plant,
+                    ss,
+                    nonlinear,
+                    torb_vib,
+                }
+            })
+            .collect();
+        SweepPlan { shape, points }
+    }
+
+    /// Vib% of TORB of the command at the selected units (others: not computed, None).
+    pub fn unit_values(
+        &self,
+        cmd: &Command,
+        opts: sim::SimOptions,
+        select: &(dyn Fn(usize) -> bool + Sync),
+    ) -> Vec<Option<f64>> {
+        (0..self.points.len())
+            .into_par_iter()
+            .map(|i| {
+                if !select(i) {
+                    return None;
+                }
+                let p = &self.points[i];
+                let t = p.torb_vib?;
+                let traj = sim::simulate(&p.plant, &p.ss, cmd, p.nonlinear, opts);
+                Some(100.0 * sim::vib_amp(&p.plant, &traj.final_state) / t)
+            })
+            .collect()
     }
 
     /// Every sweep of one command.
     pub fn evaluate(&self, cmd: &Command, opts: sim::SimOptions) -> RobustnessOut {
-        let vib = |p: &SweepPoint| -> Option<f64> {
-            let t = p.torb_vib?;
-            let traj = sim::simulate(&p.plant, &p.ss, cmd, p.nonlinear, opts);
-            Some(100.0 * sim::vib_amp(&p.plant, &traj.final_state) / t)
-        };
-        let mut out = RobustnessOut {
-            tolerance_pct: self.tolerance_pct,
-            depth: None,
-            cable_length: None,
-            frequency: None,
-            grid: None,
-        };
-        for (param, pts) in &self.sweeps {
-            let points: Vec<[f64; 2]> = pts
-                .par_iter()
-                .filter_map(|p| vib(p).map(|v| [p.factor, v]))
-                .collect();
-            let (width, band, open) = band_width(&points, self.tolerance_pct);
-            let s = Some(SweepOut {
-                points,
-                width,
-                band,
-                open,
-            });
-            match param {
-                Parameter::Depth => out.depth = s,
-                Parameter::CableLength => out.cable_length = s,
-                Parameter::Frequency => out.frequency = s,
-            }
-        }
-        if let Some((df, cf, pts)) = &self.grid {
-            let z: Vec<Vec<f64>> = pts
-                .par_iter()
-                .map(|row| row.iter().map(|p| vib(p).unwrap_or(0.0)).collect())
-                .collect();
-            out.grid = Some(GridOut {
-                depth_factors: df.clone(),
-                cable_factors: cf.clone(),
-                vib_pct: z,
-            });
-        }
-        out
+        self.shape.assemble(&self.unit_values(cmd, opts, &|_| true))
     }
 }
 

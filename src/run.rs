@@ -250,25 +250,74 @@ fn max_abs(x: &[f64]) -> f64 {
 
 /// Runs one validated problem.
 pub fn run_problem(problem: &Problem) -> ProblemResult {
+    run_problem_with(problem, 0, Selection::All).result
+}
+
+/// Which robustness work units a run computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selection {
+    /// Every unit: the ordinary run.
+    All,
+    /// Shard k of n (1-based): unit u of the problem with batch index i is computed when
+    /// (i + u) mod n = k − 1, where units count over the commands (designs with a solution, then
+    /// baselines) × the sweep layout ([`SweepShape`]).
+    Shard { k: usize, n: usize },
+    /// None: designs and baselines only (what `psc merge` recomputes).
+    Nothing,
+}
+
+/// A problem's result, the setup that produced it (figures re-simulate from it) and, for a
+/// shard, the values of its units: (command, unit, Vib% or None where TORB leaves no residual).
+pub struct ProblemRun {
+    pub setup: Setup,
+    pub result: ProblemResult,
+    pub units: Vec<(usize, usize, Option<f64>)>,
+}
+
+/// The commands robustness is evaluated on, in unit order.
+pub fn sweep_commands(result: &ProblemResult) -> Vec<Command> {
+    let designs =
+        result
+            .designs
+            .iter()
+            .filter_map(|d| match (&d.basis_coefficients, d.tau, d.cruise_time) {
+                (Some(c), Some(tau), Some(tc)) => Some(Command::psc(c, tau, tc)),
+                _ => None,
+            });
+    designs
+        .chain(
+            result
+                .baselines
+                .iter()
+                .map(|b| Command::from_steps(&b.steps)),
+        )
+        .collect()
+}
+
+/// Fills `robustness` of every design with a solution, then every baseline, from per-command reports.
+pub fn attach_robustness(result: &mut ProblemResult, mut reports: Vec<RobustnessOut>) {
+    reports.reverse();
+    for d in result
+        .designs
+        .iter_mut()
+        .filter(|d| d.basis_coefficients.is_some())
+    {
+        d.robustness = reports.pop();
+    }
+    for b in result.baselines.iter_mut() {
+        b.robustness = reports.pop();
+    }
+}
+
+/// Runs one validated problem (batch index `index`), computing the selected robustness units.
+pub fn run_problem_with(problem: &Problem, index: usize, selection: Selection) -> ProblemRun {
     let setup = Setup::new(problem);
-    let plan = problem
-        .robustness
-        .as_ref()
-        .map(|r| SweepPlan::new(&setup, r));
     let designs: Vec<DesignResult> = {
         use rayon::prelude::*;
         problem
             .designs
             .par_iter()
-            .map(|d| {
-                let mut r = run_design(&setup, d);
-                if let (Some(plan), Some(c), Some(tau), Some(tc)) =
-                    (&plan, &r.basis_coefficients, r.tau, r.cruise_time)
-                {
-                    r.robustness = Some(plan.evaluate(&Command::psc(c, tau, tc), setup.opts));
-                }
-                r
-            })
+            .map(|d| run_design(&setup, d))
             .collect()
     };
     let baselines: Vec<BaselineResult> = problem
@@ -276,9 +325,58 @@ pub fn run_problem(problem: &Problem) -> ProblemResult {
         .iter()
         .map(|name| {
             let kind = ShaperKind::parse(name).expect("validated baseline name");
-            run_baseline(&setup, kind, plan.as_ref())
+            run_baseline(&setup, kind)
         })
         .collect();
+    let mut result = problem_result(&setup, designs, baselines);
+    let mut units = Vec::new();
+    if let Some(spec) = &problem.robustness
+        && selection != Selection::Nothing
+    {
+        let plan = SweepPlan::new(&setup, spec);
+        let per = plan.shape.unit_count();
+        let cmds = sweep_commands(&result);
+        let values: Vec<Vec<Option<f64>>> = cmds
+            .iter()
+            .enumerate()
+            .map(|(ci, cmd)| {
+                let select = move |u: usize| match selection {
+                    Selection::Shard { k, n } => (index + ci * per + u) % n == k - 1,
+                    _ => true,
+                };
+                plan.unit_values(cmd, setup.opts, &select)
+            })
+            .collect();
+        match selection {
+            Selection::All => attach_robustness(
+                &mut result,
+                values.iter().map(|v| plan.shape.assemble(v)).collect(),
+            ),
+            Selection::Shard { k, n } => {
+                for (ci, v) in values.iter().enumerate() {
+                    for (u, x) in v.iter().enumerate() {
+                        if (index + ci * per + u) % n == k - 1 {
+                            units.push((ci, u, *x));
+                        }
+                    }
+                }
+            }
+            Selection::Nothing => {}
+        }
+    }
+    ProblemRun {
+        setup,
+        result,
+        units,
+    }
+}
+
+fn problem_result(
+    setup: &Setup,
+    designs: Vec<DesignResult>,
+    baselines: Vec<BaselineResult>,
+) -> ProblemResult {
+    let problem = &setup.problem;
     ProblemResult {
         name: problem.name.clone(),
         psc_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -324,7 +422,7 @@ pub const SHAPER_V_TOL: f64 = 0.05;
 /// A classical shaper designed on every natural frequency of the design plant (multi-mode by
 /// convolution), applied to TORB. Damping ratios: a modal plant's own; a tank's liquid damping
 /// for its sloshing-dominated modes (all but the first); zero otherwise.
-pub fn run_baseline(setup: &Setup, kind: ShaperKind, plan: Option<&SweepPlan>) -> BaselineResult {
+pub fn run_baseline(setup: &Setup, kind: ShaperKind) -> BaselineResult {
     let freqs = setup.plant.vib_frequencies();
     let zeta = |k: usize| -> f64 {
         match &setup.problem.plant {
@@ -359,7 +457,7 @@ pub fn run_baseline(setup: &Setup, kind: ShaperKind, plan: Option<&SweepPlan>) -
             .collect(),
         design_frequencies: freqs,
         steps,
-        robustness: plan.map(|p| p.evaluate(&cmd, setup.opts)),
+        robustness: None,
     }
 }
 

@@ -22,7 +22,12 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.is_file())
-        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().to_string(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
         .collect();
     v.sort();
     v
@@ -32,27 +37,54 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 fn bad_input_exits_2_and_writes_nothing() {
     let out = tmp("bad");
     let bad = root().join("tests/bad_inputs/01-malformed-json.json");
-    let r = Command::new(BIN).args(["run"]).arg(&bad).arg("--out").arg(&out).output().unwrap();
+    let r = Command::new(BIN)
+        .args(["run"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(r.status.code(), Some(2));
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(err.contains("bad input") && err.contains("line"), "{err}");
     assert!(files(&out).is_empty());
     let r = Command::new(BIN).args(["frobnicate"]).output().unwrap();
     assert_eq!(r.status.code(), Some(2));
-    let r = Command::new(BIN).args(["run", "/no/such/file.json"]).output().unwrap();
+    let r = Command::new(BIN)
+        .args(["run", "/no/such/file.json"])
+        .output()
+        .unwrap();
     assert_eq!(r.status.code(), Some(2));
 }
 
 #[test]
 fn batch_goes_on_past_a_bad_file_and_says_so() {
     let input = tmp("mixed-in");
-    std::fs::copy(root().join("problems/paper-table3.json"), input.join("a-good.json")).unwrap();
-    std::fs::copy(root().join("tests/bad_inputs/01-malformed-json.json"), input.join("b-bad.json")).unwrap();
+    std::fs::copy(
+        root().join("problems/paper-table3.json"),
+        input.join("a-good.json"),
+    )
+    .unwrap();
+    std::fs::copy(
+        root().join("tests/bad_inputs/01-malformed-json.json"),
+        input.join("b-bad.json"),
+    )
+    .unwrap();
     let out = tmp("mixed-out");
-    let r = Command::new(BIN).arg("batch").arg(&input).arg("--out").arg(&out).arg("--quiet").output().unwrap();
+    let r = Command::new(BIN)
+        .arg("batch")
+        .arg(&input)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
     assert_eq!(r.status.code(), Some(2));
     let names: Vec<String> = files(&out).into_iter().map(|f| f.0).collect();
-    assert!(names.contains(&"paper-table3.json".to_string()), "{names:?}");
+    assert!(
+        names.contains(&"paper-table3.json".to_string()),
+        "{names:?}"
+    );
     let summary = std::fs::read_to_string(out.join("SUMMARY.md")).unwrap();
     assert!(summary.contains("b-bad.json") && summary.contains("bad input"));
     assert!(!names.iter().any(|n| n.contains(".tmp")), "{names:?}");
@@ -62,7 +94,11 @@ fn batch_goes_on_past_a_bad_file_and_says_so() {
 fn one_and_two_threads_write_identical_files() {
     let a = tmp("t1");
     let b = tmp("t2");
-    let problems = ["problems/paper-table3.json", "problems/paper-table4-n3.json", "problems/robust-vs-minimal-hw01.json"];
+    let problems = [
+        "problems/paper-table3.json",
+        "problems/paper-table4-n3.json",
+        "problems/robust-vs-minimal-hw01.json",
+    ];
     for (dir, threads) in [(&a, "1"), (&b, "2")] {
         let mut cmd = Command::new(BIN);
         cmd.arg("batch");
@@ -71,8 +107,18 @@ fn one_and_two_threads_write_identical_files() {
                 cmd.arg(root().join(p));
             }
         }
-        let r = cmd.arg("--out").arg(dir).args(["--threads", threads, "--quiet"]).output().unwrap();
-        assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stderr));
+        let r = cmd
+            .arg("--out")
+            .arg(dir)
+            .args(["--threads", threads, "--quiet"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
     }
     assert_eq!(files(&a), files(&b));
 }
@@ -90,12 +136,90 @@ fn committed_results_are_current() {
         .current_dir(root())
         .output()
         .unwrap();
-    assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
     let fresh = files(&out);
     let committed = files(&root().join("results"));
     let names = |v: &[(String, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
-    assert_eq!(names(&fresh), names(&committed), "results/ lists other files: rerun `cargo run --release -- batch problems --out results`");
+    assert_eq!(
+        names(&fresh),
+        names(&committed),
+        "results/ lists other files: rerun `cargo run --release -- batch problems --out results`"
+    );
     for ((name, a), (_, b)) in fresh.iter().zip(&committed) {
-        assert!(a == b, "results/{name} is stale: rerun `cargo run --release -- batch problems --out results`");
+        assert!(
+            a == b,
+            "results/{name} is stale: rerun `cargo run --release -- batch problems --out results`"
+        );
     }
+}
+
+/// `--shard 1/3`, `2/3`, `3/3` merged give the unsharded batch output byte for byte.
+#[test]
+fn shards_merge_to_the_unsharded_output() {
+    let input = tmp("shard-in");
+    for p in ["figure11-hw02.json", "paper-table3.json"] {
+        std::fs::copy(root().join("problems").join(p), input.join(p)).unwrap();
+    }
+    let full = tmp("shard-full");
+    let r = Command::new(BIN)
+        .arg("batch")
+        .arg(&input)
+        .arg("--out")
+        .arg(&full)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(0));
+    let mut shard_dirs = Vec::new();
+    for k in 1..=3 {
+        let d = tmp(&format!("shard-{k}"));
+        let r = Command::new(BIN)
+            .arg("batch")
+            .arg(&input)
+            .arg("--out")
+            .arg(&d)
+            .args(["--shard", &format!("{k}/3"), "--quiet"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        shard_dirs.push(d);
+    }
+    let merged = tmp("shard-merged");
+    let r = Command::new(BIN)
+        .arg("merge")
+        .args(&shard_dirs)
+        .arg("--out")
+        .arg(&merged)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert_eq!(files(&full), files(&merged));
+    // A missing shard is a clear error, not a partial output.
+    let partial = tmp("shard-partial");
+    let r = Command::new(BIN)
+        .arg("merge")
+        .args(&shard_dirs[..2])
+        .arg("--out")
+        .arg(&partial)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("shard 3/3 is missing"));
+    assert!(files(&partial).is_empty());
 }

@@ -1,10 +1,11 @@
 //! Reports: the complete result JSON, a Markdown summary per problem, and SUMMARY.md.
 //! Every file is written atomically (temporary file in the same folder, then rename).
 
+pub mod csv;
+pub mod plots;
 pub mod svg;
 
-use crate::problem::Problem;
-use crate::run::ProblemResult;
+use crate::run::{ProblemResult, Setup};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -55,11 +56,49 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
 }
 
 /// All files of one problem: `<name>.json` and `<name>.md`.
-pub fn write_all(dir: &Path, _problem: &Problem, result: &ProblemResult) -> Result<(), String> {
-    let json = to_json(result)?;
-    let md = markdown(result);
-    write_atomic(&dir.join(format!("{}.json", result.name)), &json)?;
-    write_atomic(&dir.join(format!("{}.md", result.name)), &md)
+/// All files of one problem: `<name>.json` (complete), `<name>.md`, `<name>.csv`, and where they
+/// apply `<name>-sweeps.csv`, `<name>-command.svg`, `<name>-robustness.svg`,
+/// `<name>-grid-<design>.svg`. Everything is rendered before the first file is written.
+pub fn write_all(dir: &Path, setup: &Setup, result: &ProblemResult) -> Result<(), String> {
+    let name = &result.name;
+    let mut files: Vec<(String, String)> = vec![
+        (format!("{name}.json"), to_json(result)?),
+        (format!("{name}.md"), markdown(result)),
+        (format!("{name}.csv"), csv::designs_csv(result)),
+        (
+            format!("{name}-command.svg"),
+            plots::command_figure(setup, result),
+        ),
+    ];
+    if let Some(s) = csv::sweep_csv(result) {
+        files.push((format!("{name}-sweeps.csv"), s));
+    }
+    if let Some(s) = plots::robustness_figure(result) {
+        files.push((format!("{name}-robustness.svg"), s));
+    }
+    for (i, d) in result.designs.iter().enumerate() {
+        if let Some(s) = plots::grid_figure(result, i) {
+            files.push((format!("{name}-grid-{}.svg", file_safe(&d.label)), s));
+        }
+    }
+    for (file, text) in &files {
+        write_atomic(&dir.join(file), text)?;
+    }
+    Ok(())
+}
+
+/// A label as a file-name part: characters outside [A-Za-z0-9._-] become '_'.
+fn file_safe(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -121,6 +160,63 @@ pub fn markdown(r: &ProblemResult) -> String {
             d.feasible_range
                 .map_or("–".into(), |r| format!("[{:.2}, {:.2}]", r[0], r[1]))
         );
+    }
+    let widths = |rb: Option<&crate::robustness::RobustnessOut>| -> Option<String> {
+        let rb = rb?;
+        let w = |s: &Option<crate::robustness::SweepOut>| {
+            s.as_ref().map_or("–".to_string(), |s| {
+                format!("{}{:.3}", if s.open { "≥ " } else { "" }, s.width)
+            })
+        };
+        Some(format!(
+            "{} | {} | {}",
+            w(&rb.depth),
+            w(&rb.cable_length),
+            w(&rb.frequency)
+        ))
+    };
+    let rob_rows: Vec<String> = r
+        .designs
+        .iter()
+        .filter_map(|d| {
+            widths(d.robustness.as_ref())
+                .map(|w| format!("| {} | {} | {} |", d.label, opt(d.manoeuvre_time, 4), w))
+        })
+        .chain(r.baselines.iter().filter_map(|b| {
+            widths(b.robustness.as_ref())
+                .map(|w| format!("| {} (shaper) | {:.4} | {} |", b.label, b.manoeuvre_time, w))
+        }))
+        .collect();
+    if !rob_rows.is_empty() {
+        let tol = r
+            .designs
+            .iter()
+            .find_map(|d| d.robustness.as_ref())
+            .map_or(5.0, |x| x.tolerance_pct);
+        let _ = writeln!(
+            s,
+            "\nInsensitivity: width of the contiguous band around nominal with Vib% of TORB ≤ {tol}% (fraction of nominal; ≥ where the band reaches the end of the sweep).\n\n| command | T (s) | depth | cable length | frequency |\n|---|---|---|---|---|"
+        );
+        for row in rob_rows {
+            let _ = writeln!(s, "{row}");
+        }
+    }
+    if !r.baselines.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n| baseline | T (s) | Q (mm) | peak surface (mm) | Vib% of TORB |\n|---|---|---|---|---|"
+        );
+        for b in &r.baselines {
+            let _ = writeln!(
+                s,
+                "| {} | {:.4} | {} | {} | {:.4} |",
+                b.label,
+                b.manoeuvre_time,
+                opt(b.metrics.q_rms_mm, 3),
+                opt(b.metrics.peak_surface_mm, 3),
+                b.metrics.vib_pct_of_torb
+            );
+        }
     }
     for d in r.designs.iter().filter(|d| d.reason.is_some()) {
         let _ = writeln!(

@@ -1,0 +1,274 @@
+//! CSV tables of one problem: a row per command (TORB, designs, baselines) and the sweep
+//! points in long format.
+//!
+//! Numbers are written with `{}` (Rust's shortest round-trip form), so a reader gets the
+//! exact doubles back and the output is deterministic; missing values are empty cells.
+//! Fields holding a comma, quote or line break are quoted as in RFC 4180 (quotes doubled);
+//! lines end with `\n`.
+
+use super::plots::SWEEPS;
+use crate::robustness::RobustnessOut;
+use crate::run::{BaselineResult, MetricsOut, ProblemResult};
+
+/// Header of [`designs_csv`].
+pub const DESIGNS_HEADER: &str = "kind,label,status,smoothness,objective,tau_s,manoeuvre_time_s,max_abs_acceleration,q_rms_mm,peak_surface_mm,peak_swing_rad,vib_amp,vib_pct_of_torb,depth_width,cable_width,frequency_width";
+
+/// Header of [`sweep_csv`].
+pub const SWEEP_HEADER: &str = "owner,label,parameter,factor,vib_pct";
+
+/// One text field, quoted when it must be.
+fn text(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn num(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x}"))
+}
+
+fn push_row(out: &mut String, cells: &[String]) {
+    out.push_str(&cells.join(","));
+    out.push('\n');
+}
+
+/// The metric cells q_rms_mm … vib_pct_of_torb.
+fn metric_cells(m: Option<&MetricsOut>) -> [String; 5] {
+    [
+        num(m.and_then(|m| m.q_rms_mm)),
+        num(m.and_then(|m| m.peak_surface_mm)),
+        num(m.and_then(|m| m.peak_swing)),
+        num(m.map(|m| m.vib_amp)),
+        num(m.map(|m| m.vib_pct_of_torb)),
+    ]
+}
+
+/// The width cells depth_width, cable_width, frequency_width.
+fn width_cells(r: Option<&RobustnessOut>) -> [String; 3] {
+    SWEEPS.map(|(_, _, _, get)| num(r.and_then(get).map(|s| s.width)))
+}
+
+fn baseline_row(out: &mut String, kind: &str, b: &BaselineResult) {
+    let mut cells = vec![
+        kind.to_string(),
+        text(&b.label),
+        "ok".to_string(),
+        String::new(),
+        String::new(),
+        String::new(),
+        num(Some(b.manoeuvre_time)),
+        num(Some(b.max_abs_acceleration)),
+    ];
+    cells.extend(metric_cells(Some(&b.metrics)));
+    cells.extend(width_cells(b.robustness.as_ref()));
+    push_row(out, &cells);
+}
+
+/// A row for TORB (`kind` torb), each design (design) and each baseline (baseline), under
+/// [`DESIGNS_HEADER`].
+pub fn designs_csv(result: &ProblemResult) -> String {
+    let mut out = String::from(DESIGNS_HEADER);
+    out.push('\n');
+    baseline_row(&mut out, "torb", &result.torb);
+    for d in &result.designs {
+        let mut cells = vec![
+            "design".to_string(),
+            text(&d.label),
+            text(&d.status),
+            text(&d.smoothness),
+            text(&d.objective),
+            num(d.tau),
+            num(d.manoeuvre_time),
+            num(d.max_abs_acceleration),
+        ];
+        cells.extend(metric_cells(d.metrics.as_ref()));
+        cells.extend(width_cells(d.robustness.as_ref()));
+        push_row(&mut out, &cells);
+    }
+    for b in &result.baselines {
+        baseline_row(&mut out, "baseline", b);
+    }
+    out
+}
+
+/// Every sweep point of every design and baseline (TORB too, if it was swept), in long
+/// format under [`SWEEP_HEADER`]: owner (torb, design or baseline), label, parameter
+/// (depth, cable_length or frequency), relative factor (nominal × (1 + factor)), Vib% of
+/// TORB. `None` when nothing was swept.
+pub fn sweep_csv(result: &ProblemResult) -> Option<String> {
+    let mut owners: Vec<(&str, &str, Option<&RobustnessOut>)> =
+        vec![("torb", &result.torb.label, result.torb.robustness.as_ref())];
+    owners.extend(
+        result
+            .designs
+            .iter()
+            .map(|d| ("design", d.label.as_str(), d.robustness.as_ref())),
+    );
+    owners.extend(
+        result
+            .baselines
+            .iter()
+            .map(|b| ("baseline", b.label.as_str(), b.robustness.as_ref())),
+    );
+    let mut out = String::from(SWEEP_HEADER);
+    out.push('\n');
+    let mut any = false;
+    for (owner, label, r) in owners {
+        for (key, _, _, get) in SWEEPS {
+            let Some(s) = r.and_then(get) else { continue };
+            for p in &s.points {
+                any = true;
+                push_row(
+                    &mut out,
+                    &[
+                        owner.to_string(),
+                        text(label),
+                        key.to_string(),
+                        num(Some(p[0])),
+                        num(Some(p[1])),
+                    ],
+                );
+            }
+        }
+    }
+    any.then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::plots::fixtures::{table3, with_robustness};
+    use super::*;
+
+    /// Splits one RFC 4180 line into fields (no embedded line breaks here).
+    fn fields(line: &str) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut cur = String::new();
+        let mut quoted = false;
+        let mut chars = line.chars().peekable();
+        while let Some(c) = chars.next() {
+            match (c, quoted) {
+                ('"', true) if chars.peek() == Some(&'"') => {
+                    cur.push('"');
+                    chars.next();
+                }
+                ('"', _) => quoted = !quoted,
+                (',', false) => out.push(std::mem::take(&mut cur)),
+                (c, _) => cur.push(c),
+            }
+        }
+        out.push(cur);
+        out
+    }
+
+    #[test]
+    fn quoting() {
+        assert_eq!(text("plain"), "plain");
+        assert_eq!(text("a,b"), "\"a,b\"");
+        assert_eq!(text("say \"hi\""), "\"say \"\"hi\"\"\"");
+        assert_eq!(fields("a,\"b,c\",\"d\"\"e\","), ["a", "b,c", "d\"e", ""]);
+        assert_eq!(num(None), "");
+        assert_eq!(num(Some(0.1 + 0.2)), "0.30000000000000004");
+    }
+
+    #[test]
+    fn designs_rows_plain() {
+        let (_, r) = table3();
+        let s = designs_csv(r);
+        let lines: Vec<&str> = s.lines().collect();
+        assert_eq!(lines[0], DESIGNS_HEADER);
+        let cols = DESIGNS_HEADER.split(',').count();
+        assert_eq!(cols, 16);
+        assert_eq!(lines.len(), 1 + 1 + r.designs.len() + r.baselines.len());
+        for l in &lines[1..] {
+            assert_eq!(fields(l).len(), cols, "{l}");
+        }
+        let torb = fields(lines[1]);
+        assert_eq!(torb[0], "torb");
+        assert_eq!(torb[6].parse::<f64>().unwrap(), r.torb.manoeuvre_time);
+        assert_eq!(
+            torb[12].parse::<f64>().unwrap(),
+            r.torb.metrics.vib_pct_of_torb
+        );
+        for (d, l) in r.designs.iter().zip(&lines[2..]) {
+            let f = fields(l);
+            assert_eq!((f[0].as_str(), f[1].as_str()), ("design", d.label.as_str()));
+            assert_eq!(f[4], d.objective);
+            // exact round trip
+            assert_eq!(f[5].parse::<f64>().ok(), d.tau);
+            assert_eq!(f[6].parse::<f64>().ok(), d.manoeuvre_time);
+            assert_eq!(
+                f[8].parse::<f64>().ok(),
+                d.metrics.as_ref().and_then(|m| m.q_rms_mm)
+            );
+            assert_eq!(&f[13..], ["", "", ""], "no sweeps, empty widths");
+        }
+        assert!(sweep_csv(r).is_none());
+        assert_eq!(s, designs_csv(r));
+    }
+
+    #[test]
+    fn designs_rows_with_robustness_and_baselines() {
+        let mut r = with_robustness();
+        r.designs[0].label = "smooth \"v2\", wide".into();
+        let s = designs_csv(&r);
+        let lines: Vec<&str> = s.lines().collect();
+        assert_eq!(lines.len(), 1 + 1 + r.designs.len() + 2);
+        assert!(lines[2].starts_with("design,\"smooth \"\"v2\"\", wide\","));
+        let f = fields(lines[2]);
+        assert_eq!(f.len(), 16);
+        assert_eq!(f[1], "smooth \"v2\", wide");
+        let w = r.designs[0].robustness.as_ref().unwrap();
+        assert_eq!(
+            f[13].parse::<f64>().unwrap(),
+            w.depth.as_ref().unwrap().width
+        );
+        assert_eq!(f[15], "", "design 0 has no frequency sweep");
+        let zv = fields(lines[lines.len() - 2]);
+        assert_eq!(zv.len(), 16);
+        assert_eq!((zv[0].as_str(), zv[1].as_str()), ("baseline", "zv, shaped"));
+        assert!(lines[lines.len() - 2].starts_with("baseline,\"zv, shaped\",ok,,,,"));
+        assert!(!zv[15].is_empty());
+    }
+
+    #[test]
+    fn sweep_rows() {
+        let r = with_robustness();
+        let s = sweep_csv(&r).expect("swept");
+        let lines: Vec<&str> = s.lines().collect();
+        assert_eq!(lines[0], SWEEP_HEADER);
+        let expected: usize = r
+            .designs
+            .iter()
+            .filter_map(|d| d.robustness.as_ref())
+            .chain(r.baselines.iter().filter_map(|b| b.robustness.as_ref()))
+            .map(|rb| {
+                [&rb.depth, &rb.cable_length, &rb.frequency]
+                    .iter()
+                    .filter_map(|s| s.as_ref())
+                    .map(|s| s.points.len())
+                    .sum::<usize>()
+            })
+            .sum();
+        assert_eq!(lines.len(), 1 + expected);
+        for l in &lines[1..] {
+            assert_eq!(fields(l).len(), 5, "{l}");
+        }
+        let d0 = &r.designs[0];
+        let p = d0
+            .robustness
+            .as_ref()
+            .unwrap()
+            .depth
+            .as_ref()
+            .unwrap()
+            .points[3];
+        assert_eq!(
+            lines[4],
+            format!("design,{},depth,{},{}", d0.label, p[0], p[1])
+        );
+        assert!(s.contains("baseline,\"zv, shaped\",frequency,"));
+        assert_eq!(Some(s), sweep_csv(&r));
+    }
+}

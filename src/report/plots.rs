@@ -1,0 +1,561 @@
+//! Figures of one problem, as SVG text (see [`super::svg`]): the commands and responses of
+//! every design against TORB (the paper's Figures 3–8), Vib% of TORB against a parameter
+//! change (Figure 11), and the 2-D depth × cable-length grid of one design.
+//!
+//! Everything is deterministic: same result → same bytes.
+
+use super::svg::{Panel, Series, heat_map, line_plot};
+use crate::command::{Command, Piece, Shape};
+use crate::plant::Plant;
+use crate::robustness::{RobustnessOut, SweepOut};
+use crate::run::{DesignResult, ProblemResult, Setup};
+use crate::sim;
+
+/// Samples of the command panels (a), (b) over the plotted horizon.
+const COMMAND_SAMPLES: usize = 1000;
+/// Offset from a piece boundary at which both sides of a jump are sampled (s).
+const EDGE: f64 = 1e-9;
+/// Most points drawn per response line (longer trajectories are thinned evenly).
+const MAX_RESPONSE_POINTS: usize = 2000;
+
+/// One command of the figure: legend label, the command, dashed or not.
+struct Drawn {
+    label: String,
+    cmd: Command,
+    dashed: bool,
+}
+
+/// The PSC command of a design, when it has one.
+fn design_command(d: &DesignResult) -> Option<Command> {
+    let c = d.basis_coefficients.as_ref()?;
+    Some(Command::psc(c, d.tau?, d.cruise_time?))
+}
+
+/// The command followed by rest (ü = 0) up to `horizon`, so that the free response after T
+/// is simulated and drawn too.
+fn extended(cmd: &Command, horizon: f64) -> Command {
+    let mut c = cmd.clone();
+    let t_end = c.duration();
+    if horizon > t_end {
+        c.pieces.push(Piece {
+            t0: t_end,
+            t1: horizon,
+            shape: Shape::Constant(0.0),
+        });
+    }
+    c
+}
+
+/// Sample times on [0, horizon]: an even grid plus both sides of every piece boundary.
+fn command_times(cmd: &Command, horizon: f64) -> Vec<f64> {
+    let mut t: Vec<f64> = (0..=COMMAND_SAMPLES)
+        .map(|i| horizon * i as f64 / COMMAND_SAMPLES as f64)
+        .collect();
+    for p in &cmd.pieces {
+        if p.t1 - p.t0 > 4.0 * EDGE {
+            t.push(p.t0 + EDGE);
+            t.push(p.t1 - EDGE);
+        }
+    }
+    t.retain(|x| (0.0..=horizon).contains(x));
+    t.sort_by(f64::total_cmp);
+    t.dedup();
+    t
+}
+
+/// Every `k`-th index so that at most `MAX_RESPONSE_POINTS` remain, always with the last.
+fn thinned(len: usize) -> Vec<usize> {
+    if len == 0 {
+        return Vec::new();
+    }
+    let k = len.div_ceil(MAX_RESPONSE_POINTS).max(1);
+    let mut idx: Vec<usize> = (0..len).step_by(k).collect();
+    if idx.last() != Some(&(len - 1)) {
+        idx.push(len - 1);
+    }
+    idx
+}
+
+/// Plotted time horizon: the longest command plus time for the free response (one period of
+/// the slowest simulated mode, between 20 % and 50 % of the longest T).
+fn horizon(setup: &Setup, t_max: f64) -> f64 {
+    let w_min = setup
+        .sim_plant
+        .vib_frequencies()
+        .into_iter()
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let tail = if w_min.is_finite() {
+        2.0 * std::f64::consts::PI / w_min
+    } else {
+        0.0
+    };
+    t_max + tail.clamp(0.2 * t_max, (0.5 * t_max).max(1e-9))
+}
+
+/// Figures 3–8: ü, u̇, the swing angle θ and the free-surface motion at the wall Σ q_i of
+/// every design that has a command (status other than "infeasible") against TORB (dashed).
+/// Responses are the nonlinear simulation (Eq. 18) on the simulation plant; each command is
+/// followed by rest until a common horizon so that the residual vibration shows.
+/// Non-tank plants show the first coordinate and the sum of the others instead.
+pub fn command_figure(setup: &Setup, result: &ProblemResult) -> String {
+    let mut drawn = vec![Drawn {
+        label: format!("TORB (T = {:.2} s)", setup.torb_cmd.duration()),
+        cmd: setup.torb_cmd.clone(),
+        dashed: true,
+    }];
+    for d in result.designs.iter().filter(|d| d.status != "infeasible") {
+        if let Some(cmd) = design_command(d) {
+            drawn.push(Drawn {
+                label: format!("{} (T = {:.2} s)", d.label, cmd.duration()),
+                cmd,
+                dashed: false,
+            });
+        }
+    }
+    let t_max = drawn.iter().map(|d| d.cmd.duration()).fold(0.0, f64::max);
+    let t_h = horizon(setup, t_max);
+
+    let tank = matches!(setup.sim_plant, Plant::Tank(_));
+    let n = setup.sim_plant.coordinates();
+    let mut acc = Vec::new();
+    let mut vel = Vec::new();
+    let mut first = Vec::new();
+    let mut rest = Vec::new();
+    for d in &drawn {
+        let cmd = extended(&d.cmd, t_h);
+        let times = command_times(&cmd, t_h);
+        let series = |points: Vec<(f64, f64)>| Series {
+            label: d.label.clone(),
+            points,
+            dashed: d.dashed,
+        };
+        // at rest before t = 0, so that a jump at the start draws vertically too
+        let mut a = vec![(0.0, 0.0)];
+        a.extend(times.iter().map(|&t| (t, cmd.acceleration(t))));
+        acc.push(series(a));
+        vel.push(series(
+            times.iter().copied().zip(cmd.velocity_at(&times)).collect(),
+        ));
+        let traj = sim::simulate(&setup.sim_plant, &setup.sim_ss, &cmd, true, setup.opts);
+        let idx = thinned(traj.states.len());
+        let (s0, s1) = if tank {
+            (180.0 / std::f64::consts::PI, 1e3)
+        } else {
+            (1.0, 1.0)
+        };
+        first.push(series(
+            idx.iter()
+                .map(|&k| (traj.times[k], s0 * traj.states[k][0]))
+                .collect(),
+        ));
+        rest.push(series(
+            idx.iter()
+                .map(|&k| (traj.times[k], s1 * traj.states[k][1..n].iter().sum::<f64>()))
+                .collect(),
+        ));
+    }
+    let t_label = "t (s)".to_string();
+    let mut panels = vec![
+        Panel {
+            title: "(a) jib acceleration".into(),
+            x_label: t_label.clone(),
+            y_label: "ü (m/s²)".into(),
+            series: acc,
+            ..Panel::default()
+        },
+        Panel {
+            title: "(b) jib velocity".into(),
+            x_label: t_label.clone(),
+            y_label: "u̇ (m/s)".into(),
+            series: vel,
+            ..Panel::default()
+        },
+    ];
+    let model = if setup.sim_plant.has_nonlinear_model() {
+        "nonlinear"
+    } else {
+        "linear"
+    };
+    if tank {
+        panels.push(Panel {
+            title: format!("(c) swing angle θ ({model} simulation, n = {})", n - 1),
+            x_label: t_label.clone(),
+            y_label: "θ (deg)".into(),
+            series: first,
+            ..Panel::default()
+        });
+        panels.push(Panel {
+            title: format!("(d) free-surface motion at the wall, Σ qᵢ ({model} simulation)"),
+            x_label: t_label,
+            y_label: "Σ qᵢ (mm)".into(),
+            series: rest,
+            ..Panel::default()
+        });
+    } else {
+        panels.push(Panel {
+            title: format!("(c) first coordinate ({model} simulation)"),
+            x_label: t_label.clone(),
+            y_label: "x₁ (model units)".into(),
+            series: first,
+            ..Panel::default()
+        });
+        if n > 1 {
+            let (what, y_label) = if n == 2 {
+                ("second coordinate".to_string(), "x₂ (model units)")
+            } else {
+                (
+                    format!("sum of coordinates 2…{n}"),
+                    "Σ xₖ, k ≥ 2 (model units)",
+                )
+            };
+            panels.push(Panel {
+                title: format!("(d) {what} ({model} simulation)"),
+                x_label: t_label,
+                y_label: y_label.into(),
+                series: rest,
+                ..Panel::default()
+            });
+        }
+    }
+    let caption = format!(
+        "{}: designs vs TORB (simulation plant; at rest after T)",
+        result.name
+    );
+    line_plot(&caption, &panels)
+}
+
+/// The swept parameters: key, panel title, x-axis label, accessor.
+pub(super) type SweepOf = fn(&RobustnessOut) -> Option<&SweepOut>;
+pub(super) const SWEEPS: [(&str, &str, &str, SweepOf); 3] = [
+    ("depth", "liquid depth h", "depth change (%)", |r| {
+        r.depth.as_ref()
+    }),
+    (
+        "cable_length",
+        "cable length l",
+        "cable-length change (%)",
+        |r| r.cable_length.as_ref(),
+    ),
+    (
+        "frequency",
+        "natural frequencies",
+        "frequency change (%)",
+        |r| r.frequency.as_ref(),
+    ),
+];
+
+/// The Vib% axis and the heat-map colours stop at this multiple of the tolerance, so that
+/// the tolerance band stays readable next to TORB-like values.
+const Y_CLIP: f64 = 4.0;
+
+/// Every (owner kind, label, τ, robustness) of a result: designs first, then baselines.
+fn owners(result: &ProblemResult) -> Vec<(bool, &str, Option<f64>, &RobustnessOut)> {
+    let mut v: Vec<(bool, &str, Option<f64>, &RobustnessOut)> = result
+        .designs
+        .iter()
+        .filter_map(|d| Some((false, d.label.as_str(), d.tau, d.robustness.as_ref()?)))
+        .collect();
+    v.extend(
+        result
+            .baselines
+            .iter()
+            .filter_map(|b| Some((true, b.label.as_str(), None, b.robustness.as_ref()?))),
+    );
+    v
+}
+
+/// Figure 11: Vib% of TORB against the relative change of each swept parameter (one panel
+/// per parameter), a line per design (solid) and baseline (dashed) with its width of the
+/// tolerance band in the legend; the band [0, tolerance] is shaded and the y axis is clipped
+/// so that it stays readable. `None` when nothing was swept.
+pub fn robustness_figure(result: &ProblemResult) -> Option<String> {
+    let owners = owners(result);
+    let tol = owners.first()?.3.tolerance_pct;
+    let mut panels = Vec::new();
+    for (_, what, x_label, get) in SWEEPS {
+        let series: Vec<Series> = owners
+            .iter()
+            .filter_map(|&(baseline, label, tau, r)| {
+                let s = get(r)?;
+                let tau = tau.map_or(String::new(), |t| format!(" τ={t:.2} s"));
+                let at_least = if s.open { "≥ " } else { "" };
+                Some(Series {
+                    label: format!(
+                        "{label}{tau}: {}% width {at_least}{:.3}",
+                        r.tolerance_pct, s.width
+                    ),
+                    points: s.points.iter().map(|p| (100.0 * p[0], p[1])).collect(),
+                    dashed: baseline,
+                })
+            })
+            .collect();
+        if series.is_empty() {
+            continue;
+        }
+        let data_max = series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .filter(|y| y.is_finite())
+            .fold(0.0, f64::max);
+        let y_max = (1.05 * data_max).clamp(2.0 * tol, Y_CLIP * tol);
+        let clipped = if data_max > y_max {
+            format!(" (y clipped at {}%)", Y_CLIP * tol)
+        } else {
+            String::new()
+        };
+        panels.push(Panel {
+            title: format!("({}) {what}{clipped}", (b'a' + panels.len() as u8) as char),
+            x_label: x_label.into(),
+            y_label: "Vib% of TORB".into(),
+            series,
+            band: Some((0.0, tol)),
+            y_range: Some((0.0, y_max)),
+        });
+    }
+    if panels.is_empty() {
+        return None;
+    }
+    let caption = format!(
+        "{}: robustness, Vib% of TORB vs relative parameter change (shaded: the {tol}% band; width: the relative range around nominal inside it, ≥ where it reaches the end of the sweep)",
+        result.name
+    );
+    Some(line_plot(&caption, &panels))
+}
+
+/// Heat map of Vib% of TORB over the depth × cable-length grid of one design, with the
+/// tolerance contour. `None` when the design has no grid.
+pub fn grid_figure(result: &ProblemResult, design_index: usize) -> Option<String> {
+    let d = result.designs.get(design_index)?;
+    let r = d.robustness.as_ref()?;
+    let g = r.grid.as_ref()?;
+    let pct = |v: &[f64]| v.iter().map(|f| 100.0 * f).collect::<Vec<f64>>();
+    let tau = d.tau.map_or(String::new(), |t| format!(", τ = {t:.2} s"));
+    let cap = Y_CLIP * r.tolerance_pct;
+    let data_max = g
+        .vib_pct
+        .iter()
+        .flatten()
+        .filter(|z| z.is_finite())
+        .fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    let (z, note) = if data_max > cap {
+        let z = g
+            .vib_pct
+            .iter()
+            .map(|row| row.iter().map(|&v| if v > cap { cap } else { v }).collect())
+            .collect();
+        (z, format!(" (colours saturate at {cap}%)"))
+    } else {
+        (g.vib_pct.clone(), String::new())
+    };
+    let caption = format!(
+        "{}: {}{tau}, Vib% of TORB over depth and cable-length changes{note}",
+        result.name, d.label
+    );
+    Some(heat_map(
+        &caption,
+        "depth change (%)",
+        "cable-length change (%)",
+        &pct(&g.depth_factors),
+        &pct(&g.cable_factors),
+        &z,
+        "Vib% of TORB",
+        Some(r.tolerance_pct),
+    ))
+}
+
+#[cfg(test)]
+pub(super) mod fixtures {
+    //! A real result (paper Table 3, run once) and synthetic robustness data on top of it.
+    use crate::command::torb_steps;
+    use crate::robustness::{GridOut, RobustnessOut, SweepOut};
+    use crate::run::{ProblemResult, Setup, run_problem};
+    use std::sync::OnceLock;
+
+    pub fn table3() -> &'static (Setup, ProblemResult) {
+        static CELL: OnceLock<(Setup, ProblemResult)> = OnceLock::new();
+        CELL.get_or_init(|| {
+            let text = include_str!("../../problems/paper-table3.json");
+            let problem = crate::problem::load_problem(text).expect("paper-table3 loads");
+            (Setup::new(&problem), run_problem(&problem))
+        })
+    }
+
+    /// A V-shaped sweep: Vib% = 100 |f| / (1 + 10 |f|) · scale, with its 5% width.
+    fn sweep(scale: f64) -> SweepOut {
+        let points: Vec<[f64; 2]> = (-6..=6)
+            .map(|i| {
+                let f = i as f64 * 0.05;
+                [f, scale * 100.0 * f.abs() / (1.0 + 10.0 * f.abs())]
+            })
+            .collect();
+        // 100 s |f| / (1 + 10 |f|) = 5  →  |f| = 5 / (100 s − 50)
+        let half = 5.0 / (100.0 * scale - 50.0);
+        SweepOut {
+            points,
+            width: 2.0 * half,
+            band: [-half, half],
+            open: false,
+        }
+    }
+
+    fn robustness(scale: f64, grid: bool) -> RobustnessOut {
+        let depth_factors: Vec<f64> = (-3..=3).map(|i| i as f64 * 0.1).collect();
+        let cable_factors: Vec<f64> = (-5..=5).map(|i| i as f64 * 0.1).collect();
+        let vib_pct = cable_factors
+            .iter()
+            .map(|c| {
+                depth_factors
+                    .iter()
+                    .map(|d| scale * 60.0 * (d * d + 0.3 * c * c).sqrt())
+                    .collect()
+            })
+            .collect();
+        RobustnessOut {
+            tolerance_pct: 5.0,
+            depth: Some(sweep(scale)),
+            cable_length: Some(sweep(0.7 * scale)),
+            frequency: (scale > 1.0).then(|| sweep(1.3 * scale)),
+            grid: grid.then_some(GridOut {
+                depth_factors,
+                cable_factors,
+                vib_pct,
+            }),
+        }
+    }
+
+    /// Table 3 with robustness on every design, and two baselines ("zv, shaped" and "ei").
+    pub fn with_robustness() -> ProblemResult {
+        let (setup, r) = table3();
+        let mut r = r.clone();
+        for (i, d) in r.designs.iter_mut().enumerate() {
+            d.robustness = Some(robustness(1.0 + 0.5 * i as f64, i == 0));
+        }
+        for (label, scale) in [("zv, shaped", 1.2), ("ei", 0.9)] {
+            let mut b = r.torb.clone();
+            b.label = label.into();
+            b.steps = torb_steps(&setup.problem.limits);
+            b.robustness = Some(robustness(scale, false));
+            r.baselines.push(b);
+        }
+        r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixtures::{table3, with_robustness};
+    use super::*;
+
+    #[test]
+    fn command_figure_has_every_design() {
+        let (setup, r) = table3();
+        let s = command_figure(setup, r);
+        assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
+        let torb = format!(">TORB (T = {:.2} s)</text>", setup.torb_cmd.duration());
+        assert!(s.contains(&torb), "legend {torb}");
+        let mut shown = 0;
+        for d in r.designs.iter().filter(|d| d.status != "infeasible") {
+            let l = format!(
+                ">{} (T = {:.2} s)</text>",
+                d.label,
+                d.manoeuvre_time.unwrap()
+            );
+            assert!(s.contains(&l), "legend {l}");
+            shown += 1;
+        }
+        assert!(shown >= 3, "Table 3 has three feasible designs");
+        assert!(s.contains("θ (deg)") && s.contains("Σ qᵢ (mm)"));
+        assert_eq!(s.matches(r#"<g id="panel-"#).count(), 4);
+        assert!(s.contains(&r.name));
+        assert_eq!(s, command_figure(setup, r), "deterministic");
+    }
+
+    #[test]
+    fn command_figure_generic_plant() {
+        let text = r#"{"name":"modal-two","plant":{"kind":"modal","frequencies":[4.0,9.0,15.0]},
+            "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
+            "designs":[{"label":"smooth","smoothness":"smooth","tau":"min"}]}"#;
+        let p = crate::problem::load_problem(text).expect("valid modal problem");
+        let (setup, r) = (Setup::new(&p), crate::run::run_problem(&p));
+        let s = command_figure(&setup, &r);
+        assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
+        assert!(s.contains("x₁ (model units)") && s.contains("sum of coordinates 2…3"));
+        assert!(s.contains("linear simulation") && !s.contains("θ (deg)"));
+        assert_eq!(s.matches(r#"<g id="panel-"#).count(), 4);
+        assert!(legend_text(&s).contains("smooth (T = "));
+    }
+
+    #[test]
+    fn command_samples_both_sides_of_jumps() {
+        let (setup, _) = table3();
+        let t = setup.torb_cmd.duration();
+        let cmd = extended(&setup.torb_cmd, 1.2 * t);
+        let times = command_times(&cmd, 1.2 * t);
+        for p in &setup.torb_cmd.pieces {
+            assert!(times.contains(&(p.t0 + EDGE)) && times.contains(&(p.t1 - EDGE)));
+        }
+        assert!(times.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(times[0], 0.0);
+        assert_eq!(*times.last().unwrap(), 1.2 * t);
+        // the rest after T: zero acceleration and velocity
+        assert_eq!(cmd.acceleration(1.1 * t), 0.0);
+        assert!(cmd.velocity_at(&[1.1 * t])[0].abs() < 1e-12);
+    }
+
+    #[test]
+    fn thinning_keeps_ends() {
+        assert!(thinned(0).is_empty());
+        assert_eq!(thinned(3), vec![0, 1, 2]);
+        let idx = thinned(10_001);
+        assert!(idx.len() <= MAX_RESPONSE_POINTS + 1);
+        assert_eq!((idx[0], *idx.last().unwrap()), (0, 10_000));
+    }
+
+    /// The legend entries of an SVG, wrapped lines joined by a space.
+    fn legend_text(svg: &str) -> String {
+        let mut out = String::new();
+        for g in svg.split(r#"<g class="legend">"#).skip(1) {
+            let g = &g[..g.find("</g>").unwrap()];
+            for t in g.split("fill=\"#222222\">").skip(1) {
+                out.push_str(&t[..t.find("</text>").unwrap()]);
+                out.push(' ');
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn robustness_figure_panels_and_legends() {
+        let (_, plain) = table3();
+        assert!(robustness_figure(plain).is_none());
+        let r = with_robustness();
+        let s = robustness_figure(&r).expect("swept");
+        assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
+        // depth, cable length; frequency only where scale > 1 (designs 1, 2 and zv)
+        assert_eq!(s.matches(r#"<g id="panel-"#).count(), 3);
+        for d in &r.designs {
+            let w = d.robustness.as_ref().unwrap().depth.as_ref().unwrap().width;
+            let l = format!("{} τ={:.2} s: 5% width {w:.3}", d.label, d.tau.unwrap());
+            assert!(legend_text(&s).contains(&l), "legend {l}");
+        }
+        assert!(legend_text(&s).contains("zv, shaped: 5% width"));
+        assert!(legend_text(&s).contains("ei: 5% width"));
+        assert_eq!(s.matches(r#"class="band""#).count(), 3);
+        assert!(s.contains("stroke-dasharray"));
+        assert_eq!(s, robustness_figure(&r).unwrap(), "deterministic");
+    }
+
+    #[test]
+    fn grid_figure_only_with_grid() {
+        let r = with_robustness();
+        let s = grid_figure(&r, 0).expect("design 0 has a grid");
+        assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
+        assert!(s.contains(r#"class="contour""#));
+        assert!(s.contains("depth change (%)") && s.contains("cable-length change (%)"));
+        assert_eq!(s, grid_figure(&r, 0).unwrap());
+        assert!(grid_figure(&r, 1).is_none());
+        assert!(grid_figure(&r, 99).is_none());
+        assert!(grid_figure(&table3().1, 0).is_none());
+    }
+}
