@@ -181,8 +181,18 @@ fn load_all(inputs: &[PathBuf]) -> Result<Vec<Loaded>, Failure> {
         .collect())
 }
 
-fn progress(quiet: bool) -> bool {
-    !quiet && std::io::stderr().is_terminal()
+/// An indicatif bar on stderr; hidden with `--quiet` or when stderr is not a terminal.
+fn progress_bar(quiet: bool, total: usize) -> indicatif::ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(total as u64);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} problems, {elapsed}")
+    {
+        bar.set_style(style);
+    }
+    bar
 }
 
 fn batch_cmd(o: Options) -> Result<Exit, Failure> {
@@ -199,9 +209,8 @@ fn batch_cmd(o: Options) -> Result<Exit, Failure> {
         Some((k, n)) => Selection::Shard { k, n },
         None => Selection::All,
     };
-    let show = progress(o.quiet);
-    let done = std::sync::atomic::AtomicUsize::new(0);
     let total = loaded.len();
+    let bar = progress_bar(o.quiet, total);
     let runs: Vec<Option<ProblemRun>> = pool.install(|| {
         use rayon::prelude::*;
         loaded
@@ -209,17 +218,12 @@ fn batch_cmd(o: Options) -> Result<Exit, Failure> {
             .enumerate()
             .map(|(i, (_, p))| {
                 let r = p.as_ref().ok().map(|p| run_problem_with(p, i, selection));
-                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if show {
-                    eprint!("\r[{n}/{total}] problems done");
-                }
+                bar.inc(1);
                 r
             })
             .collect()
     });
-    if show {
-        eprintln!();
-    }
+    bar.finish_and_clear();
     let failed = report_outcomes(&loaded, &runs, o.quiet);
     match o.shard {
         None => {

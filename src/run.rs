@@ -96,7 +96,9 @@ pub struct BaselineResult {
 pub struct SolverOut {
     pub status: String,
     pub iterations: u32,
-    pub objective: f64,
+    /// Clarabel's objective value; absent where it is not finite (infeasible solves).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objective: Option<f64>,
     /// Wall-clock solve time (s): only with `--timings`, since it would break byte-identical output.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solve_time_s: Option<f64>,
@@ -677,7 +679,7 @@ fn solver_out(s: design::program::SolverReport) -> SolverOut {
     SolverOut {
         status: s.status,
         iterations: s.iterations,
-        objective: s.objective,
+        objective: s.objective.is_finite().then_some(s.objective),
         solve_time_s: None,
     }
 }

@@ -223,3 +223,34 @@ fn shards_merge_to_the_unsharded_output() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("shard 3/3 is missing"));
     assert!(files(&partial).is_empty());
 }
+
+/// Infeasible is a result, not a crash: clarabel's NaN objective on an infeasible solve never
+/// reaches the output, and the reason names the objective's rows.
+#[test]
+fn infeasible_objectives_are_results() {
+    let dir = tmp("infeasible");
+    let file = dir.join("p.json");
+    std::fs::write(
+        &file,
+        r#"{"name":"infeasible-objectives","plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
+            "liquid":{"depth":0.025,"density":1000.0},"cable_length":0.3,"modes":5},
+            "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
+            "designs":[{"label":"fict","smoothness":"smooth","tau":1.6,"extra_degrees":8,"objective":{"kind":"fictitious","delta":0.1,"v_tol":0.02}},
+                       {"label":"short","smoothness":"smooth","tau":0.5}]}"#,
+    )
+    .unwrap();
+    let r = Command::new(BIN).arg("run").arg(&file).output().unwrap();
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let d = &v["designs"];
+    assert_eq!(d[0]["status"], "infeasible");
+    assert!(d[0]["reason"].as_str().unwrap().contains("fictitious"));
+    assert_eq!(d[1]["status"], "infeasible");
+    assert!(d[1]["reason"].as_str().unwrap().contains("exceeds a_max"));
+    assert_eq!(d[1]["smallest_feasible_tau"], 1.29);
+}

@@ -11,7 +11,9 @@ fn json_value() -> impl Strategy<Value = serde_json::Value> {
     let leaf = prop_oneof![
         Just(serde_json::Value::Null),
         any::<bool>().prop_map(serde_json::Value::Bool),
-        any::<f64>().prop_filter("finite", |x| x.is_finite()).prop_map(|x| serde_json::json!(x)),
+        any::<f64>()
+            .prop_filter("finite", |x| x.is_finite())
+            .prop_map(|x| serde_json::json!(x)),
         any::<i64>().prop_map(|x| serde_json::json!(x)),
         "[a-z_]{0,12}".prop_map(serde_json::Value::String),
         Just(serde_json::json!("min")),

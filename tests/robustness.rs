@@ -33,7 +33,14 @@ fn shaper_widths_match_published_values() {
     ];
     for (label, width) in published {
         let b = r.baselines.iter().find(|b| b.label == label).unwrap();
-        let w = b.robustness.as_ref().unwrap().frequency.as_ref().unwrap().width;
+        let w = b
+            .robustness
+            .as_ref()
+            .unwrap()
+            .frequency
+            .as_ref()
+            .unwrap()
+            .width;
         assert!((w - width).abs() <= 0.005, "{label}: {w} vs {width}");
         assert!(b.max_abs_acceleration <= 0.9 + 1e-12);
     }
@@ -43,7 +50,11 @@ fn shaper_widths_match_published_values() {
 /// coefficients (rebuilt from the JSON numbers, plants rebuilt from scratch) within 0.01.
 #[test]
 fn reported_widths_match_independent_resimulation() {
-    let text = std::fs::read_to_string(format!("{}/problems/figure11-hw01.json", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let text = std::fs::read_to_string(format!(
+        "{}/problems/figure11-hw01.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
     let p = load_problem(&text).unwrap();
     let r = run_problem(&p);
     let json: serde_json::Value = serde_json::to_value(&r).unwrap();
@@ -55,7 +66,12 @@ fn reported_widths_match_independent_resimulation() {
     let lim = &p.limits;
     let torb = psc::command::torb(lim);
     for d in json["designs"].as_array().unwrap() {
-        let c: Vec<f64> = d["basis_coefficients"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let c: Vec<f64> = d["basis_coefficients"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         let tau = d["tau"].as_f64().unwrap();
         let tc = d["cruise_time"].as_f64().unwrap();
         let cmd = Command::psc(&c, tau, tc);
@@ -75,14 +91,24 @@ fn reported_widths_match_independent_resimulation() {
                     }
                     let plant = Plant::Tank(TankPlant::new(q));
                     let ss = plant.linear().state_space();
-                    let v = sim::vib_amp(&plant, &sim::simulate(&plant, &ss, &cmd, true, opts).final_state);
-                    let t = sim::vib_amp(&plant, &sim::simulate(&plant, &ss, &torb, true, opts).final_state);
+                    let v = sim::vib_amp(
+                        &plant,
+                        &sim::simulate(&plant, &ss, &cmd, true, opts).final_state,
+                    );
+                    let t = sim::vib_amp(
+                        &plant,
+                        &sim::simulate(&plant, &ss, &torb, true, opts).final_state,
+                    );
                     [f, 100.0 * v / t]
                 })
                 .collect();
             let (w, _, _) = band_width(&pts, 5.0);
             let reported = sweep["width"].as_f64().unwrap();
-            assert!((w - reported).abs() <= 0.01, "{} {key}: {w} vs {reported}", d["label"]);
+            assert!(
+                (w - reported).abs() <= 0.01,
+                "{} {key}: {w} vs {reported}",
+                d["label"]
+            );
         }
     }
 }
@@ -90,13 +116,20 @@ fn reported_widths_match_independent_resimulation() {
 /// Figure 11: longer commands are more robust (the paper's main sensitivity finding).
 #[test]
 fn longer_commands_widen_the_depth_band() {
-    let text = std::fs::read_to_string(format!("{}/problems/figure11-hw01.json", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let text = std::fs::read_to_string(format!(
+        "{}/problems/figure11-hw01.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
     let r = run_problem(&load_problem(&text).unwrap());
     let w: Vec<f64> = r
         .designs
         .iter()
         .map(|d| d.robustness.as_ref().unwrap().depth.as_ref().unwrap().width)
         .collect();
-    assert!(w.windows(2).all(|p| p[1] >= p[0]), "widths by increasing tau: {w:?}");
+    assert!(
+        w.windows(2).all(|p| p[1] >= p[0]),
+        "widths by increasing tau: {w:?}"
+    );
     assert!(w.last().unwrap() > w.first().unwrap());
 }

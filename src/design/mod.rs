@@ -177,11 +177,11 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
     let (max_acc, s_at) = basis::max_abs(&c);
     if max_acc.is_nan() || max_acc > a_max * (1.0 + ACCEL_TOLERANCE) {
         return DesignOutcome::Infeasible {
-            reason: format!(
+            reason: hinted(format!(
                 "max |ü| = {max_acc:.6} m/s² at t = {:.4} s exceeds a_max = {a_max} m/s² at tau = {} s",
                 s_at * ctx.tau,
                 fmt_s(ctx.tau)
-            ),
+            )),
             solver: report,
         };
     }

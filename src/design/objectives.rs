@@ -1,11 +1,18 @@
 //! Objectives: what the free coefficients are spent on. Each adds variables, rows, cones and
 //! quadratic terms to the same program; the exact rows and |ü| ≤ a_max are added by the caller.
+//!
+//! Shared pieces: [`eq25_weighted`] (the paper's Eq.-25 weighting of a block of state rows),
+//! [`perturbed_tank`] (the tank rebuilt with relative depth / cable changes),
+//! [`undamped_modes`] and [`mode_integrals`] (closed-form modal residuals and their frequency
+//! derivatives, by Gauss–Legendre quadrature in the Legendre basis).
 
 use super::DesignContext;
-use super::program::Program;
+use super::program::{self, Cone, Program, Row};
+use super::rows;
 use crate::command::basis;
+use crate::plant::{Plant, StateSpace, TankPlant};
 use crate::problem::ObjectiveSpec;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Complex, DMatrix, DVector};
 
 pub trait Objective: Sync {
     /// Name written into results, e.g. `"energy"`.
@@ -24,6 +31,234 @@ pub trait Objective: Sync {
         None
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Shared helpers.
+
+/// Eq. 25 weighting of a block of state rows B (2N × (m+1), state x = [Θ; Θ̇]): row i becomes
+/// w_i·B_i and row N+i becomes (w_i/ω_n,i)·B_{N+i}, so that for the state x = B c the paper's
+/// vibration amplitude is Σ_i ‖((Wx)_i, (Wx)_{N+i})‖₂ ([`eq25_amplitude`]).
+pub fn eq25_weighted(block: &DMatrix<f64>, weights: &[f64], freqs: &[f64]) -> DMatrix<f64> {
+    let n = weights.len();
+    assert_eq!(block.nrows(), 2 * n, "state block has 2N rows");
+    let mut out = block.clone();
+    for i in 0..n {
+        out.row_mut(i).scale_mut(weights[i]);
+        out.row_mut(n + i).scale_mut(weights[i] / freqs[i]);
+    }
+    out
+}
+
+/// Σ_i ‖(v_i, v_{N+i})‖₂ of an Eq.-25-weighted state v (2N entries): Vib.Amp of Eq. 25.
+pub fn eq25_amplitude(weighted: &[f64]) -> f64 {
+    let n = weighted.len() / 2;
+    (0..n).map(|i| weighted[i].hypot(weighted[n + i])).sum()
+}
+
+/// The tank rebuilt with depth h(1 + depth) and cable length l(1 + cable) (relative changes).
+pub fn perturbed_tank(t: &TankPlant, depth: f64, cable: f64) -> Plant {
+    let mut p = t.params.clone();
+    p.depth *= 1.0 + depth;
+    p.cable_length *= 1.0 + cable;
+    Plant::Tank(TankPlant::new(p))
+}
+
+/// Acceleration-stage residual state of TORB: a_max held for v_f/a_max seconds from rest.
+fn torb_stage_state(ss: &StateSpace, ctx: &DesignContext) -> DVector<f64> {
+    let a = ctx.limits.max_acceleration;
+    let t1 = ctx.limits.max_velocity / a;
+    rows::residual_rows(ss, t1, 0).column(0) * a
+}
+
+/// Undamped modes of M Θ̈ + K Θ = B ü (Eq. 2): with Θ = Φ ψ and Φᵀ M Φ = I each modal
+/// coordinate obeys ψ̈_k + ω_k² ψ_k = p_k ü, p = Φᵀ B. Damping is left out: these modes only
+/// serve the sensitivity objectives (the exact rows use the full damped model).
+#[derive(Debug, Clone)]
+pub struct UndampedModes {
+    /// ω_k (rad/s): ascending, except that a `modal` plant keeps its own order.
+    pub omega: Vec<f64>,
+    /// Mass-normalised mode shapes Φ (columns).
+    pub shapes: DMatrix<f64>,
+    /// p_k = Φ_kᵀ B.
+    pub participation: Vec<f64>,
+}
+
+pub fn undamped_modes(plant: &Plant) -> UndampedModes {
+    let lin = plant.linear();
+    let n = lin.coordinates();
+    if let Plant::Modal { frequencies, .. } = plant {
+        return UndampedModes {
+            omega: frequencies.clone(),
+            shapes: DMatrix::identity(n, n),
+            participation: lin.b.iter().copied().collect(),
+        };
+    }
+    let chol = lin
+        .m
+        .clone()
+        .cholesky()
+        .expect("M is validated positive definite");
+    let linv = chol
+        .l()
+        .try_inverse()
+        .expect("Cholesky factor of a positive definite M is invertible");
+    let ks = &linv * &lin.k * linv.transpose();
+    let eig = ((&ks + ks.transpose()) * 0.5).symmetric_eigen();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let all = linv.transpose() * &eig.eigenvectors;
+    let mut shapes = DMatrix::zeros(n, n);
+    let mut omega = Vec::with_capacity(n);
+    for (k, &i) in order.iter().enumerate() {
+        shapes.set_column(k, &all.column(i));
+        omega.push(eig.eigenvalues[i].max(0.0).sqrt());
+    }
+    let participation = (shapes.transpose() * &lin.b).iter().copied().collect();
+    UndampedModes {
+        omega,
+        shapes,
+        participation,
+    }
+}
+
+/// I_j = ∫₀^τ e^{iω(τ−t)} P̃_j(t/τ) dt and I'_j = ∂I_j/∂ω = ∫₀^τ i(τ−t) e^{iω(τ−t)} P̃_j(t/τ) dt,
+/// j = 0..=m. For ψ̈ + ω²ψ = p ü from rest, ψ̇(τ) + iωψ(τ) = p Σ_j c_j I_j. Gauss–Legendre with
+/// ⌈(ωτ + m)/2⌉ + 30 nodes: the integrand is entire, so this reaches rounding.
+pub fn mode_integrals(omega: f64, tau: f64, m: usize) -> (Vec<Complex<f64>>, Vec<Complex<f64>>) {
+    let nodes = ((omega.abs() * tau + m as f64) / 2.0).ceil() as usize + 30;
+    let (x, w) = basis::gauss_legendre01(nodes);
+    let zero = Complex::new(0.0, 0.0);
+    let (mut i0, mut i1) = (vec![zero; m + 1], vec![zero; m + 1]);
+    let mut vals = vec![0.0; m + 1];
+    for (s, ws) in x.iter().zip(&w) {
+        basis::values_into(*s, &mut vals);
+        let lag = tau * (1.0 - s);
+        let e = Complex::new(0.0, omega * lag).exp() * (ws * tau);
+        let d = e * Complex::new(0.0, lag);
+        for j in 0..=m {
+            i0[j] += e * vals[j];
+            i1[j] += d * vals[j];
+        }
+    }
+    (i0, i1)
+}
+
+/// Rows (ψ(τ), ψ̇(τ)/ω) (2 × (m+1)) of one undamped mode ψ̈ + ω²ψ = p ü after the
+/// acceleration stage; its norm is the mode's residual amplitude.
+pub fn modal_residual_rows(omega: f64, p: f64, tau: f64, m: usize) -> DMatrix<f64> {
+    let (i0, _) = mode_integrals(omega, tau, m);
+    DMatrix::from_fn(2, m + 1, |r, j| {
+        p / omega * if r == 0 { i0[j].im } else { i0[j].re }
+    })
+}
+
+/// ω_k ∂x(τ)/∂ω_k of the acceleration-stage residual state x = [Θ; Θ̇] for every undamped
+/// mode k (mode shapes and participations held fixed), unweighted, 2N × (m+1) each. With
+/// Θ = Φψ the block is [Φ_k ω∂ψ_k/∂ω; Φ_k ω∂ψ̇_k/∂ω] where ω∂ψ/∂ω = p(Im I' − Im I/ω) and
+/// ω∂ψ̇/∂ω = p ω Re I' ([`mode_integrals`]): dimensionless per relative frequency change.
+pub fn frequency_derivative_rows(plant: &Plant, tau: f64, m: usize) -> Vec<DMatrix<f64>> {
+    let modes = undamped_modes(plant);
+    let n = modes.omega.len();
+    (0..n)
+        .map(|k| {
+            let (w, p) = (modes.omega[k], modes.participation[k]);
+            let (i0, i1) = mode_integrals(w, tau, m);
+            let mut block = DMatrix::zeros(2 * n, m + 1);
+            for j in 0..=m {
+                let dpsi = p * (i1[j].im - i0[j].im / w);
+                let dvel = p * w * i1[j].re;
+                for i in 0..n {
+                    let phi = modes.shapes[(i, k)];
+                    block[(i, j)] = phi * dpsi;
+                    block[(n + i, j)] = phi * dvel;
+                }
+            }
+            block
+        })
+        .collect()
+}
+
+/// A tank parameter whose relative sensitivity the derivative objective may minimise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TankParameter {
+    Depth,
+    CableLength,
+}
+
+/// Relative FD step of the depth / cable-length sensitivities.
+const FD_STEP: f64 = 1e-5;
+
+/// p ∂x(τ)/∂p (p = depth or cable length, so per relative change) of the acceleration-stage
+/// residual state of a tank: central difference with relative step 1e-5 of the residual rows
+/// of the rebuilt tanks, unweighted (2N × (m+1)).
+pub fn parameter_derivative_rows(
+    t: &TankPlant,
+    parameter: TankParameter,
+    tau: f64,
+    m: usize,
+) -> DMatrix<f64> {
+    let at = |f: f64| {
+        let plant = match parameter {
+            TankParameter::Depth => perturbed_tank(t, f, 0.0),
+            TankParameter::CableLength => perturbed_tank(t, 0.0, f),
+        };
+        rows::residual_rows(&plant.linear().state_space(), tau, m)
+    };
+    (at(FD_STEP) - at(-FD_STEP)) / (2.0 * FD_STEP)
+}
+
+fn stack_rows(blocks: &[DMatrix<f64>], cols: usize) -> DMatrix<f64> {
+    let total = blocks.iter().map(|b| b.nrows()).sum();
+    let mut out = DMatrix::zeros(total, cols);
+    let mut r = 0;
+    for b in blocks {
+        out.view_mut((r, 0), b.shape()).copy_from(b);
+        r += b.nrows();
+    }
+    out
+}
+
+/// Adds xᵀ G x (G symmetric, over the coefficients) to the objective, scaled to unit max entry.
+fn add_gram(prog: &mut Program, g: &DMatrix<f64>) {
+    let amax = g.amax();
+    if amax == 0.0 {
+        return;
+    }
+    for i in 0..g.nrows() {
+        for j in i..g.ncols() {
+            let v = 2.0 * g[(i, j)] / amax;
+            if v != 0.0 {
+                prog.add_quadratic(i, j, v);
+            }
+        }
+    }
+}
+
+fn sparse_row(row: impl Iterator<Item = f64>) -> Vec<(usize, f64)> {
+    row.enumerate().filter(|(_, v)| *v != 0.0).collect()
+}
+
+fn dot(row: impl Iterator<Item = f64>, c: &[f64]) -> f64 {
+    row.zip(c).map(|(a, b)| a * b).sum()
+}
+
+/// Coefficients beyond the minimal count of the exact rows.
+fn free_coefficients(ctx: &DesignContext) -> usize {
+    (ctx.degree + 1).saturating_sub(rows::minimal_coefficients(
+        ctx.plant.coordinates(),
+        ctx.smoothness,
+    ))
+}
+
+fn needs_tank<'a>(ctx: &'a DesignContext, kind: &str) -> Result<&'a TankPlant, String> {
+    match ctx.plant {
+        Plant::Tank(t) => Ok(t),
+        _ => Err(format!("objective `{kind}` needs a suspended_tank plant")),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Energy.
 
 /// Minimise ∫₀^τ ü² dt (m²/s³) or ∫₀^τ (dü/dt)² dt (m²/s⁵): the gentlest command that meets the rows.
 pub struct Energy {
@@ -66,22 +301,605 @@ impl Objective for Energy {
         }
     }
     fn build(&self, ctx: &DesignContext, prog: &mut Program) -> Result<(), String> {
-        let g = self.gram(ctx);
-        let scale = 1.0 / g.amax();
-        for i in 0..=ctx.degree {
-            for j in i..=ctx.degree {
-                let v = 2.0 * g[(i, j)] * scale;
-                if v != 0.0 {
-                    prog.add_quadratic(i, j, v);
-                }
-            }
-        }
+        add_gram(prog, &self.gram(ctx));
         Ok(())
     }
     fn measure(&self, ctx: &DesignContext, c: &[f64]) -> f64 {
         let g = self.gram(ctx);
         let cv = DVector::from_column_slice(c);
         (cv.transpose() * g * &cv)[0]
+    }
+}
+
+const ACCELERATION_ENERGY: Energy = Energy { jerk: false };
+
+// ---------------------------------------------------------------------------------------
+// Derivative.
+
+/// Residual sensitivity: D stacks the derivative blocks of the acceleration-stage residual
+/// state with respect to
+/// - `"frequencies"` (default): every coupled undamped mode's ω_k, analytic and scaled by ω_k
+///   ([`frequency_derivative_rows`]);
+/// - `"depth"`, `"cable_length"` (tanks): central differences of the rebuilt tank's residual
+///   rows, scaled by the nominal value ([`parameter_derivative_rows`]);
+///
+/// each block weighted by Eq. 25 of the nominal plant (W). The program minimises ‖W D c‖₂²
+/// (a QP: same minimiser as the norm); the measure is ‖W D c‖₂ (dimensionless, like Eq. 25
+/// per relative parameter change). With `as_rows`, W D c = 0 become equality rows and the
+/// remaining freedom minimises ∫ü².
+///
+/// On the exact rows the nominal residual is zero, so the depth and cable derivatives are
+/// combinations of the frequency derivatives there; as equality rows the stack is reduced to
+/// its independent conditions on the free coefficients (SVD of W D Z with each block scaled to
+/// unit max, Z the null space of the exact rows, singular values below 1e-8 of the largest
+/// dropped).
+pub struct Derivative {
+    pub parameters: Vec<String>,
+    pub as_rows: bool,
+}
+
+/// Zero-derivative conditions reduced to independent rows on the free coefficients.
+struct DerivativeConditions {
+    rows: DMatrix<f64>,
+    /// Independent conditions (the rank of W D on the null space of the exact rows).
+    independent: usize,
+    /// Whether W D c = 0 can hold on the exact rows at all (rank of [W D Z, W D c_p]).
+    consistent: bool,
+    free: usize,
+}
+
+impl Derivative {
+    /// The Eq.-25-weighted derivative blocks W D_b (2N × (m+1) each), in the order of
+    /// `parameters` (frequencies: one block per mode).
+    pub fn weighted_blocks(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
+        let (weights, freqs) = (ctx.plant.vib_weights(), ctx.plant.vib_frequencies());
+        let mut blocks = Vec::new();
+        for p in &self.parameters {
+            match p.as_str() {
+                "frequencies" => {
+                    blocks.extend(frequency_derivative_rows(ctx.plant, ctx.tau, ctx.degree))
+                }
+                "depth" | "cable_length" => {
+                    let t = needs_tank(ctx, "derivative")?;
+                    let which = if p == "depth" {
+                        TankParameter::Depth
+                    } else {
+                        TankParameter::CableLength
+                    };
+                    blocks.push(parameter_derivative_rows(t, which, ctx.tau, ctx.degree));
+                }
+                other => return Err(format!("unknown derivative parameter `{other}`")),
+            }
+        }
+        Ok(blocks
+            .iter()
+            .map(|b| eq25_weighted(b, &weights, &freqs))
+            .collect())
+    }
+
+    /// W D: the weighted blocks stacked.
+    pub fn weighted_rows(&self, ctx: &DesignContext) -> Result<DMatrix<f64>, String> {
+        Ok(stack_rows(&self.weighted_blocks(ctx)?, ctx.degree + 1))
+    }
+
+    fn conditions(&self, ctx: &DesignContext) -> Option<DerivativeConditions> {
+        // W D c = 0 is homogeneous: blocks scaled to unit max keep its solution set and stop
+        // the small blocks of the higher modes from passing for rank deficiency in the SVD
+        // below (per block, not per row, so that finite-difference noise is not amplified).
+        let blocks: Vec<DMatrix<f64>> = self
+            .weighted_blocks(ctx)
+            .ok()?
+            .into_iter()
+            .map(|b| {
+                let a = b.amax();
+                if a > 0.0 { b / a } else { b }
+            })
+            .collect();
+        let d = stack_rows(&blocks, ctx.degree + 1);
+        let ex = rows::exact_rows(
+            ctx.ss,
+            ctx.tau,
+            ctx.smoothness,
+            ctx.degree,
+            ctx.limits.max_velocity,
+        );
+        let (cp, z) = program::eliminate(&ex.matrix, &ex.rhs, 1e-9 * (1.0 + ex.rhs.amax())).ok()?;
+        let free = z.ncols();
+        let dz = &d * &z;
+        let dcp = &d * &cp;
+        let svd = dz.svd(true, false);
+        let u = svd.u.as_ref().expect("requested U");
+        let smax = svd.singular_values.max();
+        let keep: Vec<usize> = (0..svd.singular_values.len())
+            .filter(|&i| smax > 0.0 && svd.singular_values[i] > 1e-8 * smax)
+            .collect();
+        let mut rows_out = Vec::new();
+        let mut reached = DVector::zeros(d.nrows());
+        for &i in &keep {
+            let ui = u.column(i);
+            reached += ui * ui.dot(&dcp);
+            rows_out.push(ui.transpose() * &d);
+        }
+        let unreached = &dcp - reached;
+        let scale = d.norm() * cp.norm();
+        let consistent = unreached.norm() <= 1e-8 * scale.max(f64::MIN_POSITIVE);
+        if !consistent {
+            // A condition the free coefficients cannot reach: as an equality row it makes the
+            // stacked system dependent or contradictory, and the program reports infeasible.
+            rows_out.push(unreached.transpose() * &d);
+        }
+        let nr = rows_out.len();
+        let mut m = DMatrix::zeros(nr, ctx.degree + 1);
+        for (k, r) in rows_out.iter().enumerate() {
+            let a = r.amax();
+            m.set_row(k, &(r / if a > 0.0 { a } else { 1.0 }));
+        }
+        Some(DerivativeConditions {
+            rows: m,
+            independent: keep.len(),
+            consistent,
+            free,
+        })
+    }
+}
+
+impl Objective for Derivative {
+    fn name(&self) -> String {
+        let what = self.parameters.join(", ");
+        if self.as_rows {
+            format!(
+                "derivative rows (zero Eq.-25-weighted residual derivative w.r.t. {what}), then integral of acceleration squared"
+            )
+        } else {
+            format!(
+                "derivative (minimise the Eq.-25-weighted residual derivative norm w.r.t. {what})"
+            )
+        }
+    }
+    fn build(&self, ctx: &DesignContext, prog: &mut Program) -> Result<(), String> {
+        let d = self.weighted_rows(ctx)?; // also reports a parameter this plant lacks
+        if self.as_rows {
+            return ACCELERATION_ENERGY.build(ctx, prog);
+        }
+        add_gram(prog, &(d.transpose() * &d));
+        Ok(())
+    }
+    fn extra_equalities(&self, ctx: &DesignContext) -> Option<(DMatrix<f64>, DVector<f64>)> {
+        if !self.as_rows {
+            return None;
+        }
+        let c = self.conditions(ctx)?;
+        let n = c.rows.nrows();
+        (n > 0).then(|| (c.rows, DVector::zeros(n)))
+    }
+    fn measure(&self, ctx: &DesignContext, c: &[f64]) -> f64 {
+        match self.weighted_rows(ctx) {
+            Ok(d) => (d * DVector::from_column_slice(c)).norm(),
+            Err(_) => f64::NAN,
+        }
+    }
+    fn infeasible_hint(&self, ctx: &DesignContext) -> Option<String> {
+        if !self.as_rows {
+            return None;
+        }
+        let what = self.parameters.join(", ");
+        let a_max = ctx.limits.max_acceleration;
+        let tau = super::fmt_s(ctx.tau);
+        Some(match self.conditions(ctx) {
+            Some(c) if !c.consistent => format!(
+                "the zero-derivative rows ({what}) cannot all hold at tau = {tau} s: on the {} free coefficients only {} independent conditions are reachable (singular values above 1e-8 of the largest) and the rest are not; add extra_degrees, lengthen tau, or set as_rows: false to minimise the derivative instead",
+                c.free, c.independent
+            ),
+            Some(c) => format!(
+                "the zero-derivative rows ({what}: {} independent conditions on {} free coefficients) are infeasible under |ü| ≤ a_max = {a_max} m/s² at tau = {tau} s; lengthen tau, add extra_degrees or set as_rows: false",
+                c.independent, c.free
+            ),
+            None => format!(
+                "the zero-derivative rows ({what}) are infeasible with the exact rows at tau = {tau} s ({} free coefficients)",
+                free_coefficients(ctx)
+            ),
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Fictitious frequencies.
+
+/// Zero (or bounded) residual at fictitious frequencies ω_k(1 ± Δ) next to each chosen
+/// undamped mode k (0-based index into the ascending coupled modes; default all): the
+/// single-mode residual (ψ, ψ̇/ω') of the modal coordinate with that frequency and the same
+/// participation p_k ([`modal_residual_rows`]).
+///
+/// `v_tol = 0`: 4 equality rows per mode (needs extra_degrees ≥ 4·modes). `v_tol > 0`: one
+/// second-order cone per fictitious frequency, ‖(ψ, ψ̇/ω')‖ ≤ v_tol·V_ref, with V_ref the
+/// same mode's residual amplitude under the TORB-like reference — a_max held for v_f/a_max
+/// seconds from rest: V_ref = |p| a_max · 2|sin(ω'v_f/(2a_max))| / ω'², floored at 10% of
+/// its envelope 2|p|a_max/ω'² (the worst phase). The floor matters: with v_f/a_max = 1/3 s
+/// the reference stage cancels ω' = 6π ≈ 18.85 rad/s, which is 1.1 ω of the paper tank's
+/// third mode (n = 5, h/W = 0.1), and an unfloored reference there would turn that cone into
+/// an equality. The remaining freedom minimises ∫ü². The measure is the largest
+/// residual amplitude at the fictitious frequencies relative to V_ref.
+pub struct Fictitious {
+    pub delta: f64,
+    pub modes: Option<Vec<usize>>,
+    pub v_tol: f64,
+}
+
+/// Floor of V_ref relative to its envelope (see [`Fictitious`]).
+const REFERENCE_FLOOR: f64 = 0.1;
+
+struct FictitiousTarget {
+    mode: usize,
+    omega: f64,
+    v_ref: f64,
+    /// (ψ, ψ̇/ω') rows, 2 × (m+1).
+    rows: DMatrix<f64>,
+}
+
+impl Fictitious {
+    fn chosen(&self, n: usize) -> Vec<usize> {
+        self.modes.clone().unwrap_or_else(|| (0..n).collect())
+    }
+
+    fn targets(&self, ctx: &DesignContext) -> Result<Vec<FictitiousTarget>, String> {
+        let modes = undamped_modes(ctx.plant);
+        let (a, t1) = (
+            ctx.limits.max_acceleration,
+            ctx.limits.max_velocity / ctx.limits.max_acceleration,
+        );
+        let mut out = Vec::new();
+        for k in self.chosen(modes.omega.len()) {
+            if k >= modes.omega.len() {
+                return Err(format!(
+                    "fictitious mode index {k} is out of range (the plant has {} modes)",
+                    modes.omega.len()
+                ));
+            }
+            let p = modes.participation[k];
+            for sign in [-1.0, 1.0] {
+                let w = modes.omega[k] * (1.0 + sign * self.delta);
+                let envelope = 2.0 * p.abs() * a / (w * w);
+                let v_ref = envelope * (w * t1 / 2.0).sin().abs().max(REFERENCE_FLOOR);
+                out.push(FictitiousTarget {
+                    mode: k,
+                    omega: w,
+                    v_ref,
+                    rows: modal_residual_rows(w, p, ctx.tau, ctx.degree),
+                });
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl Objective for Fictitious {
+    fn name(&self) -> String {
+        let modes = match &self.modes {
+            Some(m) => format!("modes {m:?}"),
+            None => "all modes".into(),
+        };
+        let how = if self.v_tol == 0.0 {
+            "zero residual rows".to_string()
+        } else {
+            format!("residual <= {} of the TORB-like reference", self.v_tol)
+        };
+        format!(
+            "fictitious frequencies w(1 +/- {}) for {modes} ({how}), then integral of acceleration squared",
+            self.delta
+        )
+    }
+    fn build(&self, ctx: &DesignContext, prog: &mut Program) -> Result<(), String> {
+        ACCELERATION_ENERGY.build(ctx, prog)?;
+        let targets = self.targets(ctx)?; // also reports a mode index out of range
+        if self.v_tol > 0.0 {
+            for t in targets {
+                let r = &t.rows / t.v_ref;
+                prog.add_block(
+                    Cone::Soc(3),
+                    vec![
+                        (Vec::new(), self.v_tol),
+                        (sparse_row(r.row(0).iter().copied()), 0.0),
+                        (sparse_row(r.row(1).iter().copied()), 0.0),
+                    ],
+                );
+            }
+        }
+        Ok(())
+    }
+    fn extra_equalities(&self, ctx: &DesignContext) -> Option<(DMatrix<f64>, DVector<f64>)> {
+        if self.v_tol > 0.0 {
+            return None;
+        }
+        let targets = self.targets(ctx).ok()?;
+        let mut e = stack_rows(
+            &targets.iter().map(|t| t.rows.clone()).collect::<Vec<_>>(),
+            ctx.degree + 1,
+        );
+        for i in 0..e.nrows() {
+            let a = e.row(i).amax();
+            if a > 0.0 {
+                e.row_mut(i).scale_mut(1.0 / a);
+            }
+        }
+        let n = e.nrows();
+        Some((e, DVector::zeros(n)))
+    }
+    fn measure(&self, ctx: &DesignContext, c: &[f64]) -> f64 {
+        match self.targets(ctx) {
+            Ok(ts) => ts
+                .iter()
+                .map(|t| (&t.rows * DVector::from_column_slice(c)).norm() / t.v_ref)
+                .fold(0.0, f64::max),
+            Err(_) => f64::NAN,
+        }
+    }
+    fn infeasible_hint(&self, ctx: &DesignContext) -> Option<String> {
+        let targets = self.targets(ctx).ok()?;
+        let mut modes: Vec<usize> = targets.iter().map(|t| t.mode).collect();
+        modes.dedup();
+        let omegas: Vec<String> = targets.iter().map(|t| format!("{:.4}", t.omega)).collect();
+        let tau = super::fmt_s(ctx.tau);
+        Some(if self.v_tol == 0.0 {
+            format!(
+                "the fictitious-frequency rows (4 per mode, {} rows for modes {modes:?} at w = [{}] rad/s) are infeasible with the exact rows and |ü| ≤ a_max = {} m/s² at tau = {tau} s with {} free coefficients (each mode needs 4); add extra_degrees, fewer modes, or v_tol > 0",
+                2 * targets.len(),
+                omegas.join(", "),
+                ctx.limits.max_acceleration,
+                free_coefficients(ctx)
+            )
+        } else {
+            format!(
+                "the fictitious-frequency cones (residual ≤ {} of the TORB-like reference at w = [{}] rad/s) are infeasible with the exact rows and |ü| ≤ a_max = {} m/s² at tau = {tau} s",
+                self.v_tol,
+                omegas.join(", "),
+                ctx.limits.max_acceleration
+            )
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Peak surface elevation.
+
+/// Minimise the peak free-surface elevation at the wall, max_t |δ(t)|, δ = Σ_i q_i (Eq. 14
+/// with unit mode functions at x = ±W/2), sampled at t_k = τk/K, K = max(100, 8(m+1)), over the
+/// acceleration stage: an LP in (c, r) with ±δ(t_k) ≤ r. Optional `max_surface` (m) also caps
+/// |δ(t_k)|. By linearity this bounds the whole linear manoeuvre: the deceleration stage is
+/// the negated acceleration profile started from rest, so its response is the mirror image
+/// −x(t), and the cruise is at rest when the exact rows hold. The measure is max |δ| on a
+/// 4× finer grid (m); [`PeakElevation::sampled_peak`] is the program's own objective.
+pub struct PeakElevation {
+    pub max_surface: Option<f64>,
+}
+
+impl PeakElevation {
+    /// Samples of the LP.
+    pub fn samples(ctx: &DesignContext) -> usize {
+        100.max(8 * (ctx.degree + 1))
+    }
+
+    /// Rows of δ(t_k) = Σ_i q_i(t_k), k = 1..=samples (samples × (m+1)).
+    pub fn surface_rows(ctx: &DesignContext, samples: usize) -> Result<DMatrix<f64>, String> {
+        let t = needs_tank(ctx, "peak_elevation")?;
+        let n = t.params.modes;
+        let states = stage_states(ctx.ss, ctx.tau, samples, ctx.degree);
+        Ok(DMatrix::from_fn(samples, ctx.degree + 1, |k, j| {
+            (1..=n).map(|i| states[k][(i, j)]).sum()
+        }))
+    }
+
+    /// max_k |δ(t_k)| on the LP's own grid (m).
+    pub fn sampled_peak(ctx: &DesignContext, c: &[f64]) -> f64 {
+        match Self::surface_rows(ctx, Self::samples(ctx)) {
+            Ok(s) => (s * DVector::from_column_slice(c)).amax(),
+            Err(_) => f64::NAN,
+        }
+    }
+}
+
+/// States x(τk/K), k = 1..=K, of the acceleration stage from rest as rows in c (each
+/// 2N × (m+1)): the same composite Gauss–Legendre rule as [`rows::response_rows`] (panels with
+/// ρ(A)H ≤ 2, ⌈(m+1)/2⌉ + 14 nodes each) marched once through all sample times, so K samples
+/// cost one pass instead of K separate integrations.
+pub fn stage_states(ss: &StateSpace, tau: f64, samples: usize, m: usize) -> Vec<DMatrix<f64>> {
+    let ns = ss.b.len();
+    let dt = tau / samples as f64;
+    let sub = ((ss.spectral_radius * dt / 2.0).ceil() as usize).max(1);
+    let h = dt / sub as f64;
+    let nodes = (m + 1).div_ceil(2) + 14;
+    let (x, w) = basis::gauss_legendre01(nodes);
+    let phi = (&ss.a * h).exp();
+    let kernel: Vec<DVector<f64>> = x
+        .iter()
+        .map(|xg| (&ss.a * (h * (1.0 - xg))).exp() * &ss.b)
+        .collect();
+    let mut state = DMatrix::zeros(ns, m + 1);
+    let mut vals = vec![0.0; m + 1];
+    let mut out = Vec::with_capacity(samples);
+    for q in 0..samples * sub {
+        state = &phi * &state;
+        for g in 0..nodes {
+            basis::values_into((q as f64 + x[g]) * h / tau, &mut vals);
+            let wg = w[g] * h;
+            for (j, &pj) in vals.iter().enumerate() {
+                let f = wg * pj;
+                for i in 0..ns {
+                    state[(i, j)] += f * kernel[g][i];
+                }
+            }
+        }
+        if (q + 1) % sub == 0 {
+            out.push(state.clone());
+        }
+    }
+    out
+}
+
+impl Objective for PeakElevation {
+    fn name(&self) -> String {
+        match self.max_surface {
+            Some(s) => format!(
+                "peak elevation (minimise max |sum q_i(t)|, capped at {s} m) over the manoeuvre"
+            ),
+            None => "peak elevation (minimise max |sum q_i(t)|) over the manoeuvre".into(),
+        }
+    }
+    fn build(&self, ctx: &DesignContext, prog: &mut Program) -> Result<(), String> {
+        let s = Self::surface_rows(ctx, Self::samples(ctx))?;
+        let sigma = s.amax();
+        if sigma == 0.0 {
+            return Ok(());
+        }
+        let r = prog.add_variable();
+        prog.add_linear(r, 1.0);
+        let mut lp: Vec<Row> = Vec::with_capacity(4 * s.nrows());
+        for k in 0..s.nrows() {
+            for sign in [1.0, -1.0] {
+                let entries = sparse_row(s.row(k).iter().map(|v| sign * v / sigma));
+                let mut with_r = entries.clone();
+                with_r.push((r, -1.0));
+                lp.push((with_r, 0.0));
+                if let Some(cap) = self.max_surface {
+                    lp.push((entries, cap / sigma));
+                }
+            }
+        }
+        prog.add_block(Cone::Nonneg, lp);
+        Ok(())
+    }
+    fn measure(&self, ctx: &DesignContext, c: &[f64]) -> f64 {
+        match Self::surface_rows(ctx, 4 * Self::samples(ctx)) {
+            Ok(s) => (s * DVector::from_column_slice(c)).amax(),
+            Err(_) => f64::NAN,
+        }
+    }
+    fn infeasible_hint(&self, ctx: &DesignContext) -> Option<String> {
+        self.max_surface.map(|cap| {
+            format!(
+                "the peak-elevation cap |sum q_i(t)| ≤ max_surface = {cap} m at {} sample times of the acceleration stage cannot hold together with the exact rows and |ü| ≤ a_max = {} m/s² at tau = {} s; raise max_surface or lengthen tau",
+                Self::samples(ctx),
+                ctx.limits.max_acceleration,
+                super::fmt_s(ctx.tau)
+            )
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Minimax over a parameter band.
+
+/// Minimise the worst Eq.-25 residual over a band of depths and/or cable lengths: relative
+/// factors f ∈ linspace(−depth, depth, points) (likewise g for the cable; a points × points
+/// grid when both are given), the tank rebuilt with h(1+f), l(1+g), its acceleration-stage
+/// residual rows R_k. SOCP: minimise r subject to, for every sample k, Σ_i t_ki ≤ r and
+/// t_ki ≥ ‖w_i (x_i, ẋ_i/ω_n,i)‖₂ / V_torb,k (one SecondOrderConeT(3) per coordinate i, with
+/// w_i, ω_n,i from the perturbed plant), where V_torb,k is the Eq.-25 amplitude that TORB's
+/// acceleration stage (a_max for v_f/a_max seconds) leaves on that plant. So r is the worst
+/// stage Vib% of TORB over the band, /100; the measure is the same maximum.
+pub struct Minimax {
+    pub depth: Option<f64>,
+    pub cable_length: Option<f64>,
+    pub points: usize,
+}
+
+impl Minimax {
+    /// The sampled (depth, cable) relative factors.
+    pub fn factors(&self) -> Vec<(f64, f64)> {
+        let lin = |half: Option<f64>| -> Vec<f64> {
+            match half {
+                None => vec![0.0],
+                Some(hw) => {
+                    let p = self.points.max(2);
+                    (0..p)
+                        .map(|k| -hw + 2.0 * hw * k as f64 / (p - 1) as f64)
+                        .collect()
+                }
+            }
+        };
+        let (d, l) = (lin(self.depth), lin(self.cable_length));
+        d.iter()
+            .flat_map(|&f| l.iter().map(move |&g| (f, g)))
+            .collect()
+    }
+
+    /// Eq.-25-weighted residual rows of each sample divided by its V_torb (2N × (m+1) each).
+    pub fn sample_rows(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
+        let t = needs_tank(ctx, "minimax")?;
+        Ok(self
+            .factors()
+            .into_iter()
+            .map(|(f, g)| {
+                let plant = perturbed_tank(t, f, g);
+                let ss = plant.linear().state_space();
+                let (w, om) = (plant.vib_weights(), plant.vib_frequencies());
+                let wr = eq25_weighted(&rows::residual_rows(&ss, ctx.tau, ctx.degree), &w, &om);
+                let torb = eq25_weighted(
+                    &DMatrix::from_column_slice(
+                        2 * w.len(),
+                        1,
+                        torb_stage_state(&ss, ctx).as_slice(),
+                    ),
+                    &w,
+                    &om,
+                );
+                wr / eq25_amplitude(torb.as_slice())
+            })
+            .collect())
+    }
+}
+
+impl Objective for Minimax {
+    fn name(&self) -> String {
+        let mut band = Vec::new();
+        if let Some(d) = self.depth {
+            band.push(format!("depth +/-{}%", 100.0 * d));
+        }
+        if let Some(l) = self.cable_length {
+            band.push(format!("cable length +/-{}%", 100.0 * l));
+        }
+        format!(
+            "minimax (worst Eq.-25 stage residual relative to TORB over {}, {} points per parameter)",
+            band.join(" x "),
+            self.points
+        )
+    }
+    fn build(&self, ctx: &DesignContext, prog: &mut Program) -> Result<(), String> {
+        let samples = self.sample_rows(ctx)?;
+        let r = prog.add_variable();
+        prog.add_linear(r, 1.0);
+        for s in &samples {
+            let n = s.nrows() / 2;
+            let mut sum: Vec<(usize, f64)> = Vec::with_capacity(n + 1);
+            for i in 0..n {
+                let t = prog.add_variable();
+                sum.push((t, 1.0));
+                prog.add_block(
+                    Cone::Soc(3),
+                    vec![
+                        (vec![(t, -1.0)], 0.0),
+                        (sparse_row(s.row(i).iter().copied()), 0.0),
+                        (sparse_row(s.row(n + i).iter().copied()), 0.0),
+                    ],
+                );
+            }
+            sum.push((r, -1.0));
+            prog.add_block(Cone::Nonneg, vec![(sum, 0.0)]);
+        }
+        Ok(())
+    }
+    fn measure(&self, ctx: &DesignContext, c: &[f64]) -> f64 {
+        match self.sample_rows(ctx) {
+            Ok(samples) => samples
+                .iter()
+                .map(|s| {
+                    let v: Vec<f64> = (0..s.nrows())
+                        .map(|i| dot(s.row(i).iter().copied(), c))
+                        .collect();
+                    eq25_amplitude(&v)
+                })
+                .fold(0.0, f64::max),
+            Err(_) => f64::NAN,
+        }
     }
 }
 
@@ -92,6 +910,166 @@ pub fn objective_from_spec(spec: Option<&ObjectiveSpec>) -> Box<dyn Objective> {
         Some(ObjectiveSpec::Energy { measure }) => Box::new(Energy {
             jerk: measure.as_deref() == Some("jerk"),
         }),
-        Some(_) => Box::new(Energy { jerk: false }),
+        Some(ObjectiveSpec::Derivative {
+            parameters,
+            as_rows,
+        }) => Box::new(Derivative {
+            parameters: parameters
+                .clone()
+                .unwrap_or_else(|| vec!["frequencies".to_string()]),
+            as_rows: *as_rows,
+        }),
+        Some(ObjectiveSpec::Fictitious {
+            delta,
+            modes,
+            v_tol,
+        }) => Box::new(Fictitious {
+            delta: *delta,
+            modes: modes.clone(),
+            v_tol: *v_tol,
+        }),
+        Some(ObjectiveSpec::PeakElevation { max_surface }) => Box::new(PeakElevation {
+            max_surface: *max_surface,
+        }),
+        Some(ObjectiveSpec::Minimax {
+            depth,
+            cable_length,
+            points,
+        }) => Box::new(Minimax {
+            depth: *depth,
+            cable_length: *cable_length,
+            points: *points,
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::{LinearModel, TankParams};
+
+    fn modal_plant(freqs: &[f64], p: &[f64]) -> Plant {
+        let n = freqs.len();
+        Plant::Modal {
+            frequencies: freqs.to_vec(),
+            linear: LinearModel {
+                m: DMatrix::identity(n, n),
+                c: DMatrix::zeros(n, n),
+                k: DMatrix::from_fn(n, n, |i, j| if i == j { freqs[i] * freqs[i] } else { 0.0 }),
+                b: DVector::from_column_slice(p),
+            },
+        }
+    }
+
+    fn paper_tank(modes: usize) -> TankPlant {
+        TankPlant::new(TankParams {
+            width: 0.25,
+            height: 0.5,
+            container_mass: 10.0,
+            container_inertia: 0.01,
+            depth: 0.025,
+            density: 1000.0,
+            damping_ratio: 0.0,
+            cable_length: 0.3,
+            gravity: 9.81,
+            modes,
+        })
+    }
+
+    /// The analytic ω ∂x/∂ω rows against central differences of the residual rows of the modal
+    /// plant rebuilt with ω_k(1 ± ε).
+    #[test]
+    fn frequency_derivative_rows_match_finite_differences() {
+        let (freqs, p) = ([2.3, 7.1, 19.0, 33.5], [0.8, -1.3, 0.4, 2.0]);
+        let (tau, m) = (1.7, 18);
+        let plant = modal_plant(&freqs, &p);
+        let analytic = frequency_derivative_rows(&plant, tau, m);
+        let eps = 1e-5;
+        for k in 0..freqs.len() {
+            let at = |f: f64| {
+                let mut w = freqs;
+                w[k] *= 1.0 + f;
+                rows::residual_rows(&modal_plant(&w, &p).linear().state_space(), tau, m)
+            };
+            let fd = (at(eps) - at(-eps)) / (2.0 * eps);
+            let err = (&fd - &analytic[k]).amax() / analytic[k].amax();
+            println!("mode {k}: analytic vs central difference, relative {err:.2e}");
+            assert!(err < 1e-6, "mode {k}: relative error {err:.3e}");
+            // Only mode k's own rows move.
+            let n = freqs.len();
+            for i in (0..n).filter(|&i| i != k) {
+                assert_eq!(analytic[k].row(i).amax(), 0.0);
+                assert_eq!(analytic[k].row(n + i).amax(), 0.0);
+            }
+        }
+    }
+
+    /// The undamped modes reconstruct the tank's residual rows: x = Σ_k [Φ_k ψ_k; Φ_k ψ̇_k].
+    #[test]
+    fn modal_residuals_rebuild_the_tank_residual() {
+        let plant = Plant::Tank(paper_tank(5));
+        let (tau, m) = (1.6, 24);
+        let modes = undamped_modes(&plant);
+        let n = modes.omega.len();
+        let mut x = DMatrix::zeros(2 * n, m + 1);
+        for k in 0..n {
+            let r = modal_residual_rows(modes.omega[k], modes.participation[k], tau, m);
+            for i in 0..n {
+                let phi = modes.shapes[(i, k)];
+                for j in 0..=m {
+                    x[(i, j)] += phi * r[(0, j)];
+                    x[(n + i, j)] += phi * r[(1, j)] * modes.omega[k];
+                }
+            }
+        }
+        let direct = rows::residual_rows(&plant.linear().state_space(), tau, m);
+        let err = (&x - &direct).amax() / direct.amax();
+        println!("modal rebuild of the tank residual: relative {err:.2e}");
+        assert!(err < 1e-11, "relative error {err:.3e}");
+        let vf = plant.vib_frequencies();
+        for k in 0..n {
+            assert!((modes.omega[k] - vf[k]).abs() < 1e-10 * vf[k]);
+        }
+    }
+
+    /// One march through the sample times equals separate response_rows integrations.
+    #[test]
+    fn stage_states_match_response_rows() {
+        let plant = Plant::Tank(paper_tank(5));
+        let ss = plant.linear().state_space();
+        let (tau, m, k) = (1.6, 24, 37);
+        let states = stage_states(&ss, tau, k, m);
+        for s in [0, 5, 18, 36] {
+            let t = tau * (s + 1) as f64 / k as f64;
+            let direct = rows::response_rows(&ss, tau, t, m);
+            let err = (&states[s] - &direct).amax() / direct.amax();
+            println!("sample {s}: marched vs response_rows, relative {err:.2e}");
+            assert!(err < 1e-11, "sample {s}: relative error {err:.3e}");
+        }
+    }
+
+    /// On the exact rows the depth sensitivity is a combination of the frequency sensitivities
+    /// (the nominal residual vanishes), so minimising over frequencies bounds it too.
+    #[test]
+    fn depth_derivative_lies_in_the_frequency_span_on_the_exact_rows() {
+        let t = paper_tank(2);
+        let plant = Plant::Tank(t.clone());
+        let ss = plant.linear().state_space();
+        // N = 3: 11 minimal coefficients, 8 free ones > 2N = 6 frequency conditions.
+        let (tau, m) = (1.6, 18);
+        let ex = rows::exact_rows(&ss, tau, crate::problem::Smoothness::Smooth, m, 0.3);
+        let (_, z) = program::eliminate(&ex.matrix, &ex.rhs, 1e-9).unwrap();
+        let freq = stack_rows(&frequency_derivative_rows(&plant, tau, m), m + 1) * &z;
+        let depth = parameter_derivative_rows(&t, TankParameter::Depth, tau, m) * &z;
+        // Each depth row (restricted to the null space) as a combination of frequency rows.
+        let ft = freq.transpose();
+        let fit = ft
+            .clone()
+            .svd(true, true)
+            .solve(&depth.transpose(), 1e-12)
+            .unwrap();
+        let err = (&ft * fit - depth.transpose()).amax() / depth.amax();
+        println!("depth rows outside the frequency span: relative {err:.2e}");
+        assert!(err < 1e-6, "relative misfit {err:.3e}");
     }
 }
