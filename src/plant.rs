@@ -105,6 +105,25 @@ pub struct TankParams {
     pub modes: usize,
 }
 
+impl TankParams {
+    /// The paper's Table 1 plant: W = 0.25 m, H = 0.5 m, m_c = 10 kg, I_c = 0.01 kg m², water
+    /// h = 25 mm (h/W = 0.1), l = 0.3 m (l/H = 0.6), g = 9.81 m/s², undamped, `modes` sloshing modes.
+    pub fn paper(modes: usize) -> TankParams {
+        TankParams {
+            width: 0.25,
+            height: 0.5,
+            container_mass: 10.0,
+            container_inertia: 0.01,
+            depth: 0.025,
+            density: 1000.0,
+            damping_ratio: 0.0,
+            cable_length: 0.3,
+            gravity: 9.81,
+            modes,
+        }
+    }
+}
+
 /// Derived quantities of the tank model.
 #[derive(Debug, Clone)]
 pub struct TankPlant {
@@ -449,19 +468,8 @@ fn tank_rhs(t: &TankPlant, x: &[f64], acc: f64, dx: &mut [f64]) {
 mod tests {
     use super::*;
 
-    pub fn paper_params(modes: usize) -> TankParams {
-        TankParams {
-            width: 0.25,
-            height: 0.5,
-            container_mass: 10.0,
-            container_inertia: 0.01,
-            depth: 0.025,
-            density: 1000.0,
-            damping_ratio: 0.0,
-            cable_length: 0.3,
-            gravity: 9.81,
-            modes,
-        }
+    fn paper_params(modes: usize) -> TankParams {
+        TankParams::paper(modes)
     }
 
     #[test]

@@ -356,18 +356,7 @@ mod tests {
 
     #[test]
     fn undamped_nonlinear_tank_conserves_energy() {
-        let t = TankPlant::new(TankParams {
-            width: 0.25,
-            height: 0.5,
-            container_mass: 10.0,
-            container_inertia: 0.01,
-            depth: 0.025,
-            density: 1000.0,
-            damping_ratio: 0.0,
-            cable_length: 0.3,
-            gravity: 9.81,
-            modes: 3,
-        });
+        let t = TankPlant::new(TankParams::paper(3));
         let e0_state = vec![0.3, 0.01, -0.004, 0.002, 0.0, 0.0, 0.05, 0.0];
         let plant = Plant::Tank(t.clone());
         let ss = plant.linear().state_space();

@@ -962,18 +962,7 @@ mod tests {
     }
 
     fn paper_tank(modes: usize) -> TankPlant {
-        TankPlant::new(TankParams {
-            width: 0.25,
-            height: 0.5,
-            container_mass: 10.0,
-            container_inertia: 0.01,
-            depth: 0.025,
-            density: 1000.0,
-            damping_ratio: 0.0,
-            cable_length: 0.3,
-            gravity: 9.81,
-            modes,
-        })
+        TankPlant::new(TankParams::paper(modes))
     }
 
     /// The analytic ω ∂x/∂ω rows against central differences of the residual rows of the modal
