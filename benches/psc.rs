@@ -169,19 +169,24 @@ fn run_problem_table3(c: &mut Criterion) {
     g.finish();
 }
 
-/// Robust objectives: n = 5, 8 extra degrees, smooth, τ = 1.6 s, one SOCP/LP/QP design each.
-/// An objective not implemented yet falls back to energy inside `objective_from_spec`.
+/// Robust objectives: n = 5, 8 extra degrees, smooth, τ = 1.6 s, one SOCP/LP/QP design each
+/// (`solve_spec`, exchange rounds included). An objective not implemented yet falls back to
+/// energy inside `objective_from_spec`; the setup line printed on stderr names the one used.
+/// The objectives exactly as in problems/robust-vs-minimal-hw01.json.
 pub const ROBUST_OBJECTIVES: [(&str, &str); 5] = [
     ("energy", r#"{"kind": "energy"}"#),
-    ("derivative", r#"{"kind": "derivative"}"#),
+    (
+        "derivative",
+        r#"{"kind": "derivative", "parameters": ["frequencies", "depth", "cable_length"]}"#,
+    ),
     (
         "fictitious",
-        r#"{"kind": "fictitious", "delta": 0.1, "modes": [0]}"#,
+        r#"{"kind": "fictitious", "delta": 0.1, "v_tol": 0.2}"#,
     ),
     ("peak_elevation", r#"{"kind": "peak_elevation"}"#),
     (
         "minimax",
-        r#"{"kind": "minimax", "depth": 0.3, "points": 7}"#,
+        r#"{"kind": "minimax", "depth": 0.15, "points": 7}"#,
     ),
 ];
 

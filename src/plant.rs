@@ -25,6 +25,36 @@ pub struct StateSpace {
     pub b: DVector<f64>,
     /// max |λ(A)|: sets the quadrature resolution of the residual rows.
     pub spectral_radius: f64,
+    /// The undamped modes when C = 0 exactly: the residual rows then have a closed form.
+    pub modes: Option<UndampedModes>,
+}
+
+/// Undamped modes of M Θ̈ + K Θ = B ü (Eq. 2): with Θ = Φ ψ and Φᵀ M Φ = I each modal
+/// coordinate obeys ψ̈_k + ω_k² ψ_k = p_k ü, p = Φᵀ B (Eq. 3–4).
+#[derive(Debug, Clone)]
+pub struct UndampedModes {
+    /// ω_k (rad/s): ascending, except that a `modal` plant keeps its own order.
+    pub omega: Vec<f64>,
+    /// Mass-normalised mode shapes Φ (columns).
+    pub shapes: DMatrix<f64>,
+    /// p_k = Φ_kᵀ B.
+    pub participation: Vec<f64>,
+}
+
+/// The plant's undamped modes (damping is left out: for the sensitivity objectives and the
+/// closed-form rows of undamped plants).
+pub fn undamped_modes(plant: &Plant) -> UndampedModes {
+    match plant {
+        Plant::Modal {
+            frequencies,
+            linear,
+        } => UndampedModes {
+            omega: frequencies.clone(),
+            shapes: DMatrix::identity(frequencies.len(), frequencies.len()),
+            participation: linear.b.iter().copied().collect(),
+        },
+        other => other.linear().undamped_modes(),
+    }
 }
 
 impl LinearModel {
@@ -57,35 +87,50 @@ impl LinearModel {
             .iter()
             .map(|l| l.norm())
             .fold(0.0, f64::max);
+        let modes = (self.c.amax() == 0.0).then(|| self.undamped_modes());
         StateSpace {
             a,
             b,
             spectral_radius,
+            modes,
         }
     }
 
-    /// Undamped natural frequencies ω_n,i (rad/s, ascending) from (K − ω² M) Φ = 0 (Eq. 2),
-    /// solved as the symmetric problem L⁻¹ K L⁻ᵀ with M = L Lᵀ.
+    /// Undamped natural frequencies ω_n,i (rad/s, ascending) from (K − ω² M) Φ = 0 (Eq. 2).
     pub fn natural_frequencies(&self) -> Vec<f64> {
+        self.undamped_modes().omega
+    }
+
+    /// Mass-normalised undamped modes, ascending: the symmetric problem L⁻¹ K L⁻ᵀ = U Λ Uᵀ
+    /// with M = L Lᵀ gives Φ = L⁻ᵀ U.
+    pub fn undamped_modes(&self) -> UndampedModes {
+        let n = self.coordinates();
         let chol = self
             .m
             .clone()
             .cholesky()
             .expect("M is validated positive definite");
-        let l = chol.l();
-        let linv = l
-            .clone()
+        let linv = chol
+            .l()
             .try_inverse()
             .expect("Cholesky factor of a positive definite M is invertible");
         let ks = &linv * &self.k * linv.transpose();
-        let ks = (&ks + ks.transpose()) * 0.5;
-        let mut w: Vec<f64> = ks
-            .symmetric_eigenvalues()
-            .iter()
-            .map(|&l| l.max(0.0).sqrt())
-            .collect();
-        w.sort_by(f64::total_cmp);
-        w
+        let eig = ((&ks + ks.transpose()) * 0.5).symmetric_eigen();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let all = linv.transpose() * &eig.eigenvectors;
+        let mut shapes = DMatrix::zeros(n, n);
+        let mut omega = Vec::with_capacity(n);
+        for (k, &i) in order.iter().enumerate() {
+            shapes.set_column(k, &all.column(i));
+            omega.push(eig.eigenvalues[i].max(0.0).sqrt());
+        }
+        let participation = (shapes.transpose() * &self.b).iter().copied().collect();
+        UndampedModes {
+            omega,
+            shapes,
+            participation,
+        }
     }
 }
 

@@ -109,25 +109,27 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
             "unique solution of the square system; exact max |ü| checked".to_string(),
         )
     } else {
-        let mut grid: Vec<f64> = (0..(2 * (m + 1) + 8))
-            .map(|k| {
-                0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (2 * (m + 1) + 7) as f64).cos())
-            })
+        let npts = 4 * (m + 1) + 8;
+        let mut grid: Vec<f64> = (0..npts)
+            .map(|k| 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (npts - 1) as f64).cos()))
             .collect();
+        // The objective's rows and cones do not change between exchange rounds: build them once.
+        let mut base = Program::new(m + 1);
+        if let Err(reason) = objective.build(ctx, &mut base) {
+            return DesignOutcome::Infeasible {
+                reason,
+                solver: None,
+            };
+        }
+        let bound = a_max * (1.0 - ACCEL_MARGIN);
         let mut rounds = 0;
         loop {
             rounds += 1;
-            let mut prog = Program::new(m + 1);
-            if let Err(reason) = objective.build(ctx, &mut prog) {
-                return DesignOutcome::Infeasible {
-                    reason,
-                    solver: None,
-                };
-            }
-            let bound = a_max * (1.0 - ACCEL_MARGIN);
+            let mut prog = base.clone();
             let mut acc_rows = Vec::with_capacity(2 * grid.len());
+            let mut v = vec![0.0; m + 1];
             for &s in &grid {
-                let v = basis::values(s, m);
+                basis::values_into(s, &mut v);
                 let plus: Vec<(usize, f64)> = v.iter().enumerate().map(|(j, &x)| (j, x)).collect();
                 let minus: Vec<(usize, f64)> = plus.iter().map(|&(j, x)| (j, -x)).collect();
                 acc_rows.push((plus, bound));
@@ -137,9 +139,14 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
             match prog.solve(&cp, &z) {
                 Solved::Optimal { x, report } => {
                     let c = x[..=m].to_vec();
+                    // Every local maximum above the program's own bound that is not already an
+                    // exchange point joins the grid (so the optimum converges onto the true
+                    // bound, not just below a_max (1 + tolerance)).
                     let viol: Vec<f64> = basis::local_extrema(&c)
                         .into_iter()
-                        .filter(|&(_, v)| v > a_max * (1.0 + ACCEL_TOLERANCE * 0.1))
+                        .filter(|&(s, v)| {
+                            v > bound * (1.0 + 1e-9) && grid.iter().all(|g| (g - s).abs() > 1e-9)
+                        })
                         .map(|(s, _)| s)
                         .collect();
                     if viol.is_empty() || rounds >= 40 {

@@ -12,7 +12,7 @@ use super::rows;
 use crate::command::basis;
 use crate::plant::{Plant, StateSpace, TankPlant};
 use crate::problem::ObjectiveSpec;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 pub trait Objective: Sync {
     /// Name written into results, e.g. `"energy"`.
@@ -70,78 +70,8 @@ fn torb_stage_state(ss: &StateSpace, ctx: &DesignContext) -> DVector<f64> {
     rows::residual_rows(ss, t1, 0).column(0) * a
 }
 
-/// Undamped modes of M Θ̈ + K Θ = B ü (Eq. 2): with Θ = Φ ψ and Φᵀ M Φ = I each modal
-/// coordinate obeys ψ̈_k + ω_k² ψ_k = p_k ü, p = Φᵀ B. Damping is left out: these modes only
-/// serve the sensitivity objectives (the exact rows use the full damped model).
-#[derive(Debug, Clone)]
-pub struct UndampedModes {
-    /// ω_k (rad/s): ascending, except that a `modal` plant keeps its own order.
-    pub omega: Vec<f64>,
-    /// Mass-normalised mode shapes Φ (columns).
-    pub shapes: DMatrix<f64>,
-    /// p_k = Φ_kᵀ B.
-    pub participation: Vec<f64>,
-}
-
-pub fn undamped_modes(plant: &Plant) -> UndampedModes {
-    let lin = plant.linear();
-    let n = lin.coordinates();
-    if let Plant::Modal { frequencies, .. } = plant {
-        return UndampedModes {
-            omega: frequencies.clone(),
-            shapes: DMatrix::identity(n, n),
-            participation: lin.b.iter().copied().collect(),
-        };
-    }
-    let chol = lin
-        .m
-        .clone()
-        .cholesky()
-        .expect("M is validated positive definite");
-    let linv = chol
-        .l()
-        .try_inverse()
-        .expect("Cholesky factor of a positive definite M is invertible");
-    let ks = &linv * &lin.k * linv.transpose();
-    let eig = ((&ks + ks.transpose()) * 0.5).symmetric_eigen();
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let all = linv.transpose() * &eig.eigenvectors;
-    let mut shapes = DMatrix::zeros(n, n);
-    let mut omega = Vec::with_capacity(n);
-    for (k, &i) in order.iter().enumerate() {
-        shapes.set_column(k, &all.column(i));
-        omega.push(eig.eigenvalues[i].max(0.0).sqrt());
-    }
-    let participation = (shapes.transpose() * &lin.b).iter().copied().collect();
-    UndampedModes {
-        omega,
-        shapes,
-        participation,
-    }
-}
-
-/// I_j = ∫₀^τ e^{iω(τ−t)} P̃_j(t/τ) dt and I'_j = ∂I_j/∂ω = ∫₀^τ i(τ−t) e^{iω(τ−t)} P̃_j(t/τ) dt,
-/// j = 0..=m. For ψ̈ + ω²ψ = p ü from rest, ψ̇(τ) + iωψ(τ) = p Σ_j c_j I_j. Gauss–Legendre with
-/// ⌈(ωτ + m)/2⌉ + 30 nodes: the integrand is entire, so this reaches rounding.
-pub fn mode_integrals(omega: f64, tau: f64, m: usize) -> (Vec<Complex<f64>>, Vec<Complex<f64>>) {
-    let nodes = ((omega.abs() * tau + m as f64) / 2.0).ceil() as usize + 30;
-    let (x, w) = basis::gauss_legendre01(nodes);
-    let zero = Complex::new(0.0, 0.0);
-    let (mut i0, mut i1) = (vec![zero; m + 1], vec![zero; m + 1]);
-    let mut vals = vec![0.0; m + 1];
-    for (s, ws) in x.iter().zip(&w) {
-        basis::values_into(*s, &mut vals);
-        let lag = tau * (1.0 - s);
-        let e = Complex::new(0.0, omega * lag).exp() * (ws * tau);
-        let d = e * Complex::new(0.0, lag);
-        for j in 0..=m {
-            i0[j] += e * vals[j];
-            i1[j] += d * vals[j];
-        }
-    }
-    (i0, i1)
-}
+pub use crate::design::rows::mode_integrals;
+pub use crate::plant::{UndampedModes, undamped_modes};
 
 /// Rows (ψ(τ), ψ̇(τ)/ω) (2 × (m+1)) of one undamped mode ψ̈ + ω²ψ = p ü after the
 /// acceleration stage; its norm is the mode's residual amplitude.

@@ -1,15 +1,113 @@
 //! Exact PSC constraints as linear rows in the Legendre coefficients c of ü(s) = Σ c_j P̃_j(s).
 
 use crate::command::basis;
-use crate::plant::StateSpace;
+use crate::plant::{StateSpace, UndampedModes};
 use crate::problem::Smoothness;
+use nalgebra::Complex;
 use nalgebra::{DMatrix, DVector};
 
 /// Residual state after the acceleration stage, x(τ) = ∫₀^τ e^{A(τ−t)} b ü(t) dt = R(τ) c:
 /// the state-space form of the paper's Eq. 10–12, valid for any damping (non-proportional,
 /// over- or critically damped alike). Column j is the response to P̃_j(t/τ).
+///
+/// Undamped plants (C = 0) use the closed form through their modes ([`modal_rows`]); every
+/// other plant the quadrature of [`response_rows`]. Tests hold the two to 1e-13.
 pub fn residual_rows(ss: &StateSpace, tau: f64, m: usize) -> DMatrix<f64> {
-    response_rows(ss, tau, tau, m)
+    match &ss.modes {
+        Some(modes) => modal_rows(modes, tau, m),
+        None => response_rows(ss, tau, tau, m),
+    }
+}
+
+/// Closed-form residual rows of an undamped plant: with Θ = Φψ each mode obeys
+/// ψ̈_k + ω_k²ψ_k = p_k ü, and ψ̇_k(τ) + iω_kψ_k(τ) = p_k Σ_j c_j I_j(ω_k) ([`mode_integrals`]).
+pub fn modal_rows(modes: &UndampedModes, tau: f64, m: usize) -> DMatrix<f64> {
+    let n = modes.omega.len();
+    let mut psi = DMatrix::zeros(n, m + 1);
+    let mut dpsi = DMatrix::zeros(n, m + 1);
+    for k in 0..n {
+        let (w, p) = (modes.omega[k], modes.participation[k]);
+        let (i0, _) = mode_integrals(w, tau, m);
+        for j in 0..=m {
+            psi[(k, j)] = p * i0[j].im / w;
+            dpsi[(k, j)] = p * i0[j].re;
+        }
+    }
+    let mut r = DMatrix::zeros(2 * n, m + 1);
+    r.view_mut((0, 0), (n, m + 1))
+        .copy_from(&(&modes.shapes * psi));
+    r.view_mut((n, 0), (n, m + 1))
+        .copy_from(&(&modes.shapes * dpsi));
+    r
+}
+
+/// I_j = ∫₀^τ e^{iω(τ−t)} P̃_j(t/τ) dt and I'_j = ∂I_j/∂ω, j = 0..=m, in closed form:
+/// with z = ωτ/2, ∫₋₁¹ e^{−izx} P_j(x) dx = 2(−i)^j j_j(z) gives I_j = τ e^{iz} (−i)^j j_j(z) and
+/// I'_j = (τ²/2) e^{iz} (−i)^j (i j_j(z) + j_j'(z)), j_j' = j_{j−1} − (j+1) j_j / z
+/// (spherical Bessel functions, [`spherical_bessel`]). For ψ̈ + ω²ψ = p ü from rest,
+/// ψ̇(τ) + iωψ(τ) = p Σ_j c_j I_j.
+pub fn mode_integrals(omega: f64, tau: f64, m: usize) -> (Vec<Complex<f64>>, Vec<Complex<f64>>) {
+    let z = omega * tau / 2.0;
+    let jn = spherical_bessel(m + 1, z);
+    let e = Complex::new(z.cos(), z.sin());
+    let mut i0 = Vec::with_capacity(m + 1);
+    let mut i1 = Vec::with_capacity(m + 1);
+    let mut phase = e; // e^{iz} (−i)^j
+    for j in 0..=m {
+        let dj = if j == 0 {
+            -jn[1]
+        } else if z > 0.0 {
+            jn[j - 1] - (j as f64 + 1.0) * jn[j] / z
+        } else {
+            // z → 0: j_j'(0) = 1/3 for j = 1, 0 otherwise
+            if j == 1 { 1.0 / 3.0 } else { 0.0 }
+        };
+        i0.push(phase * (tau * jn[j]));
+        i1.push(phase * Complex::new(dj, jn[j]) * (tau * tau / 2.0));
+        phase *= Complex::new(0.0, -1.0);
+    }
+    (i0, i1)
+}
+
+/// Spherical Bessel functions j_0(z)..j_m(z), z ≥ 0: Miller's backward recurrence
+/// j_{n−1} = (2n+1)/z j_n − j_{n+1} from well above max(m, z), normalised with the identity
+/// Σ (2n+1) j_n² = 1 (which never vanishes, unlike j_0 = sin z / z at z = kπ), its sign fixed
+/// by the larger of the directly computed j_0 and j_1.
+pub fn spherical_bessel(m: usize, z: f64) -> Vec<f64> {
+    if z < 1e-8 {
+        let mut v = vec![0.0; m + 1];
+        v[0] = 1.0 - z * z / 6.0;
+        if m >= 1 {
+            v[1] = z / 3.0;
+        }
+        return v;
+    }
+    let start = m + z.ceil() as usize + 40;
+    let mut v = vec![0.0; start + 2];
+    v[start] = 1e-100;
+    for n in (1..=start).rev() {
+        v[n - 1] = (2.0 * n as f64 + 1.0) / z * v[n] - v[n + 1];
+        if v[n - 1].abs() > 1e100 {
+            for x in v[n - 1..].iter_mut() {
+                *x *= 1e-100;
+            }
+        }
+    }
+    let norm = v
+        .iter()
+        .enumerate()
+        .map(|(n, x)| (2.0 * n as f64 + 1.0) * x * x)
+        .sum::<f64>()
+        .sqrt();
+    let j0 = z.sin() / z;
+    let j1 = z.sin() / (z * z) - z.cos() / z;
+    let sign = if j0.abs() >= j1.abs() {
+        j0.signum() * v[0].signum()
+    } else {
+        j1.signum() * v[1].signum()
+    };
+    v.truncate(m + 1);
+    v.iter().map(|x| sign * x / norm).collect()
 }
 
 /// State at time t_end ≤ τ of the acceleration stage from rest, x(t_end) = ∫₀^{t_end}
@@ -168,46 +266,79 @@ mod tests {
         }
     }
 
-    /// For an undamped mode ψ̇(τ) + iωψ(τ) = ∫₀^τ e^{iω(τ−t)} ü dt, and
-    /// ∫₋₁¹ e^{−izx} P_j(x) dx = 2 (−i)^j j_j(z) (spherical Bessel function):
-    /// an independent closed form for every Legendre column.
+    /// Quadrature (state space, [`response_rows`]) against the closed form through spherical
+    /// Bessel functions, column by column, on one undamped mode with ωτ = 43.7.
     #[test]
     fn legendre_columns_match_spherical_bessel_closed_form() {
         let (w, tau, m) = (23.0, 1.9, 14);
         let ss = single_mode(w, 0.0, 1.0);
-        let r = residual_rows(&ss, tau, m);
-        let z = w * tau / 2.0;
-        let jn = spherical_bessel(m, z);
+        let quad = response_rows(&ss, tau, tau, m);
+        let (i0, _) = mode_integrals(w, tau, m);
         for j in 0..=m {
-            // ψ̇ + iωψ = I_j = τ ∫₀¹ e^{iωτ(1−s)} P̃_j(s) ds = τ e^{iz} (−i)^j j_j(z), z = ωτ/2
-            let phase = z - std::f64::consts::FRAC_PI_2 * j as f64;
-            let (re, im) = (tau * jn[j] * phase.cos(), tau * jn[j] * phase.sin());
-            // ψ(τ) = (1/ω) Im I_j, ψ̇(τ) = Re I_j
             assert!(
-                (r[(1, j)] - re).abs() < 1e-14,
+                (quad[(1, j)] - i0[j].re).abs() < 1e-14,
                 "j={j}: {} vs {}",
-                r[(1, j)],
-                re
+                quad[(1, j)],
+                i0[j].re
             );
-            assert!(
-                (r[(0, j)] - im / w).abs() < 1e-15,
-                "j={j}: {} vs {}",
-                r[(0, j)],
-                im / w
-            );
+            assert!((quad[(0, j)] - i0[j].im / w).abs() < 1e-15, "j={j}");
         }
     }
 
-    /// j_0..j_m by Miller's backward recurrence normalised with j_0 = sin z / z (z not near kπ here).
-    fn spherical_bessel(m: usize, z: f64) -> Vec<f64> {
-        let start = m + 40 + z as usize;
-        let mut v = vec![0.0; start + 2];
-        v[start] = 1e-300;
-        for n in (1..=start).rev() {
-            v[n - 1] = (2.0 * n as f64 + 1.0) / z * v[n] - v[n + 1];
+    /// The two routes to R(τ) agree on undamped tanks with 5 and 9 sloshing modes.
+    #[test]
+    fn closed_form_rows_match_quadrature_on_tanks() {
+        use crate::plant::{Plant, TankParams, TankPlant};
+        for (modes, tau, m) in [(5usize, 1.29, 16usize), (9, 2.0, 30), (3, 0.73, 12)] {
+            let plant = Plant::Tank(TankPlant::new(TankParams::paper(modes)));
+            let ss = plant.linear().state_space();
+            assert!(ss.modes.is_some());
+            let closed = residual_rows(&ss, tau, m);
+            let quad = response_rows(&ss, tau, tau, m);
+            for i in 0..closed.nrows() {
+                let scale = quad.row(i).amax();
+                let diff = (closed.row(i) - quad.row(i)).amax();
+                assert!(
+                    diff <= 1e-12 * scale,
+                    "n={modes} row {i}: {diff:e} of {scale:e}"
+                );
+            }
         }
-        let scale = (z.sin() / z) / v[0];
-        v.truncate(m + 1);
-        v.iter().map(|x| x * scale).collect()
+    }
+
+    #[test]
+    fn spherical_bessel_known_values() {
+        use std::f64::consts::PI;
+        // z = π: j_0 = 0, j_1 = 1/π, j_2 = 3/π²
+        let j = spherical_bessel(3, PI);
+        assert!(
+            j[0].abs() < 1e-15
+                && (j[1] - 1.0 / PI).abs() < 1e-15
+                && (j[2] - 3.0 / (PI * PI)).abs() < 1e-15
+        );
+        // z = 0.5: closed forms of j_0..j_2
+        let z: f64 = 0.5;
+        let j = spherical_bessel(2, z);
+        let j2 = (3.0 / (z * z) - 1.0) * z.sin() / z - 3.0 * z.cos() / (z * z);
+        assert!((j[0] - z.sin() / z).abs() < 1e-15 && (j[2] - j2).abs() < 1e-15);
+        // large argument, high order: the recurrence j_{n−1} + j_{n+1} = (2n+1)/z j_n holds
+        let j = spherical_bessel(40, 63.0);
+        for n in 1..40 {
+            assert!((j[n - 1] + j[n + 1] - (2.0 * n as f64 + 1.0) / 63.0 * j[n]).abs() < 1e-15);
+        }
+    }
+
+    /// The closed-form ω-derivative I'_j against a central difference of I_j.
+    #[test]
+    fn mode_integral_derivative_matches_finite_difference() {
+        let (w, tau, m) = (11.0, 1.4, 10);
+        let (_, d) = mode_integrals(w, tau, m);
+        let h = 1e-5;
+        let (p, _) = mode_integrals(w + h, tau, m);
+        let (q, _) = mode_integrals(w - h, tau, m);
+        for j in 0..=m {
+            let fd = (p[j] - q[j]) / (2.0 * h);
+            assert!((fd - d[j]).norm() < 1e-8, "j={j}: {fd} vs {}", d[j]);
+        }
     }
 }
