@@ -194,6 +194,8 @@ pub struct TankPlant {
     /// I_eq and M_l of Eq. 18a.
     pub i_eq: f64,
     pub m_l: f64,
+    /// I_eq − Σ m_i l_i²: the pivot of the arrowhead mass matrix of Eq. 18 at q = 0.
+    arrow_pivot: f64,
     linear: LinearModel,
 }
 
@@ -267,6 +269,7 @@ impl TankPlant {
             cc[(i + 1, i + 1)] = 2.0 * p.damping_ratio * wi * mi; // Eq. 26d
             bb[i + 1] = -mi;
         }
+        let arrow_pivot = i_eq - masses.iter().zip(&li).map(|(m, l)| m * l * l).sum::<f64>();
         TankPlant {
             params: p,
             liquid_mass: mf,
@@ -282,6 +285,7 @@ impl TankPlant {
             li,
             i_eq,
             m_l,
+            arrow_pivot,
             linear: LinearModel {
                 m: mm,
                 c: cc,
@@ -473,34 +477,27 @@ pub fn linear_rhs(ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
 fn tank_rhs(t: &TankPlant, x: &[f64], acc: f64, dx: &mut [f64]) {
     let n = t.params.modes;
     let g = t.params.gravity;
-    let zeta = t.params.damping_ratio;
+    let zeta2 = 2.0 * t.params.damping_ratio;
     let th = x[0];
     let dth = x[n + 1];
     let (s, c) = th.sin_cos();
-    let mut sum_mq = 0.0;
-    let mut sum_mqq = 0.0;
-    let mut sum_mqdq = 0.0;
+    let (mut sum_mq, mut sum_mqq, mut sum_mqdq, mut sum_lmr) = (0.0, 0.0, 0.0, 0.0);
+    let common = g * s - acc * c;
     for i in 0..n {
-        let (m, q, dq) = (t.masses[i], x[1 + i], x[n + 2 + i]);
+        let (m, w) = (t.masses[i], t.lateral_frequencies[i]);
+        let (q, dq) = (x[1 + i], x[n + 2 + i]);
         sum_mq += m * q;
         sum_mqq += m * q * q;
         sum_mqdq += m * q * dq;
+        // ρ_i = r_i / m_i of Eq. 18b, so that q̈_i = ρ_i + l_i θ̈
+        let rho = common - zeta2 * w * dq - (w * w - dth * dth) * q;
+        sum_lmr += t.li[i] * m * rho;
+        dx[n + 2 + i] = rho; // completed below once θ̈ is known
     }
-    let a = t.i_eq + sum_mqq;
     let r_th =
         t.m_l * acc * c - 2.0 * sum_mqdq * dth - (t.m_l * g - acc * sum_mq) * s + sum_mq * g * c;
-    let mut num = r_th;
-    let mut den = a;
-    for i in 0..n {
-        let (m, l, w) = (t.masses[i], t.li[i], t.lateral_frequencies[i]);
-        let (q, dq) = (x[1 + i], x[n + 2 + i]);
-        let r_i = -m * acc * c - 2.0 * zeta * w * m * dq - (w * w - dth * dth) * m * q + m * g * s;
-        // q̈_i = r_i / m_i + l_i θ̈
-        num += l * r_i;
-        den -= m * l * l;
-        dx[n + 2 + i] = r_i / m; // completed below once θ̈ is known
-    }
-    let ddth = num / den;
+    // (I_eq + Σ m q² − Σ m l²) θ̈ = r_θ + Σ l_i r_i
+    let ddth = (r_th + sum_lmr) / (t.arrow_pivot + sum_mqq);
     dx[0] = dth;
     dx[n + 1] = ddth;
     for i in 0..n {

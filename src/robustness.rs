@@ -307,26 +307,29 @@ fn defined(torb_vib: f64, setup: &Setup) -> Option<f64> {
 }
 
 /// Width of the contiguous band around factor 0 where Vib% ≤ tol; edges by linear interpolation.
-/// Returns (width, [lo, hi], open) — open when the band reaches an end of the sweep.
+/// Returns (width, [lo, hi], open) — open when the band reaches an end of the sweep. A point
+/// counts as inside up to tol (1 + 1e-6): EI shapers sit exactly at their tolerance at the design
+/// frequency, where integration noise (~1e-9) must not decide the band.
 pub fn band_width(points: &[[f64; 2]], tol: f64) -> (f64, [f64; 2], bool) {
+    let tol_in = tol * (1.0 + 1e-6);
     let mut pts = points.to_vec();
     pts.sort_by(|a, b| a[0].total_cmp(&b[0]));
     let Some(i0) = (0..pts.len()).min_by(|&a, &b| pts[a][0].abs().total_cmp(&pts[b][0].abs()))
     else {
         return (0.0, [0.0, 0.0], false);
     };
-    if pts[i0][1] > tol {
+    if pts[i0][1] > tol_in {
         return (0.0, [0.0, 0.0], false);
     }
     let cross = |a: [f64; 2], b: [f64; 2]| a[0] + (tol - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
     let mut open = false;
     let mut hi = pts[pts.len() - 1][0];
-    match (i0 + 1..pts.len()).find(|&i| pts[i][1] > tol) {
+    match (i0 + 1..pts.len()).find(|&i| pts[i][1] > tol_in) {
         Some(i) => hi = cross(pts[i - 1], pts[i]),
         None => open = true,
     }
     let mut lo = pts[0][0];
-    match (0..i0).rev().find(|&i| pts[i][1] > tol) {
+    match (0..i0).rev().find(|&i| pts[i][1] > tol_in) {
         Some(i) => lo = cross(pts[i + 1], pts[i]),
         None => open = true,
     }

@@ -396,7 +396,7 @@ fn problem_result(
                 "linear Eq. 1 (no nonlinear model for this plant kind)".into()
             },
             integrator:
-                "Dormand-Prince 5(4), adaptive, steps land on every sample and stage boundary"
+                "Dormand-Prince 8(5,3) (DOP853), adaptive, steps land on every sample and stage boundary"
                     .into(),
             dt: setup.opts.dt,
             rtol: setup.opts.rtol,

@@ -40,16 +40,35 @@ pub fn derivatives(s: f64, m: usize) -> Vec<f64> {
     d
 }
 
-/// p(s) = Σ c_j P̃_j(s) (Clenshaw).
+/// Degrees with precomputed recurrence coefficients (beyond them the coefficients are computed).
+const TABLE: usize = 128;
+
+/// (2j+1)/(j+1) and (j+1)/(j+2) of the Legendre recurrence, computed at compile time.
+const RECURRENCE: ([f64; TABLE], [f64; TABLE]) = {
+    let mut alpha = [0.0; TABLE];
+    let mut beta = [0.0; TABLE];
+    let mut j = 0;
+    while j < TABLE {
+        alpha[j] = (2.0 * j as f64 + 1.0) / (j as f64 + 1.0);
+        beta[j] = (j as f64 + 1.0) / (j as f64 + 2.0);
+        j += 1;
+    }
+    (alpha, beta)
+};
+
+/// p(s) = Σ c_j P̃_j(s) (Clenshaw, with the recurrence coefficients from a table).
 pub fn eval(c: &[f64], s: f64) -> f64 {
     let x = 2.0 * s - 1.0;
     let (mut b1, mut b2) = (0.0, 0.0);
     for j in (0..c.len()).rev() {
-        let jf = j as f64;
-        // Legendre recurrence in Clenshaw form: α_j(x) = (2j+1)x/(j+1), β_{j+1} = −(j+1)/(j+2).
-        let alpha = (2.0 * jf + 1.0) * x / (jf + 1.0);
-        let beta = -(jf + 1.0) / (jf + 2.0);
-        let b0 = c[j] + alpha * b1 + beta * b2;
+        // P_{j+1} = α_j x P_j − β_{j−1}·… : Clenshaw b_j = c_j + α_j x b_{j+1} − β_j b_{j+2}
+        let (alpha, beta) = if j < TABLE {
+            (RECURRENCE.0[j], RECURRENCE.1[j])
+        } else {
+            let jf = j as f64;
+            ((2.0 * jf + 1.0) / (jf + 1.0), (jf + 1.0) / (jf + 2.0))
+        };
+        let b0 = c[j] + alpha * x * b1 - beta * b2;
         b2 = b1;
         b1 = b0;
     }
@@ -169,38 +188,24 @@ pub fn to_monomial_seconds(c: &[f64], tau: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Local maxima of |Σ c_j P̃_j(s)| on [0, 1], endpoints included: every sign change of the
-/// derivative on a grid of 32(m+1) cells is refined by bisection to rounding.
+/// Local maxima of |Σ c_j P̃_j(s)| on [0, 1], endpoints included: the derivative is scanned
+/// on 8(m+1) Chebyshev-spaced cells (its roots cluster towards the ends like the grid), and
+/// every sign change is refined by the Illinois method to rounding.
 pub fn local_extrema(c: &[f64]) -> Vec<(f64, f64)> {
     let mut out = vec![(0.0, eval(c, 0.0).abs()), (1.0, eval(c, 1.0).abs())];
     if c.len() <= 2 {
         return out;
     }
     let d = derivative_coefficients(c);
-    let n = 32 * c.len();
+    let n = 8 * c.len();
+    let node = |i: usize| 0.5 * (1.0 - (std::f64::consts::PI * i as f64 / n as f64).cos());
     let mut s0 = 0.0;
     let mut d0 = eval(&d, 0.0);
     for i in 1..=n {
-        let s1 = i as f64 / n as f64;
+        let s1 = if i == n { 1.0 } else { node(i) };
         let d1 = eval(&d, s1);
         if d0 != 0.0 && d1 != 0.0 && d0.signum() != d1.signum() {
-            let (mut a, mut b, mut da) = (s0, s1, d0);
-            for _ in 0..60 {
-                let mid = 0.5 * (a + b);
-                let dm = eval(&d, mid);
-                if dm == 0.0 {
-                    a = mid;
-                    b = mid;
-                    break;
-                }
-                if dm.signum() == da.signum() {
-                    a = mid;
-                    da = dm;
-                } else {
-                    b = mid;
-                }
-            }
-            let s = 0.5 * (a + b);
+            let s = illinois(&d, s0, d0, s1, d1);
             out.push((s, eval(c, s).abs()));
         } else if d1 == 0.0 && i < n {
             out.push((s1, eval(c, s1).abs()));
@@ -209,6 +214,47 @@ pub fn local_extrema(c: &[f64]) -> Vec<(f64, f64)> {
         d0 = d1;
     }
     out
+}
+
+/// Root of the polynomial `d` in [a, b] where it changes sign: Illinois steps (regula falsi
+/// with halving of a stale end), a bisection step whenever they stall, until the bracket is at
+/// rounding. Never leaves the bracket.
+fn illinois(d: &[f64], mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> f64 {
+    let mut side = 0;
+    let mut width = b - a;
+    for it in 0..200 {
+        if b - a <= 2.0 * f64::EPSILON * b.abs().max(1.0) {
+            break;
+        }
+        let mut s = (a * fb - b * fa) / (fb - fa);
+        // Bisect every fourth step unless the bracket halved meanwhile, and whenever the
+        // secant lands outside: guaranteed linear convergence on top of the superlinear steps.
+        let stalled = it % 4 == 3 && (b - a) > 0.5 * width;
+        if !(s > a && s < b) || stalled {
+            s = 0.5 * (a + b);
+            width = b - a;
+        }
+        let fs = eval(d, s);
+        if fs == 0.0 {
+            return s;
+        }
+        if fs.signum() == fb.signum() {
+            b = s;
+            fb = fs;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = s;
+            fa = fs;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    if fa.abs() < fb.abs() { a } else { b }
 }
 
 /// max_{s∈[0,1]} |Σ c_j P̃_j(s)| and its location s, exact to rounding (see [`local_extrema`]).
@@ -302,6 +348,36 @@ mod tests {
         // P̃_2(s) = 6s² − 6s + 1
         let b2 = to_monomial_s(&[0.0, 0.0, 1.0]);
         assert_eq!(b2, vec![1.0, -6.0, 6.0]);
+    }
+
+    /// The exact maximum never misses a peak that 200 001 samples see, and sampling never
+    /// exceeds it: random polynomials of degree 2..40 (deterministic generator).
+    #[test]
+    fn max_abs_matches_dense_sampling() {
+        let mut state: u64 = 0x9E3779B97F4A7C15;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for deg in 2..=40 {
+            for _ in 0..5 {
+                let c: Vec<f64> = (0..=deg).map(|j| rand() / (1.0 + j as f64 * 0.1)).collect();
+                let (m, _) = max_abs(&c);
+                let dense = (0..=200_000)
+                    .map(|i| eval(&c, i as f64 / 200_000.0).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    dense <= m * (1.0 + 1e-13),
+                    "deg {deg}: sampled {dense} > exact {m}"
+                );
+                assert!(
+                    m <= dense * (1.0 + 1e-6),
+                    "deg {deg}: exact {m} far above sampled {dense}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -142,13 +142,26 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
                     // Every local maximum above the program's own bound that is not already an
                     // exchange point joins the grid (so the optimum converges onto the true
                     // bound, not just below a_max (1 + tolerance)).
-                    let viol: Vec<f64> = basis::local_extrema(&c)
-                        .into_iter()
-                        .filter(|&(s, v)| {
-                            v > bound * (1.0 + 1e-9) && grid.iter().all(|g| (g - s).abs() > 1e-9)
-                        })
-                        .map(|(s, _)| s)
-                        .collect();
+                    // Near-active maxima (within 2% of the bound) join together with the
+                    // violations: they are the next round's likely violators.
+                    let fresh = |s: f64| grid.iter().all(|g| (g - s).abs() > 1e-9);
+                    let extrema = basis::local_extrema(&c);
+                    let violated = extrema
+                        .iter()
+                        .any(|&(s, v)| v > a_max * (1.0 - 1e-9) && fresh(s));
+                    let viol: Vec<f64> = if violated {
+                        // Each joins with two neighbours that pin the peak's curvature, so the
+                        // maximum cannot drift to an unconstrained point next round.
+                        let h = 0.25 / (m as f64 + 1.0).powi(2);
+                        extrema
+                            .iter()
+                            .filter(|&&(s, v)| v > 0.98 * bound && fresh(s))
+                            .flat_map(|&(s, _)| [s - h, s, s + h])
+                            .filter(|s| (0.0..=1.0).contains(s))
+                            .collect()
+                    } else {
+                        Vec::new()
+                    };
                     if viol.is_empty() || rounds >= 40 {
                         let msg = format!(
                             "|ü| ≤ a_max on {} exchange points ({} rounds), then the exact maximum from the roots of the jerk polynomial",
