@@ -12,9 +12,11 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 pub const USAGE: &str = "usage:
-  psc run PROBLEM.json [--out DIR]     design, simulate and print the result JSON
-                                      (with --out: write DIR/<name>.json, .md, .csv, .svg instead)
-  psc batch PATH... --out DIR [--threads N] [--quiet] [--shard K/N]
+  psc run PROBLEM.json [--out DIR] [--timings]
+                                      design, simulate and print the result JSON
+                                      (with --out: write DIR/<name>.json, .md, .csv, .svg instead;
+                                      --timings adds clarabel's wall-clock solve times)
+  psc batch PATH... --out DIR [--threads N] [--quiet] [--shard K/N] [--timings]
                                       every problem file (a folder means its *.json), in parallel;
                                       with --shard, only the K-th of N parts of the work, written to
                                       DIR/SHARD-K-of-N.json for `psc merge`
@@ -70,6 +72,7 @@ struct Options {
     threads: Option<usize>,
     quiet: bool,
     shard: Option<(usize, usize)>,
+    timings: bool,
 }
 
 fn parse_options(cmd: &str, args: &[String]) -> Result<Options, Failure> {
@@ -90,6 +93,7 @@ fn parse_options(cmd: &str, args: &[String]) -> Result<Options, Failure> {
                 })?);
             }
             "--quiet" | "-q" if cmd != "run" => o.quiet = true,
+            "--timings" => o.timings = true,
             "--shard" if cmd == "batch" => {
                 let v = value("--shard")?;
                 o.shard = Some(parse_shard(&v).ok_or_else(|| {
@@ -149,11 +153,14 @@ fn run_cmd(o: Options) -> Result<Exit, Failure> {
     let run = run_problem_with(&problem, 0, Selection::All);
     match o.out {
         None => {
-            print!("{}", report::to_json(&run.result).map_err(internal)?);
+            print!(
+                "{}",
+                report::to_json(&run.result, o.timings).map_err(internal)?
+            );
             Ok(Exit::Ok)
         }
         Some(dir) => {
-            report::write_all(&dir, &run.setup, &run.result).map_err(internal)?;
+            report::write_all(&dir, &run.setup, &run.result, o.timings).map_err(internal)?;
             eprintln!(
                 "{}: ok ({} designs) → {}",
                 file.display(),
@@ -228,7 +235,7 @@ fn batch_cmd(o: Options) -> Result<Exit, Failure> {
     match o.shard {
         None => {
             for run in runs.iter().flatten() {
-                report::write_all(&out, &run.setup, &run.result).map_err(internal)?;
+                report::write_all(&out, &run.setup, &run.result, o.timings).map_err(internal)?;
             }
             write_summary(&out, &loaded, &runs)?;
         }
@@ -431,7 +438,7 @@ fn merge_cmd(o: Options) -> Result<Exit, Failure> {
     }
     let failed = report_outcomes(&loaded, &runs, o.quiet);
     for run in runs.iter().flatten() {
-        report::write_all(&out, &run.setup, &run.result).map_err(internal)?;
+        report::write_all(&out, &run.setup, &run.result, o.timings).map_err(internal)?;
     }
     write_summary(&out, &loaded, &runs)?;
     finish(failed, loaded.len())

@@ -99,7 +99,7 @@ pub struct SolverOut {
     /// Clarabel's objective value; absent where it is not finite (infeasible solves).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub objective: Option<f64>,
-    /// Wall-clock solve time (s): only with `--timings`, since it would break byte-identical output.
+    /// Wall-clock solve time (s): written only with `--timings`, since it would break byte-identical output.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solve_time_s: Option<f64>,
 }
@@ -523,7 +523,58 @@ pub fn solve_spec(
             (out, None, smallest)
         }
         TauSpec::Keyword(_) => {
-            let search = design::search_tau(grid, limits, spec.scan, solve);
+            let search = match spec.width_target {
+                None => design::search_tau(grid, limits, spec.scan, solve),
+                Some(target) => {
+                    // The shortest τ whose 5% band (depth for tanks, frequency otherwise) is at
+                    // least `target` wide: a feasible design that misses the target counts as
+                    // infeasible for the search, with the width it reached as the reason.
+                    let (plan, param) = width_plan(setup);
+                    let widest = std::cell::Cell::new((0.0f64, 0.0f64));
+                    let out = design::search_tau(grid, limits, spec.scan, |tau| match solve(tau) {
+                        DesignOutcome::Ok(sol) => {
+                            let cmd = Command::psc(
+                                &sol.coefficients,
+                                sol.tau,
+                                sol.cruise_time(limits.max_velocity),
+                            );
+                            let rob = plan.evaluate(&cmd, setup.opts);
+                            let w = match param {
+                                crate::robustness::Parameter::Depth => rob.depth,
+                                _ => rob.frequency,
+                            }
+                            .map_or(0.0, |s| s.width);
+                            if w > widest.get().0 {
+                                widest.set((w, tau));
+                            }
+                            if w >= target {
+                                DesignOutcome::Ok(sol)
+                            } else {
+                                DesignOutcome::Infeasible {
+                                    reason: format!(
+                                        "the {}% {} band is {w:.4} wide at tau = {} s, short of width_target = {target}",
+                                        plan.shape.tolerance_pct,
+                                        param.name(),
+                                        design::fmt_s(tau)
+                                    ),
+                                    solver: None,
+                                }
+                            }
+                        }
+                        other => other,
+                    });
+                    let (w, t) = widest.get();
+                    let mut out = out;
+                    if out.best.is_none() && w > 0.0 {
+                        out.last_reason = Some(format!(
+                            "no tau reaches width_target = {target}: the widest {} band was {w:.4} at tau = {} s",
+                            param.name(),
+                            design::fmt_s(t)
+                        ));
+                    }
+                    out
+                }
+            };
             let info = TauSearchOut {
                 grid,
                 candidates: search.candidates,
@@ -551,6 +602,42 @@ pub fn solve_spec(
             (outcome, Some(info), None)
         }
     }
+}
+
+/// The sweep behind `width_target`: the problem's own depth (tank) or frequency sweep and
+/// tolerance where given, else ±30% on 61 points at 5%.
+fn width_plan(setup: &Setup) -> (SweepPlan, crate::robustness::Parameter) {
+    use crate::problem::{RobustnessSpec, SweepSpec};
+    use crate::robustness::Parameter;
+    let given = setup.problem.robustness.as_ref();
+    let tank = matches!(setup.plant, Plant::Tank(_));
+    let sweep = given
+        .and_then(|r| {
+            if tank {
+                r.depth.clone()
+            } else {
+                r.frequency.clone()
+            }
+        })
+        .unwrap_or(SweepSpec {
+            range: [-0.3, 0.3],
+            points: 61,
+        });
+    let spec = RobustnessSpec {
+        depth: tank.then(|| sweep.clone()),
+        cable_length: None,
+        frequency: (!tank).then_some(sweep),
+        grid: None,
+        tolerance_pct: given.map_or(5.0, |r| r.tolerance_pct),
+    };
+    (
+        SweepPlan::new(setup, &spec),
+        if tank {
+            Parameter::Depth
+        } else {
+            Parameter::Frequency
+        },
+    )
 }
 
 pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
@@ -680,6 +767,6 @@ fn solver_out(s: design::program::SolverReport) -> SolverOut {
         status: s.status,
         iterations: s.iterations,
         objective: s.objective.is_finite().then_some(s.objective),
-        solve_time_s: None,
+        solve_time_s: Some(s.solve_time_s),
     }
 }

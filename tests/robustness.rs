@@ -133,3 +133,38 @@ fn longer_commands_widen_the_depth_band() {
     );
     assert!(w.last().unwrap() > w.first().unwrap());
 }
+
+/// `"tau": "min"` with `width_target`: the chosen τ is the first grid point whose 5% depth band
+/// reaches the target; one grid step earlier it does not (checked with fixed-τ runs).
+#[test]
+fn width_target_picks_the_shortest_tau_that_reaches_it() {
+    let plant = r#""plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
+        "liquid":{"depth":0.025,"density":1000.0},"cable_length":0.3,"modes":3},
+        "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9}"#;
+    let p = load_problem(&format!(
+        r#"{{"name":"wt",{plant},"designs":[{{"label":"d","smoothness":"smooth","tau":"min","width_target":0.1}}]}}"#
+    ))
+    .unwrap();
+    let r = run_problem(&p);
+    let d = &r.designs[0];
+    assert_eq!(d.status, "ok", "{:?}", d.reason);
+    let tau = d.tau.unwrap();
+    let width_at = |t: f64| -> f64 {
+        let q = load_problem(&format!(
+            r#"{{"name":"wt-check",{plant},"designs":[{{"label":"d","smoothness":"smooth","tau":{t}}}],
+                "robustness":{{"depth":{{"range":[-0.3,0.3],"points":61}}}}}}"#
+        ))
+        .unwrap();
+        let res = run_problem(&q);
+        res.designs[0]
+            .robustness
+            .as_ref()
+            .map_or(0.0, |rb| rb.depth.as_ref().unwrap().width)
+    };
+    assert!(width_at(tau) >= 0.1, "width at the chosen tau {tau}");
+    let before = ((tau - 0.01) * 100.0).round() / 100.0;
+    assert!(
+        width_at(before) < 0.1,
+        "tau {before} already reaches the target"
+    );
+}

@@ -10,9 +10,14 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// Result JSON, pretty-printed; refuses to write a non-finite number (serde_json would write null).
-pub fn to_json(result: &ProblemResult) -> Result<String, String> {
-    let v =
+/// Wall-clock solve times (`solve_time_s`) are kept only with `timings`: they would make the
+/// output differ from run to run.
+pub fn to_json(result: &ProblemResult, timings: bool) -> Result<String, String> {
+    let mut v =
         serde_json::to_value(result).map_err(|e| format!("serialising {}: {e}", result.name))?;
+    if !timings {
+        strip_key(&mut v, "solve_time_s");
+    }
     if let Some(path) = first_null(&v, String::new()) {
         return Err(format!(
             "internal error: non-finite number at {path} in result {}",
@@ -22,6 +27,17 @@ pub fn to_json(result: &ProblemResult) -> Result<String, String> {
     let mut s = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
     s.push('\n');
     Ok(s)
+}
+
+fn strip_key(v: &mut serde_json::Value, key: &str) {
+    match v {
+        serde_json::Value::Object(o) => {
+            o.remove(key);
+            o.values_mut().for_each(|x| strip_key(x, key));
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(|x| strip_key(x, key)),
+        _ => {}
+    }
 }
 
 fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
@@ -59,10 +75,15 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
 /// All files of one problem: `<name>.json` (complete), `<name>.md`, `<name>.csv`, and where they
 /// apply `<name>-sweeps.csv`, `<name>-command.svg`, `<name>-robustness.svg`,
 /// `<name>-grid-<design>.svg`. Everything is rendered before the first file is written.
-pub fn write_all(dir: &Path, setup: &Setup, result: &ProblemResult) -> Result<(), String> {
+pub fn write_all(
+    dir: &Path,
+    setup: &Setup,
+    result: &ProblemResult,
+    timings: bool,
+) -> Result<(), String> {
     let name = &result.name;
     let mut files: Vec<(String, String)> = vec![
-        (format!("{name}.json"), to_json(result)?),
+        (format!("{name}.json"), to_json(result, timings)?),
         (format!("{name}.md"), markdown(result)),
         (format!("{name}.csv"), csv::designs_csv(result)),
         (
