@@ -268,8 +268,33 @@ fn figure11_sweep(c: &mut Criterion) {
     g.finish();
 }
 
+/// `psc batch problems` without the file writing: every problem of problems/, in parallel
+/// (rayon, as the batch runs them), result JSON rendered.
+fn batch_problems(c: &mut Criterion) {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/problems");
+    let files = psc::cli::collect_files(&[std::path::PathBuf::from(dir)]).expect("problems/");
+    let problems: Vec<_> = files
+        .iter()
+        .map(|f| load_problem(&std::fs::read_to_string(f).unwrap()).expect("problems/ are valid"))
+        .collect();
+    let mut g = c.benchmark_group("batch");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(60));
+    g.bench_function("problems", |b| {
+        b.iter(|| {
+            use rayon::prelude::*;
+            problems
+                .par_iter()
+                .map(|p| psc::report::to_json(&run::run_problem(p), false).unwrap().len())
+                .sum::<usize>()
+        })
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
+    batch_problems,
     exact_design,
     tau_min_search,
     residual_rows,
