@@ -285,7 +285,11 @@ fn batch_problems(c: &mut Criterion) {
             use rayon::prelude::*;
             problems
                 .par_iter()
-                .map(|p| psc::report::to_json(&run::run_problem(p), false).unwrap().len())
+                .map(|p| {
+                    psc::report::to_json(&run::run_problem(p), false)
+                        .unwrap()
+                        .len()
+                })
                 .sum::<usize>()
         })
     });
