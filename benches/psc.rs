@@ -41,18 +41,7 @@ fn load(modes: usize, design: &str) -> Problem {
 }
 
 fn paper_params(modes: usize) -> TankParams {
-    TankParams {
-        width: 0.25,
-        height: 0.5,
-        container_mass: 10.0,
-        container_inertia: 0.01,
-        depth: 0.025,
-        density: 1000.0,
-        damping_ratio: 0.0,
-        cable_length: 0.3,
-        gravity: 9.81,
-        modes,
-    }
+    TankParams::paper(modes)
 }
 
 /// Smallest feasible τ on the 0.01 s grid of the minimal (square) design.
@@ -170,38 +159,20 @@ fn run_problem_table3(c: &mut Criterion) {
 }
 
 /// Robust objectives: n = 5, 8 extra degrees, smooth, τ = 1.6 s, one SOCP/LP/QP design each
-/// (`solve_spec`, exchange rounds included). An objective not implemented yet falls back to
-/// energy inside `objective_from_spec`; the setup line printed on stderr names the one used.
-/// The objectives exactly as in problems/robust-vs-minimal-hw01.json.
-pub const ROBUST_OBJECTIVES: [(&str, &str); 5] = [
-    ("energy", r#"{"kind": "energy"}"#),
-    (
-        "derivative",
-        r#"{"kind": "derivative", "parameters": ["frequencies", "depth", "cable_length"]}"#,
-    ),
-    (
-        "fictitious",
-        r#"{"kind": "fictitious", "delta": 0.1, "v_tol": 0.2}"#,
-    ),
-    ("peak_elevation", r#"{"kind": "peak_elevation"}"#),
-    (
-        "minimax",
-        r#"{"kind": "minimax", "depth": 0.15, "points": 7}"#,
-    ),
-];
-
+/// (`solve_spec`, exchange rounds included): the designs of problems/robust-vs-minimal-hw01.json
+/// except the minimal one, read from the committed file.
 fn robust_objectives(c: &mut Criterion) {
     let mut g = c.benchmark_group("robust_design");
     g.sample_size(10);
-    for (name, obj) in ROBUST_OBJECTIVES {
-        let p = load(
-            5,
-            &format!(
-                r#"{{"label": "{name}", "smoothness": "smooth", "tau": 1.6, "extra_degrees": 8, "objective": {obj}}}"#
-            ),
-        );
-        let setup = Setup::new(&p);
-        let spec = &p.designs[0];
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/robust-vs-minimal-hw01.json"
+    );
+    let p = load_problem(&std::fs::read_to_string(path).expect("robust-vs-minimal-hw01.json"))
+        .expect("robust-vs-minimal-hw01.json is valid");
+    let setup = Setup::new(&p);
+    for spec in p.designs.iter().filter(|d| d.objective.is_some()) {
+        let name = spec.label.as_str();
         let (out, _, _) = run::solve_spec(&setup, spec);
         match &out {
             DesignOutcome::Ok(s) => eprintln!(

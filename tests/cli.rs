@@ -17,6 +17,16 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// Asserts exit status 0, showing stderr otherwise.
+fn assert_ok(r: &std::process::Output) {
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+}
+
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
         .unwrap()
@@ -113,12 +123,7 @@ fn one_and_two_threads_write_identical_files() {
             .args(["--threads", threads, "--quiet"])
             .output()
             .unwrap();
-        assert_eq!(
-            r.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert_ok(&r);
     }
     assert_eq!(files(&a), files(&b));
 }
@@ -136,12 +141,7 @@ fn committed_results_are_current() {
         .current_dir(root())
         .output()
         .unwrap();
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_ok(&r);
     let fresh = files(&out);
     let committed = files(&root().join("results"));
     let names = |v: &[(String, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
@@ -174,7 +174,7 @@ fn shards_merge_to_the_unsharded_output() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert_eq!(r.status.code(), Some(0));
+    assert_ok(&r);
     let mut shard_dirs = Vec::new();
     for k in 1..=3 {
         let d = tmp(&format!("shard-{k}"));
@@ -186,12 +186,7 @@ fn shards_merge_to_the_unsharded_output() {
             .args(["--shard", &format!("{k}/3"), "--quiet"])
             .output()
             .unwrap();
-        assert_eq!(
-            r.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert_ok(&r);
         shard_dirs.push(d);
     }
     let merged = tmp("shard-merged");
@@ -203,12 +198,7 @@ fn shards_merge_to_the_unsharded_output() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_ok(&r);
     assert_eq!(files(&full), files(&merged));
     // A missing shard is a clear error, not a partial output.
     let partial = tmp("shard-partial");
@@ -240,12 +230,7 @@ fn infeasible_objectives_are_results() {
     )
     .unwrap();
     let r = Command::new(BIN).arg("run").arg(&file).output().unwrap();
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_ok(&r);
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     let d = &v["designs"];
     assert_eq!(d[0]["status"], "infeasible");
