@@ -140,6 +140,14 @@ fn undamped_exact_psc_is_symmetric() {
     }
 }
 
+fn assert_q_within_ten_percent(r: &ProblemResult, label: &str, paper: f64) {
+    let q = design(r, label).metrics.as_ref().unwrap().q_rms_mm.unwrap();
+    assert!(
+        ((q - paper) / paper).abs() < 0.10,
+        "{label}: Q = {q} vs {paper}"
+    );
+}
+
 /// Q (RMS of Σ q_i over the 0.01 s samples on [0, T], nonlinear model) for n = 1 within 10% of
 /// Table 4 at T_min and T_max (the paper's T_max = 3.99 s, i.e. τ = 1.99 s).
 #[test]
@@ -151,16 +159,7 @@ fn table4_q_within_ten_percent() {
         ("smooth-min", 3.608),
     ];
     for (label, paper) in q_min {
-        let q = design(&r, label)
-            .metrics
-            .as_ref()
-            .unwrap()
-            .q_rms_mm
-            .unwrap();
-        assert!(
-            ((q - paper) / paper).abs() < 0.10,
-            "{label}: Q = {q} vs {paper}"
-        );
+        assert_q_within_ten_percent(&r, label, paper);
     }
     let text = std::fs::read_to_string(format!(
         "{}/problems/paper-table4-n1.json",
@@ -178,16 +177,7 @@ fn table4_q_within_ten_percent() {
         ("semismooth-max", 0.938),
         ("smooth-max", 1.048),
     ] {
-        let q = design(&r, label)
-            .metrics
-            .as_ref()
-            .unwrap()
-            .q_rms_mm
-            .unwrap();
-        assert!(
-            ((q - paper) / paper).abs() < 0.10,
-            "{label}: Q = {q} vs {paper}"
-        );
+        assert_q_within_ten_percent(&r, label, paper);
     }
 }
 
