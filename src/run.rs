@@ -585,12 +585,20 @@ pub fn solve_spec(
             let outcome = match search.best {
                 Some(sol) => DesignOutcome::Ok(sol),
                 None => DesignOutcome::Infeasible {
-                    reason: format!(
-                        "no feasible tau on the {} s grid up to {} s; last reason: {}",
-                        design::fmt_s(grid),
-                        design::fmt_s(design::tau_upper(limits)),
-                        search.last_reason.unwrap_or_default()
-                    ),
+                    reason: {
+                        let along: Vec<String> = search
+                            .reason_changes
+                            .iter()
+                            .map(|(t, r)| format!("from tau = {} s: {r}", design::fmt_s(*t)))
+                            .collect();
+                        format!(
+                            "no feasible tau on the {} s grid up to {} s; {}; last reason: {}",
+                            design::fmt_s(grid),
+                            design::fmt_s(design::tau_upper(limits)),
+                            along.join("; "),
+                            search.last_reason.unwrap_or_default()
+                        )
+                    },
                     solver: None,
                 },
             };

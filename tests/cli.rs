@@ -239,3 +239,24 @@ fn infeasible_objectives_are_results() {
     assert!(d[1]["reason"].as_str().unwrap().contains("exceeds a_max"));
     assert_eq!(d[1]["smallest_feasible_tau"], 1.29);
 }
+
+/// A τ search that finds nothing says why along the grid: too short needs more than a_max, too
+/// long leaves no room for a cruise (long cable, short move).
+#[test]
+fn failed_tau_search_explains_both_ends() {
+    let p = psc::problem::load_problem(
+        r#"{"name":"long-cable","plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
+            "liquid":{"depth":0.04,"density":1000.0,"damping_ratio":0.05},"cable_length":1.5,"modes":6},
+            "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
+            "designs":[{"label":"s","smoothness":"smooth","tau":"min"}]}"#,
+    )
+    .unwrap();
+    let r = psc::run::run_problem(&p);
+    let d = &r.designs[0];
+    assert_eq!(d.status, "infeasible");
+    let reason = d.reason.as_deref().unwrap();
+    assert!(
+        reason.contains("exceeds a_max") && reason.contains("more than half the distance"),
+        "{reason}"
+    );
+}

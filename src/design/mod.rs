@@ -284,6 +284,9 @@ pub struct TauSearch {
     pub feasible: Vec<(f64, f64)>,
     /// Why the first infeasible candidates failed (the last reason seen below the minimum).
     pub last_reason: Option<String>,
+    /// Where the kind of failure changed along the grid (τ, reason), at most four entries:
+    /// e.g. "exceeds a_max" for short τ, then "no room for a cruise" for long τ.
+    pub reason_changes: Vec<(f64, String)>,
     pub candidates: usize,
 }
 
@@ -307,7 +310,15 @@ where
         best: None,
         feasible: Vec::new(),
         last_reason: None,
+        reason_changes: Vec::new(),
         candidates: 0,
+    };
+    // The kind of a reason: its text up to the first number.
+    let kind = |r: &str| {
+        r.split(|c: char| c.is_ascii_digit())
+            .next()
+            .unwrap_or("")
+            .to_string()
     };
     for tau in taus {
         out.candidates += 1;
@@ -326,6 +337,13 @@ where
             }
             DesignOutcome::Infeasible { reason, .. } => {
                 if out.best.is_none() {
+                    let changed = out
+                        .reason_changes
+                        .last()
+                        .is_none_or(|(_, r)| kind(r) != kind(&reason));
+                    if changed && out.reason_changes.len() < 4 {
+                        out.reason_changes.push((tau, reason.clone()));
+                    }
                     out.last_reason = Some(reason);
                 }
             }
