@@ -119,9 +119,12 @@ pub struct CheckOut {
 pub struct TauSearchOut {
     pub grid: f64,
     pub candidates: usize,
-    /// Feasible manoeuvre-time range [T_min, T_max] on the grid (with `scan`).
+    /// Every feasible τ on the grid (with `scan`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub feasible_taus: Option<Vec<f64>>,
+    /// Manoeuvre times T of the first and last feasible τ (with `scan`).
+    #[serde(skip)]
+    pub feasible_times: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -581,6 +584,10 @@ pub fn solve_spec(
                 feasible_taus: spec
                     .scan
                     .then(|| search.feasible.iter().map(|f| f.0).collect()),
+                feasible_times: match (search.feasible.first(), search.feasible.last()) {
+                    (Some(lo), Some(hi)) if spec.scan => Some([lo.1, hi.1]),
+                    _ => None,
+                },
             };
             let outcome = match search.best {
                 Some(sol) => DesignOutcome::Ok(sol),
@@ -602,11 +609,6 @@ pub fn solve_spec(
                     solver: None,
                 },
             };
-            let range = spec.scan.then(|| search.feasible.clone());
-            let mut info = info;
-            if let Some(r) = range {
-                info.feasible_taus = Some(r.iter().map(|f| f.0).collect());
-            }
             (outcome, Some(info), None)
         }
     }
@@ -695,16 +697,8 @@ pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
         }
     };
     let v_f = setup.problem.limits.max_velocity;
-    if let Some(f) = search.as_ref().and_then(|s| s.feasible_taus.as_ref())
-        && let (Some(lo), Some(hi)) = (f.first(), f.last())
-    {
-        let t = |tau: f64| -> f64 {
-            match solve_spec_at(setup, spec, tau) {
-                Some(x) => x.manoeuvre_time(v_f),
-                None => f64::NAN,
-            }
-        };
-        r.feasible_range = Some([round_time(t(*lo)), round_time(t(*hi))]);
+    if let Some([lo, hi]) = search.as_ref().and_then(|s| s.feasible_times) {
+        r.feasible_range = Some([round_time(lo), round_time(hi)]);
     }
     r.tau_search = search;
     let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
@@ -747,22 +741,6 @@ pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
     r.solver = sol.solver.clone().map(solver_out);
     r.objective_value = sol.objective_value;
     r
-}
-
-fn solve_spec_at(setup: &Setup, spec: &DesignSpec, tau: f64) -> Option<DesignSolution> {
-    let objective = objective_from_spec(spec.objective.as_ref());
-    let ctx = DesignContext {
-        plant: &setup.plant,
-        ss: &setup.ss,
-        tau,
-        degree: design_degree(&setup.plant, spec),
-        smoothness: spec.smoothness,
-        limits: &setup.problem.limits,
-    };
-    match design::solve_at(&ctx, objective.as_ref()) {
-        DesignOutcome::Ok(s) => Some(s),
-        DesignOutcome::Infeasible { .. } => None,
-    }
 }
 
 /// Manoeuvre times on the grid are reported to 1e-9 s (binary noise removed).
