@@ -23,7 +23,8 @@ pub struct LinearModel {
 pub struct StateSpace {
     pub a: DMatrix<f64>,
     pub b: DVector<f64>,
-    /// max |λ(A)|: sets the quadrature resolution of the residual rows.
+    /// An upper bound on max |λ(A)| (ω_max + ‖L⁻¹CL⁻ᵀ‖_F): sets the quadrature resolution of the
+    /// residual rows; exact (ω_max) for undamped plants.
     pub spectral_radius: f64,
     /// The undamped modes when C = 0 exactly: the residual rows then have a closed form.
     pub modes: Option<UndampedModes>,
@@ -82,12 +83,22 @@ impl LinearModel {
                 a[(n + i, n + j)] = -mc[(i, j)];
             }
         }
-        let spectral_radius = a
-            .complex_eigenvalues()
-            .iter()
-            .map(|l| l.norm())
-            .fold(0.0, f64::max);
-        let modes = (self.c.amax() == 0.0).then(|| self.undamped_modes());
+        // Every eigenvalue obeys λ² + cλ + k = 0 with k = φ*K̃φ ≤ ω_max² and |c| = |φ*C̃φ| ≤ ‖C̃‖
+        // (K̃, C̃ = L⁻¹(K, C)L⁻ᵀ, ‖φ‖ = 1), so |λ| ≤ ‖C̃‖_F + ω_max: a rigorous bound from the
+        // symmetric eigenproblem alone (no non-symmetric eigen-solver on this path).
+        let undamped = self.undamped_modes();
+        let omega_max = undamped.omega.iter().fold(0.0f64, |m, w| m.max(*w));
+        let linv = self
+            .m
+            .clone()
+            .cholesky()
+            .expect("M is validated positive definite")
+            .l()
+            .try_inverse()
+            .expect("Cholesky factor of a positive definite M is invertible");
+        let c_norm = (&linv * &self.c * linv.transpose()).norm();
+        let spectral_radius = omega_max + c_norm;
+        let modes = (self.c.amax() == 0.0).then_some(undamped);
         StateSpace {
             a,
             b,
@@ -540,6 +551,42 @@ mod tests {
         assert_eq!(w.len(), 2);
         // Coupled frequencies bracket the uncoupled ones (interlacing for this positive-definite pair).
         assert!(w[0] < 4.2233 && w[1] > 6.1239, "{w:?}");
+    }
+
+    /// The quadrature's spectral-radius bound holds (against the eigenvalues of A) for damped
+    /// tanks and a heavily, non-proportionally damped matrices plant; it is tight when undamped.
+    #[test]
+    fn spectral_radius_bound_holds() {
+        let mut cases: Vec<LinearModel> = [(3usize, 0.0), (5, 0.05), (2, 0.9)]
+            .iter()
+            .map(|&(n, z)| {
+                let mut p = paper_params(n);
+                p.damping_ratio = z;
+                TankPlant::new(p).linear
+            })
+            .collect();
+        cases.push(LinearModel {
+            m: DMatrix::from_row_slice(2, 2, &[2.0, 0.3, 0.3, 1.0]),
+            c: DMatrix::from_row_slice(2, 2, &[40.0, -3.0, 5.0, 0.5]),
+            k: DMatrix::from_row_slice(2, 2, &[300.0, -20.0, -20.0, 90.0]),
+            b: DVector::from_vec(vec![1.0, -0.5]),
+        });
+        for (i, l) in cases.iter().enumerate() {
+            let ss = l.state_space();
+            let rho =
+                ss.a.complex_eigenvalues()
+                    .iter()
+                    .map(|x| x.norm())
+                    .fold(0.0, f64::max);
+            assert!(
+                ss.spectral_radius >= rho * (1.0 - 1e-12),
+                "case {i}: bound {} < {rho}",
+                ss.spectral_radius
+            );
+            if l.c.amax() == 0.0 {
+                assert!((ss.spectral_radius - rho).abs() < 1e-9 * rho);
+            }
+        }
     }
 
     #[test]

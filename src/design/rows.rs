@@ -114,7 +114,7 @@ pub fn spherical_bessel(m: usize, z: f64) -> Vec<f64> {
 /// e^{A(t_end−t)} b ü(t) dt, as rows in the coefficients c (column j: response to P̃_j(t/τ)).
 ///
 /// The integrand is entire, so composite Gauss–Legendre quadrature converges geometrically:
-/// panels of length H with ρ(A)·H ≤ 2 and ⌈(m+1)/2⌉ + 14 nodes each make the truncation error
+/// panels of length H with ρ̄·H ≤ 2 (ρ̄ ≥ max |λ(A)|, see `StateSpace::spectral_radius`) and ⌈(m+1)/2⌉ + 14 nodes each make the truncation error
 /// of the exponential factor below 3e-17 relative, while the polynomial factor is integrated
 /// exactly. Kernel values come from G matrix exponentials e^{A H (1 − x_g)} b and powers of
 /// e^{A H}, so no eigen-decomposition (and no diagonalisability) is needed.
