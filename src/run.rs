@@ -517,13 +517,18 @@ pub fn solve_spec(
     match spec.tau {
         TauSpec::Seconds(tau) => {
             let out = solve(tau);
-            let smallest = match &out {
-                DesignOutcome::Infeasible { .. } => design::search_tau(grid, limits, false, solve)
-                    .best
-                    .map(|s| s.tau),
-                _ => None,
+            let infeasible = matches!(out, DesignOutcome::Infeasible { .. });
+            // With `scan` the whole grid is searched anyway; otherwise only an infeasible τ
+            // pays for a search, to report the smallest feasible one.
+            let search = (spec.scan || infeasible)
+                .then(|| design::search_tau(grid, limits, spec.scan, solve));
+            let smallest = if infeasible {
+                search.as_ref().and_then(|s| s.best.as_ref().map(|b| b.tau))
+            } else {
+                None
             };
-            (out, None, smallest)
+            let info = search.filter(|_| spec.scan).map(|s| scan_info(grid, &s));
+            (out, info, smallest)
         }
         TauSpec::Keyword(_) => {
             let search = match spec.width_target {
@@ -578,16 +583,15 @@ pub fn solve_spec(
                     out
                 }
             };
-            let info = TauSearchOut {
-                grid,
-                candidates: search.candidates,
-                feasible_taus: spec
-                    .scan
-                    .then(|| search.feasible.iter().map(|f| f.0).collect()),
-                feasible_times: match (search.feasible.first(), search.feasible.last()) {
-                    (Some(lo), Some(hi)) if spec.scan => Some([lo.1, hi.1]),
-                    _ => None,
-                },
+            let info = if spec.scan {
+                scan_info(grid, &search)
+            } else {
+                TauSearchOut {
+                    grid,
+                    candidates: search.candidates,
+                    feasible_taus: None,
+                    feasible_times: None,
+                }
             };
             let outcome = match search.best {
                 Some(sol) => DesignOutcome::Ok(sol),
@@ -611,6 +615,19 @@ pub fn solve_spec(
             };
             (outcome, Some(info), None)
         }
+    }
+}
+
+/// What a scan found: every feasible τ and the manoeuvre times at both ends.
+fn scan_info(grid: f64, search: &design::TauSearch) -> TauSearchOut {
+    TauSearchOut {
+        grid,
+        candidates: search.candidates,
+        feasible_taus: Some(search.feasible.iter().map(|f| f.0).collect()),
+        feasible_times: match (search.feasible.first(), search.feasible.last()) {
+            (Some(lo), Some(hi)) => Some([lo.1, hi.1]),
+            _ => None,
+        },
     }
 }
 
@@ -686,6 +703,9 @@ pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
         objective_value: None,
         robustness: None,
     };
+    if let Some([lo, hi]) = search.as_ref().and_then(|s| s.feasible_times) {
+        r.feasible_range = Some([round_time(lo), round_time(hi)]);
+    }
     let sol: DesignSolution = match outcome {
         DesignOutcome::Ok(s) => s,
         DesignOutcome::Infeasible { reason, solver } => {
@@ -697,9 +717,6 @@ pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
         }
     };
     let v_f = setup.problem.limits.max_velocity;
-    if let Some([lo, hi]) = search.as_ref().and_then(|s| s.feasible_times) {
-        r.feasible_range = Some([round_time(lo), round_time(hi)]);
-    }
     r.tau_search = search;
     let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
     let lin = sim::simulate(&setup.plant, &setup.ss, &cmd, false, setup.opts);

@@ -267,3 +267,25 @@ fn residual_rows_match_linear_simulation() {
         );
     }
 }
+
+/// `scan` on a fixed-τ design keeps that τ and reports the grid's feasible range beside it
+/// (the same range as the `"tau": "min"` scan of Table 4), feasible or not.
+#[test]
+fn scan_with_a_fixed_tau_reports_the_range() {
+    let p = load_problem(
+        r#"{"name":"scan-fixed","plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
+            "liquid":{"depth":0.025,"density":1000.0},"cable_length":0.3,"modes":1},
+            "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
+            "designs":[{"label":"s","smoothness":"semismooth","tau":1.5,"scan":true},
+                       {"label":"short","smoothness":"smooth","tau":0.5,"scan":true}]}"#,
+    )
+    .unwrap();
+    let r = run_problem(&p);
+    let s = design(&r, "s");
+    assert_eq!(s.tau, Some(1.5));
+    assert_eq!(s.feasible_range, Some([3.23, 4.0]));
+    let short = design(&r, "short");
+    assert_eq!(short.status, "infeasible");
+    assert_eq!(short.feasible_range, Some([3.27, 4.0]));
+    assert_eq!(short.smallest_feasible_tau, Some(1.27));
+}

@@ -200,7 +200,8 @@ pub struct DesignSpec {
     /// Grid of the τ search (s), default 0.01.
     #[serde(default)]
     pub tau_grid: Option<f64>,
-    /// Also report the feasible manoeuvre-time range on the grid (Table 4).
+    /// Also report the feasible manoeuvre-time range on the grid (Table 4); with a fixed τ the
+    /// design stays at that τ and the range is reported beside it.
     #[serde(default)]
     pub scan: bool,
     /// Polynomial degrees beyond the minimal 2N+1 / 2N+3 / 2N+5 coefficients.

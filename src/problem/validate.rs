@@ -571,13 +571,6 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
         }
         check_in(&path, w, interval(0.0, false, 2.0, true))?;
     }
-    if d.scan && !is_min {
-        return fail(
-            format!("{at}.scan"),
-            "true",
-            format!("{min_only} (a fixed τ has no range to scan)"),
-        );
-    }
     match &d.objective {
         Some(o) => validate_objective(&format!("{at}.objective"), o, plant, d, at),
         None => Ok(()),
