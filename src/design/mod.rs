@@ -109,7 +109,7 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
             "unique solution of the square system; exact max |ü| checked".to_string(),
         )
     } else {
-        let npts = 4 * (m + 1) + 8;
+        let npts = 2 * (m + 1) + 8;
         let mut grid: Vec<f64> = (0..npts)
             .map(|k| 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (npts - 1) as f64).cos()))
             .collect();

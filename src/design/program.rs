@@ -176,7 +176,10 @@ impl Program {
         };
         match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                let y = DVector::from_column_slice(&sol.x);
+                let mut y = DVector::from_column_slice(&sol.x);
+                if let Some(polished) = polish(&pu, &qnew, &dense_rows, &rhs, &self.blocks, &y) {
+                    y = polished;
+                }
                 let x = &t * y + x0;
                 Solved::Optimal {
                     x: x.as_slice().to_vec(),
@@ -189,6 +192,93 @@ impl Program {
             _ => Solved::Trouble { report },
         }
     }
+}
+
+/// Active-set polishing of a QP with only linear rows (no second-order cone): the rows that
+/// clarabel's solution holds with equality (slack ≤ 1e-7 of the row scale) and every zero-cone
+/// row become equalities of the KKT system P y + q + Aᵀλ = 0, A_act y = b_act, solved exactly.
+/// A few primal active-set steps follow (drop a negative multiplier, add a violated row); the
+/// polished point is kept only once it is primal feasible (every row to 1e-12 relative) and dual
+/// feasible (λ ≥ −1e-9 on the inequality rows), else clarabel's point (accurate to its 1e-8
+/// tolerances) stands. Flat optima thus come out to rounding instead of solver tolerance.
+fn polish(
+    pu: &DMatrix<f64>,
+    q: &DVector<f64>,
+    rows: &[Vec<f64>],
+    rhs: &[f64],
+    blocks: &[(Cone, Vec<Row>)],
+    y: &DVector<f64>,
+) -> Option<DVector<f64>> {
+    if blocks.iter().any(|(c, _)| matches!(c, Cone::Soc(_))) {
+        return None;
+    }
+    let n = y.len();
+    let mut zero = Vec::with_capacity(rows.len());
+    for (c, b) in blocks {
+        zero.extend(std::iter::repeat_n(*c == Cone::Zero, b.len()));
+    }
+    let scale = |i: usize| 1.0 + rhs[i].abs() + rows[i].iter().fold(0.0f64, |m, a| m.max(a.abs()));
+    let slack = |i: usize, v: &DVector<f64>| {
+        rhs[i]
+            - rows[i]
+                .iter()
+                .zip(v.iter())
+                .map(|(a, x)| a * x)
+                .sum::<f64>()
+    };
+    let mut active: Vec<usize> = (0..rows.len())
+        .filter(|&i| zero[i] || slack(i, y) <= 1e-7 * scale(i))
+        .collect();
+    // A few primal active-set steps from clarabel's estimate: drop the most negative
+    // multiplier, or add the most violated row, and re-solve the KKT system.
+    for _ in 0..10 {
+        if active.len() > n {
+            return None;
+        }
+        let k = active.len();
+        let mut kkt = DMatrix::<f64>::zeros(n + k, n + k);
+        let mut r = DVector::<f64>::zeros(n + k);
+        for i in 0..n {
+            for j in 0..n {
+                // pu holds the upper triangle of the symmetric P
+                kkt[(i, j)] = if i <= j { pu[(i, j)] } else { pu[(j, i)] };
+            }
+            r[i] = -q[i];
+        }
+        for (a, &i) in active.iter().enumerate() {
+            for j in 0..n {
+                kkt[(n + a, j)] = rows[i][j];
+                kkt[(j, n + a)] = rows[i][j];
+            }
+            r[n + a] = rhs[i];
+        }
+        let sol = kkt.full_piv_lu().solve(&r)?;
+        if sol.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let yp = sol.rows(0, n).into_owned();
+        let worst_dual = active
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| !zero[**i])
+            .map(|(a, _)| (a, sol[n + a]))
+            .min_by(|x, y| x.1.total_cmp(&y.1));
+        if let Some((a, l)) = worst_dual
+            && l < -1e-9
+        {
+            active.remove(a);
+            continue;
+        }
+        let worst_primal = (0..rows.len())
+            .filter(|i| !active.contains(i))
+            .map(|i| (i, slack(i, &yp) / scale(i)))
+            .min_by(|x, y| x.1.total_cmp(&y.1));
+        match worst_primal {
+            Some((i, sl)) if sl < -1e-12 => active.push(i),
+            _ => return Some(yp),
+        }
+    }
+    None
 }
 
 fn csc_from_rows(rows: &[Vec<f64>], n: usize) -> CscMatrix<f64> {
@@ -265,6 +355,25 @@ pub fn eliminate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// min ½(x₀² + x₁²) + x₁ subject to x₀ ≥ 1 (and a slack row x₀ + x₁ ≤ 5): the optimum
+    /// (1, −1) comes out to rounding after polishing, not to clarabel's 1e-8 tolerance.
+    #[test]
+    fn polishing_reaches_the_exact_qp_optimum() {
+        let mut p = Program::new(2);
+        p.add_quadratic(0, 0, 1.0);
+        p.add_quadratic(1, 1, 1.0);
+        p.add_linear(1, 1.0);
+        p.add_block(Cone::Nonneg, vec![(vec![(0, -1.0)], -1.0), (vec![(0, 1.0), (1, 1.0)], 5.0)]);
+        let cp = DVector::zeros(2);
+        let z = DMatrix::identity(2, 2);
+        match p.solve(&cp, &z) {
+            Solved::Optimal { x, .. } => {
+                assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] + 1.0).abs() < 1e-15, "{x:?}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
 
     #[test]
     fn eliminate_gives_exact_rows_and_orthonormal_null_space() {
