@@ -364,12 +364,18 @@ mod tests {
         p.add_quadratic(0, 0, 1.0);
         p.add_quadratic(1, 1, 1.0);
         p.add_linear(1, 1.0);
-        p.add_block(Cone::Nonneg, vec![(vec![(0, -1.0)], -1.0), (vec![(0, 1.0), (1, 1.0)], 5.0)]);
+        p.add_block(
+            Cone::Nonneg,
+            vec![(vec![(0, -1.0)], -1.0), (vec![(0, 1.0), (1, 1.0)], 5.0)],
+        );
         let cp = DVector::zeros(2);
         let z = DMatrix::identity(2, 2);
         match p.solve(&cp, &z) {
             Solved::Optimal { x, .. } => {
-                assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] + 1.0).abs() < 1e-15, "{x:?}");
+                assert!(
+                    (x[0] - 1.0).abs() < 1e-15 && (x[1] + 1.0).abs() < 1e-15,
+                    "{x:?}"
+                );
             }
             other => panic!("{other:?}"),
         }
