@@ -65,11 +65,7 @@ impl LinearModel {
 
     pub fn state_space(&self) -> StateSpace {
         let n = self.coordinates();
-        let chol = self
-            .m
-            .clone()
-            .cholesky()
-            .expect("M is validated positive definite");
+        let chol = self.cholesky();
         let mk = chol.solve(&self.k);
         let mc = chol.solve(&self.c);
         let mb = chol.solve(&self.b);
@@ -86,16 +82,9 @@ impl LinearModel {
         // Every eigenvalue obeys λ² + cλ + k = 0 with k = φ*K̃φ ≤ ω_max² and |c| = |φ*C̃φ| ≤ ‖C̃‖
         // (K̃, C̃ = L⁻¹(K, C)L⁻ᵀ, ‖φ‖ = 1), so |λ| ≤ ‖C̃‖_F + ω_max: a rigorous bound from the
         // symmetric eigenproblem alone (no non-symmetric eigen-solver on this path).
-        let undamped = self.undamped_modes();
+        let linv = inverse_factor(&chol);
+        let undamped = self.modes_from(&linv);
         let omega_max = undamped.omega.iter().fold(0.0f64, |m, w| m.max(*w));
-        let linv = self
-            .m
-            .clone()
-            .cholesky()
-            .expect("M is validated positive definite")
-            .l()
-            .try_inverse()
-            .expect("Cholesky factor of a positive definite M is invertible");
         let c_norm = (&linv * &self.c * linv.transpose()).norm();
         let spectral_radius = omega_max + c_norm;
         let modes = (self.c.amax() == 0.0).then_some(undamped);
@@ -115,17 +104,21 @@ impl LinearModel {
     /// Mass-normalised undamped modes, ascending: the symmetric problem L⁻¹ K L⁻ᵀ = U Λ Uᵀ
     /// with M = L Lᵀ gives Φ = L⁻ᵀ U.
     pub fn undamped_modes(&self) -> UndampedModes {
-        let n = self.coordinates();
-        let chol = self
-            .m
+        self.modes_from(&inverse_factor(&self.cholesky()))
+    }
+
+    /// M = L Lᵀ (M is validated symmetric positive definite).
+    fn cholesky(&self) -> nalgebra::Cholesky<f64, nalgebra::Dyn> {
+        self.m
             .clone()
             .cholesky()
-            .expect("M is validated positive definite");
-        let linv = chol
-            .l()
-            .try_inverse()
-            .expect("Cholesky factor of a positive definite M is invertible");
-        let ks = &linv * &self.k * linv.transpose();
+            .expect("M is validated positive definite")
+    }
+
+    /// The undamped modes from L⁻¹ (see [`LinearModel::undamped_modes`]).
+    fn modes_from(&self, linv: &DMatrix<f64>) -> UndampedModes {
+        let n = self.coordinates();
+        let ks = linv * &self.k * linv.transpose();
         let eig = ((&ks + ks.transpose()) * 0.5).symmetric_eigen();
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
@@ -143,6 +136,13 @@ impl LinearModel {
             participation,
         }
     }
+}
+
+/// L⁻¹ of a Cholesky factor (lower triangular, invertible for a positive definite M).
+fn inverse_factor(chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>) -> DMatrix<f64> {
+    chol.l()
+        .try_inverse()
+        .expect("Cholesky factor of a positive definite M is invertible")
 }
 
 /// Equivalent mechanical model of a 2-D rectangular tank (Graham & Rodriguez, Eq. 26a–26i),

@@ -193,6 +193,9 @@ pub struct Setup {
     /// TORB's Vib.Amp on the simulation plant (nonlinear) and on the design plant (nonlinear).
     pub torb_vib_sim: f64,
     pub torb_vib_design: f64,
+    /// The simulation plant is the design plant (no `simulation.modes` / `damping_ratio` that
+    /// differs): the design-plant nonlinear check then reuses the metrics' simulation.
+    pub sim_is_design: bool,
     /// TORB's linear residual on the design plant.
     pub torb_linear: f64,
 }
@@ -213,10 +216,18 @@ impl Setup {
             &sim_plant,
             &sim::simulate(&sim_plant, &sim_ss, &torb_cmd, true, opts).final_state,
         );
-        let torb_vib_design = sim::vib_amp(
-            &plant,
-            &sim::simulate(&plant, &ss, &torb_cmd, true, opts).final_state,
-        );
+        let sim_is_design = match (&plant, &sim_plant) {
+            (Plant::Tank(a), Plant::Tank(b)) => a.params == b.params,
+            _ => true, // other kinds simulate a clone of the design plant
+        };
+        let torb_vib_design = if sim_is_design {
+            torb_vib_sim
+        } else {
+            sim::vib_amp(
+                &plant,
+                &sim::simulate(&plant, &ss, &torb_cmd, true, opts).final_state,
+            )
+        };
         let torb_linear = max_abs(&sim::simulate(&plant, &ss, &torb_cmd, false, opts).final_state);
         Setup {
             problem: problem.clone(),
@@ -228,6 +239,7 @@ impl Setup {
             torb_cmd,
             torb_vib_sim,
             torb_vib_design,
+            sim_is_design,
             torb_linear,
         }
     }
@@ -721,10 +733,15 @@ pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
     let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
     let lin = sim::simulate(&setup.plant, &setup.ss, &cmd, false, setup.opts);
     let lin_res = max_abs(&lin.final_state);
-    let nl_design = sim::vib_amp(
-        &setup.plant,
-        &sim::simulate(&setup.plant, &setup.ss, &cmd, true, setup.opts).final_state,
-    );
+    let metrics = setup.metrics(&cmd);
+    let nl_design = if setup.sim_is_design {
+        metrics.vib_amp
+    } else {
+        sim::vib_amp(
+            &setup.plant,
+            &sim::simulate(&setup.plant, &setup.ss, &cmd, true, setup.opts).final_state,
+        )
+    };
     let check = &setup.problem.check;
     let max_vib = check.max_vib_pct.unwrap_or(DEFAULT_CHECK_VIB_PCT);
     let max_lin = check.max_linear_residual.unwrap_or(DEFAULT_CHECK_LINEAR);
@@ -754,7 +771,7 @@ pub fn run_design(setup: &Setup, spec: &DesignSpec) -> DesignResult {
     r.acceleration_bound = Some(sol.bound_assurance.clone());
     r.linear_residual = Some(lin_res);
     r.row_residual = Some(sol.row_residual);
-    r.metrics = Some(setup.metrics(&cmd));
+    r.metrics = Some(metrics);
     r.solver = sol.solver.clone().map(solver_out);
     r.objective_value = sol.objective_value;
     r
