@@ -80,17 +80,24 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
     let m = ctx.degree;
     let lim = ctx.limits;
     let rows = rows::exact_rows(ctx.ss, ctx.tau, ctx.smoothness, m, lim.max_velocity);
-    let (mut e, mut f) = (rows.matrix.clone(), rows.rhs.clone());
-    if let Some((e2, f2)) = objective.extra_equalities(ctx) {
-        e = stack(&e, &e2);
-        f = DVector::from_iterator(f.len() + f2.len(), f.iter().chain(f2.iter()).copied());
-    }
+    // The exact rows, with the objective's own equality rows appended where it has any.
+    let extra = objective.extra_equalities(ctx).map(|(e2, f2)| {
+        let f = &rows.rhs;
+        (
+            stack(&rows.matrix, &e2),
+            DVector::from_iterator(f.len() + f2.len(), f.iter().chain(f2.iter()).copied()),
+        )
+    });
+    let (e, f) = match &extra {
+        Some((e, f)) => (e, f),
+        None => (&rows.matrix, &rows.rhs),
+    };
     // The objective's own hard rows, named in the reason when the program is infeasible.
     let hinted = |reason: String| match objective.infeasible_hint(ctx) {
         Some(h) => format!("{reason}; {h}"),
         None => reason,
     };
-    let (cp, z) = match program::eliminate(&e, &f, 1e-9 * (1.0 + f.amax())) {
+    let (cp, z) = match program::eliminate(e, f, 1e-9 * (1.0 + f.amax())) {
         Ok(v) => v,
         Err(reason) => {
             return DesignOutcome::Infeasible {
