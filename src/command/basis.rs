@@ -24,8 +24,47 @@ pub fn values_into(s: f64, out: &mut [f64]) {
         out[1] = x;
     }
     for j in 1..out.len().saturating_sub(1) {
+        let (alpha, beta) = recurrence(j);
+        out[j + 1] = alpha * x * out[j] - beta * out[j - 1];
+    }
+}
+
+/// Values at many points: `out[(g, j)]` = P̃_j(points[g]), j < out.ncols(). The recurrence runs
+/// across the points in the inner loop (independent lanes), the same arithmetic as
+/// [`values_into`].
+pub fn values_at(points: &[f64], out: &mut nalgebra::DMatrix<f64>) {
+    let (g, cols) = out.shape();
+    assert_eq!(g, points.len(), "one output row per point");
+    if cols == 0 {
+        return;
+    }
+    out.column_mut(0).fill(1.0);
+    if cols > 1 {
+        for (o, &s) in out.column_mut(1).iter_mut().zip(points) {
+            *o = 2.0 * s - 1.0;
+        }
+    }
+    let data = out.as_mut_slice();
+    for j in 1..cols.saturating_sub(1) {
+        let (alpha, beta) = recurrence(j);
+        let (head, tail) = data.split_at_mut((j + 1) * g);
+        let (prev, cur) = head.split_at(j * g);
+        let prev = &prev[(j - 1) * g..];
+        for (k, o) in tail[..g].iter_mut().enumerate() {
+            let x = 2.0 * points[k] - 1.0;
+            *o = alpha * x * cur[k] - beta * prev[k];
+        }
+    }
+}
+
+/// (2j+1)/(j+1) and j/(j+1): P_{j+1} = α x P_j − β P_{j−1}.
+#[inline]
+fn recurrence(j: usize) -> (f64, f64) {
+    if j < TABLE {
+        (RECURRENCE.0[j], RECURRENCE.1[j - 1])
+    } else {
         let jf = j as f64;
-        out[j + 1] = ((2.0 * jf + 1.0) * x * out[j] - jf * out[j - 1]) / (jf + 1.0);
+        ((2.0 * jf + 1.0) / (jf + 1.0), jf / (jf + 1.0))
     }
 }
 
@@ -259,15 +298,19 @@ fn illinois(d: &[f64], mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> f64 
 
 /// max_{s∈[0,1]} |Σ c_j P̃_j(s)| and its location s, exact to rounding (see [`local_extrema`]).
 pub fn max_abs(c: &[f64]) -> (f64, f64) {
-    local_extrema(c)
-        .into_iter()
-        .fold((f64::NEG_INFINITY, 0.0), |best, (s, v)| {
-            if v > best.0 || v.is_nan() {
-                (v, s)
-            } else {
-                best
-            }
-        })
+    let extrema = local_extrema(c);
+    let max = extrema.iter().fold(
+        f64::NEG_INFINITY,
+        |m, &(_, v)| if v > m || v.is_nan() { v } else { m },
+    );
+    // Ties to rounding (a symmetric command peaks at s and 1 − s) report the earliest peak,
+    // so the location does not flip with the last bit.
+    let at = extrema
+        .iter()
+        .filter(|&&(_, v)| v.is_nan() || v >= max - 1e-12 * max.abs())
+        .map(|&(s, _)| s)
+        .fold(f64::INFINITY, f64::min);
+    (max, if at.is_finite() { at } else { 0.0 })
 }
 
 #[cfg(test)]
@@ -282,6 +325,30 @@ mod tests {
             let v = values(s, 5);
             let direct: f64 = c.iter().zip(&v).map(|(a, b)| a * b).sum();
             assert!((eval(&c, s) - direct).abs() < 1e-14);
+        }
+    }
+
+    /// The many-point recurrence is the single-point one, bit for bit, and both match the
+    /// closed forms P̃_2 = 6s² − 6s + 1, P̃_3 = 20s³ − 30s² + 12s − 1; past the table (degree
+    /// 128) the computed coefficients take over continuously (|P̃_j| ≤ 1 on [0, 1]).
+    #[test]
+    fn values_at_many_points_match_single_points() {
+        let points: Vec<f64> = (0..37).map(|k| (k as f64 / 36.0).powf(1.3)).collect();
+        for m in [0usize, 1, 2, 5, 24, 140] {
+            let mut many = nalgebra::DMatrix::zeros(points.len(), m + 1);
+            values_at(&points, &mut many);
+            for (g, &s) in points.iter().enumerate() {
+                let one = values(s, m);
+                for j in 0..=m {
+                    assert_eq!(many[(g, j)], one[j], "m = {m}, point {g}, degree {j}");
+                    assert!(one[j].abs() <= 1.0 + 1e-12);
+                }
+                if m >= 3 {
+                    let p2 = 6.0 * s * s - 6.0 * s + 1.0;
+                    let p3 = 20.0 * s.powi(3) - 30.0 * s * s + 12.0 * s - 1.0;
+                    assert!((one[2] - p2).abs() < 1e-14 && (one[3] - p3).abs() < 1e-14);
+                }
+            }
         }
     }
 

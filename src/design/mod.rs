@@ -120,7 +120,8 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
         let mut grid: Vec<f64> = (0..npts)
             .map(|k| 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (npts - 1) as f64).cos()))
             .collect();
-        // The objective's rows and cones do not change between exchange rounds: build them once.
+        // The objective's rows and cones do not change between exchange rounds: build and
+        // reduce them once; each round appends the new exchange points' rows.
         let mut base = Program::new(m + 1);
         if let Err(reason) = objective.build(ctx, &mut base) {
             return DesignOutcome::Infeasible {
@@ -129,23 +130,31 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
             };
         }
         let bound = a_max * (1.0 - ACCEL_MARGIN);
+        let mut prog = base.reduce(&cp, &z);
+        prog.push_block(Cone::Nonneg, &acceleration_rows(&grid, m, bound));
         let mut rounds = 0;
+        let mut warm_rounds = 0;
+        // The verified active set and clarabel's report of the last round (LP/QP only).
+        let mut warm: Option<(program::ActiveSet, SolverReport)> = None;
         loop {
             rounds += 1;
-            let mut prog = base.clone();
-            let mut acc_rows = Vec::with_capacity(2 * grid.len());
-            let mut v = vec![0.0; m + 1];
-            for &s in &grid {
-                basis::values_into(s, &mut v);
-                let plus: Vec<(usize, f64)> = v.iter().enumerate().map(|(j, &x)| (j, x)).collect();
-                let minus: Vec<(usize, f64)> = plus.iter().map(|&(j, x)| (j, -x)).collect();
-                acc_rows.push((plus, bound));
-                acc_rows.push((minus, bound));
-            }
-            prog.add_block(Cone::Nonneg, acc_rows);
-            match prog.solve(&cp, &z) {
-                Solved::Optimal { x, report } => {
+            let solved = match warm.take() {
+                Some((active, report)) => match prog.warm_solve(active, &report) {
+                    Some(s) => {
+                        warm_rounds += 1;
+                        s
+                    }
+                    None => prog.solve(),
+                },
+                None => prog.solve(),
+            };
+            match solved {
+                Solved::Optimal { x, report, active } => {
                     let c = x[..=m].to_vec();
+                    // Lazy rows (cutting planes of the objective) the solution violates join;
+                    // exact (active-set) solutions are held to 1e-12, clarabel's to its 1e-8.
+                    let tol = if active.is_some() { 1e-12 } else { 1e-8 };
+                    let lazy_joined = prog.add_violated_lazy(&x, tol);
                     // Every local maximum above the program's own bound that is not already an
                     // exchange point joins the grid (so the optimum converges onto the true
                     // bound, not just below a_max (1 + tolerance)).
@@ -169,15 +178,24 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
                     } else {
                         Vec::new()
                     };
-                    if viol.is_empty() || rounds >= 40 {
+                    if (viol.is_empty() && lazy_joined == 0) || rounds >= 40 {
+                        let warm_note = if warm_rounds > 0 {
+                            format!(
+                                ", {warm_rounds} of them by active-set steps from the previous round's optimum"
+                            )
+                        } else {
+                            String::new()
+                        };
                         let msg = format!(
-                            "|ü| ≤ a_max on {} exchange points ({} rounds), then the exact maximum from the roots of the jerk polynomial",
+                            "|ü| ≤ a_max on {} exchange points ({} rounds{warm_note}), then the exact maximum from the roots of the jerk polynomial",
                             grid.len(),
                             rounds
                         );
                         break (c, Some(report), msg);
                     }
+                    prog.push_block(Cone::Nonneg, &acceleration_rows(&viol, m, bound));
                     grid.extend(viol);
+                    warm = active.map(|a| (a, report));
                 }
                 Solved::Infeasible { report } => {
                     return DesignOutcome::Infeasible {
@@ -253,6 +271,20 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
         solver: report,
         objective_value,
     })
+}
+
+/// The rows ±ü(s_k) ≤ bound, two per exchange point s_k ∈ [0, 1].
+fn acceleration_rows(points: &[f64], m: usize, bound: f64) -> Vec<program::Row> {
+    let mut out = Vec::with_capacity(2 * points.len());
+    let mut v = vec![0.0; m + 1];
+    for &s in points {
+        basis::values_into(s, &mut v);
+        let plus: Vec<(usize, f64)> = v.iter().enumerate().map(|(j, &x)| (j, x)).collect();
+        let minus: Vec<(usize, f64)> = plus.iter().map(|&(j, x)| (j, -x)).collect();
+        out.push((plus, bound));
+        out.push((minus, bound));
+    }
+    out
 }
 
 fn stack(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {

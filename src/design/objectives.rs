@@ -7,7 +7,7 @@
 //! derivatives, by Gauss–Legendre quadrature in the Legendre basis).
 
 use super::DesignContext;
-use super::program::{self, Cone, Program, Row};
+use super::program::{self, NormRow, Program, Row};
 use super::rows;
 use crate::command::basis;
 use crate::plant::{Plant, StateSpace, TankPlant};
@@ -524,14 +524,14 @@ impl Objective for Fictitious {
         if self.v_tol > 0.0 {
             for t in targets {
                 let r = &t.rows / t.v_ref;
-                prog.add_block(
-                    Cone::Soc(3),
-                    vec![
-                        (Vec::new(), self.v_tol),
+                prog.add_norm_row(NormRow {
+                    norms: vec![vec![
                         (sparse_row(r.row(0).iter().copied()), 0.0),
                         (sparse_row(r.row(1).iter().copied()), 0.0),
-                    ],
-                );
+                    ]],
+                    linear: Vec::new(),
+                    rhs: self.v_tol,
+                });
             }
         }
         Ok(())
@@ -610,59 +610,163 @@ impl PeakElevation {
 
     /// Rows of δ(t_k) = Σ_i q_i(t_k), k = 1..=samples (samples × (m+1)).
     pub fn surface_rows(ctx: &DesignContext, samples: usize) -> Result<DMatrix<f64>, String> {
+        let out = Self::surface_output(ctx)?;
+        Ok(stage_outputs(
+            ctx.ss, ctx.tau, samples, ctx.degree, None, &out,
+        ))
+    }
+
+    /// δ = Σ_i q_i as a row on the state [Θ; Θ̇] (Θ = [φ, q_1..q_n]).
+    fn surface_output(ctx: &DesignContext) -> Result<DMatrix<f64>, String> {
         let t = needs_tank(ctx, "peak_elevation")?;
-        let n = t.params.modes;
-        let states = stage_states(ctx.ss, ctx.tau, samples, ctx.degree);
-        Ok(DMatrix::from_fn(samples, ctx.degree + 1, |k, j| {
-            (1..=n).map(|i| states[k][(i, j)]).sum()
+        let ns = ctx.ss.b.len();
+        Ok(DMatrix::from_fn(1, ns, |_, i| {
+            if (1..=t.params.modes).contains(&i) {
+                1.0
+            } else {
+                0.0
+            }
         }))
+    }
+
+    /// max_k |δ(t_k)| of one command c over K samples (m): one march of a single input.
+    fn peak_of(ctx: &DesignContext, c: &[f64], samples: usize) -> f64 {
+        match Self::surface_output(ctx) {
+            Ok(out) => {
+                let cv = DMatrix::from_column_slice(c.len(), 1, c);
+                stage_outputs(ctx.ss, ctx.tau, samples, ctx.degree, Some(&cv), &out).amax()
+            }
+            Err(_) => f64::NAN,
+        }
     }
 
     /// max_k |δ(t_k)| on the LP's own grid (m).
     pub fn sampled_peak(ctx: &DesignContext, c: &[f64]) -> f64 {
-        match Self::surface_rows(ctx, Self::samples(ctx)) {
-            Ok(s) => (s * DVector::from_column_slice(c)).amax(),
-            Err(_) => f64::NAN,
-        }
+        Self::peak_of(ctx, c, Self::samples(ctx))
     }
 }
 
 /// States x(τk/K), k = 1..=K, of the acceleration stage from rest as rows in c (each
-/// 2N × (m+1)): the same composite Gauss–Legendre rule as [`rows::response_rows`] (panels with
-/// ρ(A)H ≤ 2, ⌈(m+1)/2⌉ + 14 nodes each) marched once through all sample times, so K samples
-/// cost one pass instead of K separate integrations.
+/// 2N × (m+1)): [`stage_outputs`] with the identity as output map and as inputs.
 pub fn stage_states(ss: &StateSpace, tau: f64, samples: usize, m: usize) -> Vec<DMatrix<f64>> {
     let ns = ss.b.len();
+    let all = stage_outputs(ss, tau, samples, m, None, &DMatrix::identity(ns, ns));
+    (0..samples)
+        .map(|k| all.rows(k * ns, ns).into_owned())
+        .collect()
+}
+
+/// Outputs O x(τk/K), k = 1..=K (rows (k−1)r..kr of the (K·r) × L result), of the acceleration stage from rest under the
+/// commands ü = Σ_j C_jl P̃_j(t/τ), one per column l of `inputs` ((m+1) × L; None: the
+/// identity, so the outputs are rows in c), O = `output` (r × 2N).
+///
+/// One march through the sample times: panels of length H = τ/(K·sub) with ρ̄H ≤ 2 (as in
+/// [`rows::response_rows`]), x ← e^{AH} x + H Σ_g w_g e^{AH(1−x_g)} b ü((q + x_g)H), with
+/// G = ⌈(m + 1 + d)/2⌉ Gauss nodes, d the smallest degree with (ρ̄H)^d/d! ≤ 1e-17: the
+/// polynomial factor is integrated exactly and the exponential's Taylor remainder is below
+/// 1e-17 relative. Undamped plants march in modal coordinates (ψ, ψ̇), where e^{AH} is a
+/// rotation per mode and the kernel is closed form; others use matrix exponentials. The node
+/// sums are matrix products (kernel × basis values).
+pub fn stage_outputs(
+    ss: &StateSpace,
+    tau: f64,
+    samples: usize,
+    m: usize,
+    inputs: Option<&DMatrix<f64>>,
+    output: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let ns = ss.b.len();
+    let r = output.nrows();
     let dt = tau / samples as f64;
     let sub = ((ss.spectral_radius * dt / 2.0).ceil() as usize).max(1);
     let h = dt / sub as f64;
-    let nodes = (m + 1).div_ceil(2) + 14;
+    let rh = ss.spectral_radius * h;
+    let mut d = 1usize;
+    let mut term = rh;
+    while term > 1e-17 && d < 60 {
+        d += 1;
+        term *= rh / d as f64;
+    }
+    let nodes = (m + 1 + d).div_ceil(2);
     let (x, w) = basis::gauss_legendre01(nodes);
-    let phi = (&ss.a * h).exp();
-    let kernel: Vec<DVector<f64>> = x
-        .iter()
-        .map(|xg| (&ss.a * (h * (1.0 - xg))).exp() * &ss.b)
-        .collect();
-    let mut state = DMatrix::zeros(ns, m + 1);
-    let mut vals = vec![0.0; m + 1];
-    let mut out = Vec::with_capacity(samples);
-    for q in 0..samples * sub {
-        state = &phi * &state;
-        for g in 0..nodes {
-            basis::values_into((q as f64 + x[g]) * h / tau, &mut vals);
-            let wg = w[g] * h;
-            for (j, &pj) in vals.iter().enumerate() {
-                let f = wg * pj;
-                for i in 0..ns {
-                    state[(i, j)] += f * kernel[g][i];
-                }
+    // phi = e^{AH}, kernel columns H w_g e^{AH(1−x_g)} b, and the output map, in the
+    // marching coordinates.
+    let (phi, mut kernel, out) = match &ss.modes {
+        Some(md) => {
+            let n = md.omega.len();
+            let mut phi = DMatrix::zeros(ns, ns);
+            for (k, &om) in md.omega.iter().enumerate() {
+                let (sn, cs) = (om * h).sin_cos();
+                phi[(k, k)] = cs;
+                phi[(k, n + k)] = if om > 0.0 { sn / om } else { h };
+                phi[(n + k, k)] = -om * sn;
+                phi[(n + k, n + k)] = cs;
             }
+            let kernel = DMatrix::from_fn(ns, nodes, |i, g| {
+                let k = i % n;
+                let (om, p) = (md.omega[k], md.participation[k]);
+                let t = h * (1.0 - x[g]);
+                if i < n {
+                    p * if om > 0.0 { (om * t).sin() / om } else { t }
+                } else {
+                    p * (om * t).cos()
+                }
+            });
+            // x = [Φψ; Φψ̇]
+            let mut tmat = DMatrix::zeros(ns, ns);
+            tmat.view_mut((0, 0), (n, n)).copy_from(&md.shapes);
+            tmat.view_mut((n, n), (n, n)).copy_from(&md.shapes);
+            (phi, kernel, output * tmat)
         }
+        None => {
+            let mut kernel = DMatrix::zeros(ns, nodes);
+            for g in 0..nodes {
+                kernel.set_column(g, &((&ss.a * (h * (1.0 - x[g]))).exp() * &ss.b));
+            }
+            ((&ss.a * h).exp(), kernel, output.clone())
+        }
+    };
+    for g in 0..nodes {
+        kernel.column_mut(g).scale_mut(w[g] * h);
+    }
+    let cols = inputs.map_or(m + 1, |c| c.ncols());
+    let mut state = DMatrix::zeros(ns, cols);
+    let mut next = DMatrix::zeros(ns, cols);
+    let mut vals = DMatrix::zeros(nodes, m + 1);
+    let mut points = vec![0.0; nodes];
+    let mut u = DMatrix::zeros(nodes, cols);
+    let mut outs = DMatrix::zeros(samples * r, cols);
+    for q in 0..samples * sub {
+        for (p, xg) in points.iter_mut().zip(&x) {
+            *p = (q as f64 + xg) * h / tau;
+        }
+        let increment = match inputs {
+            // One command: ü at the nodes by Clenshaw.
+            Some(c) if cols == 1 => {
+                for (ug, &p) in u.iter_mut().zip(&points) {
+                    *ug = basis::eval(c.as_slice(), p);
+                }
+                &u
+            }
+            Some(c) => {
+                basis::values_at(&points, &mut vals);
+                u.gemm(1.0, &vals, c, 0.0);
+                &u
+            }
+            None => {
+                basis::values_at(&points, &mut vals);
+                &vals
+            }
+        };
+        next.gemm(1.0, &phi, &state, 0.0);
+        next.gemm(1.0, &kernel, increment, 1.0);
+        std::mem::swap(&mut state, &mut next);
         if (q + 1) % sub == 0 {
-            out.push(state.clone());
+            let k = q / sub;
+            outs.rows_mut(k * r, r).gemm(1.0, &out, &state, 0.0);
         }
     }
-    out
+    outs
 }
 
 impl Objective for PeakElevation {
@@ -682,26 +786,28 @@ impl Objective for PeakElevation {
         }
         let r = prog.add_variable();
         prog.add_linear(r, 1.0);
-        let mut lp: Vec<Row> = Vec::with_capacity(4 * s.nrows());
+        // Every sample's rows are cutting planes: every 8th sample (and the last) starts in
+        // the program, the others join when the solution violates them, so the optimum is the
+        // optimum over all samples with a fraction of the rows.
+        let last = s.nrows() - 1;
+        let mut lp: Vec<(Row, bool)> = Vec::with_capacity(4 * s.nrows());
         for k in 0..s.nrows() {
+            let initial = k % 8 == 0 || k == last;
             for sign in [1.0, -1.0] {
                 let entries = sparse_row(s.row(k).iter().map(|v| sign * v / sigma));
                 let mut with_r = entries.clone();
                 with_r.push((r, -1.0));
-                lp.push((with_r, 0.0));
+                lp.push(((with_r, 0.0), initial));
                 if let Some(cap) = self.max_surface {
-                    lp.push((entries, cap / sigma));
+                    lp.push(((entries, cap / sigma), initial));
                 }
             }
         }
-        prog.add_block(Cone::Nonneg, lp);
+        prog.add_lazy_rows(lp);
         Ok(())
     }
     fn measure(&self, ctx: &DesignContext, c: &[f64]) -> f64 {
-        match Self::surface_rows(ctx, 4 * Self::samples(ctx)) {
-            Ok(s) => (s * DVector::from_column_slice(c)).amax(),
-            Err(_) => f64::NAN,
-        }
+        Self::peak_of(ctx, c, 4 * Self::samples(ctx))
     }
     fn infeasible_hint(&self, ctx: &DesignContext) -> Option<String> {
         self.max_surface.map(|cap| {
@@ -799,21 +905,18 @@ impl Objective for Minimax {
         prog.add_linear(r, 1.0);
         for s in &samples {
             let n = s.nrows() / 2;
-            let mut sum: Vec<(usize, f64)> = Vec::with_capacity(n + 1);
-            for i in 0..n {
-                let t = prog.add_variable();
-                sum.push((t, 1.0));
-                prog.add_block(
-                    Cone::Soc(3),
-                    vec![
-                        (vec![(t, -1.0)], 0.0),
-                        (sparse_row(s.row(i).iter().copied()), 0.0),
-                        (sparse_row(s.row(n + i).iter().copied()), 0.0),
-                    ],
-                );
-            }
-            sum.push((r, -1.0));
-            prog.add_block(Cone::Nonneg, vec![(sum, 0.0)]);
+            prog.add_norm_row(NormRow {
+                norms: (0..n)
+                    .map(|i| {
+                        vec![
+                            (sparse_row(s.row(i).iter().copied()), 0.0),
+                            (sparse_row(s.row(n + i).iter().copied()), 0.0),
+                        ]
+                    })
+                    .collect(),
+                linear: vec![(r, -1.0)],
+                rhs: 0.0,
+            });
         }
         Ok(())
     }
@@ -951,19 +1054,42 @@ mod tests {
         }
     }
 
-    /// One march through the sample times equals separate response_rows integrations.
+    /// One march through the sample times equals separate response_rows integrations, on the
+    /// modal path (undamped) and the matrix-exponential path (damped), at the LP's own sample
+    /// count and at a coarse one (several panels per sample); a single-command march equals
+    /// the rows applied to it.
     #[test]
     fn stage_states_match_response_rows() {
-        let plant = Plant::Tank(paper_tank(5));
-        let ss = plant.linear().state_space();
-        let (tau, m, k) = (1.6, 24, 37);
-        let states = stage_states(&ss, tau, k, m);
-        for s in [0, 5, 18, 36] {
-            let t = tau * (s + 1) as f64 / k as f64;
-            let direct = rows::response_rows(&ss, tau, t, m);
-            let err = (&states[s] - &direct).amax() / direct.amax();
-            println!("sample {s}: marched vs response_rows, relative {err:.2e}");
-            assert!(err < 1e-11, "sample {s}: relative error {err:.3e}");
+        for damping in [0.0, 0.05] {
+            let mut params = TankParams::paper(5);
+            params.damping_ratio = damping;
+            let plant = Plant::Tank(TankPlant::new(params));
+            let ss = plant.linear().state_space();
+            assert_eq!(ss.modes.is_some(), damping == 0.0);
+            for (tau, m, k) in [(1.6, 24, 37), (1.6, 24, 200), (2.3, 40, 7)] {
+                let states = stage_states(&ss, tau, k, m);
+                for s in [0, k / 7, k / 2, k - 1] {
+                    let t = tau * (s + 1) as f64 / k as f64;
+                    let direct = rows::response_rows(&ss, tau, t, m);
+                    let err = (&states[s] - &direct).amax() / direct.amax();
+                    println!(
+                        "damping {damping}, m = {m}, K = {k}, sample {s}: marched vs response_rows, relative {err:.2e}"
+                    );
+                    assert!(err < 1e-12, "sample {s}: relative error {err:.3e}");
+                }
+                let c: Vec<f64> = (0..=m)
+                    .map(|j| ((j * 7 % 5) as f64 - 2.0) / (1.0 + j as f64))
+                    .collect();
+                let cv = DMatrix::from_column_slice(m + 1, 1, &c);
+                let out = DMatrix::identity(ss.b.len(), ss.b.len());
+                let one = stage_outputs(&ss, tau, k, m, Some(&cv), &out);
+                let ns = ss.b.len();
+                for s in 0..k {
+                    let want = &states[s] * &cv;
+                    let err = (one.rows(s * ns, ns) - &want).amax() / want.amax().max(1e-300);
+                    assert!(err < 1e-12, "single input, sample {s}: relative {err:.3e}");
+                }
+            }
         }
     }
 
