@@ -865,29 +865,86 @@ impl Reduced {
                 let Some((i, is_norm)) = self.most_violated(&act) else {
                     return Some(act);
                 };
-                if kc == n {
-                    let g = if is_norm {
-                        self.norm_rows[i].eval(&act.v, false, |_| false)?.1
-                    } else {
-                        DVector::from_column_slice(&rows[i])
-                    };
+                let (g, viol) = if is_norm {
+                    let (hv, g, _) = self.norm_rows[i].eval(&act.v, false, |_| false)?;
+                    (g, hv)
+                } else {
+                    (
+                        DVector::from_column_slice(&rows[i]),
+                        -Self::slack(&rows[i], rhs[i], &act.v),
+                    )
+                };
+                // The constraint that leaves, if any: at a vertex by the dual ratio test (a
+                // dual simplex step); elsewhere by a Goldfarb–Idnani step: with
+                // [H Jᵀ; J 0][z; ρ] = [g; 0], moving v − t z (t ≥ 0) keeps the active set,
+                // lowers the new constraint by t gᵀz and changes the multipliers by −tρ; the
+                // first multiplier that reaches zero before the new constraint holds leaves.
+                let leave = if kc == n {
                     let u = jac.transpose().full_piv_lu().solve(&g)?;
-                    let leave = (0..kr + kn)
-                        .filter(|&c| c >= kr || !self.is_zero(act.rows[c]))
-                        .filter(|&c| u[c] > 1e-12 * u.amax())
-                        .map(|c| (c, mult[c].max(0.0) / u[c]))
-                        .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)))?;
-                    if leave.0 < kr {
-                        act.rows.remove(leave.0);
-                        act.lambda.remove(leave.0);
+                    Some(
+                        (0..kr + kn)
+                            .filter(|&c| c >= kr || !self.is_zero(act.rows[c]))
+                            .filter(|&c| u[c] > 1e-12 * u.amax())
+                            .map(|c| (c, mult[c].max(0.0) / u[c]))
+                            .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)))?
+                            .0,
+                    )
+                } else {
+                    let dim = n + kc;
+                    let mut kkt = DMatrix::zeros(dim, dim);
+                    kkt.view_mut((0, 0), (n, n)).copy_from(&h);
+                    kkt.view_mut((n, 0), (kc, n)).copy_from(&jac);
+                    kkt.view_mut((0, n), (n, kc)).copy_from(&jac.transpose());
+                    let mut r = DVector::zeros(dim);
+                    r.rows_mut(0, n).copy_from(&g);
+                    let sol = kkt.full_piv_lu().solve(&r)?;
+                    let z = sol.rows(0, n).into_owned();
+                    let rho = sol.rows(n, kc).into_owned();
+                    let gz = g.dot(&z);
+                    if gz.is_nan()
+                        || gz <= 1e-14 * g.norm_squared()
+                        || sol.iter().any(|v| !v.is_finite())
+                    {
+                        None // no curvature along the step: let Newton find the new point
                     } else {
-                        let j = act.norms.remove(leave.0 - kr);
-                        act.eta.remove(leave.0 - kr);
-                        while let Some(p) = act.apex.iter().position(|&(k, _)| k == j) {
-                            act.apex.remove(p);
-                            act.mu.remove(p);
+                        let full = viol / gz;
+                        let partial = (0..kr + kn)
+                            .filter(|&c| c >= kr || !self.is_zero(act.rows[c]))
+                            .filter(|&c| rho[c] > 0.0)
+                            .map(|c| (c, mult[c].max(0.0) / rho[c]))
+                            .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)));
+                        let (t, leave) = match partial {
+                            Some((c, t2)) if t2 < full => (t2, Some(c)),
+                            _ => (full, None),
+                        };
+                        act.v -= &z * t;
+                        for a in 0..kr {
+                            act.lambda[a] -= t * rho[a];
                         }
+                        for b in 0..kn {
+                            act.eta[b] -= t * rho[kr + b];
+                        }
+                        let mut at = kr + kn;
+                        for m in act.mu.iter_mut() {
+                            let d = m.len();
+                            *m -= rho.rows(at, d) * t;
+                            at += d;
+                        }
+                        if let Some(c) = leave {
+                            self.remove_constraint(&mut act, c, kr);
+                        }
+                        if is_norm {
+                            act.norms.push(i);
+                            act.eta.push(t);
+                        } else {
+                            act.rows.push(i);
+                            act.lambda.push(t);
+                        }
+                        continue;
                     }
+                };
+                if let Some(c) = leave {
+                    self.remove_constraint(&mut act, c, kr);
                 }
                 if is_norm {
                     act.norms.push(i);
@@ -980,6 +1037,22 @@ impl Reduced {
                     act.eta.push(0.0);
                 }
                 _ => {}
+            }
+        }
+    }
+
+    /// Removes constraint c of the active set (c < kr: a linear row, else norm row c − kr with
+    /// its apex terms).
+    fn remove_constraint(&self, act: &mut ActiveSet, c: usize, kr: usize) {
+        if c < kr {
+            act.rows.remove(c);
+            act.lambda.remove(c);
+        } else {
+            let j = act.norms.remove(c - kr);
+            act.eta.remove(c - kr);
+            while let Some(p) = act.apex.iter().position(|&(k, _)| k == j) {
+                act.apex.remove(p);
+                act.mu.remove(p);
             }
         }
     }
