@@ -114,6 +114,30 @@ pub fn eval(c: &[f64], s: f64) -> f64 {
     b1
 }
 
+/// p(s_g) = Σ c_j P̃_j(s_g) at many points (`out[g]`): the Clenshaw recurrence of [`eval`]
+/// run across the points in the inner loop, the same arithmetic point by point.
+pub fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
+    let g = points.len();
+    assert_eq!(out.len(), g, "one output per point");
+    let mut b1 = vec![0.0; g];
+    let mut b2 = vec![0.0; g];
+    for j in (0..c.len()).rev() {
+        let (alpha, beta) = if j < TABLE {
+            (RECURRENCE.0[j], RECURRENCE.1[j])
+        } else {
+            let jf = j as f64;
+            ((2.0 * jf + 1.0) / (jf + 1.0), (jf + 1.0) / (jf + 2.0))
+        };
+        for k in 0..g {
+            let x = 2.0 * points[k] - 1.0;
+            let b0 = c[j] + alpha * x * b1[k] - beta * b2[k];
+            b2[k] = b1[k];
+            b1[k] = b0;
+        }
+    }
+    out.copy_from_slice(&b1);
+}
+
 /// Legendre coefficients of d/ds Σ c_j P̃_j.
 pub fn derivative_coefficients(c: &[f64]) -> Vec<f64> {
     let n = c.len();
@@ -349,6 +373,19 @@ mod tests {
                     assert!((one[2] - p2).abs() < 1e-14 && (one[3] - p3).abs() < 1e-14);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn eval_at_many_points_matches_eval() {
+        let c: Vec<f64> = (0..31)
+            .map(|j| ((j * 5 % 7) as f64 - 3.0) / (1.0 + j as f64))
+            .collect();
+        let points: Vec<f64> = (0..23).map(|k| (k as f64 / 22.0).powi(2)).collect();
+        let mut out = vec![0.0; points.len()];
+        eval_at(&c, &points, &mut out);
+        for (o, &s) in out.iter().zip(&points) {
+            assert_eq!(*o, eval(&c, s));
         }
     }
 

@@ -10,9 +10,10 @@ use super::DesignContext;
 use super::program::{self, NormRow, Program, Row};
 use super::rows;
 use crate::command::basis;
-use crate::plant::{Plant, StateSpace, TankPlant};
+use crate::plant::{Plant, StateSpace, TankParams, TankPlant};
 use crate::problem::ObjectiveSpec;
 use nalgebra::{DMatrix, DVector};
+use std::sync::Mutex;
 
 pub trait Objective: Sync {
     /// Name written into results, e.g. `"energy"`.
@@ -743,9 +744,7 @@ pub fn stage_outputs(
         let increment = match inputs {
             // One command: ü at the nodes by Clenshaw.
             Some(c) if cols == 1 => {
-                for (ug, &p) in u.iter_mut().zip(&points) {
-                    *ug = basis::eval(c.as_slice(), p);
-                }
+                basis::eval_at(c.as_slice(), &points, u.as_mut_slice());
                 &u
             }
             Some(c) => {
@@ -827,18 +826,32 @@ impl Objective for PeakElevation {
 /// Minimise the worst Eq.-25 residual over a band of depths and/or cable lengths: relative
 /// factors f ∈ linspace(−depth, depth, points) (likewise g for the cable; a points × points
 /// grid when both are given), the tank rebuilt with h(1+f), l(1+g), its acceleration-stage
-/// residual rows R_k. SOCP: minimise r subject to, for every sample k, Σ_i t_ki ≤ r and
-/// t_ki ≥ ‖w_i (x_i, ẋ_i/ω_n,i)‖₂ / V_torb,k (one SecondOrderConeT(3) per coordinate i, with
-/// w_i, ω_n,i from the perturbed plant), where V_torb,k is the Eq.-25 amplitude that TORB's
-/// acceleration stage (a_max for v_f/a_max seconds) leaves on that plant. So r is the worst
-/// stage Vib% of TORB over the band, /100; the measure is the same maximum.
+/// residual rows R_k. SOCP: minimise r subject to one norm row per sample k,
+/// Σ_i ‖w_i (x_i, ẋ_i/ω_n,i)‖₂ / V_torb,k ≤ r (w_i, ω_n,i from the perturbed plant; clarabel
+/// gets one second-order cone per coordinate), where V_torb,k is the Eq.-25 amplitude that
+/// TORB's acceleration stage (a_max for v_f/a_max seconds) leaves on that plant. So r is the
+/// worst stage Vib% of TORB over the band, /100; the measure is the same maximum.
 pub struct Minimax {
     pub depth: Option<f64>,
     pub cable_length: Option<f64>,
     pub points: usize,
+    /// The last sample rows with what they depend on (tank, τ, degree, a_max, v_f): `build`
+    /// and `measure` of one design share them.
+    cache: Mutex<Option<(SampleKey, Vec<DMatrix<f64>>)>>,
 }
 
+type SampleKey = (TankParams, u64, usize, u64, u64);
+
 impl Minimax {
+    pub fn new(depth: Option<f64>, cable_length: Option<f64>, points: usize) -> Minimax {
+        Minimax {
+            depth,
+            cable_length,
+            points,
+            cache: Mutex::new(None),
+        }
+    }
+
     /// The sampled (depth, cable) relative factors.
     pub fn factors(&self) -> Vec<(f64, f64)> {
         let lin = |half: Option<f64>| -> Vec<f64> {
@@ -861,8 +874,26 @@ impl Minimax {
     /// Eq.-25-weighted residual rows of each sample divided by its V_torb (2N × (m+1) each).
     pub fn sample_rows(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
         let t = needs_tank(ctx, "minimax")?;
-        Ok(self
-            .factors()
+        let key: SampleKey = (
+            t.params.clone(),
+            ctx.tau.to_bits(),
+            ctx.degree,
+            ctx.limits.max_acceleration.to_bits(),
+            ctx.limits.max_velocity.to_bits(),
+        );
+        let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((k, rows)) = cache.as_ref()
+            && *k == key
+        {
+            return Ok(rows.clone());
+        }
+        let rows = self.compute_sample_rows(t, ctx);
+        *cache = Some((key, rows.clone()));
+        Ok(rows)
+    }
+
+    fn compute_sample_rows(&self, t: &TankPlant, ctx: &DesignContext) -> Vec<DMatrix<f64>> {
+        self.factors()
             .into_iter()
             .map(|(f, g)| {
                 let plant = perturbed_tank(t, f, g);
@@ -880,7 +911,7 @@ impl Minimax {
                 );
                 wr / eq25_amplitude(torb.as_slice())
             })
-            .collect())
+            .collect()
     }
 }
 
@@ -968,11 +999,7 @@ pub fn objective_from_spec(spec: Option<&ObjectiveSpec>) -> Box<dyn Objective> {
             depth,
             cable_length,
             points,
-        }) => Box::new(Minimax {
-            depth: *depth,
-            cable_length: *cable_length,
-            points: *points,
-        }),
+        }) => Box::new(Minimax::new(*depth, *cable_length, *points)),
     }
 }
 

@@ -193,6 +193,10 @@ impl Program {
             lazy: Vec::new(),
             cp: cp.clone(),
             z: z.clone(),
+            z_rows: (0..z.nrows())
+                .map(|v| z.row(v).iter().copied().collect())
+                .collect(),
+            scales: Vec::new(),
             t,
             x0,
         };
@@ -317,6 +321,10 @@ pub struct Reduced {
     lazy: Vec<(Vec<f64>, f64)>,
     cp: DVector<f64>,
     z: DMatrix<f64>,
+    /// Z row by row (the reduction of sparse rows reads whole rows of Z).
+    z_rows: Vec<Vec<f64>>,
+    /// `scale` of every row, in row order.
+    scales: Vec<f64>,
     t: DMatrix<f64>,
     x0: DVector<f64>,
 }
@@ -328,8 +336,8 @@ impl Reduced {
         for &(v, a) in entries {
             if v < self.nc {
                 b -= a * self.cp[v];
-                for (col, rc) in r.iter_mut().enumerate().take(self.k) {
-                    *rc += a * self.z[(v, col)];
+                for (rc, zv) in r.iter_mut().zip(&self.z_rows[v]) {
+                    *rc += a * zv;
                 }
             } else {
                 r[v - self.nc + self.k] += a;
@@ -344,6 +352,7 @@ impl Reduced {
         }
         self.blocks.push((cone, rows.len()));
         for (r, b) in rows {
+            self.scales.push(Self::scale(&r, b));
             self.rows.push(r);
             self.rhs.push(b);
         }
@@ -372,7 +381,7 @@ impl Reduced {
     }
 
     fn rel_slack(&self, i: usize, y: &DVector<f64>) -> f64 {
-        Self::slack(&self.rows[i], self.rhs[i], y) / Self::scale(&self.rows[i], self.rhs[i])
+        Self::slack(&self.rows[i], self.rhs[i], y) / self.scales[i]
     }
 
     /// The program's variables x = T y + x0 of a reduced solution y.
@@ -671,8 +680,8 @@ impl Reduced {
         }
         for _ in 0..=steps {
             let b = DMatrix::from_fn(n, n, |r, c| rows[basis[r]][c]);
-            let lu = b.clone().full_piv_lu();
-            let lut = b.transpose().full_piv_lu();
+            let lu = b.clone().lu();
+            let lut = b.transpose().lu();
             let bb = DVector::from_iterator(n, basis.iter().map(|&i| rhs[i]));
             let y = lu.solve(&bb)?;
             let lambda = lut.solve(&(-&self.q))?;
@@ -726,7 +735,7 @@ impl Reduced {
                         .filter(|i| !basis.contains(i))
                         .filter_map(|i| {
                             let ad: f64 = rows[i].iter().zip(d.iter()).map(|(a, x)| a * x).sum();
-                            (ad > 1e-12 * Self::scale(&rows[i], rhs[i]))
+                            (ad > 1e-12 * self.scales[i])
                                 .then(|| (i, Self::slack(&rows[i], rhs[i], &y).max(0.0) / ad))
                         })
                         .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))?;
@@ -880,7 +889,7 @@ impl Reduced {
                 // lowers the new constraint by t gᵀz and changes the multipliers by −tρ; the
                 // first multiplier that reaches zero before the new constraint holds leaves.
                 let leave = if kc == n {
-                    let u = jac.transpose().full_piv_lu().solve(&g)?;
+                    let u = jac.transpose().lu().solve(&g)?;
                     Some(
                         (0..kr + kn)
                             .filter(|&c| c >= kr || !self.is_zero(act.rows[c]))
@@ -897,7 +906,7 @@ impl Reduced {
                     kkt.view_mut((0, n), (n, kc)).copy_from(&jac.transpose());
                     let mut r = DVector::zeros(dim);
                     r.rows_mut(0, n).copy_from(&g);
-                    let sol = kkt.full_piv_lu().solve(&r)?;
+                    let sol = kkt.lu().solve(&r)?;
                     let z = sol.rows(0, n).into_owned();
                     let rho = sol.rows(n, kc).into_owned();
                     let gz = g.dot(&z);
@@ -965,7 +974,7 @@ impl Reduced {
             let mut r = DVector::zeros(dim);
             r.rows_mut(0, n).copy_from(&(-&grad_f));
             r.rows_mut(n, kc).copy_from(&(-&cons));
-            let sol = kkt.clone().full_piv_lu().solve(&r)?;
+            let sol = kkt.clone().lu().solve(&r)?;
             if sol.iter().any(|v| !v.is_finite())
                 || (&kkt * &sol - &r).amax() > 1e-9 * (1.0 + r.amax() + kkt.amax() * sol.amax())
             {
@@ -981,7 +990,7 @@ impl Reduced {
             for i in (0..rows.len()).filter(|i| free && !act.rows.contains(i)) {
                 let slack = Self::slack(&rows[i], rhs[i], &act.v);
                 let ad: f64 = rows[i].iter().zip(dv.iter()).map(|(a, x)| a * x).sum();
-                let sc = Self::scale(&rows[i], rhs[i]);
+                let sc = self.scales[i];
                 if slack >= -1e-12 * sc && ad > 1e-14 * sc {
                     let ai = slack.max(0.0) / ad;
                     if ai < alpha {
