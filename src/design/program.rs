@@ -204,7 +204,7 @@ impl Program {
             red.push_block(*cone, rows);
         }
         for nr in &self.norm_rows {
-            let norms = nr
+            let norms: Vec<(DMatrix<f64>, DVector<f64>)> = nr
                 .norms
                 .iter()
                 .map(|comps| {
@@ -216,11 +216,12 @@ impl Program {
                 })
                 .collect();
             let (g, b) = red.reduce_row(&(nr.linear.clone(), nr.rhs));
-            red.norm_rows.push(ReducedNormRow {
-                norms,
-                g: DVector::from_vec(g),
-                b,
-            });
+            let g = DVector::from_vec(g);
+            let scale = 1.0
+                + b.abs()
+                + g.amax()
+                + norms.iter().map(|(u, w)| u.amax() + w.amax()).sum::<f64>();
+            red.norm_rows.push(ReducedNormRow { norms, g, b, scale });
         }
         let mut first = Vec::new();
         for (row, initial) in &self.lazy {
@@ -242,6 +243,8 @@ struct ReducedNormRow {
     norms: Vec<(DMatrix<f64>, DVector<f64>)>,
     g: DVector<f64>,
     b: f64,
+    /// 1 + |b| + max|g| + Σ_i (max|U_i| + max|w_i|): the row's scale in feasibility tests.
+    scale: f64,
 }
 
 impl ReducedNormRow {
@@ -287,16 +290,6 @@ impl ReducedNormRow {
                 .norms
                 .iter()
                 .map(|(u, w)| (w - u * v).norm())
-                .sum::<f64>()
-    }
-
-    fn scale(&self) -> f64 {
-        1.0 + self.b.abs()
-            + self.g.amax()
-            + self
-                .norms
-                .iter()
-                .map(|(u, w)| u.amax() + w.amax())
                 .sum::<f64>()
     }
 }
@@ -556,7 +549,7 @@ impl Reduced {
                     let norms: Vec<usize> = (0..self.norm_rows.len())
                         .filter(|&j| {
                             let nr = &self.norm_rows[j];
-                            nr.value(&y) >= -1e-7 * nr.scale()
+                            nr.value(&y) >= -1e-7 * nr.scale
                         })
                         .collect();
                     let eta = norms.iter().map(|&j| sol.z[sum_rows[j]]).collect();
@@ -1001,7 +994,7 @@ impl Reduced {
             }
             for j in (0..self.norm_rows.len()).filter(|j| free && !act.norms.contains(j)) {
                 let nr = &self.norm_rows[j];
-                if nr.value(&act.v) > 1e-12 * nr.scale() {
+                if nr.value(&act.v) > 1e-12 * nr.scale {
                     continue; // already violated: joins as a violation, not by the ratio test
                 }
                 if nr.value(&(&act.v + &dv * alpha)) > 0.0 {
@@ -1076,7 +1069,7 @@ impl Reduced {
             .filter(|j| !act.norms.contains(j))
             .map(|j| {
                 let nr = &self.norm_rows[j];
-                (j, -nr.value(&act.v) / nr.scale(), true)
+                (j, -nr.value(&act.v) / nr.scale, true)
             });
         worst_row
             .chain(worst_norm)
