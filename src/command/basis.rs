@@ -95,18 +95,24 @@ const RECURRENCE: ([f64; TABLE], [f64; TABLE]) = {
     (alpha, beta)
 };
 
+/// (2j+1)/(j+1) and (j+1)/(j+2): Clenshaw's b_j = c_j + α_j x b_{j+1} − β_j b_{j+2}.
+#[inline]
+fn clenshaw_coefficients(j: usize) -> (f64, f64) {
+    if j < TABLE {
+        (RECURRENCE.0[j], RECURRENCE.1[j])
+    } else {
+        let jf = j as f64;
+        ((2.0 * jf + 1.0) / (jf + 1.0), (jf + 1.0) / (jf + 2.0))
+    }
+}
+
 /// p(s) = Σ c_j P̃_j(s) (Clenshaw, with the recurrence coefficients from a table).
 pub fn eval(c: &[f64], s: f64) -> f64 {
     let x = 2.0 * s - 1.0;
     let (mut b1, mut b2) = (0.0, 0.0);
     for j in (0..c.len()).rev() {
         // P_{j+1} = α_j x P_j − β_{j−1}·… : Clenshaw b_j = c_j + α_j x b_{j+1} − β_j b_{j+2}
-        let (alpha, beta) = if j < TABLE {
-            (RECURRENCE.0[j], RECURRENCE.1[j])
-        } else {
-            let jf = j as f64;
-            ((2.0 * jf + 1.0) / (jf + 1.0), (jf + 1.0) / (jf + 2.0))
-        };
+        let (alpha, beta) = clenshaw_coefficients(j);
         let b0 = c[j] + alpha * x * b1 - beta * b2;
         b2 = b1;
         b1 = b0;
@@ -122,12 +128,7 @@ pub fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
     let mut b1 = vec![0.0; g];
     let mut b2 = vec![0.0; g];
     for j in (0..c.len()).rev() {
-        let (alpha, beta) = if j < TABLE {
-            (RECURRENCE.0[j], RECURRENCE.1[j])
-        } else {
-            let jf = j as f64;
-            ((2.0 * jf + 1.0) / (jf + 1.0), (jf + 1.0) / (jf + 2.0))
-        };
+        let (alpha, beta) = clenshaw_coefficients(j);
         for k in 0..g {
             let x = 2.0 * points[k] - 1.0;
             let b0 = c[j] + alpha * x * b1[k] - beta * b2[k];

@@ -835,18 +835,7 @@ impl Reduced {
                 if let Some((a, l, is_norm)) = worst_dual
                     && l < -1e-9
                 {
-                    if is_norm {
-                        let j = act.norms.remove(a);
-                        act.eta.remove(a);
-                        // its apex terms go with it
-                        while let Some(p) = act.apex.iter().position(|&(k, _)| k == j) {
-                            act.apex.remove(p);
-                            act.mu.remove(p);
-                        }
-                    } else {
-                        act.rows.remove(a);
-                        act.lambda.remove(a);
-                    }
+                    self.remove_constraint(&mut act, if is_norm { kr + a } else { a }, kr);
                     continue;
                 }
                 // ... an apex term whose multiplier leaves its ball would move off the apex:
@@ -892,14 +881,9 @@ impl Reduced {
                             .0,
                     )
                 } else {
-                    let dim = n + kc;
-                    let mut kkt = DMatrix::zeros(dim, dim);
-                    kkt.view_mut((0, 0), (n, n)).copy_from(&h);
-                    kkt.view_mut((n, 0), (kc, n)).copy_from(&jac);
-                    kkt.view_mut((0, n), (n, kc)).copy_from(&jac.transpose());
-                    let mut r = DVector::zeros(dim);
-                    r.rows_mut(0, n).copy_from(&g);
-                    let sol = kkt.lu().solve(&r)?;
+                    let sol = kkt_matrix(&h, &jac)
+                        .lu()
+                        .solve(&stack2(&g, &DVector::zeros(kc)))?;
                     let z = sol.rows(0, n).into_owned();
                     let rho = sol.rows(n, kc).into_owned();
                     let gz = g.dot(&z);
@@ -935,38 +919,20 @@ impl Reduced {
                         if let Some(c) = leave {
                             self.remove_constraint(&mut act, c, kr);
                         }
-                        if is_norm {
-                            act.norms.push(i);
-                            act.eta.push(t);
-                        } else {
-                            act.rows.push(i);
-                            act.lambda.push(t);
-                        }
+                        add_constraint(&mut act, i, is_norm, t);
                         continue;
                     }
                 };
                 if let Some(c) = leave {
                     self.remove_constraint(&mut act, c, kr);
                 }
-                if is_norm {
-                    act.norms.push(i);
-                    act.eta.push(0.0);
-                } else {
-                    act.rows.push(i);
-                    act.lambda.push(0.0);
-                }
+                add_constraint(&mut act, i, is_norm, 0.0);
                 continue;
             }
             // Newton step: [H Jᵀ; J 0] [dv; μ⁺] = [−∇f; −c].
             newton_steps += 1;
-            let dim = n + kc;
-            let mut kkt = DMatrix::zeros(dim, dim);
-            kkt.view_mut((0, 0), (n, n)).copy_from(&h);
-            kkt.view_mut((n, 0), (kc, n)).copy_from(&jac);
-            kkt.view_mut((0, n), (n, kc)).copy_from(&jac.transpose());
-            let mut r = DVector::zeros(dim);
-            r.rows_mut(0, n).copy_from(&(-&grad_f));
-            r.rows_mut(n, kc).copy_from(&(-&cons));
+            let kkt = kkt_matrix(&h, &jac);
+            let r = stack2(&(-&grad_f), &(-&cons));
             let sol = kkt.clone().lu().solve(&r)?;
             if sol.iter().any(|v| !v.is_finite())
                 || (&kkt * &sol - &r).amax() > 1e-9 * (1.0 + r.amax() + kkt.amax() * sol.amax())
@@ -1025,20 +991,12 @@ impl Reduced {
                 m.copy_from(&sol.rows(at, d));
                 at += d;
             }
-            match blocking {
-                Some((i, false)) if alpha < 1.0 => {
-                    changed += 1;
-                    newton_steps = 0;
-                    act.rows.push(i);
-                    act.lambda.push(0.0);
-                }
-                Some((j, true)) if alpha < 1.0 => {
-                    changed += 1;
-                    newton_steps = 0;
-                    act.norms.push(j);
-                    act.eta.push(0.0);
-                }
-                _ => {}
+            if let Some((i, is_norm)) = blocking
+                && alpha < 1.0
+            {
+                changed += 1;
+                newton_steps = 0;
+                add_constraint(&mut act, i, is_norm, 0.0);
             }
         }
     }
@@ -1076,6 +1034,32 @@ impl Reduced {
             .filter(|&(_, s, _)| s < -1e-12)
             .min_by(|x, y| x.1.total_cmp(&y.1))
             .map(|(i, _, is_norm)| (i, is_norm))
+    }
+}
+
+/// The KKT matrix [H Jᵀ; J 0].
+fn kkt_matrix(h: &DMatrix<f64>, jac: &DMatrix<f64>) -> DMatrix<f64> {
+    let (kc, n) = jac.shape();
+    let mut kkt = DMatrix::zeros(n + kc, n + kc);
+    kkt.view_mut((0, 0), (n, n)).copy_from(h);
+    kkt.view_mut((n, 0), (kc, n)).copy_from(jac);
+    kkt.view_mut((0, n), (n, kc)).copy_from(&jac.transpose());
+    kkt
+}
+
+/// [a; b].
+fn stack2(a: &DVector<f64>, b: &DVector<f64>) -> DVector<f64> {
+    DVector::from_iterator(a.len() + b.len(), a.iter().chain(b.iter()).copied())
+}
+
+/// Row (`is_norm` false) or norm row i joins the active set with multiplier `mult`.
+fn add_constraint(act: &mut ActiveSet, i: usize, is_norm: bool, mult: f64) {
+    if is_norm {
+        act.norms.push(i);
+        act.eta.push(mult);
+    } else {
+        act.rows.push(i);
+        act.lambda.push(mult);
     }
 }
 
