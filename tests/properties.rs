@@ -6,7 +6,8 @@
 use nalgebra::DVector;
 use proptest::prelude::*;
 use psc::command::{Command, basis};
-use psc::design::{DesignContext, DesignOutcome, objectives::Energy, rows, solve_at};
+use psc::design::objectives::{Derivative, Energy, Minimax, Objective, PeakElevation};
+use psc::design::{DesignContext, DesignOutcome, rows, solve_at};
 use psc::plant::{Plant, TankParams, TankPlant};
 use psc::problem::{Limits, Smoothness};
 use psc::sim::{self, SimOptions};
@@ -102,5 +103,66 @@ proptest! {
         let plant = Plant::from_spec(&spec).unwrap();
         let lim = Limits { distance: 1.0, max_velocity: 0.4, max_acceleration: 1.2 };
         check(&plant, tau, smoothness(sm), extra, &lim);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    /// The minimal PSC at the same τ (its coefficients padded with zeros) is a feasible point
+    /// of every robust program, so each robust optimum — LP, QP or norm-row program, solved by
+    /// clarabel and then by warm-started active-set rounds — measures no worse than it, and
+    /// still meets the exact rows and |ü| ≤ a_max.
+    #[test]
+    fn robust_optima_never_lose_to_the_minimal_design(
+        modes in 1usize..=5, depth_ratio in 0.05f64..0.4, cable in 0.2f64..1.0,
+        zeta in prop_oneof![Just(0.0f64), 0.0f64..0.05], tau in 1.4f64..2.0, extra in 4usize..9) {
+        let width = 0.25;
+        let plant = Plant::Tank(TankPlant::new(TankParams {
+            width, height: width * depth_ratio * 1.5 + 0.05, container_mass: 10.0, container_inertia: 0.01,
+            depth: width * depth_ratio, density: 1000.0, damping_ratio: zeta, cable_length: cable,
+            gravity: 9.81, modes,
+        }));
+        let lim = Limits { distance: 0.6, max_velocity: 0.3, max_acceleration: 0.9 };
+        let sm = Smoothness::Smooth;
+        let ss = plant.linear().state_space();
+        let m0 = rows::minimal_coefficients(plant.coordinates(), sm) - 1;
+        let ctx0 = DesignContext { plant: &plant, ss: &ss, tau, degree: m0, smoothness: sm, limits: &lim };
+        let DesignOutcome::Ok(minimal) = solve_at(&ctx0, &Energy { jerk: false }) else {
+            return Ok(()); // no minimal design at this τ: nothing to compare
+        };
+        if minimal.max_abs_acceleration > lim.max_acceleration * (1.0 - 1e-7) {
+            return Ok(()); // not strictly inside the robust program's bound
+        }
+        let ctx = DesignContext { degree: m0 + extra, ..ctx0 };
+        let mut padded = minimal.coefficients.clone();
+        padded.resize(m0 + extra + 1, 0.0);
+        let objectives: Vec<Box<dyn Objective>> = vec![
+            Box::new(PeakElevation { max_surface: None }),
+            Box::new(Minimax::new(Some(0.15), None, 5)),
+            Box::new(Derivative { parameters: vec!["frequencies".into()], as_rows: false }),
+        ];
+        for obj in &objectives {
+            let sol = match solve_at(&ctx, obj.as_ref()) {
+                DesignOutcome::Ok(sol) => sol,
+                DesignOutcome::Infeasible { reason, .. } => {
+                    return Err(TestCaseError::fail(format!(
+                        "{}: infeasible although the minimal design is feasible: {reason}",
+                        obj.name()
+                    )));
+                }
+            };
+            let r = rows::exact_rows(&ss, tau, sm, ctx.degree, lim.max_velocity);
+            let c = DVector::from_column_slice(&sol.coefficients);
+            prop_assert!((&r.matrix * &c - &r.rhs).amax() <= 1e-8);
+            prop_assert!(basis::max_abs(&sol.coefficients).0 <= lim.max_acceleration * (1.0 + 1e-9));
+            // The peak objective is optimised on its 200-sample grid, the others exactly.
+            let (robust, reference) = match obj.name().starts_with("peak") {
+                true => (PeakElevation::sampled_peak(&ctx, &sol.coefficients), PeakElevation::sampled_peak(&ctx, &padded)),
+                false => (obj.measure(&ctx, &sol.coefficients), obj.measure(&ctx, &padded)),
+            };
+            prop_assert!(robust <= reference * (1.0 + 1e-6) + 1e-14,
+                "{}: robust {robust:e} > minimal {reference:e}", obj.name());
+        }
     }
 }

@@ -131,6 +131,21 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
         }
         let bound = a_max * (1.0 - ACCEL_MARGIN);
         let mut prog = base.reduce(&cp, &z);
+        // s_a ≤ d/2 (Eq. 24, a cruise s_c ≥ 0): constant on the exact rows of an undamped
+        // plant (s_a = v_f τ/2), but a real constraint on the free coefficients of a damped one.
+        let distance: Vec<(usize, f64)> = basis::distance_row(m)
+            .iter()
+            .enumerate()
+            .map(|(j, a)| (j, a * ctx.tau * ctx.tau))
+            .collect();
+        let along_free = distance
+            .iter()
+            .map(|&(j, a)| z.row(j) * a)
+            .fold(nalgebra::RowDVector::zeros(z.ncols()), |acc, r| acc + r);
+        let cruise_row = along_free.amax() > 1e-9 * ctx.tau * ctx.tau;
+        if cruise_row {
+            prog.push_block(Cone::Nonneg, &[(distance, 0.5 * lim.distance)]);
+        }
         prog.push_block(Cone::Nonneg, &acceleration_rows(&grid, m, bound));
         let mut rounds = 0;
         let mut warm_rounds = 0;
@@ -200,7 +215,12 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
                 Solved::Infeasible { report } => {
                     return DesignOutcome::Infeasible {
                         reason: hinted(format!(
-                            "no command meets the exact rows with |ü| ≤ a_max = {a_max} at tau = {} s (clarabel: {})",
+                            "no command meets the exact rows with |ü| ≤ a_max = {a_max}{} at tau = {} s (clarabel: {})",
+                            if cruise_row {
+                                format!(" and s_a ≤ d/2 = {} m", 0.5 * lim.distance)
+                            } else {
+                                String::new()
+                            },
                             fmt_s(ctx.tau),
                             report.status
                         )),

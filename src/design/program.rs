@@ -700,6 +700,13 @@ impl Reduced {
                 .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
             match (entering, negative) {
                 (None, None) => {
+                    let strong: Vec<DVector<f64>> = (0..n)
+                        .filter(|&w| self.is_zero(basis[w]) || lambda[w] > 1e-9 * scale)
+                        .map(|w| DVector::from_column_slice(&rows[basis[w]]))
+                        .collect();
+                    if !unique_optimum(&DMatrix::zeros(n, n), &strong) {
+                        return None;
+                    }
                     return Some(ActiveSet {
                         rows: basis,
                         lambda: lambda.as_slice().to_vec(),
@@ -854,7 +861,22 @@ impl Reduced {
                 // vertex (n constraints) the new one replaces the first constraint whose
                 // multiplier the dual ratio test drives to zero (a dual simplex step).
                 let Some((i, is_norm)) = self.most_violated(&act) else {
-                    return Some(act);
+                    // Only a unique optimum is kept (see `unique_optimum`).
+                    let mut strong = Vec::new();
+                    for (a, &i) in act.rows.iter().enumerate() {
+                        if self.is_zero(i) || act.lambda[a] > 1e-9 * scale {
+                            strong.push(jac.row(a).transpose());
+                        }
+                    }
+                    for b in 0..kn {
+                        if act.eta[b] > 1e-9 * scale {
+                            strong.push(jac.row(kr + b).transpose());
+                        }
+                    }
+                    for a in kr + kn..kc {
+                        strong.push(jac.row(a).transpose()); // apex equalities
+                    }
+                    return unique_optimum(&h, &strong).then_some(act);
                 };
                 let (g, viol) = if is_norm {
                     let (hv, g, _) = self.norm_rows[i].eval(&act.v, false, |_| false)?;
@@ -1035,6 +1057,36 @@ impl Reduced {
             .min_by(|x, y| x.1.total_cmp(&y.1))
             .map(|(i, _, is_norm)| (i, is_norm))
     }
+}
+
+/// Whether an optimum with Hessian H and strongly active constraint gradients `strong`
+/// (multiplier above 1e-9 of the scale, or equalities) is unique: H positive definite on the
+/// null space of those gradients (the second-order sufficient condition with strict
+/// complementarity). A flat optimal face (singular P, or an LP vertex with zero
+/// multipliers) fails it; an active-set method would stop at an arbitrary point of the face,
+/// and exchange points would chase peaks that move from round to round, so clarabel's
+/// central point is kept instead.
+fn unique_optimum(h: &DMatrix<f64>, strong: &[DVector<f64>]) -> bool {
+    let n = h.nrows();
+    // Null space of the gradients from the eigenvectors of GᵀG with tiny eigenvalues
+    // (singular values below 1e-7 of the largest).
+    let mut gtg = DMatrix::<f64>::zeros(n, n);
+    for g in strong {
+        gtg += g * g.transpose();
+    }
+    let eig = gtg.symmetric_eigen();
+    let top = eig.eigenvalues.amax();
+    let null: Vec<usize> = (0..n)
+        .filter(|&i| eig.eigenvalues[i] <= 1e-14 * top.max(f64::MIN_POSITIVE))
+        .collect();
+    if null.is_empty() {
+        return true;
+    }
+    let basis = DMatrix::from_fn(n, null.len(), |r, c| eig.eigenvectors[(r, null[c])]);
+    let reduced = basis.transpose() * h * &basis;
+    let reduced = (&reduced + reduced.transpose()) * 0.5;
+    let min = reduced.symmetric_eigen().eigenvalues.min();
+    min > 1e-9 * (1.0 + h.amax())
 }
 
 /// The KKT matrix [H Jᵀ; J 0].
