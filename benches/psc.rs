@@ -163,7 +163,7 @@ fn run_problem_table3(c: &mut Criterion) {
 /// except the minimal one, read from the committed file.
 fn robust_objectives(c: &mut Criterion) {
     let mut g = c.benchmark_group("robust_design");
-    g.sample_size(10);
+    g.sample_size(50);
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/problems/robust-vs-minimal-hw01.json"
