@@ -20,6 +20,23 @@ fn smoothness(k: u8) -> Smoothness {
     ][k as usize % 3]
 }
 
+/// A tank 0.25 m wide with liquid depth `depth_ratio`·W (container 1.5× the liquid + 5 cm).
+fn random_tank(modes: usize, depth_ratio: f64, cable: f64, zeta: f64) -> Plant {
+    let width = 0.25;
+    Plant::Tank(TankPlant::new(TankParams {
+        width,
+        height: width * depth_ratio * 1.5 + 0.05,
+        container_mass: 10.0,
+        container_inertia: 0.01,
+        depth: width * depth_ratio,
+        density: 1000.0,
+        damping_ratio: zeta,
+        cable_length: cable,
+        gravity: 9.81,
+        modes,
+    }))
+}
+
 /// Checks a design outcome: Ok designs meet the rows and the bound; returns the solution.
 fn check(
     plant: &Plant,
@@ -73,12 +90,7 @@ proptest! {
     #[test]
     fn random_tanks(modes in 1usize..=10, depth_ratio in 0.02f64..0.8, cable in 0.1f64..2.0,
                     zeta in 0.0f64..0.1, tau in 0.4f64..2.5, sm in 0u8..3, extra in 0usize..4) {
-        let width = 0.25;
-        let plant = Plant::Tank(TankPlant::new(TankParams {
-            width, height: width * depth_ratio * 1.5 + 0.05, container_mass: 10.0, container_inertia: 0.01,
-            depth: width * depth_ratio, density: 1000.0, damping_ratio: zeta, cable_length: cable,
-            gravity: 9.81, modes,
-        }));
+        let plant = random_tank(modes, depth_ratio, cable, zeta);
         let lim = Limits { distance: 0.6, max_velocity: 0.3, max_acceleration: 0.9 };
         if let Some(sol) = check(&plant, tau, smoothness(sm), extra, &lim) {
             // Where the linearisation holds (small swing), the nonlinear residual stays small.
@@ -117,12 +129,7 @@ proptest! {
     fn robust_optima_never_lose_to_the_minimal_design(
         modes in 1usize..=5, depth_ratio in 0.05f64..0.4, cable in 0.2f64..1.0,
         zeta in prop_oneof![Just(0.0f64), 0.0f64..0.05], tau in 1.4f64..2.0, extra in 4usize..9) {
-        let width = 0.25;
-        let plant = Plant::Tank(TankPlant::new(TankParams {
-            width, height: width * depth_ratio * 1.5 + 0.05, container_mass: 10.0, container_inertia: 0.01,
-            depth: width * depth_ratio, density: 1000.0, damping_ratio: zeta, cable_length: cable,
-            gravity: 9.81, modes,
-        }));
+        let plant = random_tank(modes, depth_ratio, cable, zeta);
         let lim = Limits { distance: 0.6, max_velocity: 0.3, max_acceleration: 0.9 };
         let sm = Smoothness::Smooth;
         let ss = plant.linear().state_space();
