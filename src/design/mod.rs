@@ -149,7 +149,8 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
         prog.push_block(Cone::Nonneg, &acceleration_rows(&grid, m, bound));
         let mut rounds = 0;
         let mut warm_rounds = 0;
-        // The verified active set and clarabel's report of the last round (LP/QP only).
+        // The verified active set of the last round and clarabel's report (exact LP, QP and
+        // norm-row solutions only).
         let mut warm: Option<(program::ActiveSet, SolverReport)> = None;
         loop {
             rounds += 1;
