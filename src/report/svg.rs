@@ -299,6 +299,17 @@ fn svg_open(out: &mut String, height: f64) {
     );
 }
 
+/// `x=".." y=".." width=".." height=".."` of an SVG rect, numbers as [`n`] writes them.
+fn rect_box(x: f64, y: f64, w: f64, h: f64) -> String {
+    format!(
+        r#"x="{}" y="{}" width="{}" height="{}""#,
+        n(x),
+        n(y),
+        n(w),
+        n(h)
+    )
+}
+
 /// Writes the wrapped caption, returns the height it takes.
 fn caption_block(out: &mut String, caption: &str) -> f64 {
     let lines = wrap(caption, ((WIDTH - 20.0) / (13.0 * CHAR_W)) as usize);
@@ -606,11 +617,8 @@ pub fn line_plot(caption: &str, panels: &[Panel]) -> String {
         let _ = writeln!(out, r#"<g id="panel-{i}">"#);
         let _ = writeln!(
             out,
-            r#"<clipPath id="clip-{i}"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
-            n(pl),
-            n(pt),
-            n(pr - pl),
-            n(pb - pt)
+            r#"<clipPath id="clip-{i}"><rect {}/></clipPath>"#,
+            rect_box(pl, pt, pr - pl, pb - pt)
         );
         let _ = writeln!(
             out,
@@ -631,11 +639,8 @@ pub fn line_plot(caption: &str, panels: &[Panel]) -> String {
             let yb = my.at(bb).clamp(pt - 1.0, pb + 1.0);
             let _ = writeln!(
                 out,
-                r##"<rect class="band" x="{}" y="{}" width="{}" height="{}" fill="#808080" fill-opacity="0.18" stroke="none"/>"##,
-                n(pl),
-                n(ya.min(yb)),
-                n(pr - pl),
-                n((ya - yb).abs())
+                r##"<rect class="band" {} fill="#808080" fill-opacity="0.18" stroke="none"/>"##,
+                rect_box(pl, ya.min(yb), pr - pl, (ya - yb).abs())
             );
         }
         let mut all_runs: Vec<Vec<(f64, f64)>> = Vec::new();
@@ -671,11 +676,8 @@ pub fn line_plot(caption: &str, panels: &[Panel]) -> String {
         let _ = writeln!(out, "</g>");
         let _ = writeln!(
             out,
-            r##"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="#444444" stroke-width="1"/>"##,
-            n(pl),
-            n(pt),
-            n(pr - pl),
-            n(pb - pt)
+            r##"<rect {} fill="none" stroke="#444444" stroke-width="1"/>"##,
+            rect_box(pl, pt, pr - pl, pb - pt)
         );
         if !p.series.is_empty() {
             let (lines, w, h) = &boxes[i];
@@ -702,11 +704,8 @@ fn legend(
 ) {
     let _ = writeln!(
         out,
-        r##"<g class="legend"><rect x="{}" y="{}" width="{}" height="{}" fill="#ffffff" fill-opacity="0.85" stroke="#999999" stroke-width="0.8" rx="2"/>"##,
-        n(x),
-        n(y),
-        n(w),
-        n(h)
+        r##"<g class="legend"><rect {} fill="#ffffff" fill-opacity="0.85" stroke="#999999" stroke-width="0.8" rx="2"/>"##,
+        rect_box(x, y, w, h)
     );
     let mut yy = y + 3.0 + 0.5 * LEGEND_GAP + 0.5 * LEGEND_ROW;
     for (i, (s, ls)) in series.iter().zip(lines).enumerate() {
@@ -941,19 +940,13 @@ pub fn heat_map(
 
     let _ = writeln!(
         out,
-        r#"<clipPath id="hm-clip"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
-        n(pl),
-        n(pt),
-        n(pr - pl),
-        n(pb - pt)
+        r#"<clipPath id="hm-clip"><rect {}/></clipPath>"#,
+        rect_box(pl, pt, pr - pl, pb - pt)
     );
     let _ = writeln!(
         out,
-        r##"<rect x="{}" y="{}" width="{}" height="{}" fill="{NAN_GREY}"/>"##,
-        n(pl),
-        n(pt),
-        n(pr - pl),
-        n(pb - pt)
+        r##"<rect {} fill="{NAN_GREY}"/>"##,
+        rect_box(pl, pt, pr - pl, pb - pt)
     );
     let _ = writeln!(
         out,
@@ -966,11 +959,8 @@ pub fn heat_map(
             let c = colour_of(zat(ix, iy));
             let _ = writeln!(
                 out,
-                r#"<rect x="{}" y="{}" width="{}" height="{}" fill="{c}"/>"#,
-                n(xa.min(xb)),
-                n(ya.min(yb)),
-                n((xb - xa).abs()),
-                n((yb - ya).abs())
+                r#"<rect {} fill="{c}"/>"#,
+                rect_box(xa.min(xb), ya.min(yb), (xb - xa).abs(), (yb - ya).abs())
             );
         }
     }
@@ -998,11 +988,8 @@ pub fn heat_map(
     }
     let _ = writeln!(
         out,
-        r##"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="#444444" stroke-width="1"/>"##,
-        n(pl),
-        n(pt),
-        n(pr - pl),
-        n(pb - pt)
+        r##"<rect {} fill="none" stroke="#444444" stroke-width="1"/>"##,
+        rect_box(pl, pt, pr - pl, pb - pt)
     );
     x_axis(&mut out, &xt, mx, pb, None, x_label);
     y_axis(&mut out, &yt, my, pl, None, y_label);
@@ -1032,11 +1019,8 @@ pub fn heat_map(
     let _ = writeln!(out, "</linearGradient>");
     let _ = writeln!(
         out,
-        r##"<rect x="{}" y="{}" width="{}" height="{}" fill="url(#hm-viridis)" stroke="#444444" stroke-width="0.8"/>"##,
-        n(bx),
-        n(pt),
-        n(bar_w),
-        n(pb - pt)
+        r##"<rect {} fill="url(#hm-viridis)" stroke="#444444" stroke-width="0.8"/>"##,
+        rect_box(bx, pt, bar_w, pb - pt)
     );
     let mz = Map {
         d0: zlo,
