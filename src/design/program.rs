@@ -24,8 +24,6 @@ pub enum Cone {
     Zero,
     /// s ≥ 0, i.e. a·x ≤ b row by row.
     Nonneg,
-    /// (s_0, s_1..) with s_0 ≥ ‖s_1..‖₂; the block has exactly `dim` rows.
-    Soc(usize),
 }
 
 /// A sparse row: (variable, coefficient) pairs and the right-hand side.
@@ -133,9 +131,6 @@ impl Program {
     }
 
     pub fn add_block(&mut self, cone: Cone, rows: Vec<Row>) {
-        if let Cone::Soc(d) = cone {
-            assert_eq!(d, rows.len(), "second-order cone block size");
-        }
         if !rows.is_empty() {
             self.blocks.push((cone, rows));
         }
@@ -192,7 +187,6 @@ impl Program {
             norm_rows: Vec::new(),
             lazy: Vec::new(),
             cp: cp.clone(),
-            z: z.clone(),
             z_rows: (0..z.nrows())
                 .map(|v| z.row(v).iter().copied().collect())
                 .collect(),
@@ -313,7 +307,6 @@ pub struct Reduced {
     /// Lazy rows not yet in the program.
     lazy: Vec<(Vec<f64>, f64)>,
     cp: DVector<f64>,
-    z: DMatrix<f64>,
     /// Z row by row (the reduction of sparse rows reads whole rows of Z).
     z_rows: Vec<Vec<f64>>,
     /// `scale` of every row, in row order.
@@ -353,15 +346,8 @@ impl Reduced {
 
     /// Appends a block of rows given in the program's variables.
     pub fn push_block(&mut self, cone: Cone, rows: &[Row]) {
-        if let Cone::Soc(d) = cone {
-            assert_eq!(d, rows.len(), "second-order cone block size");
-        }
         let reduced = rows.iter().map(|r| self.reduce_row(r)).collect();
         self.push_reduced(cone, reduced);
-    }
-
-    fn has_soc_block(&self) -> bool {
-        self.blocks.iter().any(|(c, _)| matches!(c, Cone::Soc(_)))
     }
 
     /// Row scale used by the feasibility tests: 1 + |b| + max |a|.
@@ -386,9 +372,17 @@ impl Reduced {
     /// orthonormal columns), the auxiliaries as they are.
     fn reduce_point(&self, x: &[f64]) -> DVector<f64> {
         let nc = self.nc;
-        let c = DVector::from_column_slice(&x[..nc]);
-        let yk = self.z.transpose() * (c - &self.cp);
-        DVector::from_iterator(self.n, yk.iter().copied().chain(x[nc..].iter().copied()))
+        let mut y = DVector::zeros(self.n);
+        for (v, zv) in self.z_rows.iter().enumerate() {
+            let d = x[v] - self.cp[v];
+            for (yc, z) in y.iter_mut().zip(zv) {
+                *yc += d * z;
+            }
+        }
+        for (a, xa) in x[nc..].iter().enumerate() {
+            y[self.k + a] = *xa;
+        }
+        y
     }
 
     /// Moves every lazy row that x (a solution in the program's variables) violates by more
@@ -450,7 +444,6 @@ impl Reduced {
             cones.push(match cone {
                 Cone::Zero => ZeroConeT(*len),
                 Cone::Nonneg => NonnegativeConeT(*len),
-                Cone::Soc(d) => SecondOrderConeT(*d),
             });
         }
         let mut sum_rows = Vec::with_capacity(self.norm_rows.len());
@@ -534,9 +527,7 @@ impl Reduced {
         match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
                 let y = DVector::from_column_slice(&sol.x[..n]);
-                let polished = if self.has_soc_block() {
-                    None
-                } else if self.is_lp() {
+                let polished = if self.is_lp() {
                     self.lp_basis(self.basis_from_duals(&y, &sol.z), 4 * n)
                 } else {
                     // clarabel's active set: every zero-cone row, and the rows and norm rows
@@ -614,9 +605,6 @@ impl Reduced {
     /// else None (solve with clarabel instead). `report` is carried over from the last
     /// clarabel solve with the objective of the new point.
     pub fn warm_solve(&self, warm: ActiveSet, report: &SolverReport) -> Option<Solved> {
-        if self.has_soc_block() {
-            return None;
-        }
         let active = if self.is_lp() {
             self.lp_basis(warm.rows, 4 * self.n)?
         } else {
