@@ -11,7 +11,9 @@ use psc::command::Command;
 use psc::design::{self, DesignContext, DesignOutcome, DesignSolution, objective_from_spec, rows};
 use psc::plant::{Plant, TankParams, TankPlant};
 use psc::problem::{Problem, Smoothness, load_problem};
-use psc::run::{self, Setup};
+use psc::reference::Setup;
+use psc::run::{self, prepare};
+use psc::search::solve_spec;
 use psc::sim::{self, SimOptions};
 use std::hint::black_box;
 
@@ -50,8 +52,8 @@ fn min_tau_design(modes: usize, smooth: &str) -> (Setup, DesignSolution) {
         modes,
         &format!(r#"{{"label": "d", "smoothness": "{smooth}", "tau": "min"}}"#),
     );
-    let setup = Setup::new(&p);
-    let (out, _, _) = run::solve_spec(&setup, &p.designs[0]);
+    let setup = prepare(&p).unwrap();
+    let (out, _, _) = solve_spec(&setup, &p.designs[0]).unwrap();
     match out {
         DesignOutcome::Ok(sol) => (setup, sol),
         DesignOutcome::Infeasible { reason, .. } => {
@@ -67,7 +69,7 @@ fn exact_design(c: &mut Criterion) {
         for (smoothness, name) in SMOOTHNESS {
             let (setup, sol) = min_tau_design(modes, name);
             let spec = &setup.problem.designs[0];
-            let degree = run::design_degree(&setup.plant, spec);
+            let degree = psc::search::design_degree(&setup.plant, spec);
             let objective = objective_from_spec(None);
             let ctx = DesignContext {
                 plant: &setup.plant,
@@ -97,11 +99,11 @@ fn exact_design(c: &mut Criterion) {
 /// `"tau": "min"` search (n = 1, smooth): the grid scan up to the first feasible τ.
 fn tau_min_search(c: &mut Criterion) {
     let p = load(1, r#"{"label": "d", "smoothness": "smooth", "tau": "min"}"#);
-    let setup = Setup::new(&p);
+    let setup = prepare(&p).unwrap();
     let mut g = c.benchmark_group("tau_min_search");
     g.sample_size(20);
     g.bench_function("n1_smooth", |b| {
-        b.iter(|| run::solve_spec(black_box(&setup), &p.designs[0]))
+        b.iter(|| solve_spec(black_box(&setup), &p.designs[0]))
     });
     g.finish();
 }
@@ -122,7 +124,7 @@ fn residual_rows(c: &mut Criterion) {
 fn nonlinear_sim(c: &mut Criterion) {
     let (setup, sol) = min_tau_design(5, "smooth");
     let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
-    let traj = sim::simulate(&setup.plant, &setup.ss, &cmd, true, SimOptions::default());
+    let traj = sim::simulate(&setup.plant, &setup.ss, &cmd, true, SimOptions::default()).unwrap();
     eprintln!(
         "nonlinear_sim n=5 smooth tau = {}: T = {:.3} s, {} steps, {} rejected",
         sol.tau,
@@ -170,10 +172,10 @@ fn robust_objectives(c: &mut Criterion) {
     );
     let p = load_problem(&std::fs::read_to_string(path).expect("robust-vs-minimal-hw01.json"))
         .expect("robust-vs-minimal-hw01.json is valid");
-    let setup = Setup::new(&p);
+    let setup = prepare(&p).unwrap();
     for spec in p.designs.iter().filter(|d| d.objective.is_some()) {
         let name = spec.label.as_str();
-        let (out, _, _) = run::solve_spec(&setup, spec);
+        let (out, _, _) = solve_spec(&setup, spec).unwrap();
         match &out {
             DesignOutcome::Ok(s) => eprintln!(
                 "robust_design {name} ({}): ok, objective value {:?}, clarabel {:?}",
@@ -186,7 +188,7 @@ fn robust_objectives(c: &mut Criterion) {
             }
         }
         g.bench_function(format!("n5_extra8_smooth_tau1.6/{name}"), |b| {
-            b.iter(|| run::solve_spec(black_box(&setup), spec))
+            b.iter(|| solve_spec(black_box(&setup), spec))
         });
     }
     g.finish();
@@ -219,7 +221,7 @@ fn figure11_sweep(c: &mut Criterion) {
             .map(|p| {
                 let plant = Plant::Tank(TankPlant::new(p.clone()));
                 let ss = plant.linear().state_space();
-                let traj = sim::simulate(&plant, &ss, cmd, true, SimOptions::default());
+                let traj = sim::simulate(&plant, &ss, cmd, true, SimOptions::default()).unwrap();
                 sim::vib_amp(&plant, &traj.final_state)
             })
             .collect()
@@ -243,7 +245,7 @@ fn figure11_sweep(c: &mut Criterion) {
 /// (rayon, as the batch runs them), result JSON rendered.
 fn batch_problems(c: &mut Criterion) {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/problems");
-    let files = psc::cli::collect_files(&[std::path::PathBuf::from(dir)]).expect("problems/");
+    let files = psc::batch::collect_files(&[std::path::PathBuf::from(dir)]).expect("problems/");
     let problems: Vec<_> = files
         .iter()
         .map(|f| load_problem(&std::fs::read_to_string(f).unwrap()).expect("problems/ are valid"))
@@ -257,7 +259,7 @@ fn batch_problems(c: &mut Criterion) {
             problems
                 .par_iter()
                 .map(|p| {
-                    psc::report::to_json(&run::run_problem(p), false)
+                    psc::report::to_json(&run::run_problem(p).unwrap(), false)
                         .unwrap()
                         .len()
                 })

@@ -449,6 +449,30 @@ impl Plant {
         }
     }
 
+    /// Damping ratio of each coordinate for the envelope amplitude: a modal plant's own; a
+    /// tank's liquid damping for each q_i and 0 for θ (the pendulum is undamped); for `matrices`
+    /// the coordinate's own C_kk / (2 sqrt(K_kk M_kk)), capped below 1.
+    pub fn vib_damping_ratios(&self) -> Vec<f64> {
+        match self {
+            Plant::Tank(t) => {
+                let mut z = vec![t.params.damping_ratio; t.params.modes + 1];
+                z[0] = 0.0;
+                z
+            }
+            Plant::Modal {
+                frequencies,
+                linear,
+            } => (0..frequencies.len())
+                .map(|k| linear.c[(k, k)] / (2.0 * frequencies[k]))
+                .collect(),
+            Plant::Matrices(l) => (0..l.coordinates())
+                .map(|k| {
+                    (l.c[(k, k)] / (2.0 * (l.k[(k, k)] * l.m[(k, k)]).sqrt())).clamp(0.0, 0.999)
+                })
+                .collect(),
+        }
+    }
+
     /// Weights of each coordinate in Eq. 25: 1 for θ, 1/h for each q_i of a tank; 1 otherwise.
     pub fn vib_weights(&self) -> Vec<f64> {
         match self {

@@ -4,31 +4,13 @@
 //! depth × cable grid — and the insensitivity width of each sweep.
 
 use crate::command::Command;
-use crate::plant::{LinearModel, Plant, StateSpace, TankPlant};
+use crate::plant::{Plant, StateSpace};
 use crate::problem::{RobustnessSpec, SweepSpec};
-use crate::run::Setup;
-use crate::sim;
+pub use crate::reference::{Parameter, perturbed};
+use crate::reference::{Reference, ReferenceKind, Setup};
+use crate::sim::{self, SimError};
 use rayon::prelude::*;
-use serde::Serialize;
-
-/// Which physical quantity a sweep perturbs: the value is nominal × (1 + factor).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Parameter {
-    Depth,
-    CableLength,
-    /// Every natural frequency: K → (1+f)² K, C → (1+f) C (same mode shapes and damping ratios).
-    Frequency,
-}
-
-impl Parameter {
-    pub fn name(self) -> &'static str {
-        match self {
-            Parameter::Depth => "depth",
-            Parameter::CableLength => "cable_length",
-            Parameter::Frequency => "frequency",
-        }
-    }
-}
+use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepOut {
@@ -40,6 +22,10 @@ pub struct SweepOut {
     pub band: [f64; 2],
     /// True where the band reaches the end of the swept range (the width is then a lower bound).
     pub open: bool,
+    /// Factors whose Vib% is relative to the step amplitude, not TORB's (TORB leaves almost
+    /// no residual there: see `reference`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub step_reference_factors: Vec<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -48,6 +34,9 @@ pub struct GridOut {
     pub cable_factors: Vec<f64>,
     /// Vib% of TORB, indexed [cable][depth].
     pub vib_pct: Vec<Vec<f64>>,
+    /// [cable, depth] indices of cells whose Vib% is relative to the step amplitude.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub step_reference_cells: Vec<[usize; 2]>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -63,14 +52,22 @@ pub struct RobustnessOut {
     pub grid: Option<GridOut>,
 }
 
-/// One perturbed plant and TORB's residual on it (shared by every command of a problem).
+/// One perturbed plant and the reference on it (shared by every command of a problem).
 pub struct SweepPoint {
     pub factor: f64,
     pub plant: Plant,
     pub ss: StateSpace,
     pub nonlinear: bool,
-    /// TORB's Vib.Amp on this plant; None where it vanishes (ratio undefined).
-    pub torb_vib: Option<f64>,
+    /// TORB's Vib.Amp on this plant, or the step amplitude where TORB's vanishes.
+    pub reference: Reference,
+}
+
+/// The value of one work unit: Vib% on one perturbed plant, and what it is relative to.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UnitValue {
+    pub vib_pct: f64,
+    /// True where the reference is the step amplitude.
+    pub step: bool,
 }
 
 /// The factors of a robustness block, derived from the problem alone (no simulation): the
@@ -118,9 +115,8 @@ impl SweepShape {
             + self.grid.as_ref().map_or(0, |(d, c)| d.len() * c.len())
     }
 
-    /// Builds the report of one command from the values of all its units (None: TORB's
-    /// residual vanishes there, the point is left out; a grid cell then reads 0).
-    pub fn assemble(&self, values: &[Option<f64>]) -> RobustnessOut {
+    /// Builds the report of one command from the values of all its units.
+    pub fn assemble(&self, values: &[UnitValue]) -> RobustnessOut {
         assert_eq!(values.len(), self.unit_count(), "one value per work unit");
         let mut out = RobustnessOut {
             tolerance_pct: self.tolerance_pct,
@@ -131,10 +127,13 @@ impl SweepShape {
         };
         let mut k = 0;
         for (param, fs) in &self.sweeps {
-            let points: Vec<[f64; 2]> = fs
+            let vals = &values[k..k + fs.len()];
+            let points: Vec<[f64; 2]> = fs.iter().zip(vals).map(|(f, v)| [*f, v.vib_pct]).collect();
+            let step_reference_factors = fs
                 .iter()
-                .zip(&values[k..k + fs.len()])
-                .filter_map(|(f, v)| v.map(|v| [*f, v]))
+                .zip(vals)
+                .filter(|(_, v)| v.step)
+                .map(|(f, _)| *f)
                 .collect();
             k += fs.len();
             let (width, band, open) = band_width(&points, self.tolerance_pct);
@@ -143,6 +142,7 @@ impl SweepShape {
                 width,
                 band,
                 open,
+                step_reference_factors,
             });
             match param {
                 Parameter::Depth => out.depth = s,
@@ -151,17 +151,19 @@ impl SweepShape {
             }
         }
         if let Some((df, cf)) = &self.grid {
+            let cell = |ic: usize, id: usize| values[k + ic * df.len() + id];
             let z = (0..cf.len())
-                .map(|ic| {
-                    (0..df.len())
-                        .map(|id| values[k + ic * df.len() + id].unwrap_or(0.0))
-                        .collect()
-                })
+                .map(|ic| (0..df.len()).map(|id| cell(ic, id).vib_pct).collect())
+                .collect();
+            let step_reference_cells = (0..cf.len())
+                .flat_map(|ic| (0..df.len()).map(move |id| [ic, id]))
+                .filter(|&[ic, id]| cell(ic, id).step)
                 .collect();
             out.grid = Some(GridOut {
                 depth_factors: df.clone(),
                 cable_factors: cf.clone(),
                 vib_pct: z,
+                step_reference_cells,
             });
         }
         out
@@ -172,6 +174,8 @@ impl SweepShape {
 pub struct SweepPlan {
     pub shape: SweepShape,
     points: Vec<SweepPoint>,
+    opts: sim::SimOptions,
+    amplitude: sim::Amplitude,
 }
 
 /// `points` factors evenly spaced over `range`, with 0 (nominal) snapped exactly when it is on the grid.
@@ -188,49 +192,9 @@ pub fn factors(range: [f64; 2], points: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The simulation plant with one parameter perturbed.
-pub fn perturbed(base: &Plant, param: Parameter, factor: f64) -> Plant {
-    match (param, base) {
-        (Parameter::Depth, Plant::Tank(t)) => {
-            let mut p = t.params.clone();
-            p.depth *= 1.0 + factor;
-            Plant::Tank(TankPlant::new(p))
-        }
-        (Parameter::CableLength, Plant::Tank(t)) => {
-            let mut p = t.params.clone();
-            p.cable_length *= 1.0 + factor;
-            Plant::Tank(TankPlant::new(p))
-        }
-        (
-            Parameter::Frequency,
-            Plant::Modal {
-                frequencies,
-                linear,
-            },
-        ) => {
-            let s = 1.0 + factor;
-            Plant::Modal {
-                frequencies: frequencies.iter().map(|w| w * s).collect(),
-                linear: scaled(linear, s),
-            }
-        }
-        (Parameter::Frequency, other) => Plant::Matrices(scaled(other.linear(), 1.0 + factor)),
-        (_, other) => other.clone(),
-    }
-}
-
-fn scaled(l: &LinearModel, s: f64) -> LinearModel {
-    LinearModel {
-        m: l.m.clone(),
-        c: &l.c * s,
-        k: &l.k * (s * s),
-        b: l.b.clone(),
-    }
-}
-
 impl SweepPlan {
     /// Builds every perturbed plant and simulates TORB on it (in parallel).
-    pub fn new(setup: &Setup, spec: &RobustnessSpec) -> SweepPlan {
+    pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, SimError> {
         let shape = SweepShape::new(spec);
         let base = &setup.sim_plant;
         let mut jobs: Vec<(Plant, f64, bool)> = Vec::with_capacity(shape.unit_count());
@@ -258,52 +222,53 @@ impl SweepPlan {
             .into_par_iter()
             .map(|(plant, factor, nonlinear)| {
                 let ss = plant.linear().state_space();
-                let torb = sim::simulate(&plant, &ss, &setup.torb_cmd, nonlinear, setup.opts);
-                let torb_vib = defined(sim::vib_amp(&plant, &torb.final_state), setup);
-                SweepPoint {
+                let reference = setup.reference_on(&plant, &ss, nonlinear)?;
+                Ok(SweepPoint {
                     factor,
                     plant,
                     ss,
                     nonlinear,
-                    torb_vib,
-                }
+                    reference,
+                })
             })
-            .collect();
-        SweepPlan { shape, points }
+            .collect::<Result<Vec<_>, SimError>>()?;
+        Ok(SweepPlan {
+            shape,
+            points,
+            opts: setup.opts,
+            amplitude: setup.amplitude,
+        })
     }
 
-    /// Vib% of TORB of the command at the selected units (others: not computed, None).
+    /// The value of the selected units (others: not computed, None).
     pub fn unit_values(
         &self,
         cmd: &Command,
-        opts: sim::SimOptions,
         select: &(dyn Fn(usize) -> bool + Sync),
-    ) -> Vec<Option<f64>> {
+    ) -> Result<Vec<Option<UnitValue>>, SimError> {
         (0..self.points.len())
             .into_par_iter()
             .map(|i| {
                 if !select(i) {
-                    return None;
+                    return Ok(None);
                 }
                 let p = &self.points[i];
-                let t = p.torb_vib?;
-                let traj = sim::simulate(&p.plant, &p.ss, cmd, p.nonlinear, opts);
-                Some(100.0 * sim::vib_amp(&p.plant, &traj.final_state) / t)
+                let x = sim::simulate_final(&p.plant, &p.ss, cmd, p.nonlinear, self.opts)?;
+                Ok(Some(UnitValue {
+                    vib_pct: p.reference.pct(self.amplitude.measure(&p.plant, &x)),
+                    step: p.reference.kind == ReferenceKind::Step,
+                }))
             })
             .collect()
     }
 
     /// Every sweep of one command.
-    pub fn evaluate(&self, cmd: &Command, opts: sim::SimOptions) -> RobustnessOut {
-        self.shape.assemble(&self.unit_values(cmd, opts, &|_| true))
+    pub fn evaluate(&self, cmd: &Command) -> Result<RobustnessOut, SimError> {
+        let values = self.unit_values(cmd, &|_| true)?;
+        Ok(self
+            .shape
+            .assemble(&values.into_iter().flatten().collect::<Vec<_>>()))
     }
-}
-
-/// TORB's residual vanishes on a single undamped mode where ω t_1 or ω (t_1 + t_c) is a
-/// multiple of 2π: there Vib% of TORB is 0/0. Such points (TORB's Vib.Amp below 1e-7 of its
-/// nominal value) are left out of a sweep rather than reported as a spike.
-fn defined(torb_vib: f64, setup: &Setup) -> Option<f64> {
-    (torb_vib > 1e-7 * setup.torb_vib_sim).then_some(torb_vib)
 }
 
 /// Width of the contiguous band around factor 0 where Vib% ≤ tol; edges by linear interpolation.

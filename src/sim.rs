@@ -6,6 +6,7 @@
 
 use crate::command::{Command, Piece};
 use crate::plant::{Plant, StateSpace};
+pub use crate::problem::Amplitude;
 
 /// Integrator settings.
 #[derive(Debug, Clone, Copy)]
@@ -310,11 +311,19 @@ impl Integrator {
 
     /// Advances y from t0 to t1 (f smooth on [t0, t1]); the step size carries over between calls.
     /// Error control as in DOP853: the fifth-order estimate, damped by the third-order one.
-    pub fn advance(&mut self, f: &dyn Rhs, t0: f64, t1: f64, y: &mut [f64]) {
+    /// Fails (instead of running on) when the steps of one simulation exceed [`MAX_STEPS`] or
+    /// the state or the step size stops being finite.
+    pub fn advance(
+        &mut self,
+        f: &dyn Rhs,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+    ) -> Result<(), SimError> {
         let n = y.len();
         let span = t1 - t0;
         if span <= 0.0 {
-            return;
+            return Ok(());
         }
         if self.h <= 0.0 {
             self.h = (1e-3f64).min(span);
@@ -322,6 +331,12 @@ impl Integrator {
         let mut t = t0;
         f.eval(t, y, &mut self.k[0]);
         loop {
+            if self.steps + self.rejected >= MAX_STEPS {
+                return Err(SimError::TooManySteps { t });
+            }
+            if !(self.h.is_finite() && self.h > 0.0) || y.iter().any(|v| !v.is_finite()) {
+                return Err(SimError::NonFinite { t });
+            }
             let remaining = t1 - t;
             let last = self.h >= remaining * (1.0 - 1e-12);
             let h = if last { remaining } else { self.h };
@@ -374,11 +389,16 @@ impl Integrator {
                     self.h = h * fac;
                 }
                 if last {
-                    return;
+                    return Ok(());
                 }
             } else {
                 self.rejected += 1;
-                self.h = h * (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 1.0);
+                // A NaN error estimate (non-finite stages) shrinks nothing: the guard above stops it.
+                self.h = if err.is_finite() {
+                    h * (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 1.0)
+                } else {
+                    f64::NAN
+                };
             }
         }
     }
@@ -392,10 +412,14 @@ pub fn simulate(
     cmd: &Command,
     nonlinear: bool,
     opts: SimOptions,
-) -> Trajectory {
+) -> Result<Trajectory, SimError> {
     let dim = 2 * plant.coordinates();
     let t_end = cmd.duration();
-    let n_samples = (t_end / opts.dt + 1e-9).floor() as usize;
+    let samples_f = (t_end / opts.dt + 1e-9).floor();
+    if !(samples_f.is_finite() && samples_f <= MAX_SAMPLES as f64) {
+        return Err(SimError::TooManySamples { samples: samples_f });
+    }
+    let n_samples = samples_f as usize;
     let samples: Vec<f64> = (0..=n_samples).map(|j| j as f64 * opts.dt).collect();
     let mut stops: Vec<f64> = samples.clone();
     for p in &cmd.pieces {
@@ -427,7 +451,7 @@ pub fn simulate(
                 piece,
                 nonlinear,
             };
-            integ.advance(&rhs, t, stop, &mut y);
+            integ.advance(&rhs, t, stop, &mut y)?;
             t = stop;
         }
         while next_sample < samples.len() && (samples[next_sample] - t).abs() < 1e-9 {
@@ -435,24 +459,101 @@ pub fn simulate(
             next_sample += 1;
         }
     }
-    Trajectory {
+    Ok(Trajectory {
         times: samples[..states.len()].to_vec(),
         states,
         final_state: y,
         steps: integ.steps,
         rejected: integ.rejected,
+    })
+}
+
+/// The state at the end of the command (the sampled path is not kept).
+pub fn simulate_final(
+    plant: &Plant,
+    ss: &StateSpace,
+    cmd: &Command,
+    nonlinear: bool,
+    opts: SimOptions,
+) -> Result<Vec<f64>, SimError> {
+    simulate(plant, ss, cmd, nonlinear, opts).map(|t| t.final_state)
+}
+
+impl Amplitude {
+    /// The vibration amplitude of the state x = [Θ; Θ̇].
+    pub fn measure(self, plant: &Plant, x: &[f64]) -> f64 {
+        let n = plant.coordinates();
+        let w = plant.vib_frequencies();
+        let weights = plant.vib_weights();
+        match self {
+            Amplitude::Eq25 => (0..n)
+                .map(|k| weights[k] * (x[k] * x[k] + (x[n + k] / w[k]).powi(2)).sqrt())
+                .sum(),
+            Amplitude::Envelope => {
+                let zeta = plant.vib_damping_ratios();
+                (0..n)
+                    .map(|k| {
+                        let wd = w[k] * (1.0 - zeta[k] * zeta[k]).sqrt();
+                        let v = (x[n + k] + zeta[k] * w[k] * x[k]) / wd;
+                        weights[k] * (x[k] * x[k] + v * v).sqrt()
+                    })
+                    .sum()
+            }
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Amplitude::Eq25 => "eq25",
+            Amplitude::Envelope => "envelope",
+        }
     }
 }
+
+/// Most integrator steps (accepted and rejected) of one simulation. Validation bounds
+/// ρ̄·T (the stiffness of the manoeuvre) so that accepted problems stay far below it.
+pub const MAX_STEPS: usize = 2_000_000;
+
+/// Most output samples T/dt of one simulation (validation keeps TORB's T/dt ≤
+/// `problem::MAX_TORB_SAMPLES`, far below this even for the longest shaper).
+pub const MAX_SAMPLES: usize = 10_000_000;
+
+/// Why a simulation stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// More than [`MAX_STEPS`] steps before the end of the command.
+    TooManySteps { t: f64 },
+    /// The state or the step size stopped being finite.
+    NonFinite { t: f64 },
+    /// T/dt output samples exceed [`MAX_SAMPLES`].
+    TooManySamples { samples: f64 },
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimError::TooManySteps { t } => write!(
+                f,
+                "the simulation needed more than {MAX_STEPS} integrator steps (stopped at t = {t} s): the plant is too stiff for this manoeuvre"
+            ),
+            SimError::TooManySamples { samples } => write!(
+                f,
+                "the command needs {samples} output samples T/dt, more than {MAX_SAMPLES}"
+            ),
+            SimError::NonFinite { t } => write!(
+                f,
+                "the simulation stopped being finite at t = {t} s (the plant's scales overflow f64)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
 
 /// Residual vibration amplitude at the end of the manoeuvre (Eq. 25):
 /// Σ_k w_k sqrt(x_k² + (ẋ_k/ω_n,k)²), with w = 1 for θ and 1/h for each q_i of a tank.
 pub fn vib_amp(plant: &Plant, x: &[f64]) -> f64 {
-    let n = plant.coordinates();
-    let w = plant.vib_frequencies();
-    let weights = plant.vib_weights();
-    (0..n)
-        .map(|k| weights[k] * (x[k] * x[k] + (x[n + k] / w[k]).powi(2)).sqrt())
-        .sum()
+    Amplitude::Eq25.measure(plant, x)
 }
 
 /// Metrics of one simulated manoeuvre.
@@ -471,7 +572,12 @@ pub struct Metrics {
 }
 
 pub fn metrics(plant: &Plant, traj: &Trajectory) -> Metrics {
-    let vib = vib_amp(plant, &traj.final_state);
+    metrics_with(plant, traj, Amplitude::Eq25)
+}
+
+/// [`metrics`] with Vib.Amp measured by `amplitude`.
+pub fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitude) -> Metrics {
+    let vib = amplitude.measure(plant, &traj.final_state);
     let residual_state = traj.final_state.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     match plant {
         Plant::Tank(t) => {
@@ -521,7 +627,7 @@ mod tests {
         let w = 7.3;
         let mut y = vec![1.0, 0.0];
         let mut integ = Integrator::new(2, SimOptions::default());
-        integ.advance(&Oscillator(w), 0.0, 3.0, &mut y);
+        integ.advance(&Oscillator(w), 0.0, 3.0, &mut y).unwrap();
         assert!((y[0] - (w * 3.0).cos()).abs() < 1e-9, "{}", y[0]);
         assert!((y[1] + w * (w * 3.0).sin()).abs() < 1e-8);
     }
@@ -538,7 +644,7 @@ mod tests {
         });
         let ss = plant.linear().state_space();
         let cmd = Command::from_steps(&[(0.0, a), (t1, -a)]);
-        let traj = simulate(&plant, &ss, &cmd, false, SimOptions::default());
+        let traj = simulate(&plant, &ss, &cmd, false, SimOptions::default()).unwrap();
         let x = &traj.final_state;
         assert!((x[0] - p * a / (w * w) * (1.0 - (w * t1).cos())).abs() < 1e-10);
         assert!((x[1] - p * a / w * (w * t1).sin()).abs() < 1e-9);
@@ -562,7 +668,9 @@ mod tests {
         };
         let mut integ = Integrator::new(8, SimOptions::default());
         for k in 0..50 {
-            integ.advance(&rhs, k as f64 * 0.1, (k + 1) as f64 * 0.1, &mut y);
+            integ
+                .advance(&rhs, k as f64 * 0.1, (k + 1) as f64 * 0.1, &mut y)
+                .unwrap();
         }
         let e1 = t.energy(&y);
         assert!(((e1 - e0) / e0.abs()).abs() < 1e-9, "{e0} → {e1}");

@@ -40,7 +40,10 @@ fn every_bad_input_is_rejected_with_its_message() {
             .unwrap_or_else(|e| panic!("{}: {e}", expect_path.display()));
         let expect = expect.trim_end_matches(['\n', '\r']);
         assert!(!expect.is_empty(), "{name}: empty .expect file");
-        match psc::problem::load_problem(&text) {
+        // Rules that need the built plant (stiffness, scales) are checked by `prepare`.
+        let checked =
+            psc::problem::load_problem(&text).and_then(|p| psc::run::prepare(&p).map(|_| p));
+        match checked {
             Ok(_) => failures.push(format!(
                 "{name}: accepted, expected an error containing `{expect}`"
             )),

@@ -251,7 +251,7 @@ fn failed_tau_search_explains_both_ends() {
             "designs":[{"label":"s","smoothness":"smooth","tau":"min"}]}"#,
     )
     .unwrap();
-    let r = psc::run::run_problem(&p);
+    let r = psc::run::run_problem(&p).unwrap();
     let d = &r.designs[0];
     assert_eq!(d.status, "infeasible");
     let reason = d.reason.as_deref().unwrap();

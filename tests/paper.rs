@@ -11,7 +11,7 @@ use psc::sim::{self, SimOptions};
 fn run(file: &str) -> ProblemResult {
     let text =
         std::fs::read_to_string(format!("{}/problems/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    run_problem(&load_problem(&text).unwrap())
+    run_problem(&load_problem(&text).unwrap()).unwrap()
 }
 
 fn design<'a>(r: &'a ProblemResult, label: &str) -> &'a DesignResult {
@@ -171,7 +171,7 @@ fn table4_q_within_ten_percent() {
     for d in &mut p.designs {
         d.tau = psc::problem::TauSpec::Seconds(1.99);
     }
-    let r = run_problem(&p);
+    let r = run_problem(&p).unwrap();
     for (label, paper) in [
         ("unsmooth-max", 1.036),
         ("semismooth-max", 0.938),
@@ -257,7 +257,7 @@ fn residual_rows_match_linear_simulation() {
         rtol: 1e-12,
         atol: 1e-14,
     };
-    let traj = sim::simulate(&plant, &ss, &cmd, false, opts);
+    let traj = sim::simulate(&plant, &ss, &cmd, false, opts).unwrap();
     let scale = x_rows.amax();
     for (i, xs) in traj.final_state.iter().enumerate() {
         assert!(
@@ -280,7 +280,7 @@ fn scan_with_a_fixed_tau_reports_the_range() {
                        {"label":"short","smoothness":"smooth","tau":0.5,"scan":true}]}"#,
     )
     .unwrap();
-    let r = run_problem(&p);
+    let r = run_problem(&p).unwrap();
     let s = design(&r, "s");
     assert_eq!(s.tau, Some(1.5));
     assert_eq!(s.feasible_range, Some([3.23, 4.0]));

@@ -96,8 +96,8 @@ proptest! {
             // Where the linearisation holds (small swing), the nonlinear residual stays small.
             let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(lim.max_velocity));
             let ss = plant.linear().state_space();
-            let lin = sim::simulate(&plant, &ss, &cmd, false, SimOptions::default());
-            let torb = sim::simulate(&plant, &ss, &psc::command::torb(&lim), false, SimOptions::default());
+            let lin = sim::simulate(&plant, &ss, &cmd, false, SimOptions::default()).unwrap();
+            let torb = sim::simulate(&plant, &ss, &psc::command::torb(&lim), false, SimOptions::default()).unwrap();
             let rel = sim::vib_amp(&plant, &lin.final_state) / sim::vib_amp(&plant, &torb.final_state);
             prop_assert!(rel < 1e-6, "linear residual {rel:e} of TORB's");
         }

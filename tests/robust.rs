@@ -15,7 +15,9 @@ use psc::design::objectives::{self, Energy, Objective, PeakElevation};
 use psc::design::{DesignContext, DesignOutcome, DesignSolution, program, rows};
 use psc::plant::Plant;
 use psc::problem::{DesignSpec, Problem, Smoothness, load_problem};
-use psc::run::{Setup, run_design, run_problem, solve_spec};
+use psc::reference::Setup;
+use psc::run::{prepare, run_design, run_problem};
+use psc::search::solve_spec;
 use psc::sim;
 
 const TAU: f64 = 1.6;
@@ -44,7 +46,7 @@ fn spec(label: &str, tau: f64, extra: usize, objective: Option<&str>) -> DesignS
 }
 
 fn solve(setup: &Setup, s: &DesignSpec) -> DesignSolution {
-    match solve_spec(setup, s).0 {
+    match solve_spec(setup, s).unwrap().0 {
         DesignOutcome::Ok(sol) => sol,
         DesignOutcome::Infeasible { reason, .. } => panic!("{}: infeasible: {reason}", s.label),
     }
@@ -87,7 +89,7 @@ const CASES: [(&str, &str); 5] = [
 
 #[test]
 fn every_objective_beats_the_minimal_design_on_its_own_measure() {
-    let setup = Setup::new(&paper_problem(5));
+    let setup = prepare(&paper_problem(5)).unwrap();
     let minimal = solve(&setup, &spec("minimal", TAU, 0, None));
     assert_eq!(minimal.free_coefficients, 0);
     let degree = minimal.coefficients.len() - 1 + EXTRA;
@@ -192,7 +194,7 @@ fn check_local_optimum(
 
 #[test]
 fn every_optimum_is_verified_independently() {
-    let setup = Setup::new(&paper_problem(5));
+    let setup = prepare(&paper_problem(5)).unwrap();
     let a_max = setup.problem.limits.max_acceleration;
     let v_f = setup.problem.limits.max_velocity;
     for (label, o) in CASES {
@@ -288,7 +290,7 @@ fn every_optimum_is_verified_independently() {
 
 #[test]
 fn infeasible_requests_say_which_rows() {
-    let setup = Setup::new(&paper_problem(5));
+    let setup = prepare(&paper_problem(5)).unwrap();
     let cases = [
         (
             spec(
@@ -328,7 +330,7 @@ fn infeasible_requests_say_which_rows() {
         ),
     ];
     for (s, expect) in cases {
-        let r = run_design(&setup, &s);
+        let r = run_design(&setup, &s).unwrap();
         let reason = r.reason.clone().unwrap_or_default();
         println!("{}: {} — {reason}", s.label, r.status);
         assert_eq!(r.status, "infeasible", "{}", s.label);
@@ -346,7 +348,7 @@ fn zero_derivative_rows_make_the_residual_quadratic_in_the_detuning() {
       "plant": {"kind": "modal", "frequencies": [5.5, 15.0]},
       "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
       "designs": [{"label": "minimal", "smoothness": "smooth", "tau": 1.9}] }"#;
-    let setup = Setup::new(&load_problem(text).expect("valid modal problem"));
+    let setup = prepare(&load_problem(text).expect("valid modal problem")).unwrap();
     let tau = 1.9;
     let s = spec(
         "zero-derivative",
@@ -399,7 +401,7 @@ fn zero_derivative_rows_make_the_residual_quadratic_in_the_detuning() {
             r2 / r1
         );
     }
-    assert_eq!(run_design(&setup, &s).status, "ok");
+    assert_eq!(run_design(&setup, &s).unwrap().status, "ok");
 }
 
 /// Nonlinear Vib% of TORB (Eq. 25 at the end of the full manoeuvre) of designs on the tank
@@ -469,7 +471,9 @@ fn vib_on_depth(setup: &Setup, cmd: &Command, f: f64) -> f64 {
     let ss = plant.linear().state_space();
     sim::vib_amp(
         &plant,
-        &sim::simulate(&plant, &ss, cmd, true, setup.opts).final_state,
+        &sim::simulate(&plant, &ss, cmd, true, setup.opts)
+            .unwrap()
+            .final_state,
     )
 }
 
@@ -478,7 +482,7 @@ fn vib_on_depth(setup: &Setup, cmd: &Command, f: f64) -> f64 {
 /// ±30% on 61 points), and τ = 1.9 s widens it further.
 #[test]
 fn minimax_triples_the_five_percent_depth_band() {
-    let setup = Setup::new(&paper_problem(5));
+    let setup = prepare(&paper_problem(5)).unwrap();
     let sweep = DepthSweep::new(&setup, 0.3, 61);
     let minimax = r#"{"kind": "minimax", "depth": 0.15, "points": 7}"#;
     let mut widths = Vec::new();
@@ -523,7 +527,7 @@ fn robust_vs_minimal_problems_run() {
             env!("CARGO_MANIFEST_DIR")
         );
         let text = std::fs::read_to_string(&path).expect("problem file");
-        let result = run_problem(&load_problem(&text).expect("valid problem"));
+        let result = run_problem(&load_problem(&text).expect("valid problem")).unwrap();
         assert_eq!(result.designs.len(), 6);
         for d in &result.designs {
             println!(

@@ -21,7 +21,7 @@ fn shaper_widths_match_published_values() {
             "baselines":["zv","mzv","zvd","zvdd","ei","2hump_ei","3hump_ei"]}"#,
     )
     .unwrap();
-    let r = run_problem(&p);
+    let r = run_problem(&p).unwrap();
     let published = [
         ("zv", 0.064),
         ("mzv", 0.104),
@@ -56,7 +56,7 @@ fn reported_widths_match_independent_resimulation() {
     ))
     .unwrap();
     let p = load_problem(&text).unwrap();
-    let r = run_problem(&p);
+    let r = run_problem(&p).unwrap();
     let json: serde_json::Value = serde_json::to_value(&r).unwrap();
     let base = match Plant::from_spec(&p.plant).unwrap() {
         Plant::Tank(t) => t.params,
@@ -93,11 +93,15 @@ fn reported_widths_match_independent_resimulation() {
                     let ss = plant.linear().state_space();
                     let v = sim::vib_amp(
                         &plant,
-                        &sim::simulate(&plant, &ss, &cmd, true, opts).final_state,
+                        &sim::simulate(&plant, &ss, &cmd, true, opts)
+                            .unwrap()
+                            .final_state,
                     );
                     let t = sim::vib_amp(
                         &plant,
-                        &sim::simulate(&plant, &ss, &torb, true, opts).final_state,
+                        &sim::simulate(&plant, &ss, &torb, true, opts)
+                            .unwrap()
+                            .final_state,
                     );
                     [f, 100.0 * v / t]
                 })
@@ -121,7 +125,7 @@ fn longer_commands_widen_the_depth_band() {
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap();
-    let r = run_problem(&load_problem(&text).unwrap());
+    let r = run_problem(&load_problem(&text).unwrap()).unwrap();
     let w: Vec<f64> = r
         .designs
         .iter()
@@ -145,7 +149,7 @@ fn width_target_picks_the_shortest_tau_that_reaches_it() {
         r#"{{"name":"wt",{plant},"designs":[{{"label":"d","smoothness":"smooth","tau":"min","width_target":0.1}}]}}"#
     ))
     .unwrap();
-    let r = run_problem(&p);
+    let r = run_problem(&p).unwrap();
     let d = &r.designs[0];
     assert_eq!(d.status, "ok", "{:?}", d.reason);
     let tau = d.tau.unwrap();
@@ -155,7 +159,7 @@ fn width_target_picks_the_shortest_tau_that_reaches_it() {
                 "robustness":{{"depth":{{"range":[-0.3,0.3],"points":61}}}}}}"#
         ))
         .unwrap();
-        let res = run_problem(&q);
+        let res = run_problem(&q).unwrap();
         res.designs[0]
             .robustness
             .as_ref()

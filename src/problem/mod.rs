@@ -17,6 +17,58 @@ pub const MAX_MODES: usize = 20;
 pub const MAX_COORDINATES: usize = 40;
 /// Most extra polynomial degrees of a design.
 pub const MAX_EXTRA_DEGREES: usize = 24;
+/// Largest problem file (bytes): refused before it is read.
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
+/// Most designs in one problem.
+pub const MAX_DESIGNS: usize = 200;
+/// Most output samples T/dt of TORB (the longest design and shaper stay within a few times it).
+pub const MAX_TORB_SAMPLES: f64 = 200_000.0;
+/// Most candidates of a τ search, (1.5 d/v_f − v_f/a_max) / tau_grid.
+pub const MAX_TAU_CANDIDATES: f64 = 20_000.0;
+/// Largest ρ̄·T: the fastest rate of the plant (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, rad/s) times TORB's
+/// manoeuvre time. It bounds the integrator's steps (a few per radian) and the quadrature panels.
+pub const MAX_STIFFNESS_NUMBER: f64 = 1e5;
+/// Smallest ω_min·T: a mode whose period exceeds ~600 manoeuvre times is a rigid-body motion to
+/// the command, and its Vib.Amp (ψ̇/ω) overflows.
+pub const MIN_SLOWNESS_NUMBER: f64 = 1e-2;
+/// Largest robustness work per problem: (designs + baselines) × sweep and grid points.
+pub const MAX_ROBUSTNESS_UNITS: usize = 100_000;
+
+/// A design label as part of a file name: characters outside [A-Za-z0-9._-] become '_'.
+pub fn label_file_part(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Every file a problem may write into the output folder (a superset: figures that turn out
+/// to be empty are not written).
+pub fn output_files(p: &Problem) -> Vec<String> {
+    let n = &p.name;
+    let mut f = vec![
+        format!("{n}.json"),
+        format!("{n}.md"),
+        format!("{n}.csv"),
+        format!("{n}-command.svg"),
+    ];
+    if let Some(r) = &p.robustness {
+        f.push(format!("{n}-sweeps.csv"));
+        f.push(format!("{n}-robustness.svg"));
+        if r.grid.is_some() {
+            for d in &p.designs {
+                f.push(format!("{n}-grid-{}.svg", label_file_part(&d.label)));
+            }
+        }
+    }
+    f
+}
 
 /// One problem file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -39,6 +91,29 @@ pub struct Problem {
     pub baselines: Vec<String>,
     #[serde(default)]
     pub check: CheckSpec,
+    /// How residual states are measured: `"eq25"` (default, the paper's Eq. 25) or
+    /// `"envelope"` (phase-independent on damped modes).
+    #[serde(default, skip_serializing_if = "is_default_amplitude")]
+    pub amplitude: Amplitude,
+}
+
+fn is_default_amplitude(a: &Amplitude) -> bool {
+    *a == Amplitude::Eq25
+}
+
+/// How the residual state at T is turned into one vibration amplitude (problem field
+/// `amplitude`). Both agree exactly on undamped coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Amplitude {
+    /// Eq. 25: Σ_k w_k sqrt(x_k² + (ẋ_k/ω_k)²). On a damped coordinate it depends on the phase
+    /// of the free decay it samples (by up to sqrt((1+ζ)/(1−ζ))).
+    #[default]
+    Eq25,
+    /// The phase-independent amplitude of a damped free oscillation x = A e^{−ζωt} cos(ω_d t − φ):
+    /// Σ_k w_k sqrt(x_k² + ((ẋ_k + ζ_k ω_k x_k)/ω_d,k)²), ω_d = ω sqrt(1 − ζ²), with ζ_k from
+    /// `Plant::vib_damping_ratios`.
+    Envelope,
 }
 
 /// The plant, tagged by `"kind"`.

@@ -6,8 +6,9 @@
 //! wins and names the path, the value found (as JSON text) and what is allowed.
 
 use super::{
-    DEFAULT_DT, DesignSpec, MAX_COORDINATES, MAX_EXTRA_DEGREES, MAX_MODES, ObjectiveSpec,
-    PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword, TauSpec,
+    DEFAULT_DT, DesignSpec, MAX_COORDINATES, MAX_DESIGNS, MAX_EXTRA_DEGREES, MAX_MODES,
+    ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword,
+    TauSpec, label_file_part,
 };
 use crate::error::InputError;
 use serde::Serialize;
@@ -122,14 +123,26 @@ const fn interval(lo: f64, lo_closed: bool, hi: f64, hi_closed: bool) -> Interva
     }
 }
 
-/// Any finite number (finiteness is checked before the interval).
-const ANY: Interval = interval(f64::NEG_INFINITY, false, f64::INFINITY, false);
 const POSITIVE: Interval = interval(0.0, false, f64::INFINITY, false);
 const NON_NEGATIVE: Interval = interval(0.0, true, f64::INFINITY, false);
 /// Damping ratios and similar fractions: [0, 1).
 const FRACTION: Interval = interval(0.0, true, 1.0, false);
-/// Integrator tolerances: (0, 1e-6].
-const TOLERANCE: Interval = interval(0.0, false, 1e-6, true);
+/// Relative integrator tolerance: [1e-14, 1e-6] (below 1e-14 rounding decides the steps).
+const RTOL: Interval = interval(1e-14, true, 1e-6, true);
+/// Absolute integrator tolerance: [1e-20, 1e-6].
+const ATOL: Interval = interval(1e-20, true, 1e-6, true);
+/// Magnitudes of the entries of M, C, K, B and participations: |x| ≤ 1e100 (SI units;
+/// larger or smaller scales overflow the products the design forms).
+const ENTRY: Interval = interval(-1e100, true, 1e100, true);
+/// Natural frequencies of a modal plant (rad/s): [1e-100, 1e100] (ω² stays a normal double).
+const FREQUENCY: Interval = interval(1e-100, true, 1e100, true);
+/// Ratios of the tank's lengths to the container width W (dimensionless).
+const LENGTH_RATIO: Interval = interval(1e-3, true, 1e3, true);
+/// Liquid depth over container width h/W: [1e-3, 10] (a film thinner than 0.1% of W has no
+/// sloshing mode a crane command can shape; the Graham–Rodriguez sums lose digits).
+const DEPTH_RATIO: Interval = interval(1e-3, true, 10.0, true);
+/// Ratios of the masses and inertias to the liquid mass (dimensionless).
+const MASS_RATIO: Interval = interval(1e-6, true, 1e6, true);
 /// Relative band half-widths of robust objectives: (0, 0.9).
 const HALF_WIDTH: Interval = interval(0.0, false, 0.9, false);
 
@@ -192,6 +205,20 @@ fn check_in(path: &str, x: f64, range: Interval) -> Check {
 
 fn positive(path: &str, x: f64) -> Check {
     check_in(path, x, POSITIVE)
+}
+
+/// x / scale must lie in `range` (a dimensionless bound); `what` names the scale.
+fn ratio(path: &str, x: f64, scale: f64, what: &str, range: Interval) -> Check {
+    let r = x / scale;
+    if r.is_finite() && range.contains(r) {
+        return Ok(());
+    }
+    let allowed = format!(
+        "{path} / {what} = {} {} (dimensionless bound)",
+        num(r),
+        range.describe()
+    );
+    fail(path, num(x), allowed)
 }
 
 fn check_opt(path: &str, x: Option<f64>, range: Interval) -> Check {
@@ -340,6 +367,46 @@ fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
             positive("plant.cable_length", *cable_length)?;
             positive("plant.gravity", *gravity)?;
             count_in("plant.modes", *modes, 1, MAX_MODES)?;
+            let w = container.width;
+            ratio(
+                "plant.container.height",
+                container.height,
+                w,
+                "W = plant.container.width",
+                LENGTH_RATIO,
+            )?;
+            ratio(
+                "plant.liquid.depth",
+                depth,
+                w,
+                "W = plant.container.width",
+                DEPTH_RATIO,
+            )?;
+            ratio(
+                "plant.cable_length",
+                *cable_length,
+                w,
+                "W = plant.container.width",
+                LENGTH_RATIO,
+            )?;
+            // Liquid mass per unit depth ρ W h (kg/m, the model's m_f).
+            let mf = liquid.density * w * depth;
+            ratio(
+                "plant.container.mass",
+                container.mass,
+                mf,
+                "the liquid mass ρ·W·h",
+                MASS_RATIO,
+            )?;
+            if container.inertia > 0.0 {
+                ratio(
+                    "plant.container.inertia",
+                    container.inertia,
+                    container.mass * w * w,
+                    "m_c·W²",
+                    MASS_RATIO,
+                )?;
+            }
             Ok(PlantInfo {
                 kind: "suspended_tank",
                 tank: Some((depth, height)),
@@ -360,7 +427,14 @@ fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
                 square("plant.C", c, n)?;
             }
             same_length("plant.B", b.len(), n, "coordinate (N from plant.M)")?;
-            each_in("plant.B", b, ANY)?;
+            each_in("plant.B", b, ENTRY)?;
+            if b.iter().all(|&x| x == 0.0) {
+                return fail(
+                    "plant.B",
+                    json(b),
+                    "must not be all zero: no coordinate would be excited",
+                );
+            }
             symmetric("plant.M", m)?;
             positive_definite("plant.M", m, "")?;
             symmetric("plant.K", k)?;
@@ -382,14 +456,14 @@ fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
                 let allowed = format!("must list 1 to {MAX_COORDINATES} frequencies, found {n}");
                 return fail("plant.frequencies", "", allowed);
             }
-            each_in("plant.frequencies", frequencies, POSITIVE)?;
+            each_in("plant.frequencies", frequencies, FREQUENCY)?;
             if let Some(z) = damping_ratios {
                 same_length("plant.damping_ratios", z.len(), n, "frequency")?;
                 each_in("plant.damping_ratios", z, FRACTION)?;
             }
             if let Some(p) = participation {
                 same_length("plant.participation", p.len(), n, "frequency")?;
-                each_in("plant.participation", p, ANY)?;
+                each_in("plant.participation", p, ENTRY)?;
                 if p.iter().all(|&x| x == 0.0) {
                     return fail(
                         "plant.participation",
@@ -428,7 +502,7 @@ fn square(path: &str, a: &[Vec<f64>], n: usize) -> Check {
             );
             return fail(row_path, json(row), allowed);
         }
-        each_in(&row_path, row, ANY)?;
+        each_in(&row_path, row, ENTRY)?;
     }
     Ok(())
 }
@@ -497,9 +571,9 @@ fn validate_simulation(s: &SimulationSpec, plant: &PlantInfo) -> Result<f64, Inp
         count_in("simulation.modes", m, 1, MAX_MODES)?;
     }
     let dt = s.dt.unwrap_or(DEFAULT_DT);
-    check_in("simulation.dt", dt, interval(0.0, false, 1.0, true))?;
-    check_opt("simulation.rtol", s.rtol, TOLERANCE)?;
-    check_opt("simulation.atol", s.atol, TOLERANCE)?;
+    check_in("simulation.dt", dt, interval(1e-6, true, 1.0, true))?;
+    check_opt("simulation.rtol", s.rtol, RTOL)?;
+    check_opt("simulation.atol", s.atol, ATOL)?;
     if let Some(z) = s.damping_ratio {
         plant.tank_only("simulation.damping_ratio", num(z), "")?;
         check_in("simulation.damping_ratio", z, FRACTION)?;
@@ -511,6 +585,16 @@ fn validate_designs(designs: &[DesignSpec], plant: &PlantInfo, dt: f64) -> Check
     if designs.is_empty() {
         return fail("designs", "", "must list at least one design");
     }
+    if designs.len() > MAX_DESIGNS {
+        return fail(
+            "designs",
+            "",
+            format!(
+                "must list at most {MAX_DESIGNS} designs, found {} (split the problem)",
+                designs.len()
+            ),
+        );
+    }
     for (i, d) in designs.iter().enumerate() {
         validate_design(&format!("designs[{i}]"), d, plant, dt)?;
     }
@@ -519,7 +603,27 @@ fn validate_designs(designs: &[DesignSpec], plant: &PlantInfo, dt: f64) -> Check
             .iter()
             .enumerate()
             .map(|(i, d)| (format!("designs[{i}].label"), d.label.as_str())),
-    )
+    )?;
+    // Labels name figure files: two that map to the same file name (case-insensitively, as on
+    // macOS and Windows) would overwrite each other.
+    let stems: Vec<String> = designs
+        .iter()
+        .map(|d| label_file_part(&d.label).to_ascii_lowercase())
+        .collect();
+    for (i, s) in stems.iter().enumerate() {
+        if let Some(j) = stems[..i].iter().position(|t| t == s) {
+            return fail(
+                format!("designs[{i}].label"),
+                json(&designs[i].label),
+                format!(
+                    "names the same figure file as designs[{j}].label ({}): `{}` (labels become file names with characters outside A-Z a-z 0-9 . _ - replaced by _, compared case-insensitively)",
+                    json(&designs[j].label),
+                    label_file_part(&designs[i].label)
+                ),
+            );
+        }
+    }
+    Ok(())
 }
 
 fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Check {
@@ -549,7 +653,7 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
     check_opt(
         &format!("{at}.tau_grid"),
         d.tau_grid,
-        interval(0.0, false, 10.0, true),
+        interval(1e-6, true, 10.0, true),
     )?;
     if d.extra_degrees > MAX_EXTRA_DEGREES {
         let allowed = format!("must be at most {MAX_EXTRA_DEGREES}");
@@ -855,6 +959,21 @@ fn parse_error(
         if v.is_array() && message.contains("expected struct ") {
             return InputError::new(or_root(path), "", "must be a JSON object, not an array");
         }
+        // A fixed-length array with extra entries ("trailing characters" / "invalid length"):
+        // `range`s are pairs, anything else here is a struct written as an array.
+        if let Some(items) = v.as_array()
+            && (message.starts_with("trailing characters") || message.starts_with("invalid length"))
+        {
+            let allowed = if path.ends_with("range") {
+                format!(
+                    "must be [a, b]: exactly 2 numbers, found {} entries",
+                    items.len()
+                )
+            } else {
+                "must be a JSON object, not an array".to_string()
+            };
+            return InputError::new(or_root(path), json(v), allowed);
+        }
         // Inside internally tagged enums serde buffers the object and loses the path:
         // find the offending field in the subtree.
         if let Some(sub) = locate(v, &message) {
@@ -884,10 +1003,20 @@ fn locate(v: &Value, message: &str) -> Option<String> {
     let unexpected = message
         .strip_prefix("invalid type: ")
         .or_else(|| message.strip_prefix("invalid value: "))?;
+    // The number serde quotes (`1.8446744073709552e+19`), compared by value: serde and
+    // serde_json spell large floats differently.
+    let quoted: Option<f64> = unexpected
+        .split('`')
+        .nth(1)
+        .and_then(|t| t.parse::<f64>().ok());
     let matches = |x: &Value| {
         describe(x)
             .iter()
             .any(|d| unexpected.starts_with(&format!("{d}, expected")))
+            || (unexpected.starts_with("floating point")
+                && quoted.is_some()
+                && x.as_f64() == quoted
+                && x.is_f64())
     };
     let found: Vec<String> = children(v, "")
         .into_iter()

@@ -76,7 +76,7 @@ pub fn designs_csv(result: &ProblemResult) -> String {
         let mut cells = vec![
             "design".to_string(),
             text(&d.label),
-            text(&d.status),
+            text(d.status.name()),
             text(&d.smoothness),
             text(&d.objective),
             num(d.tau),

@@ -5,7 +5,10 @@ pub mod csv;
 pub mod plots;
 pub mod svg;
 
-use crate::run::{ProblemResult, Setup};
+pub use crate::files::write_atomic;
+use crate::problem::label_file_part;
+use crate::reference::Setup;
+use crate::result::ProblemResult;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -54,33 +57,16 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
     }
 }
 
-/// Writes `text` to `path` atomically.
-pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)
-        .map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, text).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("{}: cannot rename into place: {e}", path.display())
-    })
-}
-
-/// All files of one problem: `<name>.json` and `<name>.md`.
 /// All files of one problem: `<name>.json` (complete), `<name>.md`, `<name>.csv`, and where they
 /// apply `<name>-sweeps.csv`, `<name>-command.svg`, `<name>-robustness.svg`,
-/// `<name>-grid-<design>.svg`. Everything is rendered before the first file is written.
+/// `<name>-grid-<design>.svg` (file names as [`crate::problem::output_files`] lists them).
+/// Everything is rendered before the first file is written. Returns the names written.
 pub fn write_all(
     dir: &Path,
     setup: &Setup,
     result: &ProblemResult,
     timings: bool,
-) -> Result<(), String> {
+) -> Result<Vec<String>, String> {
     let name = &result.name;
     let mut files: Vec<(String, String)> = vec![
         (format!("{name}.json"), to_json(result, timings)?),
@@ -88,7 +74,7 @@ pub fn write_all(
         (format!("{name}.csv"), csv::designs_csv(result)),
         (
             format!("{name}-command.svg"),
-            plots::command_figure(setup, result),
+            plots::command_figure(setup, result)?,
         ),
     ];
     if let Some(s) = csv::sweep_csv(result) {
@@ -99,27 +85,13 @@ pub fn write_all(
     }
     for (i, d) in result.designs.iter().enumerate() {
         if let Some(s) = plots::grid_figure(result, i) {
-            files.push((format!("{name}-grid-{}.svg", file_safe(&d.label)), s));
+            files.push((format!("{name}-grid-{}.svg", label_file_part(&d.label)), s));
         }
     }
     for (file, text) in &files {
         write_atomic(&dir.join(file), text)?;
     }
-    Ok(())
-}
-
-/// A label as a file-name part: characters outside [A-Za-z0-9._-] become '_'.
-fn file_safe(label: &str) -> String {
-    label
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._-".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
+    Ok(files.into_iter().map(|f| f.0).collect())
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {

@@ -7,9 +7,9 @@
 use super::svg::{Panel, Series, heat_map, line_plot};
 use crate::command::{Command, Piece, Shape};
 use crate::plant::Plant;
+use crate::reference::Setup;
+use crate::result::{DesignResult, DesignStatus, ProblemResult};
 use crate::robustness::{RobustnessOut, SweepOut};
-use crate::run::{DesignResult, ProblemResult, Setup};
-use crate::sim;
 
 /// Samples of the command panels (a), (b) over the plotted horizon.
 const COMMAND_SAMPLES: usize = 1000;
@@ -98,13 +98,17 @@ fn horizon(setup: &Setup, t_max: f64) -> f64 {
 /// Responses are the nonlinear simulation (Eq. 18) on the simulation plant; each command is
 /// followed by rest until a common horizon so that the residual vibration shows.
 /// Non-tank plants show the first coordinate and the sum of the others instead.
-pub fn command_figure(setup: &Setup, result: &ProblemResult) -> String {
+pub fn command_figure(setup: &Setup, result: &ProblemResult) -> Result<String, String> {
     let mut drawn = vec![Drawn {
         label: format!("TORB (T = {:.2} s)", setup.torb_cmd.duration()),
         cmd: setup.torb_cmd.clone(),
         dashed: true,
     }];
-    for d in result.designs.iter().filter(|d| d.status != "infeasible") {
+    for d in result
+        .designs
+        .iter()
+        .filter(|d| d.status != DesignStatus::Infeasible)
+    {
         if let Some(cmd) = design_command(d) {
             drawn.push(Drawn {
                 label: format!("{} (T = {:.2} s)", d.label, cmd.duration()),
@@ -137,7 +141,9 @@ pub fn command_figure(setup: &Setup, result: &ProblemResult) -> String {
         vel.push(series(
             times.iter().copied().zip(cmd.velocity_at(&times)).collect(),
         ));
-        let traj = sim::simulate(&setup.sim_plant, &setup.sim_ss, &cmd, true, setup.opts);
+        let traj = setup
+            .simulate(&cmd)
+            .map_err(|e| format!("figure of {}: {e}", result.name))?;
         let idx = thinned(traj.states.len());
         let (s0, s1) = if tank {
             (180.0 / std::f64::consts::PI, 1e3)
@@ -222,7 +228,7 @@ pub fn command_figure(setup: &Setup, result: &ProblemResult) -> String {
         "{}: designs vs TORB (simulation plant; at rest after T)",
         result.name
     );
-    line_plot(&caption, &panels)
+    Ok(line_plot(&caption, &panels))
 }
 
 /// The swept parameters: key, panel title, x-axis label, accessor.
@@ -368,8 +374,10 @@ pub fn grid_figure(result: &ProblemResult, design_index: usize) -> Option<String
 pub(super) mod fixtures {
     //! A real result (paper Table 3, run once) and synthetic robustness data on top of it.
     use crate::command::torb_steps;
+    use crate::reference::Setup;
     use crate::robustness::{GridOut, RobustnessOut, SweepOut};
-    use crate::run::{ProblemResult, Setup, run_problem};
+    pub use crate::run::prepare;
+    use crate::run::{ProblemResult, run_problem};
     use std::sync::OnceLock;
 
     pub fn table3() -> &'static (Setup, ProblemResult) {
@@ -377,7 +385,7 @@ pub(super) mod fixtures {
         CELL.get_or_init(|| {
             let text = include_str!("../../problems/paper-table3.json");
             let problem = crate::problem::load_problem(text).expect("paper-table3 loads");
-            (Setup::new(&problem), run_problem(&problem))
+            (prepare(&problem).unwrap(), run_problem(&problem).unwrap())
         })
     }
 
@@ -396,6 +404,7 @@ pub(super) mod fixtures {
             width: 2.0 * half,
             band: [-half, half],
             open: false,
+            step_reference_factors: Vec::new(),
         }
     }
 
@@ -420,6 +429,7 @@ pub(super) mod fixtures {
                 depth_factors,
                 cable_factors,
                 vib_pct,
+                step_reference_cells: Vec::new(),
             }),
         }
     }
@@ -450,12 +460,16 @@ mod tests {
     #[test]
     fn command_figure_has_every_design() {
         let (setup, r) = table3();
-        let s = command_figure(setup, r);
+        let s = command_figure(setup, r).unwrap();
         assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
         let torb = format!(">TORB (T = {:.2} s)</text>", setup.torb_cmd.duration());
         assert!(s.contains(&torb), "legend {torb}");
         let mut shown = 0;
-        for d in r.designs.iter().filter(|d| d.status != "infeasible") {
+        for d in r
+            .designs
+            .iter()
+            .filter(|d| d.status != DesignStatus::Infeasible)
+        {
             let l = format!(
                 ">{} (T = {:.2} s)</text>",
                 d.label,
@@ -468,7 +482,7 @@ mod tests {
         assert!(s.contains("θ (deg)") && s.contains("Σ qᵢ (mm)"));
         assert_eq!(s.matches(r#"<g id="panel-"#).count(), 4);
         assert!(s.contains(&r.name));
-        assert_eq!(s, command_figure(setup, r), "deterministic");
+        assert_eq!(s, command_figure(setup, r).unwrap(), "deterministic");
     }
 
     #[test]
@@ -477,8 +491,11 @@ mod tests {
             "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
             "designs":[{"label":"smooth","smoothness":"smooth","tau":"min"}]}"#;
         let p = crate::problem::load_problem(text).expect("valid modal problem");
-        let (setup, r) = (Setup::new(&p), crate::run::run_problem(&p));
-        let s = command_figure(&setup, &r);
+        let (setup, r) = (
+            crate::run::prepare(&p).unwrap(),
+            crate::run::run_problem(&p).unwrap(),
+        );
+        let s = command_figure(&setup, &r).unwrap();
         assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
         assert!(s.contains("x₁ (model units)") && s.contains("sum of coordinates 2…3"));
         assert!(s.contains("linear simulation") && !s.contains("θ (deg)"));

@@ -1,0 +1,316 @@
+//! A batch of problem files: load them, refuse output collisions before anything runs, run
+//! every problem in isolation (one bad or failing problem never takes down the others), and
+//! write each problem's files, SUMMARY.md and the folder's manifest; or one shard of the work;
+//! or the merge of a shard set.
+
+use crate::error::InputError;
+use crate::files::{self, MANIFEST, write_atomic};
+use crate::problem::{MAX_FILE_BYTES, Problem, load_problem, output_files};
+use crate::report;
+use crate::robustness::SweepShape;
+use crate::run::{ProblemRun, attach_robustness, run_problem_with, sweep_commands};
+use crate::shard::{self, ReadShard, Selection, ShardFile};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Names a problem may not take: the batch's own files.
+pub const RESERVED_NAMES: &[&str] = &["SUMMARY", "MANIFEST"];
+
+/// Reads and validates one problem file.
+pub fn load_file(path: &Path) -> Result<Problem, InputError> {
+    let text = files::read_capped(path, MAX_FILE_BYTES)
+        .map_err(|e| InputError::new("(file)", path.display().to_string(), e))?;
+    load_problem(&text)
+}
+
+/// One problem file of a batch.
+pub struct Loaded {
+    /// The file's name without its folder (SUMMARY.md does not depend on how psc was called).
+    pub label: String,
+    pub path: PathBuf,
+    pub problem: Result<Problem, InputError>,
+}
+
+/// Why a problem produced no result.
+#[derive(Debug, Clone)]
+pub enum Failure {
+    /// The input is at fault (exit 2).
+    BadInput(String),
+    /// psc is at fault (exit 1): a panic or an output that cannot be written.
+    Internal(String),
+}
+
+impl Failure {
+    pub fn text(&self) -> &str {
+        match self {
+            Failure::BadInput(s) | Failure::Internal(s) => s,
+        }
+    }
+}
+
+/// What became of one problem.
+pub enum Outcome {
+    Done(Box<ProblemRun>),
+    Failed(Failure),
+}
+
+/// Files named directly, and the `*.json` of named folders (sorted, not recursive).
+pub fn collect_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut found = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut inner: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| format!("{}: cannot list folder: {e}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.extension().is_some_and(|x| x == "json") && f.is_file())
+                .collect();
+            inner.sort();
+            found.extend(inner);
+        } else if p.is_file() {
+            found.push(p.clone());
+        } else if p.exists() {
+            return Err(format!(
+                "{}: is neither a regular file nor a folder",
+                p.display()
+            ));
+        } else {
+            return Err(format!("{}: no such file or folder", p.display()));
+        }
+    }
+    if found.is_empty() {
+        return Err("no problem files found".into());
+    }
+    Ok(found)
+}
+
+/// A file's name without its folder.
+fn file_label(file: &Path) -> String {
+    file.file_name().map_or_else(
+        || file.display().to_string(),
+        |n| n.to_string_lossy().to_string(),
+    )
+}
+
+/// Loads every problem file (bad ones are kept with their error).
+pub fn load_all(inputs: &[PathBuf]) -> Result<Vec<Loaded>, String> {
+    Ok(collect_files(inputs)?
+        .into_iter()
+        .map(|path| Loaded {
+            label: file_label(&path),
+            problem: load_file(&path),
+            path,
+        })
+        .collect())
+}
+
+/// Refuses, before anything runs, a batch in which two problems would write the same file
+/// (names are compared case-insensitively, as macOS and Windows folders do) or a problem would
+/// overwrite the batch's own SUMMARY.md or MANIFEST.txt.
+pub fn check_collisions(loaded: &[Loaded]) -> Result<(), String> {
+    // Lower-cased output file → (problem file, problem name).
+    let mut owner: HashMap<String, (String, String)> = HashMap::new();
+    for l in loaded {
+        let Ok(p) = &l.problem else { continue };
+        let here = l.path.display().to_string();
+        if let Some(r) = RESERVED_NAMES
+            .iter()
+            .find(|r| r.eq_ignore_ascii_case(&p.name))
+        {
+            let ext = if *r == "SUMMARY" { "md" } else { "txt" };
+            return Err(format!(
+                "{here}: name = {:?} is reserved for the batch's own {r}.{ext}: choose another name",
+                p.name
+            ));
+        }
+        for f in output_files(p) {
+            let key = f.to_ascii_lowercase();
+            if let Some((other, other_name)) = owner.get(&key)
+                && *other != here
+            {
+                return Err(format!(
+                    "{other} and {here} would both write {f} (problem names {other_name:?} and {:?}): give each problem its own `name`",
+                    p.name
+                ));
+            }
+            owner.insert(key, (here.clone(), p.name.clone()));
+        }
+    }
+    Ok(())
+}
+
+/// The message of a panic payload.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "panic".into())
+}
+
+/// Runs one problem; a panic inside becomes an internal failure of this problem alone.
+pub fn run_isolated(problem: &Problem, index: usize, selection: Selection) -> Outcome {
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_problem_with(problem, index, selection)
+    }));
+    match caught {
+        Ok(Ok(run)) => Outcome::Done(Box::new(run)),
+        Ok(Err(e)) => Outcome::Failed(Failure::BadInput(e.to_string())),
+        Err(p) => Outcome::Failed(Failure::Internal(format!(
+            "internal error (a bug in psc, please report it): {}",
+            panic_text(p.as_ref())
+        ))),
+    }
+}
+
+/// Runs every loaded problem in parallel (results in input order).
+pub fn run_all<F: Fn() + Sync>(loaded: &[Loaded], selection: Selection, tick: F) -> Vec<Outcome> {
+    use rayon::prelude::*;
+    loaded
+        .par_iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let o = match &l.problem {
+                Ok(p) => run_isolated(p, i, selection),
+                Err(e) => Outcome::Failed(Failure::BadInput(e.to_string())),
+            };
+            tick();
+            o
+        })
+        .collect()
+}
+
+/// Counts of a finished batch.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Tally {
+    pub total: usize,
+    pub bad_input: usize,
+    pub internal: usize,
+}
+
+/// Writes every finished problem's files, then SUMMARY.md and MANIFEST.txt. A problem whose
+/// files cannot be rendered or written becomes an internal failure in the summary; the others
+/// are written all the same.
+pub fn write_outputs(
+    out: &Path,
+    loaded: &[Loaded],
+    outcomes: &mut [Outcome],
+    timings: bool,
+) -> Result<Vec<String>, String> {
+    let mut written = Vec::new();
+    for o in outcomes.iter_mut() {
+        if let Outcome::Done(run) = o {
+            match report::write_all(out, &run.setup, &run.result, timings) {
+                Ok(names) => written.extend(names),
+                Err(e) => *o = Outcome::Failed(Failure::Internal(e)),
+            }
+        }
+    }
+    let rows: Vec<report::SummaryRow> = loaded
+        .iter()
+        .zip(outcomes.iter())
+        .map(|(l, o)| match o {
+            Outcome::Done(r) => {
+                report::SummaryRow::Done(l.label.clone(), Box::new(r.result.clone()))
+            }
+            Outcome::Failed(Failure::BadInput(e)) => {
+                report::SummaryRow::Failed(l.label.clone(), format!("bad input: {e}"))
+            }
+            Outcome::Failed(Failure::Internal(e)) => {
+                report::SummaryRow::Failed(l.label.clone(), e.clone())
+            }
+        })
+        .collect();
+    report::write_summary(out, &rows)?;
+    written.push("SUMMARY.md".into());
+    written.push(MANIFEST.into());
+    files::replace_manifest(out, &written)?;
+    Ok(written)
+}
+
+/// Counts the outcomes.
+pub fn tally(outcomes: &[Outcome]) -> Tally {
+    let mut t = Tally {
+        total: outcomes.len(),
+        ..Tally::default()
+    };
+    for o in outcomes {
+        match o {
+            Outcome::Failed(Failure::BadInput(_)) => t.bad_input += 1,
+            Outcome::Failed(Failure::Internal(_)) => t.internal += 1,
+            Outcome::Done(_) => {}
+        }
+    }
+    t
+}
+
+/// Writes shard K of N: every problem (so that merge needs nothing else) and its unit values.
+pub fn write_shard(
+    out: &Path,
+    k: usize,
+    n: usize,
+    loaded: &[Loaded],
+    outcomes: &[Outcome],
+) -> Result<(), String> {
+    let sources: Vec<shard::Source> = loaded
+        .iter()
+        .map(|l| {
+            (
+                l.label.as_str(),
+                l.problem.as_ref().map_err(|e| e.to_string()),
+            )
+        })
+        .collect();
+    let units = outcomes
+        .iter()
+        .map(|o| match o {
+            Outcome::Done(r) => r.units.clone(),
+            Outcome::Failed(_) => Vec::new(),
+        })
+        .collect();
+    let file = ShardFile::new(k, n, &sources, units);
+    let text = serde_json::to_string(&file).map_err(|e| e.to_string())?;
+    write_atomic(&out.join(ShardFile::file_name(k, n)), &text)
+}
+
+/// Merges a complete shard set: checks its integrity, recomputes the designs of every problem
+/// and fills in the robustness units from the shards. Returns the loaded problems and their
+/// outcomes, ready for [`write_outputs`].
+pub fn merge(inputs: &[PathBuf]) -> Result<(Vec<Loaded>, Vec<Outcome>), String> {
+    let shards: Vec<ReadShard> = shard::read_shards(&shard::shard_paths(inputs)?)?;
+    shard::check_set(&shards)?;
+    let base = &shards[0].file;
+    let loaded: Vec<Loaded> = base
+        .problems
+        .iter()
+        .map(|p| Loaded {
+            label: p.file.clone(),
+            path: PathBuf::from(&p.file),
+            problem: match (&p.problem, &p.error) {
+                (Some(pr), _) => crate::problem::validate_problem(pr).map(|_| pr.clone()),
+                (None, e) => Err(InputError::new(
+                    "(file)",
+                    p.file.clone(),
+                    e.clone().unwrap_or_default(),
+                )),
+            },
+        })
+        .collect();
+    let mut outcomes = run_all(&loaded, Selection::Nothing, || {});
+    for (i, o) in outcomes.iter_mut().enumerate() {
+        let Outcome::Done(run) = o else { continue };
+        let Some(spec) = &run.setup.problem.robustness else {
+            continue;
+        };
+        let shape = SweepShape::new(spec);
+        let values = shard::gather_units(
+            &shards,
+            i,
+            sweep_commands(&run.result).len(),
+            shape.unit_count(),
+        )
+        .map_err(|e| format!("{}: {e}", loaded[i].label))?;
+        let reports = values.iter().map(|v| shape.assemble(v)).collect();
+        attach_robustness(&mut run.result, reports);
+    }
+    Ok((loaded, outcomes))
+}

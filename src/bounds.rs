@@ -1,0 +1,245 @@
+//! Input bounds that need the built plant: positive stiffness, a mode the actuator excites,
+//! and the dimensionless scales that keep every accepted problem finite and bounded in time and
+//! memory. Each failure is bad input (exit 2) naming the field, the value and the bound.
+//!
+//! | quantity | bound | why |
+//! |---|---|---|
+//! | coupled natural frequencies | real and > 0 | a rest-to-rest design needs positive stiffness |
+//! | modal participation Φᵀ B | not all zero | otherwise no mode is excited |
+//! | TORB samples T/dt | ≤ [`MAX_TORB_SAMPLES`] | memory of the sampled path |
+//! | fixed-τ samples (2τ + d/v_f)/dt | ≤ 4 × [`MAX_TORB_SAMPLES`] | the same |
+//! | τ candidates (1.5 d/v_f − v_f/a_max)/tau_grid | ≤ [`MAX_TAU_CANDIDATES`] | time of the τ search |
+//! | ρ̄·T (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, times the longest T) | ≤ [`MAX_STIFFNESS_NUMBER`] | integrator steps and quadrature panels |
+//! | ω_min·T_TORB | ≥ [`MIN_SLOWNESS_NUMBER`] | a slower mode is a rigid-body motion to the command; ψ̇/ω overflows |
+//! | static deflection max \|K⁻¹B\|·a_max | in [1e-100, 1e100] | residuals and references stay normal doubles |
+//! | (designs + baselines) × robustness units | ≤ [`MAX_ROBUSTNESS_UNITS`] | time of the sweeps |
+
+use crate::error::InputError;
+use crate::plant::Plant;
+use crate::problem::{
+    DEFAULT_DT, DEFAULT_TAU_GRID, MAX_ROBUSTNESS_UNITS, MAX_STIFFNESS_NUMBER, MAX_TAU_CANDIDATES,
+    MAX_TORB_SAMPLES, MIN_SLOWNESS_NUMBER, PlantSpec, Problem, TauSpec,
+};
+use crate::reference::{max_abs, step_state};
+use crate::robustness::SweepShape;
+
+/// A number as JSON writes it (1e300, not 300 digits).
+fn num(x: f64) -> String {
+    serde_json::to_string(&x).unwrap_or_else(|_| format!("{x}"))
+}
+
+fn fail(path: impl Into<String>, value: impl Into<String>, allowed: String) -> InputError {
+    InputError::new(path, value, allowed)
+}
+
+/// TORB's manoeuvre time d/v_f + v_f/a_max (or 2 sqrt(d/a_max) without a cruise).
+pub fn torb_time(p: &Problem) -> f64 {
+    let l = &p.limits;
+    let (d, v, a) = (l.distance, l.max_velocity, l.max_acceleration);
+    if d >= v * v / a {
+        d / v + v / a
+    } else {
+        2.0 * (d / a).sqrt()
+    }
+}
+
+/// Checks the built design plant and the problem's scales.
+pub fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+    check_stiffness(p, plant)?;
+    check_excitation(p, plant)?;
+    check_time_scales(p, plant)?;
+    check_work(p)
+}
+
+/// The path of the plant field that sets the stiffness, for messages.
+fn plant_path(p: &Problem) -> &'static str {
+    match p.plant {
+        PlantSpec::SuspendedTank { .. } => "plant",
+        PlantSpec::Matrices { .. } => "plant.K",
+        PlantSpec::Modal { .. } => "plant.frequencies",
+    }
+}
+
+fn check_stiffness(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+    let lin = plant.linear();
+    let finite = |m: &nalgebra::DMatrix<f64>| m.iter().all(|x| x.is_finite());
+    if !(finite(&lin.m) && finite(&lin.k) && finite(&lin.c) && lin.b.iter().all(|x| x.is_finite()))
+    {
+        return Err(fail(
+            plant_path(p),
+            "",
+            "gives a linear model with non-finite entries (the scales overflow f64)".into(),
+        ));
+    }
+    if lin.k.clone().cholesky().is_none() || lin.m.clone().cholesky().is_none() {
+        let allowed = match &p.plant {
+            PlantSpec::SuspendedTank {
+                container,
+                cable_length,
+                ..
+            } => format!(
+                "the linearised tank on this cable has no positive stiffness (K of Eq. 19 is not positive definite: the liquid's restoring moment outweighs the pendulum's). A container of width {} m is too wide for cable length {} m with this fill; narrow the container, lengthen the cable or change the depth",
+                container.width, cable_length
+            ),
+            _ => "must give a positive definite stiffness".into(),
+        };
+        return Err(fail(plant_path(p), "", allowed));
+    }
+    let w = plant.vib_frequencies();
+    if let Some(k) = w.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        return Err(fail(
+            plant_path(p),
+            "",
+            format!(
+                "natural frequency {k} is {}: every frequency must be finite and > 0",
+                w[k]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_excitation(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+    let path = match p.plant {
+        PlantSpec::SuspendedTank { .. } => "plant",
+        PlantSpec::Matrices { .. } => "plant.B",
+        PlantSpec::Modal { .. } => "plant.participation",
+    };
+    let x = step_state(plant, p.limits.max_acceleration);
+    let s = max_abs(&x);
+    if !(s.is_finite() && s > 0.0) {
+        return Err(fail(
+            path,
+            "",
+            "must excite at least one mode: the static deflection K⁻¹ B a_max is zero (B = 0 in modal coordinates)".into(),
+        ));
+    }
+    if !(1e-100..=1e100).contains(&s) {
+        return Err(fail(
+            path,
+            "",
+            format!(
+                "gives a static deflection max |K⁻¹ B a_max| = {s:e}, outside [1e-100, 1e100]: rescale the units of M, K, B"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The longest manoeuvre any design can have: TORB's, and 2τ + d/v_f for the fixed τ's and the
+/// end of the τ search.
+fn longest_time(p: &Problem) -> f64 {
+    let d_v = p.limits.distance / p.limits.max_velocity;
+    let tau_max = p
+        .designs
+        .iter()
+        .map(|d| match d.tau {
+            TauSpec::Seconds(t) => t,
+            TauSpec::Keyword(_) => 1.5 * d_v,
+        })
+        .fold(0.0f64, f64::max);
+    torb_time(p).max(2.0 * tau_max + d_v)
+}
+
+fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+    let t = torb_time(p);
+    let dt = p.simulation.dt.unwrap_or(DEFAULT_DT);
+    let samples = t / dt;
+    if samples.is_nan() || samples > MAX_TORB_SAMPLES {
+        let l = &p.limits;
+        let (path, value) = if p.simulation.dt.is_some() && t / DEFAULT_DT <= MAX_TORB_SAMPLES {
+            ("simulation.dt".to_string(), num(dt))
+        } else {
+            (
+                "limits".to_string(),
+                format!(
+                    "{{distance: {}, max_velocity: {}, max_acceleration: {}}}",
+                    num(l.distance),
+                    num(l.max_velocity),
+                    num(l.max_acceleration)
+                ),
+            )
+        };
+        return Err(fail(
+            path,
+            value,
+            format!(
+                "TORB's manoeuvre time T = {t:.6e} s needs T/dt = {samples:.3e} output samples at dt = {dt} s; at most {MAX_TORB_SAMPLES:e} are allowed (shorten the move, raise max_velocity or dt)"
+            ),
+        ));
+    }
+    let longest = longest_time(p);
+    for (i, d) in p.designs.iter().enumerate() {
+        if let TauSpec::Seconds(tau) = d.tau {
+            let s = (2.0 * tau + p.limits.distance / p.limits.max_velocity) / dt;
+            if s > 4.0 * MAX_TORB_SAMPLES {
+                return Err(fail(
+                    format!("designs[{i}].tau"),
+                    num(tau),
+                    format!(
+                        "the manoeuvre 2τ + d/v_f needs {s:.3e} samples at dt = {dt} s; at most {:e}",
+                        4.0 * MAX_TORB_SAMPLES
+                    ),
+                ));
+            }
+        }
+        let searches = matches!(d.tau, TauSpec::Keyword(_)) || d.scan;
+        let grid = d.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
+        let span = 1.5 * p.limits.distance / p.limits.max_velocity
+            - p.limits.max_velocity / p.limits.max_acceleration;
+        let candidates = span / grid;
+        if searches && (candidates.is_nan() || candidates > MAX_TAU_CANDIDATES) {
+            return Err(fail(
+                format!("designs[{i}].tau_grid"),
+                num(grid),
+                format!(
+                    "the τ search from v_f/a_max to 1.5 d/v_f would try {candidates:.3e} grid points; at most {MAX_TAU_CANDIDATES:e} (use a coarser tau_grid, at least {:.3e} s)",
+                    span / MAX_TAU_CANDIDATES
+                ),
+            ));
+        }
+    }
+    let rho = plant.linear().state_space().spectral_radius;
+    let w = plant.vib_frequencies();
+    let w_min = w.iter().copied().fold(f64::INFINITY, f64::min);
+    if (rho * longest).is_nan() || rho * longest > MAX_STIFFNESS_NUMBER {
+        return Err(fail(
+            plant_path(p),
+            "",
+            format!(
+                "its fastest rate ρ̄ = {rho:.4e} rad/s (ω_max + ‖L⁻¹CL⁻ᵀ‖_F) over the longest manoeuvre T = {longest:.4} s gives ρ̄·T = {:.3e}; at most {MAX_STIFFNESS_NUMBER:e} (drop modes far above the command's bandwidth, or a damping that stiff)",
+                rho * longest
+            ),
+        ));
+    }
+    if (w_min * t).is_nan() || w_min * t < MIN_SLOWNESS_NUMBER {
+        return Err(fail(
+            plant_path(p),
+            "",
+            format!(
+                "its slowest natural frequency ω_min = {w_min:.4e} rad/s over TORB's T = {t:.4} s gives ω_min·T = {:.3e}; at least {MIN_SLOWNESS_NUMBER:e} (a slower mode is a rigid-body motion to this command)",
+                w_min * t
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_work(p: &Problem) -> Result<(), InputError> {
+    let Some(r) = &p.robustness else {
+        return Ok(());
+    };
+    let units = SweepShape::new(r).unit_count();
+    let commands = p.designs.len() + p.baselines.len();
+    let work = units * commands;
+    if work > MAX_ROBUSTNESS_UNITS {
+        return Err(fail(
+            "robustness",
+            "",
+            format!(
+                "{commands} commands × {units} sweep and grid points = {work} simulations; at most {MAX_ROBUSTNESS_UNITS} per problem (split the problem or use fewer points)"
+            ),
+        ));
+    }
+    Ok(())
+}

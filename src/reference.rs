@@ -1,0 +1,336 @@
+//! What every Vib% is measured against: TORB (the unshaped bang–coast–bang command) on the
+//! nominal and on perturbed plants, and the step amplitude that stands in for TORB where TORB
+//! itself leaves (almost) no residual. Also the perturbed plants of the robustness sweeps and
+//! objectives.
+//!
+//! **Why a second reference.** TORB's residual vanishes on an undamped mode whose period divides
+//! the time between its acceleration steps (one mode at 10 Hz with d = 0.6, v = 0.3, a = 0.9:
+//! 7e-13). A Vib% "of TORB" is then 0/0 and reports noise (10%, 40%, or a correct design as
+//! failed). The *step amplitude* V_step = Eq. 25 of the static deflection Θ_s = K⁻¹ B a_max
+//! (zero rates) is the amplitude of the free oscillation one acceleration step of a_max starts
+//! from rest; it vanishes only for B = 0 (refused as input). Wherever TORB's own amplitude on a
+//! plant is below [`STEP_REFERENCE_FRACTION`] · V_step, Vib% on that plant is
+//! 100 · Vib.Amp / V_step instead, and the number is flagged (`reference: "step"` on metrics
+//! and checks, `step_reference_factors` / `step_reference_cells` on sweeps and grids).
+
+use crate::command::{self, Command};
+use crate::plant::{LinearModel, Plant, StateSpace, TankPlant};
+use crate::problem::{DEFAULT_DT, Problem};
+use crate::sim::{self, Amplitude, SimError, SimOptions};
+use serde::Serialize;
+
+/// TORB's amplitude below this fraction of the step amplitude counts as "no residual": Vib% on
+/// that plant is measured against the step amplitude instead. (TORB's amplitude on one
+/// undamped mode is V_step · |2 sin(ω t₁/2)| · |2 sin(ω (t₁ + t_c)/2)|, up to 4 V_step; on every
+/// nominal and perturbed plant of the committed problems it stays above 0.6 V_step, so none of
+/// them switches.)
+pub const STEP_REFERENCE_FRACTION: f64 = 1e-3;
+
+/// Which amplitude a Vib% divides by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceKind {
+    /// TORB's Vib.Amp on the same plant (the paper's definition).
+    Torb,
+    /// The step amplitude (TORB leaves less than [`STEP_REFERENCE_FRACTION`] of it).
+    Step,
+}
+
+impl ReferenceKind {
+    /// `Some(self)` where the reference is not TORB: what the outputs flag.
+    pub fn flag(self) -> Option<ReferenceKind> {
+        (self != ReferenceKind::Torb).then_some(self)
+    }
+}
+
+/// A reference amplitude and where it came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    pub amplitude: f64,
+    pub kind: ReferenceKind,
+}
+
+impl Reference {
+    /// TORB's amplitude, or the step amplitude where TORB's is below the documented fraction.
+    pub fn choose(torb: f64, step: f64) -> Reference {
+        if torb >= STEP_REFERENCE_FRACTION * step {
+            Reference {
+                amplitude: torb,
+                kind: ReferenceKind::Torb,
+            }
+        } else {
+            Reference {
+                amplitude: step,
+                kind: ReferenceKind::Step,
+            }
+        }
+    }
+
+    /// 100 · amplitude / reference.
+    pub fn pct(&self, amplitude: f64) -> f64 {
+        100.0 * amplitude / self.amplitude
+    }
+}
+
+/// The static deflection Θ_s = K⁻¹ B a of the linear model (K is positive definite).
+fn static_deflection(l: &LinearModel, a: f64) -> Vec<f64> {
+    let b = &l.b * a;
+    match l.k.clone().cholesky() {
+        Some(ch) => ch.solve(&b).iter().copied().collect(),
+        None => {
+            l.k.clone()
+                .lu()
+                .solve(&b)
+                .map_or_else(|| vec![f64::NAN; b.len()], |x| x.iter().copied().collect())
+        }
+    }
+}
+
+/// The state [Θ_s; 0] one acceleration step of `a` would oscillate about from rest.
+pub fn step_state(plant: &Plant, a: f64) -> Vec<f64> {
+    let mut x = static_deflection(plant.linear(), a);
+    x.resize(2 * plant.coordinates(), 0.0);
+    x
+}
+
+/// The step amplitude: Eq. 25 (or the envelope) of [`step_state`].
+pub fn step_amplitude(plant: &Plant, a: f64, amplitude: Amplitude) -> f64 {
+    amplitude.measure(plant, &step_state(plant, a))
+}
+
+/// Largest |x|.
+pub fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0f64, |a, b| a.max(b.abs()))
+}
+
+// ---------------------------------------------------------------------------------------
+// Perturbed plants.
+
+/// Which physical quantity a sweep perturbs: the value is nominal × (1 + factor).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Parameter {
+    Depth,
+    CableLength,
+    /// Every natural frequency: K → (1+f)² K, C → (1+f) C (same mode shapes and damping ratios).
+    Frequency,
+}
+
+impl Parameter {
+    pub fn name(self) -> &'static str {
+        match self {
+            Parameter::Depth => "depth",
+            Parameter::CableLength => "cable_length",
+            Parameter::Frequency => "frequency",
+        }
+    }
+}
+
+/// The plant with one parameter perturbed (depth and cable length: tanks only; others unchanged).
+pub fn perturbed(base: &Plant, param: Parameter, factor: f64) -> Plant {
+    match (param, base) {
+        (Parameter::Depth, Plant::Tank(t)) => {
+            let mut p = t.params.clone();
+            p.depth *= 1.0 + factor;
+            Plant::Tank(TankPlant::new(p))
+        }
+        (Parameter::CableLength, Plant::Tank(t)) => {
+            let mut p = t.params.clone();
+            p.cable_length *= 1.0 + factor;
+            Plant::Tank(TankPlant::new(p))
+        }
+        (
+            Parameter::Frequency,
+            Plant::Modal {
+                frequencies,
+                linear,
+            },
+        ) => {
+            let s = 1.0 + factor;
+            Plant::Modal {
+                frequencies: frequencies.iter().map(|w| w * s).collect(),
+                linear: scaled(linear, s),
+            }
+        }
+        (Parameter::Frequency, other) => Plant::Matrices(scaled(other.linear(), 1.0 + factor)),
+        (_, other) => other.clone(),
+    }
+}
+
+fn scaled(l: &LinearModel, s: f64) -> LinearModel {
+    LinearModel {
+        m: l.m.clone(),
+        c: &l.c * s,
+        k: &l.k * (s * s),
+        b: l.b.clone(),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The nominal references of one problem.
+
+/// Everything shared by the designs of one problem: the plants, the integrator settings, TORB
+/// and the references on the simulation plant and on the design plant.
+pub struct Setup {
+    pub problem: Problem,
+    pub plant: Plant,
+    pub ss: StateSpace,
+    pub sim_plant: Plant,
+    pub sim_ss: StateSpace,
+    pub opts: SimOptions,
+    /// How a residual state is measured (Eq. 25 or the damped envelope).
+    pub amplitude: Amplitude,
+    pub torb_cmd: Command,
+    /// The reference of Vib% on the simulation plant (nonlinear TORB) and on the design plant.
+    pub torb_vib_sim: Reference,
+    pub torb_vib_design: Reference,
+    /// The simulation plant is the design plant (no `simulation.modes` / `damping_ratio` that
+    /// differs): the design-plant nonlinear check then reuses the metrics' simulation.
+    pub sim_is_design: bool,
+    /// The reference of the linear check: TORB's linear residual max |x(T)| on the design plant,
+    /// or max |Θ_s| where TORB's is below the fraction of it.
+    pub torb_linear: Reference,
+}
+
+/// A simulated TORB amplitude with its step-amplitude fallback on `plant`.
+pub fn torb_reference(
+    plant: &Plant,
+    ss: &StateSpace,
+    torb: &Command,
+    nonlinear: bool,
+    opts: SimOptions,
+    amplitude: Amplitude,
+    a_max: f64,
+) -> Result<Reference, SimError> {
+    let x = sim::simulate_final(plant, ss, torb, nonlinear, opts)?;
+    Ok(Reference::choose(
+        amplitude.measure(plant, &x),
+        step_amplitude(plant, a_max, amplitude),
+    ))
+}
+
+impl Setup {
+    /// Simulates TORB on the design plant (built by `Plant::from_spec` from the problem) and on
+    /// the simulation plant.
+    pub fn new(problem: &Problem, plant: Plant) -> Result<Setup, SimError> {
+        let ss = plant.linear().state_space();
+        let sim_plant = plant.simulation_plant(&problem.simulation);
+        let sim_ss = sim_plant.linear().state_space();
+        let opts = SimOptions {
+            dt: problem.simulation.dt.unwrap_or(DEFAULT_DT),
+            rtol: problem.simulation.rtol.unwrap_or(1e-10),
+            atol: problem.simulation.atol.unwrap_or(1e-12),
+        };
+        let amplitude = problem.amplitude;
+        let a_max = problem.limits.max_acceleration;
+        let torb_cmd = command::torb(&problem.limits);
+        let torb_vib_sim =
+            torb_reference(&sim_plant, &sim_ss, &torb_cmd, true, opts, amplitude, a_max)?;
+        let sim_is_design = match (&plant, &sim_plant) {
+            (Plant::Tank(a), Plant::Tank(b)) => a.params == b.params,
+            _ => true, // other kinds simulate a clone of the design plant
+        };
+        let torb_vib_design = if sim_is_design {
+            torb_vib_sim
+        } else {
+            torb_reference(&plant, &ss, &torb_cmd, true, opts, amplitude, a_max)?
+        };
+        let torb_linear = Reference::choose(
+            max_abs(&sim::simulate_final(&plant, &ss, &torb_cmd, false, opts)?),
+            max_abs(&step_state(&plant, a_max)),
+        );
+        Ok(Setup {
+            problem: problem.clone(),
+            plant,
+            ss,
+            sim_plant,
+            sim_ss,
+            opts,
+            amplitude,
+            torb_cmd,
+            torb_vib_sim,
+            torb_vib_design,
+            sim_is_design,
+            torb_linear,
+        })
+    }
+
+    /// The nonlinear simulation of a command on the simulation plant.
+    pub fn simulate(&self, cmd: &Command) -> Result<sim::Trajectory, SimError> {
+        sim::simulate(&self.sim_plant, &self.sim_ss, cmd, true, self.opts)
+    }
+
+    /// The reference a perturbed plant's Vib% divides by: TORB simulated on it, or its step
+    /// amplitude.
+    pub fn reference_on(
+        &self,
+        plant: &Plant,
+        ss: &StateSpace,
+        nonlinear: bool,
+    ) -> Result<Reference, SimError> {
+        torb_reference(
+            plant,
+            ss,
+            &self.torb_cmd,
+            nonlinear,
+            self.opts,
+            self.amplitude,
+            self.problem.limits.max_acceleration,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_amplitude_of_one_mode_is_its_static_deflection() {
+        // ψ̈ + ω²ψ = p ü: Θ_s = p a / ω², Eq. 25 of [Θ_s, 0] is |Θ_s|.
+        let spec = crate::problem::PlantSpec::Modal {
+            frequencies: vec![2.0, 5.0],
+            damping_ratios: None,
+            participation: Some(vec![3.0, -1.0]),
+        };
+        let plant = Plant::from_spec(&spec).unwrap();
+        let v = step_amplitude(&plant, 0.5, Amplitude::Eq25);
+        assert!((v - (3.0 * 0.5 / 4.0 + 0.5 / 25.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn reference_switches_below_the_fraction() {
+        let r = Reference::choose(1.0, 2.0);
+        assert_eq!(r.kind, ReferenceKind::Torb);
+        assert_eq!(r.pct(0.5), 50.0);
+        let r = Reference::choose(1e-13, 2.0);
+        assert_eq!(r.kind, ReferenceKind::Step);
+        assert_eq!(r.pct(0.5), 25.0);
+    }
+
+    #[test]
+    fn torb_residual_of_one_mode_matches_the_closed_form() {
+        // Undamped ψ̈ + ω²ψ = ü under TORB: steps +a at 0, −a at t1, −a at t1+tc, +a at T.
+        // Residual amplitude = V_step |Σ_j s_j e^{iωt_j}| with V_step = a/ω².
+        let plant = Plant::from_spec(&crate::problem::PlantSpec::Modal {
+            frequencies: vec![3.0],
+            damping_ratios: None,
+            participation: None,
+        })
+        .unwrap();
+        let ss = plant.linear().state_space();
+        let lim = crate::problem::Limits {
+            distance: 0.6,
+            max_velocity: 0.3,
+            max_acceleration: 0.9,
+        };
+        let torb = command::torb(&lim);
+        let x = sim::simulate_final(&plant, &ss, &torb, false, SimOptions::default()).unwrap();
+        let v = Amplitude::Eq25.measure(&plant, &x);
+        let (re, im) = command::torb_steps(&lim)
+            .iter()
+            .fold((0.0, 0.0), |(re, im), (t, j)| {
+                (re + j * (3.0 * t).cos(), im + j * (3.0 * t).sin())
+            });
+        let expect = (re * re + im * im).sqrt() / 9.0;
+        assert!((v - expect).abs() < 1e-9 * expect, "{v} vs {expect}");
+    }
+}

@@ -1,0 +1,214 @@
+//! The result contract: what `psc run` prints and `<name>.json` holds. Plain data, nothing
+//! computed here; `run` fills it, `report` renders it.
+
+use crate::reference::ReferenceKind;
+use crate::robustness::RobustnessOut;
+use serde::Serialize;
+
+/// What became of a design.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignStatus {
+    /// Solved and checked by simulation.
+    Ok,
+    /// No command meets the rows and bounds (`reason` says which and where).
+    Infeasible,
+    /// Solved, but the simulated check failed (`reason` gives the numbers).
+    CheckFailed,
+}
+
+impl DesignStatus {
+    /// The JSON spelling: `ok`, `infeasible`, `check_failed`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DesignStatus::Ok => "ok",
+            DesignStatus::Infeasible => "infeasible",
+            DesignStatus::CheckFailed => "check_failed",
+        }
+    }
+}
+
+impl std::fmt::Display for DesignStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ProblemResult {
+    pub name: String,
+    pub psc_version: String,
+    pub plant: PlantSummary,
+    pub simulation: SimulationSummary,
+    pub torb: BaselineResult,
+    pub designs: Vec<DesignResult>,
+    /// Classical input shapers applied to TORB (problem field `baselines`).
+    pub baselines: Vec<BaselineResult>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct PlantSummary {
+    pub kind: String,
+    pub coordinates: usize,
+    /// Coupled natural frequencies (rad/s, ascending), Eq. 2.
+    pub natural_frequencies: Vec<f64>,
+    /// Lateral sloshing frequencies ω_i (rad/s), Eq. 26e (tanks).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lateral_frequencies: Option<Vec<f64>>,
+    /// sqrt(g / l_c) (rad/s) (tanks).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pendulum_frequency: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sloshing_masses: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub liquid_mass: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationSummary {
+    pub coordinates: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes: Option<usize>,
+    pub natural_frequencies: Vec<f64>,
+    pub model: String,
+    pub integrator: String,
+    pub dt: f64,
+    pub rtol: f64,
+    pub atol: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MetricsOut {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q_rms_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_surface_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_swing: Option<f64>,
+    pub vib_amp: f64,
+    pub vib_pct_of_torb: f64,
+    /// `"step"` where TORB leaves almost no residual and Vib% is relative to the step
+    /// amplitude instead (absent: relative to TORB).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceKind>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BaselineResult {
+    pub label: String,
+    pub manoeuvre_time: f64,
+    pub max_abs_acceleration: f64,
+    pub metrics: MetricsOut,
+    /// Largest |state| at T of the linear model (Eq. 19) on the design plant.
+    pub linear_residual: f64,
+    /// Shaper impulses (amplitude, time in s) convolved with TORB; empty for TORB itself.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub impulses: Vec<[f64; 2]>,
+    /// Frequencies (rad/s) the shaper was designed on.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub design_frequencies: Vec<f64>,
+    /// The command as (time in s, jump in ü in m/s²) steps: `Command::from_steps` rebuilds it.
+    pub steps: Vec<(f64, f64)>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robustness: Option<RobustnessOut>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SolverOut {
+    pub status: String,
+    pub iterations: u32,
+    /// Clarabel's objective value; absent where it is not finite (infeasible solves).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objective: Option<f64>,
+    /// Wall-clock solve time (s): written only with `--timings`, since it would break byte-identical output.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solve_time_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckOut {
+    /// Linear residual at T (design plant, simulated) relative to TORB's.
+    pub linear_residual_rel: f64,
+    /// Nonlinear Vib% of TORB on the design plant.
+    pub nonlinear_vib_pct_design_plant: f64,
+    pub max_vib_pct: f64,
+    pub max_linear_residual: f64,
+    pub passed: bool,
+    /// `"step"` where the check's references are the step amplitude and deflection (TORB
+    /// leaves almost no residual on the design plant).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceKind>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TauSearchOut {
+    pub grid: f64,
+    pub candidates: usize,
+    /// Every feasible τ on the grid (with `scan`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasible_taus: Option<Vec<f64>>,
+    /// Manoeuvre times T of the first and last feasible τ (with `scan`).
+    #[serde(skip)]
+    pub feasible_times: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DesignResult {
+    pub label: String,
+    /// `ok`, `infeasible` (with `reason`) or `check_failed` (with `reason`).
+    pub status: DesignStatus,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    pub smoothness: String,
+    pub objective: String,
+    pub extra_degrees: usize,
+    pub coefficient_count: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub smallest_feasible_tau: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub manoeuvre_time: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cruise_time: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_distance: Option<f64>,
+    /// Monomial a_0..a_m of ü(t) = Σ a_k t^k, t in seconds (Eq. 5): output only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coefficients: Option<Vec<f64>>,
+    pub basis: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub basis_coefficients: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_acceleration: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acceleration_bound: Option<String>,
+    /// Largest |state| at T of the simulated linear model (Eq. 19) on the design plant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub linear_residual: Option<f64>,
+    /// Largest |E c − f| of the scaled exact rows.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub row_residual: Option<f64>,
+    /// Nonlinear simulation (Eq. 18) on the simulation plant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metrics: Option<MetricsOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub check: Option<CheckOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasible_range: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau_search: Option<TauSearchOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solver: Option<SolverOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objective_value: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robustness: Option<RobustnessOut>,
+}
+
+/// Compares with the JSON spelling (`status == "ok"`).
+impl PartialEq<&str> for DesignStatus {
+    fn eq(&self, other: &&str) -> bool {
+        self.name() == *other
+    }
+}

@@ -1,0 +1,211 @@
+//! The τ policy of a design: a fixed τ, the smallest feasible τ on the grid (`"min"`), the
+//! feasible range (`scan`), and the shortest τ whose robustness band reaches `width_target`.
+
+use crate::command::Command;
+use crate::design::{self, DesignContext, DesignOutcome, objective_from_spec, rows};
+use crate::plant::Plant;
+use crate::problem::{DEFAULT_TAU_GRID, DesignSpec, TauSpec};
+use crate::reference::{Parameter, Setup};
+use crate::result::TauSearchOut;
+use crate::robustness::SweepPlan;
+use crate::sim::SimError;
+use std::cell::{Cell, RefCell};
+
+/// The polynomial degree m of a design (m + 1 coefficients).
+pub fn design_degree(plant: &Plant, spec: &DesignSpec) -> usize {
+    rows::minimal_coefficients(plant.coordinates(), spec.smoothness) + spec.extra_degrees - 1
+}
+
+/// Solves a design spec on the setup's plant: fixed τ or the τ search.
+/// Returns the outcome, what the search saw (with `scan`) and, for an infeasible fixed τ, the
+/// smallest feasible τ on the grid. Fails only where a simulation of the `width_target` sweep
+/// fails.
+pub fn solve_spec(
+    setup: &Setup,
+    spec: &DesignSpec,
+) -> Result<(DesignOutcome, Option<TauSearchOut>, Option<f64>), SimError> {
+    let objective = objective_from_spec(spec.objective.as_ref());
+    let degree = design_degree(&setup.plant, spec);
+    let limits = &setup.problem.limits;
+    let solve = |tau: f64| {
+        let ctx = DesignContext {
+            plant: &setup.plant,
+            ss: &setup.ss,
+            tau,
+            degree,
+            smoothness: spec.smoothness,
+            limits,
+        };
+        design::solve_at(&ctx, objective.as_ref())
+    };
+    let grid = spec.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
+    match spec.tau {
+        TauSpec::Seconds(tau) => {
+            let out = solve(tau);
+            let infeasible = matches!(out, DesignOutcome::Infeasible { .. });
+            // With `scan` the whole grid is searched anyway; otherwise only an infeasible τ
+            // pays for a search, to report the smallest feasible one.
+            let search = (spec.scan || infeasible)
+                .then(|| design::search_tau(grid, limits, spec.scan, solve));
+            let smallest = if infeasible {
+                search.as_ref().and_then(|s| s.best.as_ref().map(|b| b.tau))
+            } else {
+                None
+            };
+            let info = search.filter(|_| spec.scan).map(|s| scan_info(grid, &s));
+            Ok((out, info, smallest))
+        }
+        TauSpec::Keyword(_) => {
+            let search = match spec.width_target {
+                None => design::search_tau(grid, limits, spec.scan, solve),
+                Some(target) => {
+                    // The shortest τ whose 5% band (depth for tanks, frequency otherwise) is at
+                    // least `target` wide: a feasible design that misses the target counts as
+                    // infeasible for the search, with the width it reached as the reason.
+                    let (plan, param) = width_plan(setup)?;
+                    let widest = Cell::new((0.0f64, 0.0f64));
+                    let failure: RefCell<Option<SimError>> = RefCell::new(None);
+                    let out = design::search_tau(grid, limits, spec.scan, |tau| match solve(tau) {
+                        DesignOutcome::Ok(_) if failure.borrow().is_some() => {
+                            DesignOutcome::Infeasible {
+                                reason: "not evaluated (an earlier simulation failed)".into(),
+                                solver: None,
+                            }
+                        }
+                        DesignOutcome::Ok(sol) => {
+                            let cmd = Command::psc(
+                                &sol.coefficients,
+                                sol.tau,
+                                sol.cruise_time(limits.max_velocity),
+                            );
+                            let rob = match plan.evaluate(&cmd) {
+                                Ok(r) => r,
+                                Err(e) => {
+                                    *failure.borrow_mut() = Some(e);
+                                    return DesignOutcome::Infeasible {
+                                        reason: "simulation failed".into(),
+                                        solver: None,
+                                    };
+                                }
+                            };
+                            let w = match param {
+                                Parameter::Depth => rob.depth,
+                                _ => rob.frequency,
+                            }
+                            .map_or(0.0, |s| s.width);
+                            if w > widest.get().0 {
+                                widest.set((w, tau));
+                            }
+                            if w >= target {
+                                DesignOutcome::Ok(sol)
+                            } else {
+                                DesignOutcome::Infeasible {
+                                    reason: format!(
+                                        "the {}% {} band is {w:.4} wide at tau = {} s, short of width_target = {target}",
+                                        plan.shape.tolerance_pct,
+                                        param.name(),
+                                        design::fmt_s(tau)
+                                    ),
+                                    solver: None,
+                                }
+                            }
+                        }
+                        other => other,
+                    });
+                    if let Some(e) = failure.into_inner() {
+                        return Err(e);
+                    }
+                    let (w, t) = widest.get();
+                    let mut out = out;
+                    if out.best.is_none() && w > 0.0 {
+                        out.last_reason = Some(format!(
+                            "no tau reaches width_target = {target}: the widest {} band was {w:.4} at tau = {} s",
+                            param.name(),
+                            design::fmt_s(t)
+                        ));
+                    }
+                    out
+                }
+            };
+            let info = if spec.scan {
+                scan_info(grid, &search)
+            } else {
+                TauSearchOut {
+                    grid,
+                    candidates: search.candidates,
+                    feasible_taus: None,
+                    feasible_times: None,
+                }
+            };
+            let outcome = match search.best {
+                Some(sol) => DesignOutcome::Ok(sol),
+                None => DesignOutcome::Infeasible {
+                    reason: {
+                        let along: Vec<String> = search
+                            .reason_changes
+                            .iter()
+                            .map(|(t, r)| format!("from tau = {} s: {r}", design::fmt_s(*t)))
+                            .collect();
+                        format!(
+                            "no feasible tau on the {} s grid up to {} s; {}; last reason: {}",
+                            design::fmt_s(grid),
+                            design::fmt_s(design::tau_upper(limits)),
+                            along.join("; "),
+                            search.last_reason.unwrap_or_default()
+                        )
+                    },
+                    solver: None,
+                },
+            };
+            Ok((outcome, Some(info), None))
+        }
+    }
+}
+
+/// What a scan found: every feasible τ and the manoeuvre times at both ends.
+fn scan_info(grid: f64, search: &design::TauSearch) -> TauSearchOut {
+    TauSearchOut {
+        grid,
+        candidates: search.candidates,
+        feasible_taus: Some(search.feasible.iter().map(|f| f.0).collect()),
+        feasible_times: match (search.feasible.first(), search.feasible.last()) {
+            (Some(lo), Some(hi)) => Some([lo.1, hi.1]),
+            _ => None,
+        },
+    }
+}
+
+/// The sweep behind `width_target`: the problem's own depth (tank) or frequency sweep and
+/// tolerance where given, else ±30% on 61 points at 5%.
+fn width_plan(setup: &Setup) -> Result<(SweepPlan, Parameter), SimError> {
+    use crate::problem::{RobustnessSpec, SweepSpec};
+    let given = setup.problem.robustness.as_ref();
+    let tank = matches!(setup.plant, Plant::Tank(_));
+    let sweep = given
+        .and_then(|r| {
+            if tank {
+                r.depth.clone()
+            } else {
+                r.frequency.clone()
+            }
+        })
+        .unwrap_or(SweepSpec {
+            range: [-0.3, 0.3],
+            points: 61,
+        });
+    let spec = RobustnessSpec {
+        depth: tank.then(|| sweep.clone()),
+        cable_length: None,
+        frequency: (!tank).then_some(sweep),
+        grid: None,
+        tolerance_pct: given.map_or(5.0, |r| r.tolerance_pct),
+    };
+    Ok((
+        SweepPlan::new(setup, &spec)?,
+        if tank {
+            Parameter::Depth
+        } else {
+            Parameter::Frequency
+        },
+    ))
+}
