@@ -333,6 +333,16 @@ impl TankPlant {
     }
 }
 
+/// The tank rebuilt with liquid depth h(1 + depth_factor) and cable length l(1 + cable_factor)
+/// (relative changes; a zero factor leaves its parameter bit for bit as it is). The one
+/// tank perturbation of psc: robust objectives sample their bands with it.
+pub fn perturbed_tank(t: &TankPlant, depth_factor: f64, cable_factor: f64) -> Plant {
+    let mut p = t.params.clone();
+    p.depth *= 1.0 + depth_factor;
+    p.cable_length *= 1.0 + cable_factor;
+    Plant::Tank(TankPlant::new(p))
+}
+
 /// The plant as the rest of psc sees it.
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)] // built once per problem, never copied in hot loops

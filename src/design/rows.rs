@@ -124,16 +124,11 @@ pub fn response_rows(ss: &StateSpace, tau: f64, t_end: f64, m: usize) -> DMatrix
     if t_end <= 0.0 {
         return r;
     }
-    let panels = ((ss.spectral_radius * t_end / 2.0).ceil() as usize).max(1);
+    let panels = panel_count(ss, t_end);
     let nodes = (m + 1).div_ceil(2) + 14;
     let h = t_end / panels as f64;
     let (x, w) = basis::gauss_legendre01(nodes);
-    let phi = (&ss.a * h).exp();
-    let mut kernel = DMatrix::zeros(ns, nodes);
-    for g in 0..nodes {
-        let v = (&ss.a * (h * (1.0 - x[g]))).exp() * &ss.b;
-        kernel.set_column(g, &v);
-    }
+    let (phi, mut kernel) = panel_kernel(ss, h, &x);
     let mut vals = vec![0.0; m + 1];
     for p in (0..panels).rev() {
         // kernel holds e^{A(t_end − t)} b at the nodes t = (p + x_g) H of panel p.
@@ -153,6 +148,23 @@ pub fn response_rows(ss: &StateSpace, tau: f64, t_end: f64, m: usize) -> DMatrix
         }
     }
     r
+}
+
+/// Panels of [0, span] with ρ̄H ≤ 2 (ρ̄ = `StateSpace::spectral_radius`): the panel length of
+/// the composite quadratures ([`response_rows`], the stage march of the peak objective).
+pub fn panel_count(ss: &StateSpace, span: f64) -> usize {
+    ((ss.spectral_radius * span / 2.0).ceil() as usize).max(1)
+}
+
+/// e^{AH} and the kernel columns e^{AH(1 − x_g)} b (unweighted, 2N × nodes) of one panel of
+/// length H at the Gauss nodes x_g ∈ [0, 1]: one panel's propagator and quadrature kernel.
+pub fn panel_kernel(ss: &StateSpace, h: f64, x: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut kernel = DMatrix::zeros(ss.b.len(), x.len());
+    for (g, xg) in x.iter().enumerate() {
+        let v = (&ss.a * (h * (1.0 - xg))).exp() * &ss.b;
+        kernel.set_column(g, &v);
+    }
+    ((&ss.a * h).exp(), kernel)
 }
 
 /// Equality rows E c = f of a PSC: zero residual state (Eq. 20, scaled row by row), the
