@@ -82,6 +82,11 @@ pub fn parameter_derivative_rows(
 /// its independent conditions on the free coefficients (SVD of W D Z with each block scaled to
 /// unit max, Z the null space of the exact rows, singular values below 1e-8 of the largest
 /// dropped).
+///
+/// Cost: one N × N eigenproblem and O(N²(m+1)) closed-form entries for the frequencies, two
+/// perturbed tanks (eigenproblem and residual rows) per depth / cable parameter; W D has
+/// 2N(N + p) rows (p tank parameters), its Gram O(N(N + p)(m+1)²); one QP in the free
+/// coefficients; with `as_rows` one more SVD of W D Z. Prepared once per design (τ).
 pub struct Derivative {
     pub parameters: Vec<String>,
     pub as_rows: bool,

@@ -5,6 +5,10 @@ use crate::command::basis;
 use nalgebra::{DMatrix, DVector};
 
 /// Minimise ∫₀^τ ü² dt (m²/s³) or ∫₀^τ (dü/dt)² dt (m²/s⁵): the gentlest command that meets the rows.
+///
+/// Cost: the Gram matrix is a diagonal for ∫ü² (O((m+1)²) to fill) and O((m+1)³) for the
+/// jerk (m + 1 Gauss nodes); one QP in the free coefficients; the plant (N) enters only
+/// through the exact rows.
 pub struct Energy {
     pub jerk: bool,
 }

@@ -32,6 +32,10 @@ pub fn modal_residual_rows(omega: f64, p: f64, tau: f64, m: usize) -> DMatrix<f6
 /// third mode (n = 5, h/W = 0.1), and an unfloored reference there would turn that cone into
 /// an equality. The remaining freedom minimises ∫ü². The measure is the largest
 /// residual amplitude at the fictitious frequencies relative to V_ref.
+///
+/// Cost: 2 targets per chosen mode, each 2 × (m+1) closed-form rows (one Bessel recurrence of
+/// length m + ωτ/2 + 40) after one N × N eigenproblem; the program gains 2·modes cones of
+/// dimension 3 (v_tol > 0) or 4·modes equality rows (v_tol = 0).
 pub struct Fictitious {
     pub delta: f64,
     pub modes: Option<Vec<usize>>,

@@ -17,6 +17,13 @@ use nalgebra::DMatrix;
 /// gets one second-order cone per coordinate), where V_torb,k is the Eq.-25 amplitude that
 /// TORB's acceleration stage (a_max for v_f/a_max seconds) leaves on that plant. So r is the
 /// worst stage Vib% of TORB over the band, /100; the measure is the same maximum.
+///
+/// Cost: S = points samples (points² with both parameters; validation caps points at 41, so
+/// S ≤ 1681). Preparing builds one perturbed tank per sample (an N × N eigenproblem and its
+/// closed-form residual rows) and keeps S blocks of 2N × (m+1) (4 MB at S = 1681, N = 6,
+/// m + 1 = 25), which build and measure share. The SOCP has S norm rows of N cones: S·N
+/// epigraph variables and S(3N + 1) cone rows, so the solver's work and memory grow with
+/// S·N times the free coefficients when the conic form is assembled sparse.
 pub struct Minimax {
     pub depth: Option<f64>,
     pub cable_length: Option<f64>,

@@ -16,6 +16,11 @@ use nalgebra::DMatrix;
 /// the negated acceleration profile started from rest, so its response is the mirror image
 /// −x(t), and the cruise is at rest when the exact rows hold. The measure is max |δ| on a
 /// 4× finer grid (m); [`PeakElevation::sampled_peak`] is the program's own objective.
+///
+/// Cost: K = max(100, 8(m+1)) samples, one march of K·sub panels (sub = ⌈ρ̄τ/(2K)⌉), each
+/// O(N(N + G)(m+1)) with G ≈ (m + 1 + d)/2 nodes; an LP with 2K lazy rows (4K with
+/// `max_surface`), an eighth of them in the first solve; the measure is one single-command
+/// march over 4K samples.
 pub struct PeakElevation {
     pub max_surface: Option<f64>,
 }
