@@ -15,10 +15,10 @@
 //! | (designs + baselines) × robustness units | ≤ [`MAX_ROBUSTNESS_UNITS`] | time of the sweeps |
 
 use crate::error::InputError;
-use crate::plant::Plant;
+use crate::plant::{Plant, perturbed_tank};
 use crate::problem::{
     DEFAULT_DT, DEFAULT_TAU_GRID, MAX_ROBUSTNESS_UNITS, MAX_STIFFNESS_NUMBER, MAX_TAU_CANDIDATES,
-    MAX_TORB_SAMPLES, MIN_SLOWNESS_NUMBER, PlantSpec, Problem, TauSpec,
+    MAX_TORB_SAMPLES, MIN_SLOWNESS_NUMBER, ObjectiveSpec, PlantSpec, Problem, TauSpec,
 };
 use crate::reference::{max_abs, step_state};
 use crate::robustness::SweepShape;
@@ -46,6 +46,7 @@ pub fn torb_time(p: &Problem) -> f64 {
 /// Checks the built design plant and the problem's scales.
 pub fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     check_stiffness(p, plant)?;
+    check_bands(p, plant)?;
     check_excitation(p, plant)?;
     check_time_scales(p, plant)?;
     check_work(p)
@@ -95,6 +96,65 @@ fn check_stiffness(p: &Problem, plant: &Plant) -> Result<(), InputError> {
                 w[k]
             ),
         ));
+    }
+    Ok(())
+}
+
+/// The perturbed tanks of robust objectives (the minimax band's corners, the derivative's
+/// ±1e-5 steps lie well inside it) must keep positive stiffness.
+fn check_bands(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+    let Plant::Tank(t) = plant else {
+        return Ok(());
+    };
+    for (i, d) in p.designs.iter().enumerate() {
+        let Some(ObjectiveSpec::Minimax {
+            depth,
+            cable_length,
+            ..
+        }) = &d.objective
+        else {
+            continue;
+        };
+        let (dh, dl) = (depth.unwrap_or(0.0), cable_length.unwrap_or(0.0));
+        for (fd, fc) in [(-dh, -dl), (-dh, dl), (dh, -dl), (dh, dl)] {
+            if !perturbed_tank(t, fd, fc).has_positive_stiffness() {
+                return Err(fail(
+                    format!("designs[{i}].objective"),
+                    "",
+                    format!(
+                        "the band's corner (depth × (1 {fd:+}), cable × (1 {fc:+})) has no positive stiffness (K of Eq. 19 is not positive definite): narrow the band"
+                    ),
+                ));
+            }
+        }
+    }
+    if let Some(r) = &p.robustness {
+        let shape = SweepShape::new(r);
+        for (param, fs) in &shape.sweeps {
+            for &f in fs {
+                if !crate::reference::perturbed(plant, *param, f).has_positive_stiffness() {
+                    return Err(fail(
+                        format!("robustness.{}.range", param.name()),
+                        "",
+                        format!("at factor {f} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the swept range"),
+                    ));
+                }
+            }
+        }
+        if let Some((df, cf)) = &shape.grid {
+            let ends = |v: &Vec<f64>| [v[0], v[v.len() - 1]];
+            for fd in ends(df) {
+                for fc in ends(cf) {
+                    if !perturbed_tank(t, fd, fc).has_positive_stiffness() {
+                        return Err(fail(
+                            "robustness.grid",
+                            "",
+                            format!("the grid's corner (depth × (1 {fd:+}), cable × (1 {fc:+})) has no positive stiffness (K of Eq. 19 is not positive definite): narrow the grid's ranges"),
+                        ));
+                    }
+                }
+            }
+        }
     }
     Ok(())
 }

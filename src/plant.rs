@@ -459,6 +459,18 @@ impl Plant {
         }
     }
 
+    /// Whether the linear model has positive stiffness: M and K positive definite and every
+    /// natural frequency finite and > 0 (what a rest-to-rest design and Eq. 25 need).
+    pub fn has_positive_stiffness(&self) -> bool {
+        let l = self.linear();
+        l.m.clone().cholesky().is_some()
+            && l.k.clone().cholesky().is_some()
+            && self
+                .vib_frequencies()
+                .iter()
+                .all(|w| w.is_finite() && *w > 0.0)
+    }
+
     /// Damping ratio of each coordinate for the envelope amplitude: a modal plant's own; a
     /// tank's liquid damping for each q_i and 0 for θ (the pendulum is undamped); for `matrices`
     /// the coordinate's own C_kk / (2 sqrt(K_kk M_kk)), capped below 1.

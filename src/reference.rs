@@ -14,7 +14,7 @@
 //! and checks, `step_reference_factors` / `step_reference_cells` on sweeps and grids).
 
 use crate::command::{self, Command};
-use crate::plant::{LinearModel, Plant, StateSpace, TankPlant};
+use crate::plant::{LinearModel, Plant, StateSpace, perturbed_tank};
 use crate::problem::{DEFAULT_DT, Problem};
 use crate::sim::{self, Amplitude, SimError, SimOptions};
 use serde::Serialize;
@@ -98,6 +98,11 @@ pub fn step_amplitude(plant: &Plant, a: f64, amplitude: Amplitude) -> f64 {
     amplitude.measure(plant, &step_state(plant, a))
 }
 
+/// A simulation that could not be completed, as bad input (see `From<SimError>`).
+pub fn sim_failure(e: SimError) -> crate::error::InputError {
+    e.into()
+}
+
 /// Largest |x|.
 pub fn max_abs(x: &[f64]) -> f64 {
     x.iter().fold(0.0f64, |a, b| a.max(b.abs()))
@@ -128,16 +133,8 @@ impl Parameter {
 /// The plant with one parameter perturbed (depth and cable length: tanks only; others unchanged).
 pub fn perturbed(base: &Plant, param: Parameter, factor: f64) -> Plant {
     match (param, base) {
-        (Parameter::Depth, Plant::Tank(t)) => {
-            let mut p = t.params.clone();
-            p.depth *= 1.0 + factor;
-            Plant::Tank(TankPlant::new(p))
-        }
-        (Parameter::CableLength, Plant::Tank(t)) => {
-            let mut p = t.params.clone();
-            p.cable_length *= 1.0 + factor;
-            Plant::Tank(TankPlant::new(p))
-        }
+        (Parameter::Depth, Plant::Tank(t)) => perturbed_tank(t, factor, 0.0),
+        (Parameter::CableLength, Plant::Tank(t)) => perturbed_tank(t, 0.0, factor),
         (
             Parameter::Frequency,
             Plant::Modal {

@@ -4,6 +4,7 @@
 //! depth × cable grid — and the insensitivity width of each sweep.
 
 use crate::command::Command;
+use crate::error::InputError;
 use crate::plant::{Plant, StateSpace};
 use crate::problem::{RobustnessSpec, SweepSpec};
 pub use crate::reference::{Parameter, perturbed};
@@ -192,9 +193,22 @@ pub fn factors(range: [f64; 2], points: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The problem field of each work unit, in unit order (for messages).
+fn job_names(shape: &SweepShape) -> Vec<String> {
+    let mut names = Vec::with_capacity(shape.unit_count());
+    for (param, fs) in &shape.sweeps {
+        names.extend(fs.iter().map(|_| format!("robustness.{}.range", param.name())));
+    }
+    if let Some((df, cf)) = &shape.grid {
+        names.extend((0..df.len() * cf.len()).map(|_| "robustness.grid".to_string()));
+    }
+    names
+}
+
 impl SweepPlan {
-    /// Builds every perturbed plant and simulates TORB on it (in parallel).
-    pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, SimError> {
+    /// Builds every perturbed plant and simulates TORB on it (in parallel). A perturbed tank
+    /// without positive stiffness is bad input naming the sweep and the factor.
+    pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, InputError> {
         let shape = SweepShape::new(spec);
         let base = &setup.sim_plant;
         let mut jobs: Vec<(Plant, f64, bool)> = Vec::with_capacity(shape.unit_count());
@@ -218,6 +232,21 @@ impl SweepPlan {
                 }
             }
         }
+        if let Some((plant, factor, what)) = jobs
+            .iter()
+            .zip(job_names(&shape))
+            .find(|((p, _, _), _)| !p.has_positive_stiffness())
+            .map(|((p, f, _), w)| (p, *f, w))
+        {
+            let _ = plant;
+            return Err(InputError::new(
+                what,
+                "",
+                format!(
+                    "at factor {factor} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the swept range"
+                ),
+            ));
+        }
         let points = jobs
             .into_par_iter()
             .map(|(plant, factor, nonlinear)| {
@@ -231,7 +260,8 @@ impl SweepPlan {
                     reference,
                 })
             })
-            .collect::<Result<Vec<_>, SimError>>()?;
+            .collect::<Result<Vec<_>, SimError>>()
+            .map_err(crate::reference::sim_failure)?;
         Ok(SweepPlan {
             shape,
             points,

@@ -9,7 +9,7 @@ use crate::design::{self, DesignOutcome, DesignSolution, objective_from_spec};
 use crate::error::InputError;
 use crate::plant::Plant;
 use crate::problem::Problem;
-use crate::reference::{Reference, ReferenceKind, Setup, max_abs};
+use crate::reference::{Reference, ReferenceKind, Setup, max_abs, sim_failure};
 pub use crate::result::*;
 use crate::robustness::{SweepPlan, UnitValue};
 use crate::search::{design_degree, solve_spec};
@@ -20,17 +20,6 @@ use crate::sim::{Metrics, SimError};
 pub const DEFAULT_CHECK_VIB_PCT: f64 = 5.0;
 /// Default tolerance of the linear check, relative to TORB's residual.
 pub const DEFAULT_CHECK_LINEAR: f64 = 1e-6;
-
-/// A simulation that could not be completed, reported as bad input: validation bounds the
-/// scales that make it happen, so reaching it means the input sits outside what psc can
-/// integrate.
-fn sim_failure(e: SimError) -> InputError {
-    InputError::new(
-        "(problem)",
-        "",
-        format!("cannot be simulated: {e}; see the README's input bounds"),
-    )
-}
 
 fn metrics_out(m: &Metrics, reference: Reference) -> MetricsOut {
     MetricsOut {
@@ -129,8 +118,7 @@ pub fn run_problem_with(
             .designs
             .par_iter()
             .map(|d| run_design(&setup, d))
-            .collect::<Result<_, _>>()
-            .map_err(sim_failure)?
+            .collect::<Result<_, _>>()?
     };
     let baselines: Vec<BaselineResult> = problem
         .baselines
@@ -146,7 +134,7 @@ pub fn run_problem_with(
     if let Some(spec) = &problem.robustness
         && selection != Selection::Nothing
     {
-        let plan = SweepPlan::new(&setup, spec).map_err(sim_failure)?;
+        let plan = SweepPlan::new(&setup, spec)?;
         let per = plan.shape.unit_count();
         let cmds = sweep_commands(&result);
         let mut reports = Vec::new();
@@ -378,7 +366,7 @@ fn check_design(
 pub fn run_design(
     setup: &Setup,
     spec: &crate::problem::DesignSpec,
-) -> Result<DesignResult, SimError> {
+) -> Result<DesignResult, InputError> {
     let (outcome, search, smallest) = solve_spec(setup, spec)?;
     let mut r = empty_design(setup, spec);
     r.smallest_feasible_tau = smallest;

@@ -2,6 +2,7 @@
 //! feasible range (`scan`), and the shortest τ whose robustness band reaches `width_target`.
 
 use crate::command::Command;
+use crate::error::InputError;
 use crate::design::{self, DesignContext, DesignOutcome, objective_from_spec, rows};
 use crate::plant::Plant;
 use crate::problem::{DEFAULT_TAU_GRID, DesignSpec, TauSpec};
@@ -23,7 +24,7 @@ pub fn design_degree(plant: &Plant, spec: &DesignSpec) -> usize {
 pub fn solve_spec(
     setup: &Setup,
     spec: &DesignSpec,
-) -> Result<(DesignOutcome, Option<TauSearchOut>, Option<f64>), SimError> {
+) -> Result<(DesignOutcome, Option<TauSearchOut>, Option<f64>), InputError> {
     let objective = objective_from_spec(spec.objective.as_ref());
     let degree = design_degree(&setup.plant, spec);
     let limits = &setup.problem.limits;
@@ -113,7 +114,7 @@ pub fn solve_spec(
                         other => other,
                     });
                     if let Some(e) = failure.into_inner() {
-                        return Err(e);
+                        return Err(e.into());
                     }
                     let (w, t) = widest.get();
                     let mut out = out;
@@ -177,7 +178,7 @@ fn scan_info(grid: f64, search: &design::TauSearch) -> TauSearchOut {
 
 /// The sweep behind `width_target`: the problem's own depth (tank) or frequency sweep and
 /// tolerance where given, else ±30% on 61 points at 5%.
-fn width_plan(setup: &Setup) -> Result<(SweepPlan, Parameter), SimError> {
+fn width_plan(setup: &Setup) -> Result<(SweepPlan, Parameter), InputError> {
     use crate::problem::{RobustnessSpec, SweepSpec};
     let given = setup.problem.robustness.as_ref();
     let tank = matches!(setup.plant, Plant::Tank(_));

@@ -550,6 +550,19 @@ impl std::fmt::Display for SimError {
 
 impl std::error::Error for SimError {}
 
+/// A simulation that could not be completed is reported as bad input: validation bounds the
+/// scales that make it happen, so reaching it means the input sits outside what psc can
+/// integrate.
+impl From<SimError> for crate::error::InputError {
+    fn from(e: SimError) -> Self {
+        crate::error::InputError::new(
+            "(problem)",
+            "",
+            format!("cannot be simulated: {e}; see the README's input bounds"),
+        )
+    }
+}
+
 /// Residual vibration amplitude at the end of the manoeuvre (Eq. 25):
 /// Σ_k w_k sqrt(x_k² + (ẋ_k/ω_n,k)²), with w = 1 for θ and 1/h for each q_i of a tank.
 pub fn vib_amp(plant: &Plant, x: &[f64]) -> f64 {
