@@ -9,6 +9,9 @@ use clarabel::solver::{
 };
 use nalgebra::{DMatrix, DVector};
 
+/// clarabel's iteration limit.
+const CLARABEL_MAX_ITER: u32 = 300;
+
 /// clarabel's solution (status Solved or AlmostSolved).
 pub(super) struct Conic {
     /// The point in the reduced variables.
@@ -96,7 +99,7 @@ impl Reduced {
         let attempt = |refine: bool| {
             let settings = DefaultSettingsBuilder::default()
                 .verbose(false)
-                .max_iter(300)
+                .max_iter(CLARABEL_MAX_ITER)
                 .iterative_refinement_enable(refine)
                 .build()
                 .expect("static clarabel settings are valid");

@@ -1,9 +1,10 @@
 //! KKT algebra shared by the active-set steps: the KKT matrix and the uniqueness test.
 
+use super::TOL;
 use nalgebra::{DMatrix, DVector};
 
 /// Whether an optimum with Hessian H and strongly active constraint gradients `strong`
-/// (multiplier above 1e-9 of the scale, or equalities) is unique: H positive definite on the
+/// (multiplier above `strong_multiplier` of the scale, or equalities) is unique: H positive definite on the
 /// null space of those gradients (the second-order sufficient condition with strict
 /// complementarity). A flat optimal face (singular P, or an LP vertex with zero
 /// multipliers) fails it; an active-set method would stop at an arbitrary point of the face,
@@ -12,7 +13,7 @@ use nalgebra::{DMatrix, DVector};
 pub(super) fn unique_optimum(h: &DMatrix<f64>, strong: &[DVector<f64>]) -> bool {
     let n = h.nrows();
     // Null space of the gradients from the eigenvectors of GᵀG with tiny eigenvalues
-    // (singular values below 1e-7 of the largest).
+    // (eigenvalues below `null_space` of the largest: singular values below 1e-7).
     let mut gtg = DMatrix::<f64>::zeros(n, n);
     for g in strong {
         gtg += g * g.transpose();
@@ -20,7 +21,7 @@ pub(super) fn unique_optimum(h: &DMatrix<f64>, strong: &[DVector<f64>]) -> bool 
     let eig = gtg.symmetric_eigen();
     let top = eig.eigenvalues.amax();
     let null: Vec<usize> = (0..n)
-        .filter(|&i| eig.eigenvalues[i] <= 1e-14 * top.max(f64::MIN_POSITIVE))
+        .filter(|&i| eig.eigenvalues[i] <= TOL.null_space * top.max(f64::MIN_POSITIVE))
         .collect();
     if null.is_empty() {
         return true;
@@ -29,7 +30,7 @@ pub(super) fn unique_optimum(h: &DMatrix<f64>, strong: &[DVector<f64>]) -> bool 
     let reduced = basis.transpose() * h * &basis;
     let reduced = (&reduced + reduced.transpose()) * 0.5;
     let min = reduced.symmetric_eigen().eigenvalues.min();
-    min > 1e-9 * (1.0 + h.amax())
+    min > TOL.positive_curvature * (1.0 + h.amax())
 }
 
 /// The KKT matrix [H Jᵀ; J 0].

@@ -60,6 +60,93 @@ pub struct Program {
     lazy: Vec<(Row, bool)>,
 }
 
+/// The tolerances of the program's solvers, each relative to the scale named with it (a row's
+/// scale is 1 + |b| + max |a|, see `Reduced::scale`). The exact (active-set) solutions are
+/// held to rounding level, clarabel's solutions are read at its own accuracy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// A row or norm row holds while it is violated by at most this fraction of its scale.
+    pub feasibility: f64,
+    /// Newton has converged when the stationarity residual and the active constraints are
+    /// within this fraction of their scales.
+    pub kkt_residual: f64,
+    /// An inequality multiplier is dual feasible down to −this.
+    pub dual_feasibility: f64,
+    /// A multiplier above this fraction of the KKT scale is strongly active (uniqueness test).
+    pub strong_multiplier: f64,
+    /// An apex multiplier is in its ball while ‖μ‖ ≤ η (1 + this) + `apex_ball_absolute`.
+    pub apex_ball_relative: f64,
+    /// The absolute part of the apex ball test.
+    pub apex_ball_absolute: f64,
+    /// Ratio tests: a pivot entry counts above this (absolute in the LP's dual ratio test,
+    /// relative to the row scale in its primal one, to the largest entry in Newton's dual
+    /// ratio test).
+    pub pivot: f64,
+    /// Newton's ratio test: a row is crossed by the step when a·dv exceeds this fraction of
+    /// the row scale.
+    pub step_direction: f64,
+    /// A Goldfarb–Idnani step has curvature when gᵀz exceeds this times ‖g‖².
+    pub curvature: f64,
+    /// A norm vanishes (is not differentiable) below this fraction of its data's scale.
+    pub vanishing_norm: f64,
+    /// The LU solve of a simplex basis is accepted to this fraction of its scale.
+    pub basis_residual: f64,
+    /// A Newton step's KKT solve is accepted to this fraction of its scale.
+    pub newton_residual: f64,
+    /// A row is independent of the basis rows when this fraction of its norm is left after
+    /// Gram–Schmidt.
+    pub independence: f64,
+    /// Eigenvalues of GᵀG below this fraction of the largest span the null space of the
+    /// strongly active gradients G.
+    pub null_space: f64,
+    /// The Hessian is positive definite on that null space when its least eigenvalue there
+    /// exceeds this times 1 + max |H|.
+    pub positive_curvature: f64,
+    /// clarabel holds a row or norm row with equality within this fraction of its scale.
+    pub clarabel_active: f64,
+    /// clarabel's duals support a row above this fraction of the largest dual.
+    pub dual_support: f64,
+    /// A norm of a norm row that clarabel leaves below this fraction of the row's largest is
+    /// at its apex.
+    pub apex: f64,
+    /// Equality rows are linearly dependent when a pivot of their QR is below this times n
+    /// times the largest.
+    pub dependent_pivot: f64,
+}
+
+impl Tolerances {
+    pub const DEFAULT: Tolerances = Tolerances {
+        feasibility: 1e-12,
+        kkt_residual: 1e-12,
+        dual_feasibility: 1e-9,
+        strong_multiplier: 1e-9,
+        apex_ball_relative: 1e-9,
+        apex_ball_absolute: 1e-12,
+        pivot: 1e-12,
+        step_direction: 1e-14,
+        curvature: 1e-14,
+        vanishing_norm: 1e-14,
+        basis_residual: 1e-10,
+        newton_residual: 1e-9,
+        independence: 1e-10,
+        null_space: 1e-14,
+        positive_curvature: 1e-9,
+        clarabel_active: 1e-7,
+        dual_support: 1e-7,
+        apex: 1e-6,
+        dependent_pivot: 1e-13,
+    };
+}
+
+/// The tolerances in use.
+const TOL: &Tolerances = &Tolerances::DEFAULT;
+
+/// Active-set changes allowed when polishing a clarabel solution and when warm-starting.
+const POLISH_CHANGES: usize = 20;
+const WARM_CHANGES: usize = 40;
+/// Simplex pivots allowed per reduced variable.
+const PIVOTS_PER_VARIABLE: usize = 4;
+
 /// What clarabel said.
 #[derive(Debug, Clone)]
 pub struct SolverReport {
@@ -269,7 +356,7 @@ impl ReducedNormRow {
             }
             let r = w - u * v;
             let norm = r.norm();
-            if norm <= 1e-14 * (1.0 + w.amax() + u.amax() * v.amax()) {
+            if norm <= TOL.vanishing_norm * (1.0 + w.amax() + u.amax() * v.amax()) {
                 return None;
             }
             h += norm;
@@ -464,9 +551,9 @@ impl Reduced {
     /// clarabel solve with the objective of the new point.
     pub fn warm_solve(&self, warm: ActiveSet, report: &SolverReport) -> Option<Solved> {
         let active = if self.is_lp() {
-            self.lp_basis(warm.rows, 4 * self.n)?
+            self.lp_basis(warm.rows, PIVOTS_PER_VARIABLE * self.n)?
         } else {
-            self.newton(warm, 40)?
+            self.newton(warm, WARM_CHANGES)?
         };
         let mut report = report.clone();
         report.objective = self.objective(&active.v);
@@ -500,7 +587,7 @@ pub fn eliminate(
     let q = qr.q();
     let rr = qr.r();
     let rmax = (0..r).map(|i| rr[(i, i)].abs()).fold(0.0, f64::max);
-    if let Some(i) = (0..r).find(|&i| rr[(i, i)].abs() <= 1e-13 * (n as f64) * rmax) {
+    if let Some(i) = (0..r).find(|&i| rr[(i, i)].abs() <= TOL.dependent_pivot * (n as f64) * rmax) {
         return Err(format!(
             "the equality rows are linearly dependent at this tau (pivot {i} of {r} is {:.3e} of the largest)",
             rr[(i, i)].abs() / rmax

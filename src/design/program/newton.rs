@@ -1,8 +1,13 @@
 //! The QP and norm-row warm start: Newton and Goldfarb–Idnani steps on the active set.
 
 use super::kkt::{kkt_matrix, stack2, unique_optimum};
-use super::{ActiveSet, Reduced};
+use super::{ActiveSet, Reduced, TOL};
 use nalgebra::{DMatrix, DVector};
+
+/// Newton steps allowed on one active set before it counts as the wrong one.
+const NEWTON_STEPS: usize = 12;
+/// Bisection steps that locate where a step crosses a norm row.
+const BISECTIONS: usize = 60;
 
 impl Reduced {
     /// Newton steps on the KKT system of the active set (a QP, or a program with norm rows):
@@ -11,8 +16,9 @@ impl Reduced {
     /// step that would cross a row or norm row that holds is cut at it (ratio test) and that
     /// row joins; once Newton has converged the most negative multiplier leaves, or else the
     /// most violated row joins, at most `changes` times in all. Returned only when the KKT
-    /// residual is at rounding level (1e-12 of its scale), every row and norm row holds to
-    /// 1e-12 of its scale, every inequality multiplier is ≥ −1e-9 and every apex multiplier
+    /// residual is at rounding level (`kkt_residual` of its scale), every row and norm row
+    /// holds to `feasibility` of its scale, every inequality multiplier is
+    /// ≥ −`dual_feasibility` and every apex multiplier
     /// is in its ball ‖μ_ji‖ ≤ η_j: then v is the exact optimum of the convex program.
     pub(super) fn newton(&self, mut act: ActiveSet, changes: usize) -> Option<ActiveSet> {
         let n = self.n;
@@ -32,7 +38,7 @@ impl Reduced {
         });
         let mut changed = 0;
         // Newton steps since the active set last changed: Newton converges quadratically from
-        // a good point, so a set that needs more than 12 is the wrong one.
+        // a good point, so a set that needs more than NEWTON_STEPS is the wrong one.
         let mut newton_steps = 0;
         loop {
             let (kr, kn) = (act.rows.len(), act.norms.len());
@@ -42,7 +48,7 @@ impl Reduced {
                 .map(|&(j, i)| self.norm_rows[j].norms[i].0.nrows())
                 .sum();
             let kc = kr + kn + ka;
-            if kc > n || changed > changes || newton_steps > 12 {
+            if kc > n || changed > changes || newton_steps > NEWTON_STEPS {
                 return None;
             }
             let is_apex = |j: usize, i: usize| act.apex.contains(&(j, i));
@@ -83,8 +89,8 @@ impl Reduced {
                 + self.q.amax()
                 + pfull.amax() * act.v.amax()
                 + jac.amax() * mult.amax().max(1.0);
-            let converged = stat.amax() <= 1e-12 * scale
-                && cons.amax() <= 1e-12 * (1.0 + jac.amax() * act.v.amax());
+            let converged = stat.amax() <= TOL.kkt_residual * scale
+                && cons.amax() <= TOL.kkt_residual * (1.0 + jac.amax() * act.v.amax());
             if converged {
                 changed += 1;
                 newton_steps = 0;
@@ -98,7 +104,7 @@ impl Reduced {
                     .chain(act.eta.iter().enumerate().map(|(b, &e)| (b, e, true)))
                     .min_by(|x, y| x.1.total_cmp(&y.1));
                 if let Some((a, l, is_norm)) = worst_dual
-                    && l < -1e-9
+                    && l < -TOL.dual_feasibility
                 {
                     self.remove_constraint(&mut act, if is_norm { kr + a } else { a }, kr);
                     continue;
@@ -111,7 +117,9 @@ impl Reduced {
                         .iter()
                         .position(|&k| k == j)
                         .map_or(0.0, |b| act.eta[b]);
-                    if act.mu[a].norm() > eta * (1.0 + 1e-9) + 1e-12 {
+                    if act.mu[a].norm()
+                        > eta * (1.0 + TOL.apex_ball_relative) + TOL.apex_ball_absolute
+                    {
                         return None;
                     }
                 }
@@ -122,12 +130,12 @@ impl Reduced {
                     // Only a unique optimum is kept (see `unique_optimum`).
                     let mut strong = Vec::new();
                     for (a, &i) in act.rows.iter().enumerate() {
-                        if self.is_zero(i) || act.lambda[a] > 1e-9 * scale {
+                        if self.is_zero(i) || act.lambda[a] > TOL.strong_multiplier * scale {
                             strong.push(jac.row(a).transpose());
                         }
                     }
                     for b in 0..kn {
-                        if act.eta[b] > 1e-9 * scale {
+                        if act.eta[b] > TOL.strong_multiplier * scale {
                             strong.push(jac.row(kr + b).transpose());
                         }
                     }
@@ -155,7 +163,7 @@ impl Reduced {
                     Some(
                         (0..kr + kn)
                             .filter(|&c| c >= kr || !self.is_zero(act.rows[c]))
-                            .filter(|&c| u[c] > 1e-12 * u.amax())
+                            .filter(|&c| u[c] > TOL.pivot * u.amax())
                             .map(|c| (c, mult[c].max(0.0) / u[c]))
                             .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)))?
                             .0,
@@ -168,7 +176,7 @@ impl Reduced {
                     let rho = sol.rows(n, kc).into_owned();
                     let gz = g.dot(&z);
                     if gz.is_nan()
-                        || gz <= 1e-14 * g.norm_squared()
+                        || gz <= TOL.curvature * g.norm_squared()
                         || sol.iter().any(|v| !v.is_finite())
                     {
                         None // no curvature along the step: let Newton find the new point
@@ -215,7 +223,8 @@ impl Reduced {
             let r = stack2(&(-&grad_f), &(-&cons));
             let sol = kkt.clone().lu().solve(&r)?;
             if sol.iter().any(|v| !v.is_finite())
-                || (&kkt * &sol - &r).amax() > 1e-9 * (1.0 + r.amax() + kkt.amax() * sol.amax())
+                || (&kkt * &sol - &r).amax()
+                    > TOL.newton_residual * (1.0 + r.amax() + kkt.amax() * sol.amax())
             {
                 return None;
             }
@@ -230,7 +239,7 @@ impl Reduced {
                 let slack = Self::slack(&rows[i], rhs[i], &act.v);
                 let ad: f64 = rows[i].iter().zip(dv.iter()).map(|(a, x)| a * x).sum();
                 let sc = self.scales[i];
-                if slack >= -1e-12 * sc && ad > 1e-14 * sc {
+                if slack >= -TOL.feasibility * sc && ad > TOL.step_direction * sc {
                     let ai = slack.max(0.0) / ad;
                     if ai < alpha {
                         alpha = ai;
@@ -240,13 +249,13 @@ impl Reduced {
             }
             for j in (0..self.norm_rows.len()).filter(|j| free && !act.norms.contains(j)) {
                 let nr = &self.norm_rows[j];
-                if nr.value(&act.v) > 1e-12 * nr.scale {
+                if nr.value(&act.v) > TOL.feasibility * nr.scale {
                     continue; // already violated: joins as a violation, not by the ratio test
                 }
                 if nr.value(&(&act.v + &dv * alpha)) > 0.0 {
                     // bisect the crossing in [0, alpha]
                     let (mut lo, mut hi) = (0.0, alpha);
-                    for _ in 0..60 {
+                    for _ in 0..BISECTIONS {
                         let mid = 0.5 * (lo + hi);
                         if nr.value(&(&act.v + &dv * mid)) > 0.0 {
                             hi = mid;
@@ -298,7 +307,7 @@ impl Reduced {
     }
 
     /// The most violated row (false) or norm row (true) outside the active set, by more than
-    /// 1e-12 of its scale.
+    /// `feasibility` of its scale.
     fn most_violated(&self, act: &ActiveSet) -> Option<(usize, bool)> {
         let worst_row = (0..self.rows.len())
             .filter(|i| !act.rows.contains(i))
@@ -311,7 +320,7 @@ impl Reduced {
             });
         worst_row
             .chain(worst_norm)
-            .filter(|&(_, s, _)| s < -1e-12)
+            .filter(|&(_, s, _)| s < -TOL.feasibility)
             .min_by(|x, y| x.1.total_cmp(&y.1))
             .map(|(i, _, is_norm)| (i, is_norm))
     }

@@ -1,6 +1,6 @@
 //! The LP warm start: a vertex basis from clarabel's duals and simplex pivots on it.
 
-use super::{ActiveSet, Reduced, kkt::unique_optimum};
+use super::{ActiveSet, Reduced, TOL, kkt::unique_optimum};
 use nalgebra::{DMatrix, DVector};
 
 impl Reduced {
@@ -12,7 +12,7 @@ impl Reduced {
         let key = |i: usize| {
             (
                 self.is_zero(i),
-                z[i] > 1e-7 * zmax,
+                z[i] > TOL.dual_support * zmax,
                 z[i],
                 self.rel_slack(i, y),
             )
@@ -35,8 +35,9 @@ impl Reduced {
     /// equality: y = B⁻¹ b_B, multipliers λ = −B⁻ᵀ q. A violated row enters by a dual simplex
     /// step (the leaving row keeps λ ≥ 0: a cut added to an optimal basis); a negative
     /// multiplier leaves by a primal simplex step (ratio test on the slacks). At most `steps`
-    /// pivots; the basis is returned only once primal feasible (every row to 1e-12 of its
-    /// scale), dual feasible (λ ≥ −1e-9 on inequality rows) and solved to 1e-10: then y is an
+    /// pivots; the basis is returned only once primal feasible (every row to `feasibility` of its
+    /// scale), dual feasible (λ ≥ −`dual_feasibility` on inequality rows) and solved to
+    /// `basis_residual`: then y is an
     /// exact optimum. None on anything else.
     pub(super) fn lp_basis(&self, mut basis: Vec<usize>, steps: usize) -> Option<ActiveSet> {
         let n = self.n;
@@ -58,23 +59,25 @@ impl Reduced {
                 .amax()
                 .max((b.transpose() * &lambda + &self.q).amax());
             let scale = 1.0 + bb.amax() + self.q.amax() + b.amax() * (y.amax() + lambda.amax());
-            if err > 1e-10 * scale {
+            if err > TOL.basis_residual * scale {
                 return None;
             }
             let entering = (0..rows.len())
                 .filter(|i| !basis.contains(i))
                 .map(|i| (i, self.rel_slack(i, &y)))
-                .filter(|&(_, sl)| sl < -1e-12)
+                .filter(|&(_, sl)| sl < -TOL.feasibility)
                 .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
             let negative = (0..n)
                 .filter(|&w| !self.is_zero(basis[w]))
                 .map(|w| (w, lambda[w]))
-                .filter(|&(_, l)| l < -1e-9)
+                .filter(|&(_, l)| l < -TOL.dual_feasibility)
                 .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
             match (entering, negative) {
                 (None, None) => {
                     let strong: Vec<DVector<f64>> = (0..n)
-                        .filter(|&w| self.is_zero(basis[w]) || lambda[w] > 1e-9 * scale)
+                        .filter(|&w| {
+                            self.is_zero(basis[w]) || lambda[w] > TOL.strong_multiplier * scale
+                        })
                         .map(|w| DVector::from_column_slice(&rows[basis[w]]))
                         .collect();
                     if !unique_optimum(&DMatrix::zeros(n, n), &strong) {
@@ -94,7 +97,7 @@ impl Reduced {
                     // Dual simplex: a_i = Bᵀu; λ − θu stays ≥ 0 up to the first ratio.
                     let u = lut.solve(&DVector::from_column_slice(&rows[i]))?;
                     let leave = (0..n)
-                        .filter(|&w| !self.is_zero(basis[w]) && u[w] > 1e-12)
+                        .filter(|&w| !self.is_zero(basis[w]) && u[w] > TOL.pivot)
                         .map(|w| (w, lambda[w].max(0.0) / u[w]))
                         .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))?;
                     basis[leave.0] = i;
@@ -108,7 +111,7 @@ impl Reduced {
                         .filter(|i| !basis.contains(i))
                         .filter_map(|i| {
                             let ad: f64 = rows[i].iter().zip(d.iter()).map(|(a, x)| a * x).sum();
-                            (ad > 1e-12 * self.scales[i])
+                            (ad > TOL.pivot * self.scales[i])
                                 .then(|| (i, Self::slack(&rows[i], rhs[i], &y).max(0.0) / ad))
                         })
                         .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))?;
@@ -122,7 +125,7 @@ impl Reduced {
 }
 
 /// The rows of `order` (in that order) that are linearly independent of those kept before
-/// them (modified Gram–Schmidt, relative tolerance 1e-10), at most n.
+/// them (modified Gram–Schmidt, relative tolerance `independence`), at most n.
 fn independent_rows(rows: &[Vec<f64>], order: &[usize], n: usize) -> Vec<usize> {
     let mut basis: Vec<DVector<f64>> = Vec::new();
     let mut kept = Vec::new();
@@ -137,7 +140,7 @@ fn independent_rows(rows: &[Vec<f64>], order: &[usize], n: usize) -> Vec<usize> 
             v.axpy(-d, b, 1.0);
         }
         let rest = v.norm();
-        if rest > 1e-10 * norm {
+        if rest > TOL.independence * norm {
             basis.push(v / rest);
             kept.push(i);
         }
