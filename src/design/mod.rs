@@ -77,36 +77,27 @@ pub enum DesignOutcome {
 
 /// Solves one design at a fixed τ.
 pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome {
-    let m = ctx.degree;
-    let lim = ctx.limits;
-    let rows = rows::exact_rows(ctx.ss, ctx.tau, ctx.smoothness, m, lim.max_velocity);
-    // The exact rows, with the objective's own equality rows appended where it has any.
-    let extra = objective.extra_equalities(ctx).map(|(e2, f2)| {
-        let f = &rows.rhs;
-        (
-            stack(&rows.matrix, &e2),
-            DVector::from_iterator(f.len() + f2.len(), f.iter().chain(f2.iter()).copied()),
-        )
-    });
+    let rows = rows::exact_rows(
+        ctx.ss,
+        ctx.tau,
+        ctx.smoothness,
+        ctx.degree,
+        ctx.limits.max_velocity,
+    );
+    let extra = with_objective_equalities(ctx, objective, &rows);
     let (e, f) = match &extra {
         Some((e, f)) => (e, f),
         None => (&rows.matrix, &rows.rhs),
-    };
-    // The objective's own hard rows, named in the reason when the program is infeasible.
-    let hinted = |reason: String| match objective.infeasible_hint(ctx) {
-        Some(h) => format!("{reason}; {h}"),
-        None => reason,
     };
     let (cp, z) = match program::eliminate(e, f, 1e-9 * (1.0 + f.amax())) {
         Ok(v) => v,
         Err(reason) => {
             return DesignOutcome::Infeasible {
-                reason: hinted(reason),
+                reason: hinted(ctx, objective, reason),
                 solver: None,
             };
         }
     };
-    let a_max = lim.max_acceleration;
     let (c, report, assurance) = if z.ncols() == 0 {
         // No free coefficient: the program's feasible set is the single point c_p, so the
         // direct solve is its exact solution; only the bound remains to be checked.
@@ -116,138 +107,243 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
             "unique solution of the square system; exact max |ü| checked".to_string(),
         )
     } else {
-        let npts = 2 * (m + 1) + 8;
-        let mut grid: Vec<f64> = (0..npts)
-            .map(|k| 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (npts - 1) as f64).cos()))
-            .collect();
-        // The objective's rows and cones do not change between exchange rounds: build and
-        // reduce them once; each round appends the new exchange points' rows.
-        let mut base = Program::new(m + 1);
-        if let Err(reason) = objective.build(ctx, &mut base) {
-            return DesignOutcome::Infeasible {
-                reason,
-                solver: None,
-            };
-        }
-        let bound = a_max * (1.0 - ACCEL_MARGIN);
-        let mut prog = base.reduce(&cp, &z);
-        // s_a ≤ d/2 (Eq. 24, a cruise s_c ≥ 0): constant on the exact rows of an undamped
-        // plant (s_a = v_f τ/2), but a real constraint on the free coefficients of a damped one.
-        let distance: Vec<(usize, f64)> = basis::distance_row(m)
-            .iter()
-            .enumerate()
-            .map(|(j, a)| (j, a * ctx.tau * ctx.tau))
-            .collect();
-        let along_free = distance
-            .iter()
-            .map(|&(j, a)| z.row(j) * a)
-            .fold(nalgebra::RowDVector::zeros(z.ncols()), |acc, r| acc + r);
-        let cruise_row = along_free.amax() > 1e-9 * ctx.tau * ctx.tau;
-        if cruise_row {
-            prog.push_block(Cone::Nonneg, &[(distance, 0.5 * lim.distance)]);
-        }
-        prog.push_block(Cone::Nonneg, &acceleration_rows(&grid, m, bound));
-        let mut rounds = 0;
-        let mut warm_rounds = 0;
-        // The verified active set of the last round and clarabel's report (exact LP, QP and
-        // norm-row solutions only).
-        let mut warm: Option<(program::ActiveSet, SolverReport)> = None;
-        loop {
-            rounds += 1;
-            let solved = match warm.take() {
-                Some((active, report)) => match prog.warm_solve(active, &report) {
-                    Some(s) => {
-                        warm_rounds += 1;
-                        s
-                    }
-                    None => prog.solve(),
-                },
-                None => prog.solve(),
-            };
-            match solved {
-                Solved::Optimal { x, report, active } => {
-                    let c = x[..=m].to_vec();
-                    // Lazy rows (cutting planes of the objective) the solution violates join;
-                    // exact (active-set) solutions are held to 1e-12, clarabel's to its 1e-8.
-                    let tol = if active.is_some() { 1e-12 } else { 1e-8 };
-                    let lazy_joined = prog.add_violated_lazy(&x, tol);
-                    // Every local maximum above the program's own bound that is not already an
-                    // exchange point joins the grid (so the optimum converges onto the true
-                    // bound, not just below a_max (1 + tolerance)).
-                    // Near-active maxima (within 2% of the bound) join together with the
-                    // violations: they are the next round's likely violators.
-                    let fresh = |s: f64| grid.iter().all(|g| (g - s).abs() > 1e-9);
-                    let extrema = basis::local_extrema(&c);
-                    let violated = extrema
-                        .iter()
-                        .any(|&(s, v)| v > a_max * (1.0 - 1e-9) && fresh(s));
-                    let viol: Vec<f64> = if violated {
-                        // Each joins with two neighbours that pin the peak's curvature, so the
-                        // maximum cannot drift to an unconstrained point next round.
-                        let h = 0.25 / (m as f64 + 1.0).powi(2);
-                        extrema
-                            .iter()
-                            .filter(|&&(s, v)| v > 0.98 * bound && fresh(s))
-                            .flat_map(|&(s, _)| [s - h, s, s + h])
-                            .filter(|s| (0.0..=1.0).contains(s))
-                            .collect()
-                    } else {
-                        Vec::new()
-                    };
-                    if (viol.is_empty() && lazy_joined == 0) || rounds >= 40 {
-                        let warm_note = if warm_rounds > 0 {
-                            format!(
-                                ", {warm_rounds} of them by active-set steps from the previous round's optimum"
-                            )
-                        } else {
-                            String::new()
-                        };
-                        let msg = format!(
-                            "|ü| ≤ a_max on {} exchange points ({} rounds{warm_note}), then the exact maximum from the roots of the jerk polynomial",
-                            grid.len(),
-                            rounds
-                        );
-                        break (c, Some(report), msg);
-                    }
-                    prog.push_block(Cone::Nonneg, &acceleration_rows(&viol, m, bound));
-                    grid.extend(viol);
-                    warm = active.map(|a| (a, report));
-                }
-                Solved::Infeasible { report } => {
-                    return DesignOutcome::Infeasible {
-                        reason: hinted(format!(
-                            "no command meets the exact rows with |ü| ≤ a_max = {a_max}{} at tau = {} s (clarabel: {})",
-                            if cruise_row {
-                                format!(" and s_a ≤ d/2 = {} m", 0.5 * lim.distance)
-                            } else {
-                                String::new()
-                            },
-                            fmt_s(ctx.tau),
-                            report.status
-                        )),
-                        solver: Some(report),
-                    };
-                }
-                Solved::Trouble { report } => {
-                    return DesignOutcome::Infeasible {
-                        reason: hinted(format!(
-                            "solver did not converge: clarabel status {}",
-                            report.status
-                        )),
-                        solver: Some(report),
-                    };
-                }
-            }
+        match exchange(ctx, objective, &cp, &z) {
+            Ok((c, report, assurance)) => (c, Some(report), assurance),
+            Err((reason, solver)) => return DesignOutcome::Infeasible { reason, solver },
         }
     };
+    checked_solution(ctx, objective, &rows, c, report, assurance, z.ncols())
+}
+
+/// The exact rows with the objective's own equality rows appended, where it has any.
+fn with_objective_equalities(
+    ctx: &DesignContext,
+    objective: &dyn Objective,
+    rows: &rows::ExactRows,
+) -> Option<(DMatrix<f64>, DVector<f64>)> {
+    objective.extra_equalities(ctx).map(|(e2, f2)| {
+        let f = &rows.rhs;
+        (
+            stack(&rows.matrix, &e2),
+            DVector::from_iterator(f.len() + f2.len(), f.iter().chain(f2.iter()).copied()),
+        )
+    })
+}
+
+/// A reason for infeasibility with the objective's own hard rows named, where it has any.
+fn hinted(ctx: &DesignContext, objective: &dyn Objective, reason: String) -> String {
+    match objective.infeasible_hint(ctx) {
+        Some(h) => format!("{reason}; {h}"),
+        None => reason,
+    }
+}
+
+/// The exchange's result: the coefficients, clarabel's last report and how |ü| ≤ a_max was
+/// assured.
+type Exchanged = (Vec<f64>, SolverReport, String);
+/// Why a design is infeasible, with clarabel's report where it ran.
+type Failure = (String, Option<SolverReport>);
+
+/// The exchange method on c = c_p + Z y: each round solves the program on the exchange grid,
+/// then the lazy rows and the local maxima of |ü| it violates join, until none does (or 40
+/// rounds). The coefficients, clarabel's report and how the bound was assured; why not (and
+/// clarabel's report) where the program is infeasible or clarabel fails.
+fn exchange(
+    ctx: &DesignContext,
+    objective: &dyn Objective,
+    cp: &DVector<f64>,
+    z: &DMatrix<f64>,
+) -> Result<Exchanged, Failure> {
+    let m = ctx.degree;
+    let a_max = ctx.limits.max_acceleration;
+    let bound = a_max * (1.0 - ACCEL_MARGIN);
+    let mut grid = initial_grid(m);
+    let (mut prog, cruise_row) =
+        exchange_program(ctx, objective, cp, z, &grid, bound).map_err(|reason| (reason, None))?;
+    let mut rounds = 0;
+    let mut warm_rounds = 0;
+    // The verified active set of the last round and clarabel's report (exact LP, QP and
+    // norm-row solutions only).
+    let mut warm: Option<(program::ActiveSet, SolverReport)> = None;
+    loop {
+        rounds += 1;
+        let (solved, warmed) = solve_round(&prog, warm.take());
+        if warmed {
+            warm_rounds += 1;
+        }
+        let (x, report, active) = match solved {
+            Solved::Optimal { x, report, active } => (x, report, active),
+            Solved::Infeasible { report } => {
+                let reason = infeasible_program(ctx, objective, cruise_row, &report);
+                return Err((reason, Some(report)));
+            }
+            Solved::Trouble { report } => {
+                let reason = format!("solver did not converge: clarabel status {}", report.status);
+                return Err((hinted(ctx, objective, reason), Some(report)));
+            }
+        };
+        let c = x[..=m].to_vec();
+        // Lazy rows (cutting planes of the objective) the solution violates join; exact
+        // (active-set) solutions are held to 1e-12, clarabel's to its 1e-8.
+        let tol = if active.is_some() { 1e-12 } else { 1e-8 };
+        let lazy_joined = prog.add_violated_lazy(&x, tol);
+        let viol = new_exchange_points(&c, &grid, a_max, bound);
+        if (viol.is_empty() && lazy_joined == 0) || rounds >= 40 {
+            return Ok((c, report, assurance(grid.len(), rounds, warm_rounds)));
+        }
+        prog.push_block(Cone::Nonneg, &acceleration_rows(&viol, m, bound));
+        grid.extend(viol);
+        warm = active.map(|a| (a, report));
+    }
+}
+
+/// The first exchange grid: 2(m + 1) + 8 Chebyshev points on [0, 1].
+fn initial_grid(m: usize) -> Vec<f64> {
+    let npts = 2 * (m + 1) + 8;
+    (0..npts)
+        .map(|k| 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (npts - 1) as f64).cos()))
+        .collect()
+}
+
+/// The first round's program, reduced to c = c_p + Z y: the objective's rows and cones (they
+/// do not change between rounds, so they are built and reduced once), s_a ≤ d/2 where it
+/// bounds the free coefficients (and whether it does), and |ü| ≤ `bound` on `grid`. The
+/// objective's reason where it cannot build its rows.
+fn exchange_program(
+    ctx: &DesignContext,
+    objective: &dyn Objective,
+    cp: &DVector<f64>,
+    z: &DMatrix<f64>,
+    grid: &[f64],
+    bound: f64,
+) -> Result<(program::Reduced, bool), String> {
+    let m = ctx.degree;
+    let mut base = Program::new(m + 1);
+    objective.build(ctx, &mut base)?;
+    let mut prog = base.reduce(cp, z);
+    // s_a ≤ d/2 (Eq. 24, a cruise s_c ≥ 0): constant on the exact rows of an undamped
+    // plant (s_a = v_f τ/2), but a real constraint on the free coefficients of a damped one.
+    let distance: Vec<(usize, f64)> = basis::distance_row(m)
+        .iter()
+        .enumerate()
+        .map(|(j, a)| (j, a * ctx.tau * ctx.tau))
+        .collect();
+    let along_free = distance
+        .iter()
+        .map(|&(j, a)| z.row(j) * a)
+        .fold(nalgebra::RowDVector::zeros(z.ncols()), |acc, r| acc + r);
+    let cruise_row = along_free.amax() > 1e-9 * ctx.tau * ctx.tau;
+    if cruise_row {
+        prog.push_block(Cone::Nonneg, &[(distance, 0.5 * ctx.limits.distance)]);
+    }
+    prog.push_block(Cone::Nonneg, &acceleration_rows(grid, m, bound));
+    Ok((prog, cruise_row))
+}
+
+/// One round's solve: by active-set steps from the last round's optimum where there is one
+/// and they end exact, else by clarabel; and whether the warm start gave it.
+fn solve_round(
+    prog: &program::Reduced,
+    warm: Option<(program::ActiveSet, SolverReport)>,
+) -> (Solved, bool) {
+    if let Some((active, report)) = warm
+        && let Some(s) = prog.warm_solve(active, &report)
+    {
+        return (s, true);
+    }
+    (prog.solve(), false)
+}
+
+/// The exchange points that join after a round with coefficients c. Every local maximum of
+/// |ü| above the program's own bound that is not already an exchange point joins the grid
+/// (so the optimum converges onto the true bound, not just below a_max (1 + tolerance));
+/// near-active maxima (within 2% of the bound) join together with the violations: they are
+/// the next round's likely violators. Each joins with two neighbours that pin the peak's
+/// curvature, so the maximum cannot drift to an unconstrained point next round. Empty when
+/// no maximum is violated.
+fn new_exchange_points(c: &[f64], grid: &[f64], a_max: f64, bound: f64) -> Vec<f64> {
+    let m = c.len() - 1;
+    let fresh = |s: f64| grid.iter().all(|g| (g - s).abs() > 1e-9);
+    let extrema = basis::local_extrema(c);
+    let violated = extrema
+        .iter()
+        .any(|&(s, v)| v > a_max * (1.0 - 1e-9) && fresh(s));
+    if !violated {
+        return Vec::new();
+    }
+    let h = 0.25 / (m as f64 + 1.0).powi(2);
+    extrema
+        .iter()
+        .filter(|&&(s, v)| v > 0.98 * bound && fresh(s))
+        .flat_map(|&(s, _)| [s - h, s, s + h])
+        .filter(|s| (0.0..=1.0).contains(s))
+        .collect()
+}
+
+/// How the exchange assured |ü| ≤ a_max, for the design's report.
+fn assurance(points: usize, rounds: usize, warm_rounds: usize) -> String {
+    let warm_note = if warm_rounds > 0 {
+        format!(", {warm_rounds} of them by active-set steps from the previous round's optimum")
+    } else {
+        String::new()
+    };
+    format!(
+        "|ü| ≤ a_max on {points} exchange points ({rounds} rounds{warm_note}), then the exact maximum from the roots of the jerk polynomial"
+    )
+}
+
+/// Why the exchange program is infeasible, naming its rows.
+fn infeasible_program(
+    ctx: &DesignContext,
+    objective: &dyn Objective,
+    cruise_row: bool,
+    report: &SolverReport,
+) -> String {
+    let lim = ctx.limits;
+    let cruise = if cruise_row {
+        format!(" and s_a ≤ d/2 = {} m", 0.5 * lim.distance)
+    } else {
+        String::new()
+    };
+    hinted(
+        ctx,
+        objective,
+        format!(
+            "no command meets the exact rows with |ü| ≤ a_max = {}{cruise} at tau = {} s (clarabel: {})",
+            lim.max_acceleration,
+            fmt_s(ctx.tau),
+            report.status
+        ),
+    )
+}
+
+/// The design of coefficients c, once its exact max |ü| is within a_max and its cruise
+/// s_c = d − 2 s_a is not negative: residuals, distances and the objective's measure (for
+/// `free` > 0).
+fn checked_solution(
+    ctx: &DesignContext,
+    objective: &dyn Objective,
+    rows: &rows::ExactRows,
+    c: Vec<f64>,
+    report: Option<SolverReport>,
+    assurance: String,
+    free: usize,
+) -> DesignOutcome {
+    let m = ctx.degree;
+    let lim = ctx.limits;
+    let a_max = lim.max_acceleration;
     let (max_acc, s_at) = basis::max_abs(&c);
     if max_acc.is_nan() || max_acc > a_max * (1.0 + ACCEL_TOLERANCE) {
         return DesignOutcome::Infeasible {
-            reason: hinted(format!(
-                "max |ü| = {max_acc:.6} m/s² at t = {:.4} s exceeds a_max = {a_max} m/s² at tau = {} s",
-                s_at * ctx.tau,
-                fmt_s(ctx.tau)
-            )),
+            reason: hinted(
+                ctx,
+                objective,
+                format!(
+                    "max |ü| = {max_acc:.6} m/s² at t = {:.4} s exceeds a_max = {a_max} m/s² at tau = {} s",
+                    s_at * ctx.tau,
+                    fmt_s(ctx.tau)
+                ),
+            ),
             solver: report,
         };
     }
@@ -274,7 +370,7 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
             solver: report,
         };
     }
-    let objective_value = if z.ncols() == 0 {
+    let objective_value = if free == 0 {
         None
     } else {
         Some(objective.measure(ctx, &c))
@@ -287,7 +383,7 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
         stage_residual: stage.as_slice().to_vec(),
         accel_distance,
         cruise_distance: cruise,
-        free_coefficients: z.ncols(),
+        free_coefficients: free,
         bound_assurance: assurance,
         solver: report,
         objective_value,
