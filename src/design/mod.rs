@@ -14,6 +14,7 @@ use crate::plant::{Plant, StateSpace};
 use crate::problem::{Limits, Smoothness};
 use nalgebra::{DMatrix, DVector};
 pub use objectives::{Objective, objective_from_spec};
+pub use program::SolveOptions;
 use program::{Cone, Program, Solved, SolverReport};
 
 /// Relative slack allowed on |ü| ≤ a_max in the final exact check.
@@ -75,8 +76,17 @@ pub enum DesignOutcome {
     },
 }
 
-/// Solves one design at a fixed τ.
+/// Solves one design at a fixed τ (with warm starts and polishing, [`SolveOptions::DEFAULT`]).
 pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome {
+    solve_at_with(ctx, objective, &SolveOptions::DEFAULT)
+}
+
+/// Solves one design at a fixed τ, the program solved as `options` say.
+pub fn solve_at_with(
+    ctx: &DesignContext,
+    objective: &dyn Objective,
+    options: &SolveOptions,
+) -> DesignOutcome {
     let rows = rows::exact_rows(
         ctx.ss,
         ctx.tau,
@@ -107,7 +117,7 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
             "unique solution of the square system; exact max |ü| checked".to_string(),
         )
     } else {
-        match exchange(ctx, objective, &cp, &z) {
+        match exchange(ctx, objective, &cp, &z, options) {
             Ok((c, report, assurance)) => (c, Some(report), assurance),
             Err((reason, solver)) => return DesignOutcome::Infeasible { reason, solver },
         }
@@ -153,6 +163,7 @@ fn exchange(
     objective: &dyn Objective,
     cp: &DVector<f64>,
     z: &DMatrix<f64>,
+    options: &SolveOptions,
 ) -> Result<Exchanged, Failure> {
     let m = ctx.degree;
     let a_max = ctx.limits.max_acceleration;
@@ -167,7 +178,7 @@ fn exchange(
     let mut warm: Option<(program::ActiveSet, SolverReport)> = None;
     loop {
         rounds += 1;
-        let (solved, warmed) = solve_round(&prog, warm.take());
+        let (solved, warmed) = solve_round(&prog, warm.take(), options);
         if warmed {
             warm_rounds += 1;
         }
@@ -193,7 +204,7 @@ fn exchange(
         }
         prog.push_block(Cone::Nonneg, &acceleration_rows(&viol, m, bound));
         grid.extend(viol);
-        warm = active.map(|a| (a, report));
+        warm = active.filter(|_| options.warm_start).map(|a| (a, report));
     }
 }
 
@@ -245,13 +256,14 @@ fn exchange_program(
 fn solve_round(
     prog: &program::Reduced,
     warm: Option<(program::ActiveSet, SolverReport)>,
+    options: &SolveOptions,
 ) -> (Solved, bool) {
     if let Some((active, report)) = warm
         && let Some(s) = prog.warm_solve(active, &report)
     {
         return (s, true);
     }
-    (prog.solve(), false)
+    (prog.solve(options), false)
 }
 
 /// The exchange points that join after a round with coefficients c. Every local maximum of

@@ -138,6 +138,45 @@ impl Tolerances {
     };
 }
 
+/// How a program is solved. The default makes every solution exact where it can (KKT
+/// polishing) and re-solves each exchange round from the previous round's optimum (warm
+/// starts); clarabel alone is a complete path too, its solutions then at its own accuracy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SolveOptions {
+    /// Each exchange round is first re-solved by active-set steps from the previous round's
+    /// exact optimum (simplex pivots for an LP, Newton steps otherwise), and by clarabel only
+    /// where they do not end exact. Off: clarabel solves every round.
+    pub warm_start: bool,
+    /// clarabel's solutions are made exact on the active set its duals point at, where the
+    /// KKT conditions can be verified. Off: clarabel's point stands, and with no exact
+    /// optimum there is nothing to warm-start from either (clarabel alone).
+    pub polish: bool,
+}
+
+impl SolveOptions {
+    /// Warm starts and polishing on: the behaviour of [`crate::design::solve_at`].
+    pub const DEFAULT: SolveOptions = SolveOptions {
+        warm_start: true,
+        polish: true,
+    };
+    /// Polished clarabel solutions, no warm starts.
+    pub const NO_WARM_START: SolveOptions = SolveOptions {
+        warm_start: false,
+        polish: true,
+    };
+    /// clarabel alone: no polishing, no warm starts.
+    pub const CLARABEL_ONLY: SolveOptions = SolveOptions {
+        warm_start: false,
+        polish: false,
+    };
+}
+
+impl Default for SolveOptions {
+    fn default() -> SolveOptions {
+        SolveOptions::DEFAULT
+    }
+}
+
 /// The tolerances in use.
 const TOL: &Tolerances = &Tolerances::DEFAULT;
 
@@ -520,15 +559,20 @@ impl Reduced {
         0.5 * quad + self.q.dot(y)
     }
 
-    /// Solves with clarabel; LP, QP and norm-row solutions are then made exact on their
-    /// active set where the KKT conditions can be verified.
-    pub fn solve(&self) -> Solved {
+    /// Solves with clarabel; with `options.polish`, LP, QP and norm-row solutions are then
+    /// made exact on their active set where the KKT conditions can be verified.
+    pub fn solve(&self, options: &SolveOptions) -> Solved {
         let conic = match self.clarabel() {
             Ok(c) => c,
             Err(failed) => return failed.into(),
         };
         let mut report = conic.report.clone();
-        match self.polish(&conic) {
+        let polished = if options.polish {
+            self.polish(&conic)
+        } else {
+            None
+        };
+        match polished {
             Some(active) => {
                 report.objective = self.objective(&active.v);
                 Solved::Optimal {

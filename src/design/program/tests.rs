@@ -16,7 +16,7 @@ fn polishing_reaches_the_exact_qp_optimum() {
     );
     let cp = DVector::zeros(2);
     let z = DMatrix::identity(2, 2);
-    match p.reduce(&cp, &z).solve() {
+    match p.reduce(&cp, &z).solve(&SolveOptions::DEFAULT) {
         Solved::Optimal { x, .. } => {
             assert!(
                 (x[0] - 1.0).abs() < 1e-15 && (x[1] + 1.0).abs() < 1e-15,
@@ -115,13 +115,13 @@ fn warm_starts_match_cold_solves() {
             let cp = DVector::zeros(n);
             let z = DMatrix::identity(n, n);
             let mut red = p.reduce(&cp, &z);
-            let (active, report) = match red.solve() {
+            let (active, report) = match red.solve(&SolveOptions::DEFAULT) {
                 Solved::Optimal { active, report, .. } => (active, report),
                 other => panic!("seed {seed}: {other:?}"),
             };
             let Some(active) = active else { continue };
             red.push_block(Cone::Nonneg, &cuts);
-            let cold = match red.solve() {
+            let cold = match red.solve(&SolveOptions::DEFAULT) {
                 Solved::Optimal { x, .. } => x,
                 other => panic!("seed {seed}: {other:?}"),
             };
