@@ -48,8 +48,8 @@ impl Reduced {
     /// most violated row joins, at most `changes` times in all. Returned only when the KKT
     /// residual is at rounding level (`kkt_residual` of its scale), every row and norm row
     /// holds to `feasibility` of its scale, every inequality multiplier is
-    /// ≥ −`dual_feasibility` and every apex multiplier
-    /// is in its ball ‖μ_ji‖ ≤ η_j: then v is the exact optimum of the convex program.
+    /// ≥ −`dual_feasibility` and every apex multiplier is in its ball ‖μ_ji‖ ≤ η_j: then v
+    /// is the exact optimum of the convex program.
     pub(super) fn newton(&self, mut act: ActiveSet, changes: usize) -> Option<ActiveSet> {
         self.hold_equalities(&mut act);
         let pfull = self.full_p();

@@ -35,10 +35,9 @@ impl Reduced {
     /// equality: y = B⁻¹ b_B, multipliers λ = −B⁻ᵀ q. A violated row enters by a dual simplex
     /// step (the leaving row keeps λ ≥ 0: a cut added to an optimal basis); a negative
     /// multiplier leaves by a primal simplex step (ratio test on the slacks). At most `steps`
-    /// pivots; the basis is returned only once primal feasible (every row to `feasibility` of its
-    /// scale), dual feasible (λ ≥ −`dual_feasibility` on inequality rows) and solved to
-    /// `basis_residual`: then y is an
-    /// exact optimum. None on anything else.
+    /// pivots; the basis is returned only once primal feasible (every row to `feasibility` of
+    /// its scale), dual feasible (λ ≥ −`dual_feasibility` on inequality rows) and solved to
+    /// `basis_residual`: then y is an exact optimum. None on anything else.
     pub(super) fn lp_basis(&self, mut basis: Vec<usize>, steps: usize) -> Option<ActiveSet> {
         let n = self.n;
         let (rows, rhs) = (&self.rows, &self.rhs);
