@@ -7,7 +7,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT,
     SolverStatus, SupportedConeT, ZeroConeT,
 };
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
 /// clarabel's iteration limit.
 const CLARABEL_MAX_ITER: u32 = 300;
@@ -46,12 +46,13 @@ impl Reduced {
         // Epigraph variables t_ij ≥ ‖u_ij‖ of the norm rows follow the reduced variables.
         let nt: usize = self.norm_rows.iter().map(|r| r.norms.len()).sum();
         let nall = n + nt;
-        let pad = |r: &[f64]| {
-            let mut v = r.to_vec();
-            v.resize(nall, 0.0);
-            v
-        };
-        let mut rows: Vec<Vec<f64>> = self.rows.iter().map(|r| pad(r)).collect();
+        // A and P as sparse entries: the rows are dense only in the n reduced variables and
+        // each norm has its own epigraph column, so nothing of size rows × (n + nt) is formed
+        // (a 41 × 41 minimax band has 10⁴ epigraph columns and 3·10⁴ cone rows).
+        let mut a = Triplets::default();
+        for r in &self.rows {
+            a.push_row(r.iter().copied(), &[]);
+        }
         let mut rhs = self.rhs.clone();
         let mut cones: Vec<SupportedConeT<f64>> = Vec::new();
         for (cone, len) in &self.blocks {
@@ -63,34 +64,31 @@ impl Reduced {
         let mut sum_rows = Vec::with_capacity(self.norm_rows.len());
         let mut tv = n;
         for nr in &self.norm_rows {
-            let mut sum = pad(nr.g.as_slice());
+            let first = tv;
             for (u, w) in &nr.norms {
-                let mut r0 = vec![0.0; nall];
-                r0[tv] = -1.0;
-                rows.push(r0);
+                a.push_row([], &[(tv, -1.0)]);
                 rhs.push(0.0);
                 for i in 0..u.nrows() {
                     // s_i = w_i − U_i v
-                    let mut ri = vec![0.0; nall];
-                    for j in 0..n {
-                        ri[j] = u[(i, j)];
-                    }
-                    rows.push(ri);
+                    a.push_row(u.row(i).iter().copied(), &[]);
                     rhs.push(w[i]);
                 }
                 cones.push(SecondOrderConeT(1 + u.nrows()));
-                sum[tv] = 1.0;
                 tv += 1;
             }
-            sum_rows.push(rows.len());
-            rows.push(sum);
+            sum_rows.push(a.rows);
+            let epigraphs: Vec<(usize, f64)> = (first..tv).map(|t| (t, 1.0)).collect();
+            a.push_row(nr.g.iter().copied(), &epigraphs);
             rhs.push(nr.b);
             cones.push(NonnegativeConeT(1));
         }
-        let a = csc_from_rows(&rows, nall);
-        let mut pu = DMatrix::zeros(nall, nall);
-        pu.view_mut((0, 0), (n, n)).copy_from(&self.pu);
-        let p = csc_from_dense(&pu);
+        let a_rows = a.rows;
+        let a = a.csc(a_rows, nall);
+        let mut p = Triplets::default();
+        for i in 0..n {
+            p.push_row(self.pu.row(i).iter().copied(), &[]);
+        }
+        let p = p.csc(nall, nall);
         let mut q = self.q.as_slice().to_vec();
         q.resize(nall, 0.0);
         // Without iterative refinement first (a third faster on these small dense KKT
@@ -153,26 +151,37 @@ impl Reduced {
     }
 }
 
-fn csc_from_rows(rows: &[Vec<f64>], n: usize) -> CscMatrix<f64> {
-    let m = rows.len();
-    let mut colptr = vec![0usize];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for j in 0..n {
-        for (i, r) in rows.iter().enumerate() {
-            if r[j] != 0.0 {
-                rowval.push(i);
-                nzval.push(r[j]);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    CscMatrix::new(m, n, colptr, rowval, nzval)
+/// A sparse matrix assembled row by row as (row, column, value) entries.
+#[derive(Default)]
+struct Triplets {
+    rows: usize,
+    entries: Vec<(usize, usize, f64)>,
 }
 
-fn csc_from_dense(a: &DMatrix<f64>) -> CscMatrix<f64> {
-    let rows: Vec<Vec<f64>> = (0..a.nrows())
-        .map(|i| a.row(i).iter().copied().collect())
-        .collect();
-    csc_from_rows(&rows, a.ncols())
+impl Triplets {
+    /// Appends a row: the nonzeros of `dense` (columns 0, 1, …) and the nonzero `extra`
+    /// entries (columns beyond those of `dense`).
+    fn push_row(&mut self, dense: impl IntoIterator<Item = f64>, extra: &[(usize, f64)]) {
+        let i = self.rows;
+        let nonzero = dense.into_iter().enumerate().filter(|&(_, v)| v != 0.0);
+        self.entries.extend(nonzero.map(|(j, v)| (i, j, v)));
+        self.entries.extend(extra.iter().map(|&(j, v)| (i, j, v)));
+        self.rows += 1;
+    }
+
+    /// The m × n CSC matrix (m ≥ the rows pushed), entries column by column and row by row
+    /// within a column: the order a scan of the dense matrix gives.
+    fn csc(mut self, m: usize, n: usize) -> CscMatrix<f64> {
+        self.entries.sort_unstable_by_key(|&(i, j, _)| (j, i));
+        let mut colptr = vec![0usize; n + 1];
+        for &(_, j, _) in &self.entries {
+            colptr[j + 1] += 1;
+        }
+        for j in 0..n {
+            colptr[j + 1] += colptr[j];
+        }
+        let rowval = self.entries.iter().map(|e| e.0).collect();
+        let nzval = self.entries.iter().map(|e| e.2).collect();
+        CscMatrix::new(m, n, colptr, rowval, nzval)
+    }
 }
