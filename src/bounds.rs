@@ -136,7 +136,9 @@ fn check_bands(p: &Problem, plant: &Plant) -> Result<(), InputError> {
                     return Err(fail(
                         format!("robustness.{}.range", param.name()),
                         "",
-                        format!("at factor {f} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the swept range"),
+                        format!(
+                            "at factor {f} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the swept range"
+                        ),
                     ));
                 }
             }
@@ -149,7 +151,9 @@ fn check_bands(p: &Problem, plant: &Plant) -> Result<(), InputError> {
                         return Err(fail(
                             "robustness.grid",
                             "",
-                            format!("the grid's corner (depth × (1 {fd:+}), cable × (1 {fc:+})) has no positive stiffness (K of Eq. 19 is not positive definite): narrow the grid's ranges"),
+                            format!(
+                                "the grid's corner (depth × (1 {fd:+}), cable × (1 {fc:+})) has no positive stiffness (K of Eq. 19 is not positive definite): narrow the grid's ranges"
+                            ),
                         ));
                     }
                 }

@@ -1,10 +1,36 @@
 //! psc — polynomial shaped commands for multi-mode systems (Alshaya & Almujarrab 2021).
 //!
-//! Pipeline: [`problem`] (JSON schema + validation) → [`plant`] (tank model, linear and
-//! nonlinear equations, modal data) → [`design`] (rows, objectives, convex program, τ search)
-//! → [`command`] (basis, profile, manoeuvre, baselines) → [`sim`] (integrator, metrics) →
-//! [`robustness`] (sweeps, widths) → [`report`] (JSON, Markdown, CSV, SVG) → [`cli`].
-
+//! # Architecture
+//!
+//! The modules in data-path order; each may use only those above it (a DAG, no cycles), and
+//! nothing above [`files`] touches the file system or knows about the command line.
+//!
+//! | module | holds |
+//! |---|---|
+//! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
+//! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
+//! | [`plant`] | tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
+//! | [`command`] | the Legendre basis, manoeuvre pieces (Eq. 24), TORB, classical shapers |
+//! | [`design`] | exact residual rows, `objectives/` (one file each), `program/` (clarabel and the warm-start active-set solver), the τ grid |
+//! | [`sim`] | DOP853 integrator, Eq. 25 and the envelope amplitude, metrics |
+//! | [`reference`] | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
+//! | [`robustness`] | sweeps and grids of Vib%, insensitivity widths |
+//! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
+//! | [`search`] | the τ policy: fixed, `"min"`, `scan`, `width_target` |
+//! | [`result`] | the result JSON contract (plain data) |
+//! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
+//! | [`run`] | one problem from spec to result (orchestration only) |
+//! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
+//! | [`report`] | JSON, Markdown, CSV and SVG renderings of a result |
+//! | [`batch`] | many problem files: collisions, isolated runs, outputs, shard and merge |
+//! | [`cli`] | argument parsing (clap) and dispatch |
+//!
+//! Where a change goes: a new objective is a file in `design/objectives/` implementing
+//! `Objective` plus a variant of `problem::ObjectiveSpec`; a new plant kind is a `problem::PlantSpec`
+//! variant and a `plant::Plant` variant (M, C, K, B and, if it has one, its nonlinear
+//! right-hand side); a new shaper is a `command::shapers::ShaperKind`; a new report is a
+//! function in `report/` called from `report::write_all` (and its file name in
+//! `problem::output_files`, so that batches can refuse collisions).
 //!
 //! ```
 //! // The paper's Table 3 unsmooth command: n = 1, smallest manoeuvre time on the 0.01 s grid.

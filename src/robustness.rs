@@ -197,7 +197,10 @@ pub fn factors(range: [f64; 2], points: usize) -> Vec<f64> {
 fn job_names(shape: &SweepShape) -> Vec<String> {
     let mut names = Vec::with_capacity(shape.unit_count());
     for (param, fs) in &shape.sweeps {
-        names.extend(fs.iter().map(|_| format!("robustness.{}.range", param.name())));
+        names.extend(
+            fs.iter()
+                .map(|_| format!("robustness.{}.range", param.name())),
+        );
     }
     if let Some((df, cf)) = &shape.grid {
         names.extend((0..df.len() * cf.len()).map(|_| "robustness.grid".to_string()));

@@ -2,8 +2,8 @@
 //! feasible range (`scan`), and the shortest τ whose robustness band reaches `width_target`.
 
 use crate::command::Command;
-use crate::error::InputError;
 use crate::design::{self, DesignContext, DesignOutcome, objective_from_spec, rows};
+use crate::error::InputError;
 use crate::plant::Plant;
 use crate::problem::{DEFAULT_TAU_GRID, DesignSpec, TauSpec};
 use crate::reference::{Parameter, Setup};

@@ -11,7 +11,7 @@ use psc::design::{
 };
 use psc::plant::Plant;
 use psc::problem::{DEFAULT_TAU_GRID, DesignSpec, Problem, TauSpec, load_problem};
-use psc::run::design_degree;
+use psc::search::design_degree;
 
 /// Relative agreement of the objective values. The paths differ in more than rounding: each
 /// round's solution picks the next exchange points, so different paths end on slightly

@@ -384,5 +384,7 @@ fn default_tolerance_pct() -> f64 {
     5.0
 }
 
+mod parse;
 mod validate;
-pub use validate::{load_problem, validate_problem};
+pub use parse::load_problem;
+pub use validate::validate_problem;

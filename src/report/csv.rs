@@ -7,8 +7,8 @@
 //! lines end with `\n`.
 
 use super::plots::SWEEPS;
+use crate::result::{BaselineResult, MetricsOut, ProblemResult};
 use crate::robustness::RobustnessOut;
-use crate::run::{BaselineResult, MetricsOut, ProblemResult};
 
 /// Header of [`designs_csv`].
 pub const DESIGNS_HEADER: &str = "kind,label,status,smoothness,objective,tau_s,manoeuvre_time_s,max_abs_acceleration,q_rms_mm,peak_surface_mm,peak_swing_rad,vib_amp,vib_pct_of_torb,depth_width,cable_width,frequency_width";

@@ -1,0 +1,263 @@
+//! Strict parsing of problem files with JSON-path recovery.
+//!
+//! [`load_problem`] parses with `serde_path_to_error` so that every parse error names the
+//! JSON path (`plant.liquid.depth`, `designs[2].tau`) and, for malformed JSON, the line and
+//! column; serde loses paths inside internally tagged enums (`plant`, `objective`), which are
+//! recovered from an untyped second parse. The rules then run (`validate_problem`).
+
+use super::Problem;
+use super::validate::{json, validate_problem};
+use crate::error::InputError;
+use serde_json::Value;
+use serde_path_to_error::Segment;
+
+/// Name shown for the document itself when an error has no deeper path.
+const ROOT: &str = "(root)";
+
+fn fail<T>(
+    path: impl Into<String>,
+    value: impl Into<String>,
+    allowed: impl Into<String>,
+) -> Result<T, InputError> {
+    Err(InputError::new(path, value, allowed))
+}
+
+type Check = Result<(), InputError>;
+
+/// Parses a problem file strictly and validates it.
+pub fn load_problem(text: &str) -> Result<Problem, InputError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let parsed: Result<Problem, _> = serde_path_to_error::deserialize(&mut de);
+    // A second, untyped parse: used to check the document's shape and to pin down paths
+    // that serde loses inside internally tagged enums (`plant`, `objective`).
+    let tree: Option<Value> = serde_json::from_str(text).ok();
+    if let Some(v) = &tree
+        && !v.is_object()
+    {
+        let allowed = format!("must be a JSON object (the problem), found {}", kind_of(v));
+        return fail(ROOT, "", allowed);
+    }
+    let problem = match parsed {
+        Ok(p) => p,
+        Err(e) => return Err(parse_error(&e, tree.as_ref())),
+    };
+    de.end()
+        .map_err(|e| InputError::new(ROOT, "", e.to_string()))?;
+    if let Some(v) = &tree {
+        let canonical =
+            serde_json::to_value(&problem).map_err(|e| InputError::new(ROOT, "", e.to_string()))?;
+        check_shapes(v, &canonical, "")?;
+    }
+    validate_problem(&problem)?;
+    Ok(problem)
+}
+
+fn kind_of(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+fn join_key(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+fn or_root(path: String) -> String {
+    if path.is_empty() {
+        ROOT.to_string()
+    } else {
+        path
+    }
+}
+
+/// Where the input has an array but the schema an object (serde accepts a struct written
+/// as a sequence of its fields; the problem format does not).
+fn check_shapes(input: &Value, canonical: &Value, path: &str) -> Check {
+    match (input, canonical) {
+        (Value::Array(_), Value::Object(_)) => fail(
+            or_root(path.to_string()),
+            "",
+            "must be a JSON object, not an array",
+        ),
+        (Value::Object(a), Value::Object(b)) => a
+            .iter()
+            .filter_map(|(k, v)| b.get(k).map(|c| (k, v, c)))
+            .try_for_each(|(k, v, c)| check_shapes(v, c, &join_key(path, k))),
+        (Value::Array(a), Value::Array(b)) => a
+            .iter()
+            .zip(b)
+            .enumerate()
+            .try_for_each(|(i, (v, c))| check_shapes(v, c, &format!("{path}[{i}]"))),
+        _ => Ok(()),
+    }
+}
+
+fn parse_error(
+    e: &serde_path_to_error::Error<serde_json::Error>,
+    tree: Option<&Value>,
+) -> InputError {
+    let segments: Vec<&Segment> = e
+        .path()
+        .iter()
+        .filter(|s| !matches!(s, Segment::Unknown))
+        .collect();
+    let mut path = String::new();
+    let mut node = tree;
+    for s in &segments {
+        match s {
+            Segment::Seq { index } => {
+                path.push_str(&format!("[{index}]"));
+                node = node.and_then(|v| v.get(index));
+            }
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                path = join_key(&path, key);
+                node = node.and_then(|v| v.get(key));
+            }
+            Segment::Unknown => {}
+        }
+    }
+    let inner = e.inner();
+    let message = inner.to_string();
+    if let Some(v) = node {
+        if message.starts_with("data did not match any variant of untagged enum TauSpec") {
+            let allowed = format!(
+                "must be a number of seconds or \"min\" at line {} column {}",
+                inner.line(),
+                inner.column()
+            );
+            return InputError::new(or_root(path), json(v), allowed);
+        }
+        if v.is_array() && message.contains("expected struct ") {
+            return InputError::new(or_root(path), "", "must be a JSON object, not an array");
+        }
+        // A fixed-length array with extra entries ("trailing characters" / "invalid length"):
+        // `range`s are pairs, anything else here is a struct written as an array.
+        if let Some(items) = v.as_array()
+            && (message.starts_with("trailing characters") || message.starts_with("invalid length"))
+        {
+            let allowed = if path.ends_with("range") {
+                format!(
+                    "must be [a, b]: exactly 2 numbers, found {} entries",
+                    items.len()
+                )
+            } else {
+                "must be a JSON object, not an array".to_string()
+            };
+            return InputError::new(or_root(path), json(v), allowed);
+        }
+        // Inside internally tagged enums serde buffers the object and loses the path:
+        // find the offending field in the subtree.
+        if let Some(sub) = locate(v, &message) {
+            path.push_str(&sub);
+        }
+    }
+    InputError::new(or_root(path), "", message)
+}
+
+/// The relative path (".a.b", "[2]") inside `v` that a serde message most likely refers to.
+fn locate(v: &Value, message: &str) -> Option<String> {
+    if let Some(rest) = message.strip_prefix("unknown field `") {
+        let name = rest.split('`').next()?;
+        let expected: Vec<&str> = rest.split('`').skip(2).step_by(2).collect();
+        // An object holding the unknown field whose other keys the message's list allows.
+        let fits = |o: &Value| {
+            o.as_object().is_some_and(|m| {
+                m.contains_key(name)
+                    && m.keys()
+                        .all(|k| k == name || k == "kind" || expected.contains(&k.as_str()))
+            })
+        };
+        let found = find_all(v, "", &fits);
+        let at = found.first()?;
+        return Some(format!("{at}.{name}"));
+    }
+    let unexpected = message
+        .strip_prefix("invalid type: ")
+        .or_else(|| message.strip_prefix("invalid value: "))?;
+    // The number serde quotes (`1.8446744073709552e+19`), compared by value: serde and
+    // serde_json spell large floats differently.
+    let quoted: Option<f64> = unexpected
+        .split('`')
+        .nth(1)
+        .and_then(|t| t.parse::<f64>().ok());
+    let matches = |x: &Value| {
+        describe(x)
+            .iter()
+            .any(|d| unexpected.starts_with(&format!("{d}, expected")))
+            || (unexpected.starts_with("floating point")
+                && quoted.is_some()
+                && x.as_f64() == quoted
+                && x.is_f64())
+    };
+    let found: Vec<String> = children(v, "")
+        .into_iter()
+        .flat_map(|(p, c)| find_all(c, &p, &matches))
+        .collect();
+    // Only a unique match is trusted: otherwise keep the enclosing path.
+    match found.as_slice() {
+        [one] => Some(one.clone()),
+        _ => None,
+    }
+}
+
+/// Pre-order search for every node satisfying `pred`; returns their relative paths.
+fn find_all(v: &Value, at: &str, pred: &dyn Fn(&Value) -> bool) -> Vec<String> {
+    let mut found = Vec::new();
+    if pred(v) {
+        found.push(at.to_string());
+    }
+    for (p, c) in children(v, at) {
+        found.extend(find_all(c, &p, pred));
+    }
+    found
+}
+
+fn children<'a>(v: &'a Value, at: &str) -> Vec<(String, &'a Value)> {
+    match v {
+        Value::Object(m) => m.iter().map(|(k, c)| (format!("{at}.{k}"), c)).collect(),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (format!("{at}[{i}]"), c))
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// How serde describes a value in "invalid type/value" messages.
+fn describe(v: &Value) -> Vec<String> {
+    use serde::de::Unexpected as U;
+    match v {
+        Value::Null => vec![
+            "null".to_string(),
+            U::Unit.to_string(),
+            U::Option.to_string(),
+        ],
+        Value::Bool(b) => vec![U::Bool(*b).to_string()],
+        Value::Number(n) => {
+            let mut d = Vec::new();
+            if let Some(u) = n.as_u64() {
+                d.push(U::Unsigned(u).to_string());
+            }
+            if let Some(i) = n.as_i64() {
+                d.push(U::Signed(i).to_string());
+            }
+            if let Some(f) = n.as_f64() {
+                d.push(U::Float(f).to_string());
+            }
+            d
+        }
+        Value::String(s) => vec![U::Str(s).to_string()],
+        Value::Array(_) => vec![U::Seq.to_string()],
+        Value::Object(_) => vec![U::Map.to_string()],
+    }
+}
