@@ -32,6 +32,16 @@ pub fn validate_problem(p: &Problem) -> Check {
     positive("limits.distance", p.limits.distance)?;
     positive("limits.max_velocity", p.limits.max_velocity)?;
     positive("limits.max_acceleration", p.limits.max_acceleration)?;
+    let l = &p.limits;
+    let reach = l.max_velocity * l.max_velocity / l.max_acceleration;
+    if !(reach.is_finite() && reach <= 1.5 * l.distance) {
+        let allowed = format!(
+            "v_f²/a_max = {} m exceeds 1.5·limits.distance = {} m: no acceleration stage reaches v_f within the move (a PSC cruises at v_f; the τ search runs from v_f/a_max to 1.5 d/v_f)",
+            num(reach),
+            num(1.5 * l.distance)
+        );
+        return fail("limits.max_velocity", num(l.max_velocity), allowed);
+    }
     let dt = validate_simulation(&p.simulation, &plant)?;
     check_opt("check.max_vib_pct", p.check.max_vib_pct, POSITIVE)?;
     check_opt(
