@@ -13,6 +13,7 @@
 //! 100 · Vib.Amp / V_step instead, and the number is flagged (`reference: "step"` on metrics
 //! and checks, `step_reference_factors` / `step_reference_cells` on sweeps and grids).
 
+use crate::command::shapers::ShaperKind;
 use crate::command::{self, Command};
 use crate::plant::{LinearModel, Plant, StateSpace, perturbed_tank};
 use crate::problem::{DEFAULT_DT, Problem};
@@ -186,6 +187,8 @@ pub struct Setup {
     /// The reference of the linear check: TORB's linear residual max |x(T)| on the design plant,
     /// or max |Θ_s| where TORB's is below the fraction of it.
     pub torb_linear: Reference,
+    /// The problem's baselines, typed (`run::prepare` parses them).
+    pub baselines: Vec<ShaperKind>,
 }
 
 /// A simulated TORB amplitude with its step-amplitude fallback on `plant`.
@@ -208,7 +211,11 @@ pub fn torb_reference(
 impl Setup {
     /// Simulates TORB on the design plant (built by `Plant::from_spec` from the problem) and on
     /// the simulation plant.
-    pub fn new(problem: &Problem, plant: Plant) -> Result<Setup, SimError> {
+    pub fn new(
+        problem: &Problem,
+        plant: Plant,
+        baselines: Vec<ShaperKind>,
+    ) -> Result<Setup, SimError> {
         let ss = plant.linear().state_space();
         let sim_plant = plant.simulation_plant(&problem.simulation);
         let sim_ss = sim_plant.linear().state_space();
@@ -248,6 +255,7 @@ impl Setup {
             torb_vib_design,
             sim_is_design,
             torb_linear,
+            baselines,
         })
     }
 

@@ -51,7 +51,21 @@ pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
             e.allowed,
         )
     })?;
-    Setup::new(problem, plant).map_err(sim_failure)
+    let baselines = problem
+        .baselines
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            ShaperKind::parse(name).ok_or_else(|| {
+                InputError::new(
+                    format!("baselines[{i}]"),
+                    format!("{name:?}"),
+                    "is not a shaper",
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Setup::new(problem, plant, baselines).map_err(sim_failure)
 }
 
 /// Runs one validated problem.
@@ -120,13 +134,10 @@ pub fn run_problem_with(
             .map(|d| run_design(&setup, d))
             .collect::<Result<_, _>>()?
     };
-    let baselines: Vec<BaselineResult> = problem
+    let baselines: Vec<BaselineResult> = setup
         .baselines
         .iter()
-        .map(|name| {
-            let kind = ShaperKind::parse(name).expect("validated baseline name");
-            run_baseline(&setup, kind)
-        })
+        .map(|&kind| run_baseline(&setup, kind))
         .collect::<Result<_, _>>()
         .map_err(sim_failure)?;
     let mut result = problem_result(&setup, designs, baselines).map_err(sim_failure)?;
