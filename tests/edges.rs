@@ -51,6 +51,17 @@ fn small(name: &str, depth: f64) -> String {
     )
 }
 
+/// `psc batch INPUT --out OUT`.
+fn batch(input: &Path, out: &Path) -> Output {
+    Command::new(BIN)
+        .arg("batch")
+        .arg(input)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 fn write(dir: &Path, file: &str, text: &str) -> PathBuf {
     let p = dir.join(file);
     std::fs::write(&p, text).unwrap();
@@ -148,13 +159,7 @@ fn problems_whose_outputs_collide_are_refused_before_anything_is_written() {
     write(&input, "a.json", &small("same", 0.025));
     write(&input, "b.json", &small("same", 0.05));
     let out = tmp("dup-out");
-    let r = Command::new(BIN)
-        .arg("batch")
-        .arg(&input)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = batch(&input, &out);
     assert_eq!(code(&r), 2);
     let e = stderr(&r);
     assert!(
@@ -168,25 +173,13 @@ fn problems_whose_outputs_collide_are_refused_before_anything_is_written() {
     let input = tmp("dup-case");
     write(&input, "a.json", &small("Same", 0.025));
     write(&input, "b.json", &small("same", 0.05));
-    let r = Command::new(BIN)
-        .arg("batch")
-        .arg(&input)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = batch(&input, &out);
     assert_eq!(code(&r), 2, "{}", stderr(&r));
 
     // The batch's own files are reserved.
     let input = tmp("dup-summary");
     write(&input, "a.json", &small("SUMMARY", 0.025));
-    let r = Command::new(BIN)
-        .arg("batch")
-        .arg(&input)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = batch(&input, &out);
     assert_eq!(code(&r), 2);
     assert!(stderr(&r).contains("reserved"), "{}", stderr(&r));
     assert!(names(&out).is_empty());

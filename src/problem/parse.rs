@@ -6,21 +6,13 @@
 //! recovered from an untyped second parse. The rules then run (`validate_problem`).
 
 use super::Problem;
-use super::validate::{json, validate_problem};
+use super::validate::{fail, json, validate_problem};
 use crate::error::InputError;
 use serde_json::Value;
 use serde_path_to_error::Segment;
 
 /// Name shown for the document itself when an error has no deeper path.
 const ROOT: &str = "(root)";
-
-fn fail<T>(
-    path: impl Into<String>,
-    value: impl Into<String>,
-    allowed: impl Into<String>,
-) -> Result<T, InputError> {
-    Err(InputError::new(path, value, allowed))
-}
 
 type Check = Result<(), InputError>;
 

@@ -59,7 +59,7 @@ pub fn validate_problem(p: &Problem) -> Check {
 // ---------------------------------------------------------------------------------------
 // Small checks shared by every rule.
 
-fn fail<T>(
+pub(super) fn fail<T>(
     path: impl Into<String>,
     value: impl Into<String>,
     allowed: impl Into<String>,
