@@ -149,9 +149,12 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 
 /// Runs one problem; a panic inside becomes an internal failure of this problem alone.
 pub fn run_isolated(problem: &Problem, index: usize, selection: Selection) -> Outcome {
-    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        run_problem_with(problem, index, selection)
-    }));
+    isolated(|| run_problem_with(problem, index, selection))
+}
+
+/// The outcome of `work`, with a panic caught and reported as an internal failure.
+fn isolated(work: impl FnOnce() -> Result<ProblemRun, InputError>) -> Outcome {
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
     match caught {
         Ok(Ok(run)) => Outcome::Done(Box::new(run)),
         Ok(Err(e)) => Outcome::Failed(Failure::BadInput(e.to_string())),
@@ -313,4 +316,23 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(Vec<Loaded>, Vec<Outcome>), String> 
         attach_robustness(&mut run.result, reports);
     }
     Ok((loaded, outcomes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_is_an_internal_failure_of_that_problem_alone() {
+        let prev = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let o = isolated(|| panic!("boom {}", 7));
+        std::panic::set_hook(prev);
+        match o {
+            Outcome::Failed(Failure::Internal(m)) => assert!(m.contains("boom 7"), "{m}"),
+            _ => panic!("expected an internal failure"),
+        }
+        let o = isolated(|| Err(InputError::new("plant", "", "bad")));
+        assert!(matches!(o, Outcome::Failed(Failure::BadInput(m)) if m == "plant: bad"));
+    }
 }
