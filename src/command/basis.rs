@@ -485,15 +485,112 @@ mod tests {
         }
     }
 
+    /// Shifted-Legendre coefficients of the polynomial `f` of degree ≤ m, by collocation at
+    /// m + 1 Chebyshev points (exact up to rounding for a polynomial of that degree).
+    fn legendre_fit(f: impl Fn(f64) -> f64, m: usize) -> Vec<f64> {
+        let pts: Vec<f64> = (0..=m)
+            .map(|k| 0.5 * (1.0 - (std::f64::consts::PI * (k as f64 + 0.5) / (m + 1) as f64).cos()))
+            .collect();
+        let a = nalgebra::DMatrix::from_fn(m + 1, m + 1, |g, j| values(pts[g], m)[j]);
+        let b = nalgebra::DVector::from_iterator(m + 1, pts.iter().map(|&s| f(s)));
+        a.lu().solve(&b).unwrap().iter().copied().collect()
+    }
+
+    /// max |f| on [0, 1] found independently of [`max_abs`]: the best of 200 001 samples,
+    /// refined by golden-section search on |f| within one sample spacing either side.
+    /// Returns (value, location).
+    fn sampled_max(c: &[f64]) -> (f64, f64) {
+        let n = 200_000;
+        let h = 1.0 / n as f64;
+        let k = (0..=n)
+            .max_by(|&a, &b| {
+                let (fa, fb) = (eval(c, a as f64 * h).abs(), eval(c, b as f64 * h).abs());
+                fa.total_cmp(&fb)
+            })
+            .unwrap();
+        let (mut a, mut b) = (
+            ((k as f64 - 1.0) * h).max(0.0),
+            ((k as f64 + 1.0) * h).min(1.0),
+        );
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+            if eval(c, x1).abs() >= eval(c, x2).abs() {
+                b = x2;
+            } else {
+                a = x1;
+            }
+        }
+        let s = 0.5 * (a + b);
+        (eval(c, s).abs(), s)
+    }
+
+    /// Interior maxima that the endpoints cannot supply: closed forms, and random polynomials
+    /// whose largest |value| lies inside (checked by dense sampling) and beats both ends by
+    /// 1 % at least. With only the endpoint values (no derivative-root search) every case
+    /// fails; with unrefined grid roots the 1e-13 value tolerance fails.
     #[test]
     fn max_abs_finds_interior_extremum() {
-        // P̃_2 has its minimum −1/2 at s = 1/2 and |P̃_2| = 1 at the ends; −P̃_2 + 0 shifted:
-        let c = [0.6, 0.0, 1.0]; // 0.6 + P̃_2: max 1.6 at ends, min 0.1 at 1/2
-        let (m, _) = max_abs(&c);
-        assert!((m - 1.6).abs() < 1e-14);
-        let c = [-0.4, 0.0, -1.0]; // −0.4 − P̃_2: at s = 1/2 value 0.1; ends −1.4
-        assert!((max_abs(&c).0 - 1.4).abs() < 1e-14);
-        // A sine-like interior peak: P̃_3 has interior extrema ±… at s = (1 ± 1/√5)/2
+        // ü = A (1 − (2s − 1)²) = A (2/3 − 2/3 P̃_2): zero at both ends, peak A at s = 1/2.
+        for amp in [1.0, -0.37, 2.5e3] {
+            let (m, s) = max_abs(&[2.0 * amp / 3.0, 0.0, -2.0 * amp / 3.0]);
+            assert!((m - amp.abs()).abs() <= 1e-14 * amp.abs(), "{m} vs {amp}");
+            assert!((s - 0.5).abs() < 1e-12, "at {s}");
+        }
+        // ü = s (1 − s)²: zero at both ends, peak 4/27 at s = 1/3 (asymmetric).
+        let c = legendre_fit(|s| s * (1.0 - s).powi(2), 3);
+        let (m, s) = max_abs(&c);
+        assert!((m - 4.0 / 27.0).abs() < 1e-14, "{m}");
+        assert!((s - 1.0 / 3.0).abs() < 1e-12, "at {s}");
+        // ü = sin(7πs) e^{−s} truncated to degree 24: peaks inside, the largest near s ≈ 1/14.
+        let c = legendre_fit(|s| (7.0 * std::f64::consts::PI * s).sin() * (-s).exp(), 24);
+        let (m, s) = max_abs(&c);
+        let (dense, at) = sampled_max(&c);
+        assert!(s > 0.05 && s < 0.1, "at {s}");
+        assert!((m - dense).abs() <= 1e-13 * dense, "{m} vs sampled {dense}");
+        assert!((s - at).abs() < 1e-6, "at {s} vs sampled {at}");
+
+        // Random polynomials of degree 3..16 (deterministic generator).
+        let mut state: u64 = 0x2545F4914F6CDD1D;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut interior = 0;
+        for deg in 3..=16 {
+            for _ in 0..6 {
+                let c: Vec<f64> = (0..=deg).map(|j| rand() / (1.0 + j as f64 * 0.2)).collect();
+                let (dense, at) = sampled_max(&c);
+                let ends = eval(&c, 0.0).abs().max(eval(&c, 1.0).abs());
+                if dense < 1.01 * ends {
+                    continue; // the maximum is (nearly) at an end: not this test's case
+                }
+                interior += 1;
+                let (m, s) = max_abs(&c);
+                assert!(
+                    (m - dense).abs() <= 1e-13 * dense,
+                    "deg {deg}: {m} vs sampled {dense} at {at}"
+                );
+                assert!((s - at).abs() < 1e-6, "deg {deg}: at {s} vs sampled {at}");
+                assert!(s > 0.0 && s < 1.0);
+            }
+        }
+        assert!(
+            interior >= 20,
+            "only {interior} random cases with an interior maximum"
+        );
+    }
+
+    /// The ends win where the interior extrema are smaller.
+    #[test]
+    fn max_abs_takes_endpoint_maxima() {
+        let (m, s) = max_abs(&[0.6, 0.0, 1.0]); // 0.6 + P̃_2: 1.6 at both ends, 0.1 at s = 1/2
+        assert!((m - 1.6).abs() < 1e-14 && s == 0.0);
+        let (m, s) = max_abs(&[-0.4, 0.0, -1.0]); // −0.4 − P̃_2: −1.4 at both ends, 0.1 inside
+        assert!((m - 1.4).abs() < 1e-14 && s == 0.0);
+        // 0.2 P̃_3: interior extrema ±0.2/√5 at s = (1 ± 1/√5)/2, ±0.2 at the ends
         let (m3, s3) = max_abs(&[0.0, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0]);
         assert!((m3 - 0.2).abs() < 1e-14 && (s3 == 0.0 || s3 == 1.0));
     }
