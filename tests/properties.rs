@@ -1,5 +1,6 @@
-//! Property tests: random tank and modal plants with random τ. Every returned design meets its
-//! exact rows to 1e-8 and |ü| ≤ a_max (1 + 1e-9), or is a typed infeasible with a reason.
+//! Property tests: random tank plants (τ in periods of the slowest mode; at least 80 % of the
+//! cases reach a design) and modal plants with random τ. Every returned design meets its exact
+//! rows to 1e-8 and |ü| ≤ a_max (1 + 1e-9), or is a typed infeasible with a reason.
 //! Default 48 cases per property; `PROPTEST_CASES=10000 cargo test --release --test properties`
 //! runs ten thousand.
 
@@ -11,6 +12,7 @@ use psc::design::{DesignContext, DesignOutcome, rows, solve_at};
 use psc::plant::{Plant, TankParams, TankPlant};
 use psc::problem::{Limits, Smoothness};
 use psc::sim::{self, SimOptions};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 fn smoothness(k: u8) -> Smoothness {
     [
@@ -84,24 +86,77 @@ fn check(
     }
 }
 
+/// Random tanks, with τ drawn as 0.8–1.8 periods of the slowest mode and a distance that
+/// leaves room for two acceleration stages, so that designs exist for almost every draw (an
+/// arbitrary τ in 0.4–2.5 s found one for only about a third: too short for the slowest period
+/// or a_max, or too long for the distance). The success path is counted, and must be taken in
+/// at least 80 % of the cases.
+#[test]
+fn random_tanks() {
+    let mut config = proptest::test_runner::contextualize_config(ProptestConfig::with_cases(48));
+    config.source_file = Some(file!());
+    let mut runner = proptest::test_runner::TestRunner::new(config);
+    let (drawn, designed) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let strategy = (
+        1usize..=10,
+        0.02f64..0.8,
+        0.1f64..2.0,
+        0.0f64..0.1,
+        0.8f64..1.8,
+        0u8..3,
+        0usize..4,
+    );
+    let run = runner.run(
+        &strategy,
+        |(modes, depth_ratio, cable, zeta, periods, sm, extra)| {
+            let plant = random_tank(modes, depth_ratio, cable, zeta);
+            let slowest = 2.0 * std::f64::consts::PI / plant.vib_frequencies()[0];
+            let tau = periods * slowest;
+            let lim = Limits {
+                distance: (2.0 * 0.3 * tau).max(0.6),
+                max_velocity: 0.3,
+                max_acceleration: 0.9,
+            };
+            drawn.fetch_add(1, Ordering::Relaxed);
+            if let Some(sol) = check(&plant, tau, smoothness(sm), extra, &lim) {
+                designed.fetch_add(1, Ordering::Relaxed);
+                // Where the linearisation holds (small swing), the nonlinear residual stays small.
+                let cmd = Command::psc(
+                    &sol.coefficients,
+                    sol.tau,
+                    sol.cruise_time(lim.max_velocity),
+                );
+                let ss = plant.linear().state_space();
+                let lin = sim::simulate(&plant, &ss, &cmd, false, SimOptions::default());
+                let torb = sim::simulate(
+                    &plant,
+                    &ss,
+                    &psc::command::torb(&lim),
+                    false,
+                    SimOptions::default(),
+                );
+                let rel = sim::vib_amp(&plant, &lin.final_state)
+                    / sim::vib_amp(&plant, &torb.final_state);
+                prop_assert!(rel < 1e-6, "linear residual {rel:e} of TORB's");
+            }
+            Ok(())
+        },
+    );
+    if let Err(e) = run {
+        panic!("{e}\n{runner}");
+    }
+    let (n, ok) = (drawn.into_inner(), designed.into_inner());
+    // Binomial noise: below 40 cases a 3 % infeasible rate could dip under 80 % by chance.
+    if n >= 40 {
+        assert!(
+            ok as f64 >= 0.8 * n as f64,
+            "only {ok} of {n} random tanks reached a design"
+        );
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
-
-    #[test]
-    fn random_tanks(modes in 1usize..=10, depth_ratio in 0.02f64..0.8, cable in 0.1f64..2.0,
-                    zeta in 0.0f64..0.1, tau in 0.4f64..2.5, sm in 0u8..3, extra in 0usize..4) {
-        let plant = random_tank(modes, depth_ratio, cable, zeta);
-        let lim = Limits { distance: 0.6, max_velocity: 0.3, max_acceleration: 0.9 };
-        if let Some(sol) = check(&plant, tau, smoothness(sm), extra, &lim) {
-            // Where the linearisation holds (small swing), the nonlinear residual stays small.
-            let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(lim.max_velocity));
-            let ss = plant.linear().state_space();
-            let lin = sim::simulate(&plant, &ss, &cmd, false, SimOptions::default());
-            let torb = sim::simulate(&plant, &ss, &psc::command::torb(&lim), false, SimOptions::default());
-            let rel = sim::vib_amp(&plant, &lin.final_state) / sim::vib_amp(&plant, &torb.final_state);
-            prop_assert!(rel < 1e-6, "linear residual {rel:e} of TORB's");
-        }
-    }
 
     #[test]
     fn random_modal_plants(freqs in proptest::collection::vec(0.5f64..60.0, 1..8),
