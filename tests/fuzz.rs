@@ -1,9 +1,16 @@
 //! Fuzzing by property test: the problem loader and the CLI argument handling never panic on
-//! arbitrary input. Default 256 cases each; `PROPTEST_CASES=100000 cargo test --release --test
-//! fuzz` runs a long campaign (see the README for how long it was run).
+//! arbitrary input, the CLI never reports an internal failure (exit 1) for any input, and a
+//! mutated problem that runs writes finite JSON whose designs meet their rows and a_max.
+//! Default 256 cases each (128 for the runs of the binary); `PROPTEST_CASES=100000 cargo test
+//! --release --test fuzz` runs a long campaign (see the README for how long it was run).
 
 use proptest::prelude::*;
-use psc::problem::load_problem;
+use psc::plant::Plant;
+use psc::problem::{DEFAULT_DT, Problem, TauSpec, load_problem};
+use std::io::Read as _;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 const VALID: &str = include_str!("../problems/paper-table3.json");
 
@@ -68,6 +75,170 @@ fn set(v: &mut serde_json::Value, path: &[String], new: serde_json::Value) {
     }
 }
 
+/// A valid problem with one field changed.
+#[derive(Debug, Clone)]
+struct Mutant {
+    /// the changed field
+    path: Vec<String>,
+    /// its new value
+    value: serde_json::Value,
+    problem: serde_json::Value,
+}
+
+/// A valid problem with one field replaced by an arbitrary value or, for a number, scaled by
+/// 10^u, u ∈ [−2, 2] (so that many mutants stay valid and run).
+fn mutated_problem() -> impl Strategy<Value = Mutant> {
+    let replace = json_value().prop_map(Ok);
+    let scale = (-2.0f64..2.0).prop_map(|u| Err(10f64.powf(u)));
+    (any::<prop::sample::Index>(), prop_oneof![replace, scale]).prop_map(|(pick, new)| {
+        let mut problem: serde_json::Value = serde_json::from_str(VALID).unwrap();
+        let mut all = Vec::new();
+        paths(&problem, Vec::new(), &mut all);
+        let path = pick.get(&all).clone();
+        let old = get(&problem, &path).cloned().unwrap_or_default();
+        let value = match (new, old.as_f64()) {
+            (Ok(v), _) => v,
+            (Err(f), Some(x)) => serde_json::json!(x * f),
+            (Err(_), None) => old,
+        };
+        set(&mut problem, &path, value.clone());
+        Mutant {
+            path,
+            value,
+            problem,
+        }
+    })
+}
+
+fn get<'a>(v: &'a serde_json::Value, path: &[String]) -> Option<&'a serde_json::Value> {
+    path.iter().try_fold(v, |v, k| match v {
+        serde_json::Value::Object(m) => m.get(k),
+        serde_json::Value::Array(a) => k.parse::<usize>().ok().and_then(|i| a.get(i)),
+        _ => None,
+    })
+}
+
+/// How `psc run FILE` ended: its exit code (None when killed by a signal or the time limit)
+/// and its stdout.
+struct Ran {
+    code: Option<i32>,
+    timed_out: bool,
+    stdout: String,
+    stderr: String,
+}
+
+/// Runs the psc binary on a problem text, in a child process (a panic or abort shows as an exit
+/// code, not as a test crash) limited to `limit` of wall time.
+fn run_binary(problem: &str, limit: Duration) -> Ran {
+    static SEQ: AtomicUsize = AtomicUsize::new(0);
+    let file = std::env::temp_dir().join(format!(
+        "psc-fuzz-{}-{}.json",
+        std::process::id(),
+        SEQ.fetch_add(1, Ordering::Relaxed)
+    ));
+    std::fs::write(&file, problem).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_psc"))
+        .arg("run")
+        .arg(&file)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let read_all = |mut r: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut s = String::new();
+            let _ = r.read_to_string(&mut s);
+            s
+        })
+    };
+    let out = read_all(Box::new(child.stdout.take().unwrap()));
+    let err = read_all(Box::new(child.stderr.take().unwrap()));
+    let start = Instant::now();
+    let (status, timed_out) = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break (Some(st), false);
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            break (None, true);
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    let _ = std::fs::remove_file(&file);
+    Ran {
+        code: status.and_then(|s| s.code()),
+        timed_out,
+        stdout: out.join().unwrap(),
+        stderr: err.join().unwrap(),
+    }
+}
+
+/// A generous count of the samples a run simulates: the TORB span (cruise plus two
+/// acceleration stages, each taken as 4 v/a) and any fixed τ, over simulation.dt.
+fn simulated_samples(p: &Problem) -> f64 {
+    let l = &p.limits;
+    let tau = p
+        .designs
+        .iter()
+        .filter_map(|d| match d.tau {
+            TauSpec::Seconds(t) => Some(t),
+            TauSpec::Keyword(_) => None,
+        })
+        .fold(0.0, f64::max);
+    let span = l.distance / l.max_velocity + 8.0 * l.max_velocity / l.max_acceleration + 2.0 * tau;
+    span / p.simulation.dt.unwrap_or(DEFAULT_DT)
+}
+
+/// Known failure classes (input validation, being fixed separately), not run by the fuzzer:
+/// - a simulated span of astronomically many samples of simulation.dt (e.g. limits.distance =
+///   1e9, max_velocity ≈ 1e-300, dt ≈ 1e-300): panics with "capacity overflow", aborts on a
+///   failed allocation, or runs for minutes;
+/// - limits.max_acceleration ≥ 3e8 (v/a below 1e-9 s, e.g. 7e18): never finishes;
+/// - a plant oscillating astronomically often over that span (e.g. plant.gravity = 3e49): the
+///   integrator runs for minutes.
+fn known_too_slow(p: &Problem) -> bool {
+    let fastest = Plant::from_spec(&p.plant).map_or(0.0, |pl| {
+        pl.vib_frequencies().into_iter().fold(0.0, f64::max)
+    });
+    let samples = simulated_samples(p);
+    let span = samples * p.simulation.dt.unwrap_or(DEFAULT_DT);
+    samples > 2e5
+        || p.limits.max_velocity / p.limits.max_acceleration < 1e-8
+        || fastest * span > 1e5
+}
+
+/// Known failure class (input validation, being fixed separately): a tank whose lowest natural
+/// frequency is 0 (e.g. plant.container.width ≥ 0.6 with the liquid 0.025 m deep: the free
+/// surface cancels the pendulum's restoring moment) is accepted, and its TORB vibration
+/// amplitude is infinite: exit 1, "non-finite number at .torb.metrics.vib_amp".
+fn known_neutral(p: &Problem) -> bool {
+    Plant::from_spec(&p.plant).is_ok_and(|pl| {
+        let lowest = pl.linear().natural_frequencies()[0];
+        lowest <= 0.0 || lowest.is_nan()
+    })
+}
+
+/// Every number in a JSON value, with its path.
+fn numbers(v: &serde_json::Value, path: String, out: &mut Vec<(String, Option<f64>)>) {
+    match v {
+        serde_json::Value::Number(x) => out.push((path, x.as_f64())),
+        serde_json::Value::Null => out.push((path, None)),
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                numbers(x, format!("{path}[{i}]"), out);
+            }
+        }
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                numbers(x, format!("{path}.{k}"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
@@ -82,16 +253,11 @@ proptest! {
         let _ = load_problem(&v.to_string());
     }
 
-    /// A valid problem with one field replaced by an arbitrary value: loads or gives an error
-    /// that names a path; never panics.
+    /// A valid problem with one field replaced by an arbitrary value or rescaled: loads or
+    /// gives an error that names a path; never panics.
     #[test]
-    fn loader_never_panics_on_mutated_problems(pick in any::<prop::sample::Index>(), new in json_value()) {
-        let mut v: serde_json::Value = serde_json::from_str(VALID).unwrap();
-        let mut all = Vec::new();
-        paths(&v, Vec::new(), &mut all);
-        let path = pick.get(&all).clone();
-        set(&mut v, &path, new);
-        if let Err(e) = load_problem(&v.to_string()) {
+    fn loader_never_panics_on_mutated_problems(m in mutated_problem()) {
+        if let Err(e) = load_problem(&m.problem.to_string()) {
             prop_assert!(!e.to_string().is_empty());
         }
     }
@@ -107,6 +273,53 @@ proptest! {
         // Keep the fuzzer away from real work and real folders: no existing paths.
         prop_assume!(!args.iter().any(|a| std::path::Path::new(a).exists() && !a.is_empty()));
         let code = psc::cli::main_with_args(&args);
-        prop_assert!(code == 0 || code == 1 || code == 2);
+        prop_assert!(code == 0 || code == 2, "exit {code} for {args:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// `psc run` on a mutated problem exits 0 or 2 — never 1 (internal failure), never a
+    /// panic or signal; when it exits 0, its JSON holds only finite numbers and every "ok"
+    /// design meets its exact rows to 1e-8 and |ü| ≤ a_max (1 + 1e-9).
+    #[test]
+    fn mutated_problems_run_or_are_refused(m in mutated_problem()) {
+        let text = m.problem.to_string();
+        let at = format!("{} = {}", m.path.join("."), m.value);
+        let loaded = load_problem(&text).ok();
+        prop_assume!(!loaded.as_ref().is_some_and(known_too_slow));
+        let ran = run_binary(&text, Duration::from_secs(30));
+        prop_assert!(!ran.timed_out, "psc run took over 30 s with {at}");
+        let neutral = loaded.as_ref().is_some_and(known_neutral);
+        // Only that exit is excused, only for such plants.
+        if neutral && ran.code == Some(1) && ran.stderr.contains("non-finite number at") {
+            return Ok(());
+        }
+        prop_assert!(
+            ran.code == Some(0) || ran.code == Some(2),
+            "exit {:?} with {at}: {}", ran.code, ran.stderr
+        );
+        if ran.code == Some(0) {
+            let out: serde_json::Value = serde_json::from_str(&ran.stdout).unwrap();
+            let mut all = Vec::new();
+            numbers(&out, String::new(), &mut all);
+            for (path, x) in &all {
+                prop_assert!(x.is_some_and(f64::is_finite), "{path} = {x:?} with {at}");
+            }
+            let a_max = loaded.as_ref().unwrap().limits.max_acceleration;
+            for d in out["designs"].as_array().unwrap() {
+                if d["status"] == "ok" {
+                    let resid = d["row_residual"].as_f64().unwrap();
+                    let acc = d["max_abs_acceleration"].as_f64().unwrap();
+                    let label = &d["label"];
+                    prop_assert!(resid <= 1e-8, "{label}: row residual {resid:e} with {at}");
+                    prop_assert!(
+                        acc <= a_max * (1.0 + 1e-9),
+                        "{label}: max |ü| {acc} > {a_max} with {at}"
+                    );
+                }
+            }
+        }
     }
 }
