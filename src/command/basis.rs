@@ -455,17 +455,21 @@ mod tests {
         assert_eq!(b2, vec![1.0, -6.0, 6.0]);
     }
 
-    /// The exact maximum never misses a peak that 200 001 samples see, and sampling never
-    /// exceeds it: random polynomials of degree 2..40 (deterministic generator).
-    #[test]
-    fn max_abs_matches_dense_sampling() {
-        let mut state: u64 = 0x9E3779B97F4A7C15;
-        let mut rand = move || {
+    /// Deterministic uniform numbers in [−1, 1) (xorshift64 from `state`).
+    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
             state ^= state << 13;
             state ^= state >> 7;
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        }
+    }
+
+    /// The exact maximum never misses a peak that 200 001 samples see, and sampling never
+    /// exceeds it: random polynomials of degree 2..40 (deterministic generator).
+    #[test]
+    fn max_abs_matches_dense_sampling() {
+        let mut rand = uniform(0x9E3779B97F4A7C15);
         for deg in 2..=40 {
             for _ in 0..5 {
                 let c: Vec<f64> = (0..=deg).map(|j| rand() / (1.0 + j as f64 * 0.1)).collect();
@@ -551,13 +555,7 @@ mod tests {
         assert!((s - at).abs() < 1e-6, "at {s} vs sampled {at}");
 
         // Random polynomials of degree 3..16 (deterministic generator).
-        let mut state: u64 = 0x2545F4914F6CDD1D;
-        let mut rand = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rand = uniform(0x2545F4914F6CDD1D);
         let mut interior = 0;
         for deg in 3..=16 {
             for _ in 0..6 {
