@@ -10,6 +10,7 @@
 //! | fixed-τ samples (2τ + d/v_f)/dt | ≤ 4 × [`MAX_TORB_SAMPLES`] | the same |
 //! | τ candidates (1.5 d/v_f − v_f/a_max)/tau_grid | ≤ [`MAX_TAU_CANDIDATES`] | time of the τ search |
 //! | ρ̄·T (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, times the longest T) | ≤ [`MAX_STIFFNESS_NUMBER`] | integrator steps and quadrature panels |
+//! | v_f/a_max | ≥ [`MIN_RAMP_FRACTION`] · T_TORB | shorter ramps are impulses the integrator cannot resolve |
 //! | ω_min·T_TORB | ≥ [`MIN_SLOWNESS_NUMBER`] | a slower mode is a rigid-body motion to the command; ψ̇/ω overflows |
 //! | static deflection max \|K⁻¹B\|·a_max | in [1e-100, 1e100] | residuals and references stay normal doubles |
 //! | (designs + baselines) × robustness units | ≤ [`MAX_ROBUSTNESS_UNITS`] | time of the sweeps |
@@ -31,6 +32,9 @@ fn num(x: f64) -> String {
 fn fail(path: impl Into<String>, value: impl Into<String>, allowed: String) -> InputError {
     InputError::new(path, value, allowed)
 }
+
+/// Shortest acceleration ramp v_f/a_max as a fraction of TORB's manoeuvre time.
+pub const MIN_RAMP_FRACTION: f64 = 1e-6;
 
 /// TORB's manoeuvre time d/v_f + v_f/a_max (or 2 sqrt(d/a_max) without a cruise).
 pub fn torb_time(p: &Problem) -> f64 {
@@ -229,6 +233,16 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
             value,
             format!(
                 "TORB's manoeuvre time T = {t:.6e} s needs T/dt = {samples:.3e} output samples at dt = {dt} s; at most {MAX_TORB_SAMPLES:e} are allowed (shorten the move, raise max_velocity or dt)"
+            ),
+        ));
+    }
+    let ramp = p.limits.max_velocity / p.limits.max_acceleration;
+    if ramp.is_nan() || ramp < MIN_RAMP_FRACTION * t {
+        return Err(fail(
+            "limits.max_acceleration",
+            num(p.limits.max_acceleration),
+            format!(
+                "v_f/a_max = {ramp:.3e} s is below {MIN_RAMP_FRACTION:e} of TORB's T = {t:.4} s: the acceleration steps become impulses the integrator cannot resolve (lower max_acceleration)"
             ),
         ));
     }
