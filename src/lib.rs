@@ -10,18 +10,18 @@
 //! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
 //! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
 //! | [`plant`] | tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
-//! | [`command`] | the Legendre basis, manoeuvre pieces (Eq. 24), TORB, classical shapers |
+//! | [`command`] | the Legendre basis and its exact integrals, manoeuvre pieces (Eq. 24), TORB, classical shapers |
 //! | [`design`] | exact residual rows, `objectives/` (one file each), `program/` (clarabel and the warm-start active-set solver), the τ grid |
 //! | [`sim`] | DOP853 integrator, Eq. 25 and the envelope amplitude, metrics |
 //! | [`reference`] | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
 //! | [`robustness`] | sweeps and grids of Vib%, insensitivity widths |
 //! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
-//! | [`search`] | the τ policy: fixed, `"min"`, `scan`, `width_target` |
+//! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`result`] | the result JSON contract (plain data) |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
 //! | [`run`] | one problem from spec to result (orchestration only) |
 //! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
-//! | [`report`] | JSON, Markdown, CSV and SVG renderings of a result |
+//! | [`report`] | JSON, Markdown, CSV and SVG renderings of a result; sampled trajectories (`export`) |
 //! | [`batch`] | many problem files: collisions, isolated runs, outputs, shard and merge |
 //! | [`cli`] | argument parsing (clap) and dispatch |
 //!

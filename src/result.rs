@@ -150,6 +150,17 @@ pub struct TauSearchOut {
     /// Manoeuvre times T of the first and last feasible τ (with `scan`).
     #[serde(skip)]
     pub feasible_times: Option<[f64; 2]>,
+    /// With `"tau": "exact_min"`: [infeasible, feasible] τ (s) of width ≤ 1e-9 s around the
+    /// smallest feasible τ; the design is the one at the feasible end.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bracket: Option<[f64; 2]>,
+    /// With `"tau": "exact_min"`: the constraint active at the boundary (`max_acceleration`,
+    /// `cruise`, or the kind of the reason the infeasible end failed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub active_constraint: Option<String>,
+    /// With `"tau": "exact_min"`: the bisection steps (one design solve each).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bisections: Option<usize>,
 }
 
 #[derive(Debug, Clone, Serialize)]

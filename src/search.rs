@@ -1,11 +1,13 @@
 //! The τ policy of a design: a fixed τ, the smallest feasible τ on the grid (`"min"`), the
-//! feasible range (`scan`), and the shortest τ whose robustness band reaches `width_target`.
+//! smallest feasible τ to 1e-9 s (`"exact_min"`: the grid's bracket refined by bisection on
+//! feasibility), the feasible range (`scan`), and the shortest τ whose robustness band reaches
+//! `width_target`.
 
 use crate::command::Command;
 use crate::design::{self, DesignContext, DesignOutcome, objective_from_spec, rows};
 use crate::error::InputError;
 use crate::plant::Plant;
-use crate::problem::{DEFAULT_TAU_GRID, DesignSpec, TauSpec};
+use crate::problem::{DEFAULT_TAU_GRID, DesignSpec, Limits, TauKeyword, TauSpec};
 use crate::reference::{Parameter, Setup};
 use crate::result::TauSearchOut;
 use crate::robustness::SweepPlan;
@@ -56,8 +58,8 @@ pub fn solve_spec(
             let info = search.filter(|_| spec.scan).map(|s| scan_info(grid, &s));
             Ok((out, info, smallest))
         }
-        TauSpec::Keyword(_) => {
-            let search = match spec.width_target {
+        TauSpec::Keyword(keyword) => {
+            let mut search = match spec.width_target {
                 None => design::search_tau(grid, limits, spec.scan, solve),
                 Some(target) => {
                     // The shortest τ whose 5% band (depth for tanks, frequency otherwise) is at
@@ -128,7 +130,18 @@ pub fn solve_spec(
                     out
                 }
             };
-            let info = if spec.scan {
+            let exact = match (keyword, search.best.take()) {
+                (TauKeyword::ExactMin, Some(first)) => {
+                    let e = exact_boundary(&search, first, limits, solve);
+                    search.best = Some(e.solution);
+                    Some((e.bracket, e.active_constraint, e.bisections))
+                }
+                (_, best) => {
+                    search.best = best;
+                    None
+                }
+            };
+            let mut info = if spec.scan {
                 scan_info(grid, &search)
             } else {
                 TauSearchOut {
@@ -136,8 +149,16 @@ pub fn solve_spec(
                     candidates: search.candidates,
                     feasible_taus: None,
                     feasible_times: None,
+                    bracket: None,
+                    active_constraint: None,
+                    bisections: None,
                 }
             };
+            if let Some((bracket, active, steps)) = exact {
+                info.bracket = Some(bracket);
+                info.active_constraint = Some(active);
+                info.bisections = Some(steps);
+            }
             let outcome = match search.best {
                 Some(sol) => DesignOutcome::Ok(sol),
                 None => DesignOutcome::Infeasible {
@@ -173,6 +194,97 @@ fn scan_info(grid: f64, search: &design::TauSearch) -> TauSearchOut {
             (Some(lo), Some(hi)) => Some([lo.1, hi.1]),
             _ => None,
         },
+        bracket: None,
+        active_constraint: None,
+        bisections: None,
+    }
+}
+
+/// Width of the `"exact_min"` bracket (s).
+pub const EXACT_TAU_WIDTH: f64 = 1e-9;
+/// Relative distance of max |ü| from a_max within which a_max counts as the active constraint.
+pub const ACTIVE_ACCEL_RTOL: f64 = 1e-6;
+
+/// The smallest feasible τ to [`EXACT_TAU_WIDTH`], refined from a grid search.
+struct ExactBoundary {
+    solution: design::DesignSolution,
+    bracket: [f64; 2],
+    active_constraint: String,
+    bisections: usize,
+}
+
+/// Bisection on feasibility between the infeasible grid point below the first feasible one
+/// (v_f/a_max when the first grid point is feasible: below it ∫ü = v_f is impossible under
+/// |ü| ≤ a_max) and that feasible point, until the bracket is at most [`EXACT_TAU_WIDTH`] wide.
+/// Feasibility is a step function of τ (and with free coefficients the program's answer), so
+/// bisection needs only the yes/no of each solve; a feasible island narrower than the grid
+/// below the first feasible grid point is not seen.
+fn exact_boundary<F>(
+    search: &design::TauSearch,
+    first: design::DesignSolution,
+    limits: &Limits,
+    solve: F,
+) -> ExactBoundary
+where
+    F: Fn(f64) -> DesignOutcome,
+{
+    let (mut lo, mut lo_reason) = match search.below_best {
+        Some(t) => (t, search.last_reason.clone()),
+        None => (limits.max_velocity / limits.max_acceleration, None),
+    };
+    let mut hi = first.tau;
+    let mut best = first;
+    let mut bisections = 0;
+    while hi - lo > EXACT_TAU_WIDTH {
+        let mid = 0.5 * (lo + hi);
+        if !(mid > lo && mid < hi) {
+            break; // no double between the ends
+        }
+        bisections += 1;
+        match solve(mid) {
+            DesignOutcome::Ok(sol) => {
+                hi = mid;
+                best = sol;
+            }
+            DesignOutcome::Infeasible { reason, .. } => {
+                lo = mid;
+                lo_reason = Some(reason);
+            }
+        }
+    }
+    let a_max = limits.max_acceleration;
+    let active_constraint = if best.max_abs_acceleration >= a_max * (1.0 - ACTIVE_ACCEL_RTOL) {
+        "max_acceleration".to_string()
+    } else if best.cruise_distance.abs() <= ACTIVE_ACCEL_RTOL * limits.distance {
+        "cruise".to_string()
+    } else {
+        match lo_reason {
+            None => "velocity (tau >= v_f/a_max)".to_string(),
+            Some(r) => reason_kind(&r),
+        }
+    };
+    ExactBoundary {
+        solution: best,
+        bracket: [lo, hi],
+        active_constraint,
+        bisections,
+    }
+}
+
+/// The kind of an infeasibility reason: `max_acceleration`, `cruise`, or its text up to the
+/// first number.
+fn reason_kind(reason: &str) -> String {
+    if reason.contains("exceeds a_max") || reason.contains("|ü| ≤ a_max") {
+        "max_acceleration".into()
+    } else if reason.contains("s_c =") {
+        "cruise".into()
+    } else {
+        reason
+            .split(|c: char| c.is_ascii_digit())
+            .next()
+            .unwrap_or("")
+            .trim_end_matches([' ', '=', '(', ':'])
+            .to_string()
     }
 }
 

@@ -159,6 +159,23 @@ pub fn derivative_coefficients(c: &[f64]) -> Vec<f64> {
     d
 }
 
+/// Legendre coefficients of the antiderivative ∫₀^s Σ c_j P̃_j(σ) dσ (one degree higher), exact:
+/// ∫₀^s P̃_0 = (P̃_0 + P̃_1)/2 and ∫₀^s P̃_j = (P̃_{j+1} − P̃_{j−1}) / (2(2j+1)) for j ≥ 1 (both
+/// vanish at s = 0 since P̃_k(0) = (−1)^k).
+pub fn integral_coefficients(c: &[f64]) -> Vec<f64> {
+    let mut d = vec![0.0; c.len() + 1];
+    if let Some(&c0) = c.first() {
+        d[0] += 0.5 * c0;
+        d[1] += 0.5 * c0;
+    }
+    for (j, &cj) in c.iter().enumerate().skip(1) {
+        let w = cj / (2.0 * (2.0 * j as f64 + 1.0));
+        d[j + 1] += w;
+        d[j - 1] -= w;
+    }
+    d
+}
+
 /// ∫₀¹ P̃_j(s) ds = δ_{j0}: the velocity row is τ c_0 = v_f (Eq. 21).
 pub fn integral_row(m: usize) -> Vec<f64> {
     let mut r = vec![0.0; m + 1];
@@ -340,6 +357,28 @@ pub fn max_abs(c: &[f64]) -> (f64, f64) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn integral_coefficients_are_antiderivatives() {
+        let c = [0.3, -1.2, 0.7, 0.25, -0.4, 0.9];
+        let d = integral_coefficients(&c);
+        assert_eq!(d.len(), c.len() + 1);
+        assert!(eval(&d, 0.0).abs() < 1e-15);
+        let back = derivative_coefficients(&d);
+        for s in [0.0, 0.13, 0.5, 0.77, 1.0] {
+            // d/ds of the antiderivative is the polynomial again
+            assert!((eval(&back, s) - eval(&c, s)).abs() < 1e-13);
+        }
+        let (x, w) = gauss_legendre01(8);
+        for s in [0.21, 0.6, 1.0] {
+            let q: f64 = x
+                .iter()
+                .zip(&w)
+                .map(|(xi, wi)| wi * s * eval(&c, xi * s))
+                .sum();
+            assert!((eval(&d, s) - q).abs() < 1e-14);
+        }
+    }
+
     use super::*;
 
     #[test]

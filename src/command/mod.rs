@@ -142,6 +142,133 @@ impl Command {
     }
 }
 
+/// The jib's state at one time: position u (m), velocity u̇ (m/s), acceleration ü (m/s²).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    pub position: f64,
+    pub velocity: f64,
+    pub acceleration: f64,
+}
+
+impl Command {
+    /// u, u̇ and ü at ascending sample times, from rest at u = 0: each piece integrated
+    /// exactly (constant pieces in closed form, polynomial pieces through the Legendre
+    /// antiderivatives of [`basis::integral_coefficients`]), no quadrature. At and after T the
+    /// command is at rest where its pieces leave it (ü = 0).
+    pub fn kinematics_at(&self, times: &[f64]) -> Vec<Kinematics> {
+        let integrals: Vec<PieceIntegral> = self.pieces.iter().map(PieceIntegral::new).collect();
+        // (u, u̇) at the start of every piece, and the state at the end.
+        let mut starts = Vec::with_capacity(self.pieces.len());
+        let (mut u, mut v) = (0.0, 0.0);
+        let mut t_prev = 0.0;
+        for (p, q) in self.pieces.iter().zip(&integrals) {
+            // a gap before the piece is rest at constant velocity (ü = 0)
+            u += v * (p.t0 - t_prev);
+            starts.push((u, v));
+            let (du, dv) = q.increments(p.t1);
+            u += v * (p.t1 - p.t0) + du;
+            v += dv;
+            t_prev = p.t1;
+        }
+        times
+            .iter()
+            .map(|&t| match self.pieces.iter().position(|p| t < p.t1) {
+                Some(k) => {
+                    let p = &self.pieces[k];
+                    let (u0, v0) = starts[k];
+                    if t >= p.t0 {
+                        let (du, dv) = integrals[k].increments(t);
+                        Kinematics {
+                            position: u0 + v0 * (t - p.t0) + du,
+                            velocity: v0 + dv,
+                            acceleration: p.acceleration(t),
+                        }
+                    } else {
+                        // before the piece: coasting at the state it starts from
+                        Kinematics {
+                            position: u0 - v0 * (p.t0 - t),
+                            velocity: v0,
+                            acceleration: 0.0,
+                        }
+                    }
+                }
+                None => Kinematics {
+                    position: u + v * (t - t_prev).max(0.0),
+                    velocity: v,
+                    acceleration: 0.0,
+                },
+            })
+            .collect()
+    }
+}
+
+/// One piece's exact integrals: ü's Legendre antiderivatives once and twice (polynomial
+/// pieces) or the constant.
+struct PieceIntegral {
+    t0: f64,
+    shape: IntegralShape,
+}
+
+enum IntegralShape {
+    Constant(f64),
+    Polynomial {
+        velocity: Vec<f64>,
+        position: Vec<f64>,
+        /// Both antiderivatives at s = 0 (zero but for rounding), subtracted so that each
+        /// piece starts exactly where the previous one ended.
+        at_zero: (f64, f64),
+        tau: f64,
+        sign: f64,
+    },
+}
+
+impl PieceIntegral {
+    fn new(p: &Piece) -> PieceIntegral {
+        let shape = match &p.shape {
+            Shape::Constant(a) => IntegralShape::Constant(*a),
+            Shape::Polynomial {
+                coefficients,
+                tau,
+                sign,
+            } => {
+                let velocity = basis::integral_coefficients(coefficients);
+                let position = basis::integral_coefficients(&velocity);
+                let at_zero = (basis::eval(&position, 0.0), basis::eval(&velocity, 0.0));
+                IntegralShape::Polynomial {
+                    velocity,
+                    position,
+                    at_zero,
+                    tau: *tau,
+                    sign: *sign,
+                }
+            }
+        };
+        PieceIntegral { t0: p.t0, shape }
+    }
+
+    /// (∫∫ü, ∫ü) from the piece's start t0 to t: the position change beyond u̇(t0)(t − t0),
+    /// and the velocity change.
+    fn increments(&self, t: f64) -> (f64, f64) {
+        let h = t - self.t0;
+        match &self.shape {
+            IntegralShape::Constant(a) => (0.5 * a * h * h, a * h),
+            IntegralShape::Polynomial {
+                velocity,
+                position,
+                at_zero,
+                tau,
+                sign,
+            } => {
+                let s = h / tau;
+                (
+                    sign * tau * tau * (basis::eval(position, s) - at_zero.0),
+                    sign * tau * (basis::eval(velocity, s) - at_zero.1),
+                )
+            }
+        }
+    }
+}
+
 /// Time-optimal rigid-body command (TORB): bang–coast–bang at a_max and v_f. When the distance
 /// is too short to reach v_f it is bang–bang with peak velocity sqrt(d a_max).
 pub fn torb_steps(limits: &Limits) -> Vec<(f64, f64)> {
@@ -175,6 +302,41 @@ mod tests {
         assert!((c.duration() - (2.0 + 1.0 / 3.0)).abs() < 1e-12);
         let v = c.velocity_at(&[c.duration(), 1.0]);
         assert!(v[0].abs() < 1e-12 && (v[1] - 0.3).abs() < 1e-12);
+        let k = c.kinematics_at(&[0.0, 1.0, c.duration(), c.duration() + 1.0]);
+        assert!((k[1].velocity - 0.3).abs() < 1e-15 && k[1].acceleration == 0.0);
+        assert!((k[2].position - 0.6).abs() < 1e-15 && k[2].velocity.abs() < 1e-15);
+        assert!((k[3].position - k[2].position).abs() < 1e-15 && k[3].acceleration == 0.0);
+    }
+
+    #[test]
+    fn kinematics_integrate_polynomial_pieces_exactly() {
+        // ü = P̃_0 … P̃_6 mix on τ = 1.3 with a cruise: compare with dense Gauss quadrature of
+        // the velocity (velocity_at) and with the closed-form s_a = τ²(c_0/2 − c_1/6).
+        let c = [0.4, -0.1, 0.3, 0.05, -0.2, 0.07, 0.01];
+        let (tau, tc) = (1.3, 0.5);
+        let cmd = Command::psc(&c, tau, tc);
+        let times: Vec<f64> = (0..=40).map(|k| k as f64 * cmd.duration() / 40.0).collect();
+        let k = cmd.kinematics_at(&times);
+        let v = cmd.velocity_at(&times);
+        for (a, b) in k.iter().zip(&v) {
+            assert!((a.velocity - b).abs() < 1e-14, "{} vs {b}", a.velocity);
+        }
+        let s_a = tau * tau * (c[0] / 2.0 - c[1] / 6.0);
+        let at = cmd.kinematics_at(&[tau, cmd.duration()]);
+        assert!((at[0].position - s_a).abs() < 1e-15);
+        assert!((at[0].velocity - tau * c[0]).abs() < 1e-15);
+        // the deceleration stage −ü covers v τ − s_a: d = v (τ + t_c) with v = τ c_0
+        let d = tau * c[0] * (tau + tc);
+        assert!((at[1].position - d).abs() < 1e-14 && at[1].velocity.abs() < 1e-15);
+        // position against Simpson quadrature of the exact velocity on the first stage
+        let n = 2000;
+        let h = tau / n as f64;
+        let ts: Vec<f64> = (0..=n).map(|i| i as f64 * h).collect();
+        let vs = cmd.velocity_at(&ts);
+        let simpson: f64 = (0..n / 2)
+            .map(|i| h / 3.0 * (vs[2 * i] + 4.0 * vs[2 * i + 1] + vs[2 * i + 2]))
+            .sum();
+        assert!((simpson - at[0].position).abs() < 1e-12);
     }
 }
 pub mod shapers;

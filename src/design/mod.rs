@@ -456,6 +456,8 @@ pub struct TauSearch {
     /// e.g. "exceeds a_max" for short τ, then "no room for a cruise" for long τ.
     pub reason_changes: Vec<(f64, String)>,
     pub candidates: usize,
+    /// The infeasible grid point just below `best` (None when `best` is the first candidate).
+    pub below_best: Option<f64>,
 }
 
 /// Upper end of the τ search: beyond d/v_f an undamped PSC has s_a = v_f τ/2 > d/2; damped
@@ -480,6 +482,7 @@ where
         last_reason: None,
         reason_changes: Vec::new(),
         candidates: 0,
+        below_best: None,
     };
     // The kind of a reason: its text up to the first number.
     let kind = |r: &str| {
@@ -505,6 +508,7 @@ where
             }
             DesignOutcome::Infeasible { reason, .. } => {
                 if out.best.is_none() {
+                    out.below_best = Some(tau);
                     let changed = out
                         .reason_changes
                         .last()

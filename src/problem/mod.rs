@@ -58,6 +58,11 @@ pub fn output_files(p: &Problem) -> Vec<String> {
         format!("{n}.csv"),
         format!("{n}-command.svg"),
     ];
+    for d in &p.designs {
+        if export_of(p, d).is_some() {
+            f.push(trajectory_file(n, &d.label));
+        }
+    }
     if let Some(r) = &p.robustness {
         f.push(format!("{n}-sweeps.csv"));
         f.push(format!("{n}-robustness.svg"));
@@ -68,6 +73,30 @@ pub fn output_files(p: &Problem) -> Vec<String> {
         }
     }
     f
+}
+
+/// The sampled command file of a design with `export`: `<name>-<label>-trajectory.csv`.
+pub fn trajectory_file(name: &str, label: &str) -> String {
+    format!("{name}-{}-trajectory.csv", label_file_part(label))
+}
+
+/// The export settings of a design: its own `export`, else the problem's.
+pub fn export_of<'a>(p: &'a Problem, d: &'a DesignSpec) -> Option<&'a ExportSpec> {
+    d.export.as_ref().or(p.export.as_ref())
+}
+
+/// Smallest and largest `export.rate_hz` (Hz).
+pub const EXPORT_RATE_HZ: [f64; 2] = [1.0, 100_000.0];
+/// Most rows T·rate_hz of one exported trajectory.
+pub const MAX_EXPORT_SAMPLES: f64 = 1_000_000.0;
+
+/// `"export": {"rate_hz": 1000}`: the command and the simulated response sampled at t_k = k /
+/// rate_hz for the experiment (problem-wide, or per design, the design's overriding).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExportSpec {
+    /// Sample rate (Hz), in [`EXPORT_RATE_HZ`].
+    pub rate_hz: f64,
 }
 
 /// One problem file.
@@ -91,6 +120,9 @@ pub struct Problem {
     pub baselines: Vec<String>,
     #[serde(default)]
     pub check: CheckSpec,
+    /// Sampled trajectories of every design with a solution (`<name>-<label>-trajectory.csv`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub export: Option<ExportSpec>,
     /// How residual states are measured: `"eq25"` (default, the paper's Eq. 25) or
     /// `"envelope"` (phase-independent on damped modes).
     #[serde(default, skip_serializing_if = "is_default_amplitude")]
@@ -252,7 +284,7 @@ impl Smoothness {
     }
 }
 
-/// `"tau": 1.23` (seconds) or `"tau": "min"`.
+/// `"tau": 1.23` (seconds), `"tau": "min"` or `"tau": "exact_min"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum TauSpec {
@@ -263,7 +295,10 @@ pub enum TauSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TauKeyword {
+    /// The smallest feasible τ on the grid.
     Min,
+    /// The smallest feasible τ to 1e-9 s: the grid's bracket refined by bisection.
+    ExactMin,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -287,6 +322,9 @@ pub struct DesignSpec {
     /// With `"tau": "min"` and a robustness objective: the 5% depth-band width to reach.
     #[serde(default)]
     pub width_target: Option<f64>,
+    /// This design's sampled trajectory (overrides the problem's `export`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub export: Option<ExportSpec>,
 }
 
 /// Robust objectives (issue 3), tagged by `"kind"`.

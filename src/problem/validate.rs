@@ -3,9 +3,9 @@
 //! what is allowed. Parsing (with JSON-path recovery) is in `parse`.
 
 use super::{
-    DEFAULT_DT, DesignSpec, MAX_COORDINATES, MAX_DESIGNS, MAX_EXTRA_DEGREES, MAX_MODES,
-    ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword,
-    TauSpec, label_file_part,
+    DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, MAX_COORDINATES, MAX_DESIGNS, MAX_EXPORT_SAMPLES,
+    MAX_EXTRA_DEGREES, MAX_MODES, ObjectiveSpec, PlantSpec, Problem, RobustnessSpec,
+    SimulationSpec, SweepSpec, TauKeyword, TauSpec, label_file_part,
 };
 use crate::error::InputError;
 use serde::Serialize;
@@ -40,6 +40,7 @@ pub fn validate_problem(p: &Problem) -> Check {
         POSITIVE,
     )?;
     validate_designs(&p.designs, &plant, dt)?;
+    validate_exports(p)?;
     if let Some(r) = &p.robustness {
         validate_robustness(r, &plant)?;
     }
@@ -604,6 +605,13 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
         );
     }
     let is_min = d.tau == TauSpec::Keyword(TauKeyword::Min);
+    if d.width_target.is_some() && d.tau == TauSpec::Keyword(TauKeyword::ExactMin) {
+        return fail(
+            format!("{at}.tau"),
+            "\"exact_min\"",
+            "width_target needs \"tau\": \"min\" (the band is searched on the grid only)",
+        );
+    }
     if let TauSpec::Seconds(tau) = d.tau {
         let path = format!("{at}.tau");
         check_in(&path, tau, interval(0.0, false, 1000.0, true))?;
@@ -644,6 +652,40 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
         Some(o) => validate_objective(&format!("{at}.objective"), o, plant, d, at),
         None => Ok(()),
     }
+}
+
+/// `export.rate_hz` (problem and designs) in [`EXPORT_RATE_HZ`], and each exported design's
+/// rows T·rate_hz at most [`MAX_EXPORT_SAMPLES`] over its longest manoeuvre: 2τ + d/v_f for a
+/// fixed τ, 4 d/v_f (τ up to 1.5 d/v_f) for a search.
+fn validate_exports(p: &Problem) -> Check {
+    let rate = interval(EXPORT_RATE_HZ[0], true, EXPORT_RATE_HZ[1], true);
+    if let Some(e) = &p.export {
+        check_in("export.rate_hz", e.rate_hz, rate)?;
+    }
+    let d_v = p.limits.distance / p.limits.max_velocity;
+    for (i, d) in p.designs.iter().enumerate() {
+        let (path, e) = match (&d.export, &p.export) {
+            (Some(e), _) => (format!("designs[{i}].export.rate_hz"), e),
+            (None, Some(e)) => ("export.rate_hz".to_string(), e),
+            (None, None) => continue,
+        };
+        check_in(&path, e.rate_hz, rate)?;
+        let (longest, how) = match d.tau {
+            TauSpec::Seconds(tau) => (2.0 * tau + d_v, "2τ + d/v_f"),
+            TauSpec::Keyword(_) => (4.0 * d_v, "4 d/v_f, the longest manoeuvre of the τ search"),
+        };
+        let rows = longest * e.rate_hz;
+        if rows > MAX_EXPORT_SAMPLES {
+            return fail(
+                path,
+                num(e.rate_hz),
+                format!(
+                    "designs[{i}] would export up to T·rate_hz = {rows:.4e} rows (T ≤ {how} = {longest:.6} s); at most {MAX_EXPORT_SAMPLES:e} (lower the rate)"
+                ),
+            );
+        }
+    }
+    Ok(())
 }
 
 fn objective_kind(o: &ObjectiveSpec) -> &'static str {

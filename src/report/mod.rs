@@ -4,9 +4,10 @@
 pub mod csv;
 pub mod plots;
 pub mod svg;
+pub mod trajectory;
 
 pub use crate::files::write_atomic;
-use crate::problem::label_file_part;
+use crate::problem::{export_of, label_file_part, trajectory_file};
 use crate::reference::Setup;
 use crate::result::ProblemResult;
 use std::fmt::Write as _;
@@ -59,7 +60,7 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
 
 /// All files of one problem: `<name>.json` (complete), `<name>.md`, `<name>.csv`, and where they
 /// apply `<name>-sweeps.csv`, `<name>-command.svg`, `<name>-robustness.svg`,
-/// `<name>-grid-<design>.svg` (file names as [`crate::problem::output_files`] lists them).
+/// `<name>-grid-<design>.svg`, `<name>-<design>-trajectory.csv` (file names as [`crate::problem::output_files`] lists them).
 /// Everything is rendered before the first file is written. Returns the names written.
 pub fn write_all(
     dir: &Path,
@@ -86,6 +87,13 @@ pub fn write_all(
     for (i, d) in result.designs.iter().enumerate() {
         if let Some(s) = plots::grid_figure(result, i) {
             files.push((format!("{name}-grid-{}.svg", label_file_part(&d.label)), s));
+        }
+    }
+    for (d, spec) in result.designs.iter().zip(&setup.problem.designs) {
+        let rendered = export_of(&setup.problem, spec)
+            .and_then(|e| trajectory::trajectory_csv(setup, d, e.rate_hz));
+        if let Some(text) = rendered {
+            files.push((trajectory_file(name, &d.label), text?));
         }
     }
     for (file, text) in &files {

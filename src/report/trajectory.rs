@@ -1,0 +1,93 @@
+//! The sampled command of one design for the experiment (`export`): jib position, velocity and
+//! acceleration over the whole manoeuvre, with the simulated response beside them, at exactly
+//! the requested rate.
+//!
+//! Rows at t_k = k / rate_hz, k = 0..=⌊T·rate_hz⌋, and a last row exactly at T when T is not on
+//! the grid (T·rate_hz within 1e-9 of an integer counts as on it: that row is printed at k /
+//! rate_hz and evaluated at T). u, u̇ and ü come from the exact integrals of the Legendre basis
+//! ([`Command::kinematics_at`]), so the file ends at rest at the distance; the response is the
+//! simulation plant's (nonlinear Eq. 18 for tanks), integrated with its output samples on the
+//! same grid. Numbers as in [`super::csv`]: Rust's shortest round-trip form.
+
+use crate::command::Command;
+use crate::plant::Plant;
+use crate::reference::Setup;
+use crate::result::DesignResult;
+use crate::sim::{self, SimOptions};
+
+/// The header of a trajectory file on a plant with `coordinates` coordinates: θ and Σ q_i for
+/// tanks, else the first coordinate and the sum of the others.
+pub fn trajectory_header(plant: &Plant) -> String {
+    let n = plant.coordinates();
+    let response = match plant {
+        Plant::Tank(_) => "theta_rad,sum_q_m".to_string(),
+        _ if n == 1 => "x_1".to_string(),
+        _ if n == 2 => "x_1,x_2".to_string(),
+        _ => format!("x_1,sum_x_2_to_x_{n}"),
+    };
+    format!("t_s,u_m,u_dot_m_per_s,u_ddot_m_per_s2,{response}")
+}
+
+/// The sample times: k / rate_hz on the grid (printed) and the time each row is evaluated at
+/// (the last one T).
+pub fn sample_times(duration: f64, rate_hz: f64) -> (Vec<f64>, Vec<f64>) {
+    let x = duration * rate_hz;
+    let nearest = x.round();
+    let on_grid = (x - nearest).abs() <= 1e-9;
+    let last = if on_grid { nearest } else { x.floor() } as usize;
+    let mut printed: Vec<f64> = (0..=last).map(|k| k as f64 / rate_hz).collect();
+    let mut eval = printed.clone();
+    if on_grid {
+        eval[last] = duration;
+    } else {
+        printed.push(duration);
+        eval.push(duration);
+    }
+    (printed, eval)
+}
+
+/// The trajectory file of a design with a solution (None without one).
+pub fn trajectory_csv(
+    setup: &Setup,
+    design: &DesignResult,
+    rate_hz: f64,
+) -> Option<Result<String, String>> {
+    let c = design.basis_coefficients.as_ref()?;
+    let cmd = Command::psc(c, design.tau?, design.cruise_time?);
+    Some(render(setup, &design.label, &cmd, rate_hz))
+}
+
+fn render(setup: &Setup, label: &str, cmd: &Command, rate_hz: f64) -> Result<String, String> {
+    let (printed, eval) = sample_times(cmd.duration(), rate_hz);
+    let kin = cmd.kinematics_at(&eval);
+    let opts = SimOptions {
+        dt: 1.0 / rate_hz,
+        ..setup.opts
+    };
+    let traj = sim::simulate(&setup.sim_plant, &setup.sim_ss, cmd, true, opts)
+        .map_err(|e| format!("trajectory of {label}: {e}"))?;
+    let n = setup.sim_plant.coordinates();
+    let last = printed.len() - 1;
+    let mut out = trajectory_header(&setup.sim_plant);
+    out.push('\n');
+    for (k, (t, q)) in printed.iter().zip(&kin).enumerate() {
+        let x = if k == last {
+            &traj.final_state
+        } else {
+            traj.states
+                .get(k)
+                .ok_or_else(|| format!("trajectory of {label}: no simulated sample {k}"))?
+        };
+        let mut cells = vec![t, &q.position, &q.velocity, &q.acceleration]
+            .into_iter()
+            .map(|v| format!("{v}"))
+            .collect::<Vec<_>>();
+        cells.push(format!("{}", x[0]));
+        if n > 1 {
+            cells.push(format!("{}", x[1..n].iter().sum::<f64>()));
+        }
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    Ok(out)
+}

@@ -1,0 +1,91 @@
+//! `"tau": "exact_min"`: the smallest feasible τ to 1e-9 s, bracketed on the grid and refined by
+//! bisection on feasibility (paper Table 3, n = 1, and Table 4, n = 3).
+
+use psc::design::DesignOutcome;
+use psc::problem::{DesignSpec, Problem, load_problem};
+use psc::run::{ProblemResult, prepare, run_problem};
+use psc::search::solve_spec;
+use serde_json::Value;
+
+/// The problem file with every `"tau": "min"` design switched to `tau`.
+fn run_with(file: &str, tau: &str) -> (Problem, ProblemResult) {
+    let text =
+        std::fs::read_to_string(format!("{}/problems/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    for d in v["designs"].as_array_mut().unwrap() {
+        if d["tau"] == "min" {
+            d["tau"] = Value::from(tau);
+            d.as_object_mut().unwrap().remove("scan");
+        }
+    }
+    let p = load_problem(&v.to_string()).unwrap();
+    let r = run_problem(&p).unwrap();
+    (p, r)
+}
+
+fn check(file: &str) {
+    let (_, grid) = run_with(file, "min");
+    let (problem, exact) = run_with(file, "exact_min");
+    let setup = prepare(&problem).unwrap();
+    let mut checked = 0;
+    for (g, e) in grid.designs.iter().zip(&exact.designs) {
+        let Some(s) = e.tau_search.as_ref().filter(|s| s.bracket.is_some()) else {
+            continue;
+        };
+        checked += 1;
+        let label = &e.label;
+        assert_eq!(e.status, "ok", "{label}: {:?}", e.reason);
+        let [lo, hi] = s.bracket.unwrap();
+        let (tg, t) = (g.manoeuvre_time.unwrap(), e.manoeuvre_time.unwrap());
+        let tau = e.tau.unwrap();
+        assert!(lo < hi && hi - lo <= 1e-9, "{label}: bracket [{lo}, {hi}]");
+        assert_eq!(tau, hi, "{label}: the design is the bracket's feasible end");
+        assert!(
+            t > tg - 0.01 && t <= tg,
+            "{label}: T = {t} outside ({}, {tg}]",
+            tg - 0.01
+        );
+        let tau_g = g.tau.unwrap();
+        assert!(
+            tau > tau_g - 0.01 - 1e-12 && tau <= tau_g,
+            "{label}: τ = {tau}"
+        );
+        let a_max = exact.torb.max_abs_acceleration;
+        let peak = e.max_abs_acceleration.unwrap();
+        assert!(peak <= a_max * (1.0 + 1e-9), "{label}: max |ü| = {peak}");
+        let active = s.active_constraint.as_deref().unwrap();
+        if active == "max_acceleration" {
+            assert!(
+                (peak - a_max).abs() <= 1e-6 * a_max,
+                "{label}: max |ü| = {peak}"
+            );
+        }
+        assert!(s.bisections.unwrap() >= 20, "{label}");
+        // the infeasible end really is infeasible: solved again as a fixed τ
+        let spec: DesignSpec = serde_json::from_value(serde_json::json!({
+            "label": "lo", "smoothness": e.smoothness, "tau": lo
+        }))
+        .unwrap();
+        let (out, _, _) = solve_spec(&setup, &spec).unwrap();
+        assert!(
+            matches!(out, DesignOutcome::Infeasible { .. }),
+            "{label} at {lo}"
+        );
+        let json = psc::report::to_json(&exact, false).unwrap();
+        assert!(json.contains("\"bracket\"") && json.contains("\"active_constraint\""));
+        eprintln!(
+            "{file} {label}: T_grid = {tg}, T_exact = {t:.12}, bracket [{lo:.12}, {hi:.12}], {active}, max|ü| = {peak}"
+        );
+    }
+    assert_eq!(checked, 3, "{file}: one exact_min design per smoothness");
+}
+
+#[test]
+fn table3_exact_minimum_inside_the_grid_interval() {
+    check("paper-table3.json");
+}
+
+#[test]
+fn table4_n3_exact_minimum_inside_the_grid_interval() {
+    check("paper-table4-n3.json");
+}
