@@ -279,10 +279,7 @@ fn reason_kind(reason: &str) -> String {
     } else if reason.contains("s_c =") {
         "cruise".into()
     } else {
-        reason
-            .split(|c: char| c.is_ascii_digit())
-            .next()
-            .unwrap_or("")
+        design::reason_kind(reason)
             .trim_end_matches([' ', '=', '(', ':'])
             .to_string()
     }

@@ -89,3 +89,27 @@ fn table3_exact_minimum_inside_the_grid_interval() {
 fn table4_n3_exact_minimum_inside_the_grid_interval() {
     check("paper-table4-n3.json");
 }
+
+#[test]
+fn a_feasible_first_grid_point_brackets_from_v_over_a() {
+    // On a 2 s grid the first candidate τ = 2 s is already feasible: the bracket's lower end is
+    // v_f/a_max (below it ∫ü = v_f is impossible), and bisection walks down from there.
+    let text = r#"{"name": "coarse",
+        "plant": {"kind": "modal", "frequencies": [4.0, 9.0]},
+        "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+        "designs": [{"label": "grid", "smoothness": "unsmooth", "tau": "min", "tau_grid": 2.0},
+                    {"label": "exact", "smoothness": "unsmooth", "tau": "exact_min", "tau_grid": 2.0}]}"#;
+    let r = run_problem(&load_problem(text).unwrap()).unwrap();
+    let (g, e) = (&r.designs[0], &r.designs[1]);
+    assert_eq!(g.tau, Some(2.0), "the first grid point is feasible");
+    let s = e.tau_search.as_ref().unwrap();
+    let [lo, hi] = s.bracket.unwrap();
+    assert!(
+        lo >= 0.3 / 0.9 && hi - lo <= 1e-9 && hi < 2.0,
+        "[{lo}, {hi}]"
+    );
+    assert!(s.bisections.unwrap() >= 29);
+    assert_eq!(e.status, "ok");
+    assert!(e.max_abs_acceleration.unwrap() <= 0.9 * (1.0 + 1e-9));
+    assert_eq!(s.active_constraint.as_deref(), Some("max_acceleration"));
+}

@@ -160,3 +160,36 @@ fn generic_plants_name_their_coordinates() {
     let t_end = run.result.designs[0].manoeuvre_time.unwrap();
     assert_eq!(rows.last().unwrap()[0], (t_end * 50.0).round() / 50.0);
 }
+
+#[test]
+fn batches_refuse_a_trajectory_file_another_problem_writes() {
+    let problem = |name: &str, export: bool| {
+        let e = if export {
+            r#", "export": {"rate_hz": 100}"#
+        } else {
+            ""
+        };
+        load_problem(&format!(
+            r#"{{"name": "{name}", "plant": {{"kind": "modal", "frequencies": [4.0]}},
+            "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}}{e},
+            "designs": [{{"label": "b", "smoothness": "smooth", "tau": 1.6}}]}}"#
+        ))
+        .unwrap()
+    };
+    let loaded = |ps: Vec<psc::problem::Problem>| -> Vec<psc::batch::Loaded> {
+        ps.into_iter()
+            .enumerate()
+            .map(|(i, p)| psc::batch::Loaded {
+                label: format!("{i}.json"),
+                path: PathBuf::from(format!("{i}.json")),
+                problem: Ok(p),
+            })
+            .collect()
+    };
+    let clash = loaded(vec![problem("a", true), problem("A-b-trajectory", false)]);
+    let err = psc::batch::check_collisions(&clash).unwrap_err();
+    assert!(err.to_lowercase().contains("a-b-trajectory.csv"), "{err}");
+    // without export the names do not meet
+    let apart = loaded(vec![problem("a", false), problem("A-b-trajectory", false)]);
+    psc::batch::check_collisions(&apart).unwrap();
+}

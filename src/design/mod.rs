@@ -460,6 +460,14 @@ pub struct TauSearch {
     pub below_best: Option<f64>,
 }
 
+/// The kind of an infeasibility reason: its text up to the first number.
+pub fn reason_kind(reason: &str) -> &str {
+    reason
+        .split(|c: char| c.is_ascii_digit())
+        .next()
+        .unwrap_or("")
+}
+
 /// Upper end of the τ search: beyond d/v_f an undamped PSC has s_a = v_f τ/2 > d/2; damped
 /// plants shift s_a slightly, so the search runs to 1.5 d/v_f.
 pub fn tau_upper(limits: &Limits) -> f64 {
@@ -484,13 +492,7 @@ where
         candidates: 0,
         below_best: None,
     };
-    // The kind of a reason: its text up to the first number.
-    let kind = |r: &str| {
-        r.split(|c: char| c.is_ascii_digit())
-            .next()
-            .unwrap_or("")
-            .to_string()
-    };
+    let kind = reason_kind;
     for tau in taus {
         out.candidates += 1;
         match solve(tau) {
