@@ -456,6 +456,16 @@ pub struct TauSearch {
     /// e.g. "exceeds a_max" for short τ, then "no room for a cruise" for long τ.
     pub reason_changes: Vec<(f64, String)>,
     pub candidates: usize,
+    /// The infeasible grid point just below `best` (None when `best` is the first candidate).
+    pub below_best: Option<f64>,
+}
+
+/// The kind of an infeasibility reason: its text up to the first number.
+pub fn reason_kind(reason: &str) -> &str {
+    reason
+        .split(|c: char| c.is_ascii_digit())
+        .next()
+        .unwrap_or("")
 }
 
 /// Upper end of the τ search: beyond d/v_f an undamped PSC has s_a = v_f τ/2 > d/2; damped
@@ -480,14 +490,9 @@ where
         last_reason: None,
         reason_changes: Vec::new(),
         candidates: 0,
+        below_best: None,
     };
-    // The kind of a reason: its text up to the first number.
-    let kind = |r: &str| {
-        r.split(|c: char| c.is_ascii_digit())
-            .next()
-            .unwrap_or("")
-            .to_string()
-    };
+    let kind = reason_kind;
     for tau in taus {
         out.candidates += 1;
         match solve(tau) {
@@ -505,6 +510,7 @@ where
             }
             DesignOutcome::Infeasible { reason, .. } => {
                 if out.best.is_none() {
+                    out.below_best = Some(tau);
                     let changed = out
                         .reason_changes
                         .last()
