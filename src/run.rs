@@ -387,7 +387,7 @@ pub fn run_design(
     r.tau_search = search;
     let sol: DesignSolution = match outcome {
         DesignOutcome::Ok(s) => s,
-        DesignOutcome::Infeasible { reason, solver } => {
+        DesignOutcome::Infeasible { reason, solver, .. } => {
             r.status = DesignStatus::Infeasible;
             r.reason = Some(reason);
             r.solver = solver.map(solver_out);

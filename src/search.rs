@@ -4,7 +4,9 @@
 //! `width_target`.
 
 use crate::command::Command;
-use crate::design::{self, DesignContext, DesignOutcome, objective_from_spec, rows};
+use crate::design::{
+    self, DesignContext, DesignOutcome, InfeasibleKind, objective_from_spec, rows,
+};
 use crate::error::InputError;
 use crate::plant::Plant;
 use crate::problem::{DEFAULT_TAU_GRID, DesignSpec, Limits, TauKeyword, TauSpec};
@@ -71,6 +73,7 @@ pub fn solve_spec(
                     let out = design::search_tau(grid, limits, spec.scan, |tau| match solve(tau) {
                         DesignOutcome::Ok(_) if failure.borrow().is_some() => {
                             DesignOutcome::Infeasible {
+                                kind: InfeasibleKind::Policy,
                                 reason: "not evaluated (an earlier simulation failed)".into(),
                                 solver: None,
                             }
@@ -86,6 +89,7 @@ pub fn solve_spec(
                                 Err(e) => {
                                     *failure.borrow_mut() = Some(e);
                                     return DesignOutcome::Infeasible {
+                                        kind: InfeasibleKind::Policy,
                                         reason: "simulation failed".into(),
                                         solver: None,
                                     };
@@ -103,6 +107,7 @@ pub fn solve_spec(
                                 DesignOutcome::Ok(sol)
                             } else {
                                 DesignOutcome::Infeasible {
+                                    kind: InfeasibleKind::Policy,
                                     reason: format!(
                                         "the {}% {} band is {w:.4} wide at tau = {} s, short of width_target = {target}",
                                         plan.shape.tolerance_pct,
@@ -121,10 +126,13 @@ pub fn solve_spec(
                     let (w, t) = widest.get();
                     let mut out = out;
                     if out.best.is_none() && w > 0.0 {
-                        out.last_reason = Some(format!(
-                            "no tau reaches width_target = {target}: the widest {} band was {w:.4} at tau = {} s",
-                            param.name(),
-                            design::fmt_s(t)
+                        out.last_reason = Some((
+                            InfeasibleKind::Policy,
+                            format!(
+                                "no tau reaches width_target = {target}: the widest {} band was {w:.4} at tau = {} s",
+                                param.name(),
+                                design::fmt_s(t)
+                            ),
                         ));
                     }
                     out
@@ -162,18 +170,19 @@ pub fn solve_spec(
             let outcome = match search.best {
                 Some(sol) => DesignOutcome::Ok(sol),
                 None => DesignOutcome::Infeasible {
+                    kind: InfeasibleKind::Policy,
                     reason: {
                         let along: Vec<String> = search
                             .reason_changes
                             .iter()
-                            .map(|(t, r)| format!("from tau = {} s: {r}", design::fmt_s(*t)))
+                            .map(|(t, _, r)| format!("from tau = {} s: {r}", design::fmt_s(*t)))
                             .collect();
                         format!(
                             "no feasible tau on the {} s grid up to {} s; {}; last reason: {}",
                             design::fmt_s(grid),
                             design::fmt_s(design::tau_upper(limits)),
                             along.join("; "),
-                            search.last_reason.unwrap_or_default()
+                            search.last_reason.map(|r| r.1).unwrap_or_default()
                         )
                     },
                     solver: None,
@@ -246,9 +255,9 @@ where
                 hi = mid;
                 best = sol;
             }
-            DesignOutcome::Infeasible { reason, .. } => {
+            DesignOutcome::Infeasible { kind, reason, .. } => {
                 lo = mid;
-                lo_reason = Some(reason);
+                lo_reason = Some((kind, reason));
             }
         }
     }
@@ -260,7 +269,7 @@ where
     } else {
         match lo_reason {
             None => "velocity (tau >= v_f/a_max)".to_string(),
-            Some(r) => reason_kind(&r),
+            Some((kind, _)) => kind.name().to_string(),
         }
     };
     ExactBoundary {
@@ -268,20 +277,6 @@ where
         bracket: [lo, hi],
         active_constraint,
         bisections,
-    }
-}
-
-/// The kind of an infeasibility reason: `max_acceleration`, `cruise`, or its text up to the
-/// first number.
-fn reason_kind(reason: &str) -> String {
-    if reason.contains("exceeds a_max") || reason.contains("|ü| ≤ a_max") {
-        "max_acceleration".into()
-    } else if reason.contains("s_c =") {
-        "cruise".into()
-    } else {
-        design::reason_kind(reason)
-            .trim_end_matches([' ', '=', '(', ':'])
-            .to_string()
     }
 }
 

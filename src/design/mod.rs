@@ -71,9 +71,41 @@ impl DesignSolution {
 pub enum DesignOutcome {
     Ok(DesignSolution),
     Infeasible {
+        kind: InfeasibleKind,
         reason: String,
         solver: Option<SolverReport>,
     },
+}
+
+/// Why no design exists at a τ: the kind, typed (the `reason` beside it gives the numbers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InfeasibleKind {
+    /// The exact rows (with an objective's equality rows) have no solution.
+    Rows,
+    /// The command the rows fix, or the best the program finds, exceeds a_max.
+    MaxAcceleration,
+    /// The acceleration stage covers more than half the distance: no room for the cruise.
+    Cruise,
+    /// The convex program (rows, |ü| ≤ a_max, the objective's rows and cones) is infeasible.
+    Program,
+    /// The solver did not converge.
+    Solver,
+    /// The τ policy's own refusal: a width target not reached, no feasible τ on the grid.
+    Policy,
+}
+
+impl InfeasibleKind {
+    /// The name `tau_search.active_constraint` reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            InfeasibleKind::Rows => "rows",
+            InfeasibleKind::MaxAcceleration => "max_acceleration",
+            InfeasibleKind::Cruise => "cruise",
+            InfeasibleKind::Program => "program",
+            InfeasibleKind::Solver => "solver",
+            InfeasibleKind::Policy => "policy",
+        }
+    }
 }
 
 /// Solves one design at a fixed τ (with warm starts and polishing, [`SolveOptions::DEFAULT`]).
@@ -103,6 +135,7 @@ pub fn solve_at_with(
         Ok(v) => v,
         Err(reason) => {
             return DesignOutcome::Infeasible {
+                kind: InfeasibleKind::Rows,
                 reason: hinted(ctx, objective, reason),
                 solver: None,
             };
@@ -119,7 +152,13 @@ pub fn solve_at_with(
     } else {
         match exchange(ctx, objective, &cp, &z, options) {
             Ok((c, report, assurance)) => (c, Some(report), assurance),
-            Err((reason, solver)) => return DesignOutcome::Infeasible { reason, solver },
+            Err((kind, reason, solver)) => {
+                return DesignOutcome::Infeasible {
+                    kind,
+                    reason,
+                    solver,
+                };
+            }
         }
     };
     checked_solution(ctx, objective, &rows, c, report, assurance, z.ncols())
@@ -152,7 +191,7 @@ fn hinted(ctx: &DesignContext, objective: &dyn Objective, reason: String) -> Str
 /// assured.
 type Exchanged = (Vec<f64>, SolverReport, String);
 /// Why a design is infeasible, with clarabel's report where it ran.
-type Failure = (String, Option<SolverReport>);
+type Failure = (InfeasibleKind, String, Option<SolverReport>);
 
 /// The exchange method on c = c_p + Z y: each round solves the program on the exchange grid,
 /// then the lazy rows and the local maxima of |ü| it violates join, until none does (or 40
@@ -169,8 +208,8 @@ fn exchange(
     let a_max = ctx.limits.max_acceleration;
     let bound = a_max * (1.0 - ACCEL_MARGIN);
     let mut grid = initial_grid(m);
-    let (mut prog, cruise_row) =
-        exchange_program(ctx, objective, cp, z, &grid, bound).map_err(|reason| (reason, None))?;
+    let (mut prog, cruise_row) = exchange_program(ctx, objective, cp, z, &grid, bound)
+        .map_err(|reason| (InfeasibleKind::Program, reason, None))?;
     let mut rounds = 0;
     let mut warm_rounds = 0;
     // The verified active set of the last round and clarabel's report (exact LP, QP and
@@ -186,11 +225,15 @@ fn exchange(
             Solved::Optimal { x, report, active } => (x, report, active),
             Solved::Infeasible { report } => {
                 let reason = infeasible_program(ctx, objective, cruise_row, &report);
-                return Err((reason, Some(report)));
+                return Err((InfeasibleKind::Program, reason, Some(report)));
             }
             Solved::Trouble { report } => {
                 let reason = format!("solver did not converge: clarabel status {}", report.status);
-                return Err((hinted(ctx, objective, reason), Some(report)));
+                return Err((
+                    InfeasibleKind::Solver,
+                    hinted(ctx, objective, reason),
+                    Some(report),
+                ));
             }
         };
         let c = x[..=m].to_vec();
@@ -347,6 +390,7 @@ fn checked_solution(
     let (max_acc, s_at) = basis::max_abs(&c);
     if max_acc.is_nan() || max_acc > a_max * (1.0 + ACCEL_TOLERANCE) {
         return DesignOutcome::Infeasible {
+            kind: InfeasibleKind::MaxAcceleration,
             reason: hinted(
                 ctx,
                 objective,
@@ -375,6 +419,7 @@ fn checked_solution(
     }
     if cruise < 0.0 {
         return DesignOutcome::Infeasible {
+            kind: InfeasibleKind::Cruise,
             reason: format!(
                 "the acceleration stage covers s_a = {accel_distance:.6} m, more than half the distance d = {} m (s_c = {cruise:.6} m < 0)",
                 lim.distance
@@ -450,22 +495,15 @@ pub struct TauSearch {
     pub best: Option<DesignSolution>,
     /// Feasible grid points (τ, T) when scanning.
     pub feasible: Vec<(f64, f64)>,
-    /// Why the first infeasible candidates failed (the last reason seen below the minimum).
-    pub last_reason: Option<String>,
-    /// Where the kind of failure changed along the grid (τ, reason), at most four entries:
-    /// e.g. "exceeds a_max" for short τ, then "no room for a cruise" for long τ.
-    pub reason_changes: Vec<(f64, String)>,
+    /// Why the first infeasible candidates failed (the last kind and reason seen below the
+    /// minimum).
+    pub last_reason: Option<(InfeasibleKind, String)>,
+    /// Where the kind of failure changed along the grid (τ, kind, reason), at most four
+    /// entries: e.g. max_acceleration for short τ, then cruise for long τ.
+    pub reason_changes: Vec<(f64, InfeasibleKind, String)>,
     pub candidates: usize,
     /// The infeasible grid point just below `best` (None when `best` is the first candidate).
     pub below_best: Option<f64>,
-}
-
-/// The kind of an infeasibility reason: its text up to the first number.
-pub fn reason_kind(reason: &str) -> &str {
-    reason
-        .split(|c: char| c.is_ascii_digit())
-        .next()
-        .unwrap_or("")
 }
 
 /// Upper end of the τ search: beyond d/v_f an undamped PSC has s_a = v_f τ/2 > d/2; damped
@@ -492,7 +530,6 @@ where
         candidates: 0,
         below_best: None,
     };
-    let kind = reason_kind;
     for tau in taus {
         out.candidates += 1;
         match solve(tau) {
@@ -508,17 +545,14 @@ where
                     }
                 }
             }
-            DesignOutcome::Infeasible { reason, .. } => {
+            DesignOutcome::Infeasible { kind, reason, .. } => {
                 if out.best.is_none() {
                     out.below_best = Some(tau);
-                    let changed = out
-                        .reason_changes
-                        .last()
-                        .is_none_or(|(_, r)| kind(r) != kind(&reason));
+                    let changed = out.reason_changes.last().is_none_or(|(_, k, _)| *k != kind);
                     if changed && out.reason_changes.len() < 4 {
-                        out.reason_changes.push((tau, reason.clone()));
+                        out.reason_changes.push((tau, kind, reason.clone()));
                     }
-                    out.last_reason = Some(reason);
+                    out.last_reason = Some((kind, reason));
                 }
             }
         }
