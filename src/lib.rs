@@ -7,6 +7,7 @@
 //!
 //! | module | holds |
 //! |---|---|
+//! | [`numeric`] | small shared helpers (`max_abs`) |
 //! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
 //! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
 //! | [`plant`] | tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
@@ -60,6 +61,7 @@ pub mod command;
 pub mod design;
 pub mod error;
 pub mod files;
+pub mod numeric;
 pub mod plant;
 pub mod problem;
 pub mod reference;

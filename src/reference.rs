@@ -106,7 +106,7 @@ pub fn sim_failure(e: SimError) -> crate::error::InputError {
 
 /// Largest |x|.
 pub fn max_abs(x: &[f64]) -> f64 {
-    x.iter().fold(0.0f64, |a, b| a.max(b.abs()))
+    crate::numeric::max_abs(x)
 }
 
 // ---------------------------------------------------------------------------------------

@@ -591,7 +591,7 @@ pub fn metrics(plant: &Plant, traj: &Trajectory) -> Metrics {
 /// [`metrics`] with Vib.Amp measured by `amplitude`.
 pub fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitude) -> Metrics {
     let vib = amplitude.measure(plant, &traj.final_state);
-    let residual_state = traj.final_state.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let residual_state = crate::numeric::max_abs(&traj.final_state);
     match plant {
         Plant::Tank(t) => {
             let n = t.params.modes;
@@ -601,7 +601,7 @@ pub fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitude) -> M
                 .map(|x| x[1..=n].iter().sum::<f64>())
                 .collect();
             let q = (surf.iter().map(|s| s * s).sum::<f64>() / surf.len() as f64).sqrt();
-            let peak = surf.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let peak = crate::numeric::max_abs(&surf);
             let swing = traj.states.iter().fold(0.0f64, |a, x| a.max(x[0].abs()));
             Metrics {
                 q_rms_mm: Some(q * 1e3),

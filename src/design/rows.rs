@@ -215,7 +215,7 @@ pub fn exact_rows(
             &nalgebra::RowDVector::from_vec(basis::derivatives(0.0, m)),
         );
         let d1 = basis::derivatives(1.0, m);
-        let scale = d1.iter().fold(0.0f64, |a, b| a.max(b.abs())).max(1.0);
+        let scale = crate::numeric::max_abs(d1.iter()).max(1.0);
         e.set_row(ns + 4, &(nalgebra::RowDVector::from_vec(d1) / scale));
         let d0 = e.row(ns + 3).amax().max(1.0);
         let r = e.row(ns + 3) / d0;

@@ -484,7 +484,7 @@ fn square(path: &str, a: &[Vec<f64>], n: usize) -> Check {
 }
 
 fn max_abs(a: &[Vec<f64>]) -> f64 {
-    a.iter().flatten().fold(0.0, |m: f64, x| m.max(x.abs()))
+    crate::numeric::max_abs(a.iter().flatten())
 }
 
 fn symmetric(path: &str, a: &[Vec<f64>]) -> Check {

@@ -486,7 +486,7 @@ impl Reduced {
 
     /// Row scale used by the feasibility tests: 1 + |b| + max |a|.
     fn scale(r: &[f64], b: f64) -> f64 {
-        1.0 + b.abs() + r.iter().fold(0.0f64, |m, a| m.max(a.abs()))
+        1.0 + b.abs() + crate::numeric::max_abs(r.iter())
     }
 
     fn slack(r: &[f64], b: f64, y: &DVector<f64>) -> f64 {

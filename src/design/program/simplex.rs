@@ -7,7 +7,7 @@ impl Reduced {
     /// A vertex basis of an LP from clarabel's point y and duals z: the rows its multipliers
     /// support (largest first), then the rest by slack, n linearly independent rows.
     pub(super) fn basis_from_duals(&self, y: &DVector<f64>, z: &[f64]) -> Vec<usize> {
-        let zmax = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let zmax = crate::numeric::max_abs(z.iter());
         let mut order: Vec<usize> = (0..self.rows.len()).collect();
         let key = |i: usize| {
             (

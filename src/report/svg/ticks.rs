@@ -150,7 +150,7 @@ fn fmt_tick(value: f64, step: f64, sci: bool) -> String {
 
 /// Labels for a tick set, all in the same notation.
 pub(super) fn tick_labels(t: &Ticks) -> Vec<String> {
-    let max = t.values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let max = crate::numeric::max_abs(&t.values);
     let sci = max >= 1e6 || step_exp(t.step) < -5;
     t.values.iter().map(|&v| fmt_tick(v, t.step, sci)).collect()
 }
