@@ -422,6 +422,7 @@ fn default_tolerance_pct() -> f64 {
     5.0
 }
 
+mod checks;
 mod parse;
 mod validate;
 pub use parse::load_problem;

@@ -6,15 +6,14 @@
 //! recovered from an untyped second parse. The rules then run (`validate_problem`).
 
 use super::Problem;
-use super::validate::{fail, json, validate_problem};
+use super::checks::{Check, fail, json};
+use super::validate::validate_problem;
 use crate::error::InputError;
 use serde_json::Value;
 use serde_path_to_error::Segment;
 
 /// Name shown for the document itself when an error has no deeper path.
 const ROOT: &str = "(root)";
-
-type Check = Result<(), InputError>;
 
 /// Parses a problem file strictly and validates it.
 pub fn load_problem(text: &str) -> Result<Problem, InputError> {
