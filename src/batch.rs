@@ -147,18 +147,31 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "panic".into())
 }
 
-/// Runs one problem; a panic inside becomes an internal failure of this problem alone.
-pub fn run_isolated(problem: &Problem, index: usize, selection: Selection) -> Outcome {
-    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+/// Runs one problem, catching a panic inside: `Ok` holds the run or its bad input (the
+/// structured error, for callers such as the Python binding), `Err` the message of an internal
+/// failure (a panic).
+pub fn run_caught(
+    problem: &Problem,
+    index: usize,
+    selection: Selection,
+) -> Result<Result<ProblemRun, InputError>, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         run_problem_with(problem, index, selection)
-    }));
-    match caught {
-        Ok(Ok(run)) => Outcome::Done(Box::new(run)),
-        Ok(Err(e)) => Outcome::Failed(Failure::BadInput(e.to_string())),
-        Err(p) => Outcome::Failed(Failure::Internal(format!(
+    }))
+    .map_err(|p| {
+        format!(
             "internal error (a bug in psc, please report it): {}",
             panic_text(p.as_ref())
-        ))),
+        )
+    })
+}
+
+/// Runs one problem; a panic inside becomes an internal failure of this problem alone.
+pub fn run_isolated(problem: &Problem, index: usize, selection: Selection) -> Outcome {
+    match run_caught(problem, index, selection) {
+        Ok(Ok(run)) => Outcome::Done(Box::new(run)),
+        Ok(Err(e)) => Outcome::Failed(Failure::BadInput(e.to_string())),
+        Err(e) => Outcome::Failed(Failure::Internal(e)),
     }
 }
 

@@ -140,6 +140,39 @@ impl Command {
             })
             .collect()
     }
+
+    /// Position u(t) − u(0) at the sample times, by exact integration of each piece: the
+    /// velocity at the piece's start times the elapsed time plus ∫ (t − s) ü(s) ds
+    /// (Gauss–Legendre, exact for the polynomial pieces, as in [`Command::velocity_at`]).
+    /// After the last piece the jib coasts at the final velocity (zero for rest-to-rest).
+    pub fn position_at(&self, times: &[f64]) -> Vec<f64> {
+        let (x, w) = basis::gauss_legendre01(24);
+        // (∫_a^b ü, ∫_a^b (b − s) ü(s) ds) of one piece.
+        let moments = |p: &Piece, a: f64, b: f64| -> (f64, f64) {
+            x.iter().zip(&w).fold((0.0, 0.0), |(dv, du), (xi, wi)| {
+                let s = a + xi * (b - a);
+                let g = wi * (b - a) * p.acceleration(s);
+                (dv + g, du + g * (b - s))
+            })
+        };
+        times
+            .iter()
+            .map(|&t| {
+                let (mut v, mut u) = (0.0, 0.0);
+                for p in self.pieces.iter().filter(|p| p.t0 < t) {
+                    let b = p.t1.min(t);
+                    let (dv, du) = moments(p, p.t0, b);
+                    u += v * (b - p.t0) + du;
+                    v += dv;
+                }
+                let end = self.duration();
+                if t > end {
+                    u += v * (t - end);
+                }
+                u
+            })
+            .collect()
+    }
 }
 
 /// Time-optimal rigid-body command (TORB): bang–coast–bang at a_max and v_f. When the distance
@@ -175,6 +208,10 @@ mod tests {
         assert!((c.duration() - (2.0 + 1.0 / 3.0)).abs() < 1e-12);
         let v = c.velocity_at(&[c.duration(), 1.0]);
         assert!(v[0].abs() < 1e-12 && (v[1] - 0.3).abs() < 1e-12);
+        // Bang–coast–bang: 0.05 m at the end of the bang (t = 1/3 s), the distance at T.
+        let u = c.position_at(&[0.0, 1.0 / 3.0, c.duration(), c.duration() + 1.0]);
+        assert!(u[0].abs() < 1e-15 && (u[1] - 0.05).abs() < 1e-12);
+        assert!((u[2] - 0.6).abs() < 1e-12 && (u[3] - 0.6).abs() < 1e-12);
     }
 }
 pub mod shapers;
