@@ -1,0 +1,809 @@
+//! `import psc`: a thin pyo3 layer over the psc library. Every number comes from the Rust
+//! library (the same functions the `psc` command line calls); this file only converts
+//! arguments and results and releases the GIL while psc computes.
+
+use numpy::ndarray::{Array2, ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn};
+use psc_core::batch::{self as core_batch, Failure, Loaded, Outcome};
+use psc_core::command::Command;
+use psc_core::error::InputError as CoreInputError;
+use psc_core::plant::Plant;
+use psc_core::problem::{Problem, RobustnessSpec, SweepSpec, load_problem};
+use psc_core::reference::{Parameter, Setup, sim_failure};
+use psc_core::robustness::{SweepPlan, factors as sweep_factors};
+use psc_core::shard::{Selection, ShardFile};
+use psc_core::sim::{SimOptions, simulate};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+create_exception!(
+    psc,
+    InputError,
+    PyValueError,
+    "Bad input: the same error the psc command line reports (exit 2). Attributes: `path` (JSON \
+     path, e.g. 'plant.liquid.depth'), `value` (the offending value as JSON text, '' when \
+     missing), `allowed` (what is allowed) and `file` (the problem file, or None). str(e) is the \
+     library's message, `path = value: allowed`."
+);
+create_exception!(
+    psc,
+    InternalError,
+    PyRuntimeError,
+    "An internal failure of psc (a bug: no input may cause it; the command line's exit 1)."
+);
+create_exception!(
+    psc,
+    BatchError,
+    PyValueError,
+    "A batch or merge refused before anything ran (the command line's exit 2): no problem \
+     files, two problems writing the same output file, a reserved name, a bad shard set."
+);
+
+/// Most worker threads `threads=` may ask for (as `psc batch --threads`).
+const MAX_THREADS: usize = psc_core::cli::MAX_THREADS;
+/// Most factors one `sweep` may evaluate.
+const MAX_SWEEP_FACTORS: usize = 10_001;
+
+/// A failure on the Rust side, turned into a Python exception once the GIL is held again.
+enum Fail {
+    Input(CoreInputError, Option<String>),
+    Internal(String),
+    Value(String),
+    Batch(String),
+}
+
+impl From<Fail> for PyErr {
+    fn from(f: Fail) -> PyErr {
+        match f {
+            Fail::Input(e, file) => Python::attach(|py| {
+                let err = InputError::new_err(e.to_string());
+                let v = err.value(py);
+                let set = || -> PyResult<()> {
+                    v.setattr("path", &e.path)?;
+                    v.setattr("value", &e.value)?;
+                    v.setattr("allowed", &e.allowed)?;
+                    v.setattr("file", file)?;
+                    Ok(())
+                };
+                match set() {
+                    Ok(()) => err,
+                    Err(e) => e,
+                }
+            }),
+            Fail::Internal(m) => InternalError::new_err(m),
+            Fail::Value(m) => PyValueError::new_err(m),
+            Fail::Batch(m) => BatchError::new_err(m),
+        }
+    }
+}
+
+/// Where a problem comes from.
+enum Source {
+    Text(String),
+    File(PathBuf),
+}
+
+/// A dict (or any mapping: serialised by `json.dumps`), a JSON string (first non-blank
+/// character `{`), or a path (str or os.PathLike).
+fn source(obj: &Bound<'_, PyAny>) -> PyResult<Source> {
+    let py = obj.py();
+    if let Ok(s) = obj.cast::<PyString>() {
+        let s: String = s.extract()?;
+        return Ok(if s.trim_start().starts_with('{') {
+            Source::Text(s)
+        } else {
+            Source::File(PathBuf::from(s))
+        });
+    }
+    if obj.is_instance(&py.import("collections.abc")?.getattr("Mapping")?)? {
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (obj,))?
+            .extract()?;
+        return Ok(Source::Text(text));
+    }
+    match py.import("os")?.call_method1("fspath", (obj,)) {
+        Ok(p) => Ok(Source::File(p.extract::<PathBuf>()?)),
+        Err(_) => Err(PyTypeError::new_err(
+            "problem must be a dict, a JSON string or a path (str or os.PathLike)",
+        )),
+    }
+}
+
+/// Parses and validates a problem (a file the way `psc run FILE` reads it).
+fn load(src: &Source) -> Result<Problem, Fail> {
+    match src {
+        Source::Text(t) => load_problem(t).map_err(|e| Fail::Input(e, None)),
+        Source::File(p) => {
+            core_batch::load_file(p).map_err(|e| Fail::Input(e, Some(p.display().to_string())))
+        }
+    }
+}
+
+fn file_of(src: &Source) -> Option<String> {
+    match src {
+        Source::File(p) => Some(p.display().to_string()),
+        Source::Text(_) => None,
+    }
+}
+
+/// Runs `f` on a pool of `threads` workers (rayon), or on the global pool (one per core).
+fn in_pool<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Send) -> Result<R, Fail> {
+    match threads {
+        None => Ok(f()),
+        Some(n) if (1..=MAX_THREADS).contains(&n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(|pool| pool.install(f))
+            .map_err(|e| Fail::Internal(format!("cannot start threads: {e}"))),
+        Some(n) => Err(Fail::Value(format!(
+            "threads = {n}: must be 1..={MAX_THREADS} (or None: one per core)"
+        ))),
+    }
+}
+
+fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// The result JSON text of one problem, exactly as `psc run FILE` prints it.
+fn run_text(
+    py: Python<'_>,
+    problem: &Bound<'_, PyAny>,
+    threads: Option<usize>,
+    timings: bool,
+) -> PyResult<String> {
+    let src = source(problem)?;
+    let text = py.detach(|| -> Result<String, Fail> {
+        let p = load(&src)?;
+        let run = in_pool(threads, || core_batch::run_caught(&p, 0, Selection::All))?
+            .map_err(Fail::Internal)?
+            .map_err(|e| Fail::Input(e, file_of(&src)))?;
+        psc_core::report::to_json(&run.result, timings).map_err(Fail::Internal)
+    })?;
+    Ok(text)
+}
+
+/// run(problem, *, threads=None, timings=False) -> dict
+///
+/// Designs, simulates and checks every design of one problem: the result contract of
+/// `psc run FILE` (README "Result"), as a dict parsed from the exact JSON text the command
+/// line prints (see `run_json`).
+///
+/// problem: a dict, a JSON string or a path (str or os.PathLike) of a problem file.
+/// threads: worker threads for this call (1..=256; None: one per core). Results do not depend
+///     on it.
+/// timings: add clarabel's wall-clock solve times (`solve_time_s`; makes runs differ).
+///
+/// An infeasible design is a result (status 'infeasible' with a reason), not an exception.
+/// Raises psc.InputError (a ValueError with .path, .value, .allowed, .file) on bad input and
+/// psc.InternalError (a RuntimeError) on an internal failure of psc. The GIL is released
+/// while psc computes.
+#[pyfunction]
+#[pyo3(signature = (problem, *, threads=None, timings=false))]
+fn run<'py>(
+    py: Python<'py>,
+    problem: &Bound<'py, PyAny>,
+    threads: Option<usize>,
+    timings: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let text = run_text(py, problem, threads, timings)?;
+    json_loads(py, &text)
+}
+
+/// run_json(problem, *, threads=None, timings=False) -> str
+///
+/// Like `run`, but returns the result JSON text itself: byte for byte what `psc run FILE`
+/// prints on stdout (pretty-printed, closing newline).
+#[pyfunction]
+#[pyo3(signature = (problem, *, threads=None, timings=false))]
+fn run_json(
+    py: Python<'_>,
+    problem: &Bound<'_, PyAny>,
+    threads: Option<usize>,
+    timings: bool,
+) -> PyResult<String> {
+    run_text(py, problem, threads, timings)
+}
+
+/// One path or a sequence of paths.
+fn paths(obj: &Bound<'_, PyAny>) -> PyResult<Vec<PathBuf>> {
+    let py = obj.py();
+    let fspath = py.import("os")?.getattr("fspath")?;
+    if let Ok(p) = fspath.call1((obj,)) {
+        return Ok(vec![p.extract()?]);
+    }
+    obj.try_iter()?
+        .map(|item| fspath.call1((item?,))?.extract())
+        .collect()
+}
+
+/// (K, N) from "K/N" or a pair, 1 ≤ K ≤ N ≤ 1000000 (as `psc batch --shard K/N`).
+fn shard_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(usize, usize)>> {
+    let Some(obj) = obj else { return Ok(None) };
+    let pair = if let Ok(s) = obj.extract::<String>() {
+        s.split_once('/')
+            .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)))
+    } else {
+        obj.extract::<(usize, usize)>().ok()
+    };
+    match pair {
+        Some((k, n)) if k >= 1 && k <= n && n <= 1_000_000 => Ok(Some((k, n))),
+        _ => Err(PyValueError::new_err(
+            "shard must be 'K/N' or (K, N) with whole numbers 1 ≤ K ≤ N ≤ 1000000",
+        )),
+    }
+}
+
+/// One problem file of a batch: (file name, path, status, design count, error message).
+type FileStatus = (String, String, &'static str, Option<usize>, Option<String>);
+
+/// What a batch or merge did, before it becomes a dict.
+struct Summary {
+    out: String,
+    files: Vec<FileStatus>,
+    written: Vec<String>,
+}
+
+fn summarise(
+    out: &std::path::Path,
+    loaded: &[Loaded],
+    outcomes: &[Outcome],
+    written: Vec<String>,
+) -> Summary {
+    let files = loaded
+        .iter()
+        .zip(outcomes)
+        .map(|(l, o)| {
+            let (status, designs, error) = match o {
+                Outcome::Done(r) => ("ok", Some(r.result.designs.len()), None),
+                Outcome::Failed(Failure::BadInput(e)) => ("bad_input", None, Some(e.clone())),
+                Outcome::Failed(Failure::Internal(e)) => ("internal", None, Some(e.clone())),
+            };
+            (
+                l.label.clone(),
+                l.path.display().to_string(),
+                status,
+                designs,
+                error,
+            )
+        })
+        .collect();
+    Summary {
+        out: out.display().to_string(),
+        files,
+        written,
+    }
+}
+
+fn summary_dict<'py>(py: Python<'py>, s: Summary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let count = |want: &str| s.files.iter().filter(|f| f.2 == want).count();
+    d.set_item("total", s.files.len())?;
+    d.set_item("ok", count("ok"))?;
+    d.set_item("bad_input", count("bad_input"))?;
+    d.set_item("internal", count("internal"))?;
+    d.set_item("out", &s.out)?;
+    let files = PyList::empty(py);
+    for (label, path, status, designs, error) in &s.files {
+        let f = PyDict::new(py);
+        f.set_item("file", label)?;
+        f.set_item("path", path)?;
+        f.set_item("status", *status)?;
+        f.set_item("designs", *designs)?;
+        f.set_item("error", error.as_deref())?;
+        files.append(f)?;
+    }
+    d.set_item("files", files)?;
+    d.set_item("written", &s.written)?;
+    Ok(d)
+}
+
+/// batch(paths, out, *, threads=None, shard=None, timings=False) -> dict
+///
+/// What `psc batch PATH... --out DIR` does: runs every problem file (a folder means its
+/// *.json, sorted) in parallel and writes each problem's files, SUMMARY.md and MANIFEST.txt
+/// into `out` — or, with shard='K/N' (or (K, N)), only the K-th of N parts of the work,
+/// written to out/SHARD-K-of-N.json for `merge`.
+///
+/// Returns a summary: {'total', 'ok', 'bad_input', 'internal': counts, 'out': str,
+/// 'files': [{'file', 'path', 'status' ('ok' | 'bad_input' | 'internal'), 'designs' (count or
+/// None), 'error' (message or None)}], 'written': [file names]}. A bad or failing problem file
+/// is reported there (the others still run), as the command line does in SUMMARY.md.
+/// Raises psc.BatchError before anything runs when no problem file is found or two problems
+/// would write the same file (or one is named SUMMARY or MANIFEST), and psc.InternalError when
+/// the summary or manifest cannot be written. The GIL is released while psc computes.
+#[pyfunction]
+#[pyo3(signature = (paths, out, *, threads=None, shard=None, timings=false))]
+fn batch<'py>(
+    py: Python<'py>,
+    paths: &Bound<'py, PyAny>,
+    out: PathBuf,
+    threads: Option<usize>,
+    shard: Option<&Bound<'py, PyAny>>,
+    timings: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let inputs = self::paths(paths)?;
+    let shard = shard_arg(shard)?;
+    let summary = py.detach(|| -> Result<Summary, Fail> {
+        let loaded = core_batch::load_all(&inputs).map_err(Fail::Batch)?;
+        core_batch::check_collisions(&loaded).map_err(Fail::Batch)?;
+        let selection = match shard {
+            Some((k, n)) => Selection::Shard { k, n },
+            None => Selection::All,
+        };
+        let mut outcomes = in_pool(threads, || core_batch::run_all(&loaded, selection, || {}))?;
+        let written = match shard {
+            None => core_batch::write_outputs(&out, &loaded, &mut outcomes, timings)
+                .map_err(Fail::Internal)?,
+            Some((k, n)) => {
+                core_batch::write_shard(&out, k, n, &loaded, &outcomes).map_err(Fail::Internal)?;
+                vec![ShardFile::file_name(k, n)]
+            }
+        };
+        Ok(summarise(&out, &loaded, &outcomes, written))
+    })?;
+    summary_dict(py, summary)
+}
+
+/// merge(shard_dirs, out, *, timings=False) -> dict
+///
+/// What `psc merge SHARD_DIR... --out DIR` does: checks that the shards (folders or
+/// SHARD-K-of-N.json files) form one complete set, recomputes the designs and writes the files
+/// an unsharded batch writes (byte-identical to it). Returns the same summary as `batch`;
+/// raises psc.BatchError on an incomplete or inconsistent shard set.
+#[pyfunction]
+#[pyo3(signature = (shard_dirs, out, *, timings=false))]
+fn merge<'py>(
+    py: Python<'py>,
+    shard_dirs: &Bound<'py, PyAny>,
+    out: PathBuf,
+    timings: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let inputs = paths(shard_dirs)?;
+    let summary = py.detach(|| -> Result<Summary, Fail> {
+        let (loaded, mut outcomes) = core_batch::merge(&inputs).map_err(Fail::Batch)?;
+        let written = core_batch::write_outputs(&out, &loaded, &mut outcomes, timings)
+            .map_err(Fail::Internal)?;
+        Ok(summarise(&out, &loaded, &outcomes, written))
+    })?;
+    summary_dict(py, summary)
+}
+
+/// One design of a problem, usable as a function of time: the whole rest-to-rest manoeuvre
+/// (acceleration stage, cruise, deceleration stage) on [0, manoeuvre_time], at rest outside.
+/// Made by psc.design().
+#[pyclass(frozen, module = "psc")]
+struct Design {
+    setup: Arc<Setup>,
+    label: String,
+    command: Option<Command>,
+    /// The design's entry of the result contract (JSON text).
+    result: String,
+}
+
+/// Removes every `solve_time_s` (wall-clock: it would make results differ).
+fn strip_timings(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(o) => {
+            o.remove("solve_time_s");
+            o.values_mut().for_each(strip_timings);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(strip_timings),
+        _ => {}
+    }
+}
+
+/// float64 array of any shape (a scalar is a 0-d array).
+fn times<'py>(t: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    let py = t.py();
+    let kw = PyDict::new(py);
+    kw.set_item("dtype", "float64")?;
+    py.import("numpy")?
+        .call_method("asarray", (t,), Some(&kw))?
+        .extract::<PyReadonlyArrayDyn<'py, f64>>()
+        .map_err(PyErr::from)
+}
+
+impl Design {
+    fn command(&self) -> PyResult<&Command> {
+        self.command.as_ref().ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "design {:?} has no command (its status is {}): see .result['reason']",
+                self.label,
+                self.status_text()
+            ))
+        })
+    }
+
+    fn status_text(&self) -> String {
+        serde_json::from_str::<serde_json::Value>(&self.result)
+            .ok()
+            .and_then(|v| v.get("status").and_then(|s| s.as_str()).map(String::from))
+            .unwrap_or_default()
+    }
+
+    /// Applies `f` to the flattened times; the output has the input's shape.
+    fn map_times<'py>(
+        &self,
+        t: &Bound<'py, PyAny>,
+        f: impl Fn(&Command, &[f64]) -> Vec<f64> + Send + Sync,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let py = t.py();
+        let cmd = self.command()?;
+        let arr = times(t)?;
+        let view = arr.as_array();
+        let shape = view.shape().to_vec();
+        let flat: Vec<f64> = view.iter().copied().collect();
+        let values = py.detach(|| f(cmd, &flat));
+        let out = ArrayD::from_shape_vec(IxDyn(&shape), values)
+            .map_err(|e| InternalError::new_err(e.to_string()))?;
+        Ok(out.into_pyarray(py))
+    }
+}
+
+fn parameter(name: &str) -> PyResult<Parameter> {
+    match name {
+        "depth" => Ok(Parameter::Depth),
+        "cable_length" => Ok(Parameter::CableLength),
+        "frequency" => Ok(Parameter::Frequency),
+        _ => Err(PyValueError::new_err(format!(
+            "parameter = {name:?}: must be 'depth', 'cable_length' or 'frequency'"
+        ))),
+    }
+}
+
+/// Vib% of TORB of `cmd` at each factor: one sweep plan over evenly spaced factors (as a
+/// problem's robustness block), otherwise one plan per factor.
+fn sweep_values(
+    setup: &Setup,
+    cmd: &Command,
+    param: Parameter,
+    fs: &[f64],
+) -> Result<Vec<f64>, Fail> {
+    let plan_spec = |range: [f64; 2], points: usize| {
+        let s = Some(SweepSpec { range, points });
+        let none = || None;
+        RobustnessSpec {
+            depth: if param == Parameter::Depth {
+                s.clone()
+            } else {
+                none()
+            },
+            cable_length: if param == Parameter::CableLength {
+                s.clone()
+            } else {
+                none()
+            },
+            frequency: if param == Parameter::Frequency {
+                s
+            } else {
+                none()
+            },
+            grid: None,
+            tolerance_pct: psc_core::run::DEFAULT_CHECK_VIB_PCT,
+        }
+    };
+    let points = |range: [f64; 2], points: usize| -> Result<Vec<[f64; 2]>, Fail> {
+        let plan =
+            SweepPlan::new(setup, &plan_spec(range, points)).map_err(|e| Fail::Input(e, None))?;
+        let out = plan
+            .evaluate(cmd)
+            .map_err(|e| Fail::Input(sim_failure(e), None))?;
+        let s = match param {
+            Parameter::Depth => out.depth,
+            Parameter::CableLength => out.cable_length,
+            Parameter::Frequency => out.frequency,
+        };
+        Ok(s.map(|s| s.points).unwrap_or_default())
+    };
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs());
+    let n = fs.len();
+    let even = n >= 2
+        && sweep_factors([fs[0], fs[n - 1]], n)
+            .iter()
+            .zip(fs)
+            .all(|(a, b)| near(*a, *b));
+    let found: Vec<[f64; 2]> = if even {
+        points([fs[0], fs[n - 1]], n)?
+    } else {
+        let mut all = Vec::with_capacity(n);
+        for &f in fs {
+            all.extend(points([f, f], 2)?.into_iter().take(1));
+        }
+        all
+    };
+    // Points where TORB leaves no residual (0/0) are omitted by the library: NaN there.
+    Ok(fs
+        .iter()
+        .map(|&f| {
+            found
+                .iter()
+                .find(|p| near(p[0], f))
+                .map_or(f64::NAN, |p| p[1])
+        })
+        .collect())
+}
+
+#[pymethods]
+impl Design {
+    /// The design's label in the problem.
+    #[getter]
+    fn label(&self) -> &str {
+        &self.label
+    }
+
+    /// 'ok', 'infeasible' or 'check_failed'.
+    #[getter]
+    fn status(&self) -> String {
+        self.status_text()
+    }
+
+    /// True when the design has a command (status 'ok' or 'check_failed').
+    #[getter]
+    fn feasible(&self) -> bool {
+        self.command.is_some()
+    }
+
+    /// Manoeuvre time T = 2 τ + t_c (s), or None without a command.
+    #[getter]
+    fn manoeuvre_time(&self) -> Option<f64> {
+        self.command.as_ref().map(Command::duration)
+    }
+
+    /// The design's entry of the result contract (a dict, as in run(problem)['designs'],
+    /// without robustness, which run computes for the whole problem).
+    #[getter]
+    fn result<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_loads(py, &self.result)
+    }
+
+    /// acceleration(t) -> ndarray: jib acceleration ü(t) (m/s²) at the times t (s, any shape;
+    /// float64 out, same shape). Zero outside [0, T].
+    fn acceleration<'py>(&self, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.map_times(t, |c, ts| ts.iter().map(|&x| c.acceleration(x)).collect())
+    }
+
+    /// velocity(t) -> ndarray: jib velocity u̇(t) (m/s), exact integration of ü.
+    fn velocity<'py>(&self, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.map_times(t, |c, ts| c.velocity_at(ts))
+    }
+
+    /// position(t) -> ndarray: jib position u(t) − u(0) (m), exact integration of u̇; the
+    /// distance d at and after T.
+    fn position<'py>(&self, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.map_times(t, |c, ts| c.position_at(ts))
+    }
+
+    /// simulate(dt=None, nonlinear=True) -> dict
+    ///
+    /// Simulates the manoeuvre from rest on the problem's simulation plant (the nonlinear
+    /// Eq. 18 for tanks, or the linear Eq. 19 with nonlinear=False) with outputs every dt
+    /// seconds (None: the problem's simulation.dt, 0.01 s by default). Returns numpy float64
+    /// arrays: 't' (len), 'theta' (the first coordinate, rad, len), 'q' (the other
+    /// coordinates, n × len: sloshing modes in m), 'q_sum' (Σ q_i, m, len) and 'x' (the whole
+    /// state [θ, q, θ̇, q̇], len × 2N).
+    #[pyo3(signature = (dt=None, nonlinear=true))]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        dt: Option<f64>,
+        nonlinear: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let cmd = self.command()?;
+        let mut opts: SimOptions = self.setup.opts;
+        if let Some(dt) = dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "dt = {dt}: must be a positive number of seconds"
+                )));
+            }
+            opts.dt = dt;
+        }
+        let setup = &self.setup;
+        let traj = py
+            .detach(|| simulate(&setup.sim_plant, &setup.sim_ss, cmd, nonlinear, opts))
+            .map_err(|e| PyErr::from(Fail::Input(sim_failure(e), None)))?;
+        let len = traj.times.len();
+        let dim = traj
+            .states
+            .first()
+            .map_or(2 * setup.sim_plant.coordinates(), Vec::len);
+        let n = dim / 2;
+        let x = Array2::from_shape_fn((len, dim), |(j, i)| traj.states[j][i]);
+        let q = Array2::from_shape_fn((n.saturating_sub(1), len), |(i, j)| traj.states[j][i + 1]);
+        let q_sum: Vec<f64> = traj.states.iter().map(|s| s[1..n].iter().sum()).collect();
+        let theta: Vec<f64> = traj.states.iter().map(|s| s[0]).collect();
+        let d = PyDict::new(py);
+        d.set_item("t", PyArray1::from_vec(py, traj.times))?;
+        d.set_item("theta", PyArray1::from_vec(py, theta))?;
+        d.set_item("q", PyArray2::from_owned_array(py, q))?;
+        d.set_item("q_sum", PyArray1::from_vec(py, q_sum))?;
+        d.set_item("x", PyArray2::from_owned_array(py, x))?;
+        Ok(d)
+    }
+
+    /// sweep(parameter, factors) -> ndarray
+    ///
+    /// Vib% of TORB (Eq. 25, relative to TORB on the same perturbed plant, as the problem's
+    /// robustness sweeps) with `parameter` ('depth' or 'cable_length' of a tank, 'frequency')
+    /// scaled by (1 + factor) for each factor (relative, > −1). NaN where TORB itself leaves no
+    /// residual. Evenly spaced factors are one sweep exactly as a robustness block computes it.
+    fn sweep<'py>(
+        &self,
+        py: Python<'py>,
+        parameter: &str,
+        factors: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let param = self::parameter(parameter)?;
+        if param != Parameter::Frequency && !matches!(self.setup.sim_plant, Plant::Tank(_)) {
+            return Err(PyValueError::new_err(format!(
+                "parameter = {parameter:?}: only a suspended_tank plant has one (use 'frequency')"
+            )));
+        }
+        let fs: Vec<f64> = times(factors)?.as_array().iter().copied().collect();
+        if fs.is_empty() || fs.len() > MAX_SWEEP_FACTORS {
+            return Err(PyValueError::new_err(format!(
+                "factors: {} given, must be 1..={MAX_SWEEP_FACTORS}",
+                fs.len()
+            )));
+        }
+        if let Some(f) = fs.iter().find(|f| !(f.is_finite() && **f > -1.0)) {
+            return Err(PyValueError::new_err(format!(
+                "factors: {f} is not a relative factor (finite, > -1)"
+            )));
+        }
+        let cmd = self.command()?;
+        let setup = &self.setup;
+        let v = py.detach(|| sweep_values(setup, cmd, param, &fs))?;
+        Ok(PyArray1::from_vec(py, v))
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.command {
+            Some(c) => format!(
+                "<psc.Design {:?} status={} T={:.4} s>",
+                self.label,
+                self.status_text(),
+                c.duration()
+            ),
+            None => format!(
+                "<psc.Design {:?} status={}>",
+                self.label,
+                self.status_text()
+            ),
+        }
+    }
+}
+
+/// design(problem, label, *, result=None) -> Design
+///
+/// One design of a problem as a psc.Design: acceleration(t), velocity(t), position(t),
+/// simulate() and sweep(). Without `result` the design is computed (that design alone, as
+/// run computes it); with `result` (the dict run(problem) returned) its coefficients, τ and
+/// cruise time are taken from there. An infeasible design is returned (feasible False,
+/// .result['reason']); evaluating it raises ValueError. Raises psc.InputError on bad input,
+/// including a label the problem does not have.
+#[pyfunction]
+#[pyo3(signature = (problem, label, *, result=None))]
+fn design(
+    py: Python<'_>,
+    problem: &Bound<'_, PyAny>,
+    label: &str,
+    result: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Design> {
+    let src = source(problem)?;
+    let given: Option<String> = match result {
+        Some(r) => {
+            let designs = r.get_item("designs")?;
+            let mut found = None;
+            for d in designs.try_iter()? {
+                let d = d?;
+                if d.get_item("label")?.extract::<String>()? == label {
+                    found = Some(py.import("json")?.call_method1("dumps", (d,))?.extract()?);
+                    break;
+                }
+            }
+            Some(found.ok_or_else(|| {
+                PyValueError::new_err(format!("result has no design labelled {label:?}"))
+            })?)
+        }
+        None => None,
+    };
+    let file = file_of(&src);
+    let (setup, text) = py.detach(|| -> Result<(Setup, String), Fail> {
+        let p = load(&src)?;
+        let Some(spec) = p.designs.iter().find(|d| d.label == label).cloned() else {
+            let labels: Vec<String> = p.designs.iter().map(|d| format!("{:?}", d.label)).collect();
+            return Err(Fail::Input(
+                CoreInputError::new(
+                    "designs[].label",
+                    format!("{label:?}"),
+                    format!(
+                        "is not a design of this problem (its labels: {})",
+                        labels.join(", ")
+                    ),
+                ),
+                file.clone(),
+            ));
+        };
+        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let setup = psc_core::run::prepare(&p)?;
+            let text = match given {
+                Some(t) => t,
+                None => {
+                    let r = psc_core::run::run_design(&setup, &spec)?;
+                    let mut v = serde_json::to_value(&r).map_err(|e| {
+                        CoreInputError::new("(result)", "", format!("cannot serialise: {e}"))
+                    })?;
+                    strip_timings(&mut v);
+                    v.to_string()
+                }
+            };
+            Ok::<_, CoreInputError>((setup, text))
+        }));
+        match caught {
+            Ok(r) => r.map_err(|e| Fail::Input(e, file.clone())),
+            Err(_) => Err(Fail::Internal(
+                "internal error (a bug in psc, please report it): a panic while designing".into(),
+            )),
+        }
+    })?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| InternalError::new_err(e.to_string()))?;
+    let num = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+    let coefficients: Option<Vec<f64>> = v
+        .get("basis_coefficients")
+        .and_then(|c| serde_json::from_value(c.clone()).ok());
+    let command = match (coefficients, num("tau"), num("cruise_time")) {
+        (Some(c), Some(tau), Some(tc)) => Some(Command::psc(&c, tau, tc)),
+        _ => None,
+    };
+    Ok(Design {
+        setup: Arc::new(setup),
+        label: label.to_string(),
+        command,
+        result: text,
+    })
+}
+
+/// sweep(problem, label, parameter, factors) -> ndarray
+///
+/// design(problem, label).sweep(parameter, factors): Vib% of TORB of one design with a
+/// parameter perturbed by each relative factor.
+#[pyfunction]
+fn sweep<'py>(
+    py: Python<'py>,
+    problem: &Bound<'py, PyAny>,
+    label: &str,
+    parameter: &str,
+    factors: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    design(py, problem, label, None)?.sweep(py, parameter, factors)
+}
+
+/// psc — polynomial shaped commands for a suspended liquid container (or any multi-mode linear
+/// plant), from Python: a thin layer over the Rust library, the same numbers as the `psc`
+/// command line. run/run_json (one problem, the result contract of `psc run`), batch/merge
+/// (`psc batch`, `psc merge`), design (a design as functions of time, simulate, sweep).
+/// Errors: InputError (ValueError), BatchError (ValueError), InternalError (RuntimeError).
+#[pymodule]
+fn psc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("InputError", py.get_type::<InputError>())?;
+    m.add("InternalError", py.get_type::<InternalError>())?;
+    m.add("BatchError", py.get_type::<BatchError>())?;
+    m.add_class::<Design>()?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(run_json, m)?)?;
+    m.add_function(wrap_pyfunction!(batch, m)?)?;
+    m.add_function(wrap_pyfunction!(merge, m)?)?;
+    m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    Ok(())
+}
