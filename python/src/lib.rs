@@ -171,7 +171,7 @@ fn run_text(
 /// run(problem, *, threads=None, timings=False) -> dict
 ///
 /// Designs, simulates and checks every design of one problem: the result contract of
-/// `psc run FILE` (README "Result"), as a dict parsed from the exact JSON text the command
+/// `psc run FILE` (README "Result files"), as a dict parsed from the exact JSON text the command
 /// line prints (see `run_json`).
 ///
 /// problem: a dict, a JSON string or a path (str or os.PathLike) of a problem file.
