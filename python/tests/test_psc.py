@@ -233,20 +233,21 @@ def test_sweep_matches_the_robustness_block(robust_hw01_text):
         psc.sweep(ROBUST_HW01, "minimal", "depth", [-1.5])
 
 
-def test_gil_is_released():
+def test_gil_is_released(robust_hw01_text):
+    # While psc computes (about a second) in one thread, Python code keeps running in another;
+    # with the GIL held the loop could not tick at all.
     import threading
 
     out = {}
-
-    def work(k):
-        out[k] = psc.run_json(TABLE3, threads=1)
-
-    threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert out[0] == out[1]
+    worker = threading.Thread(target=lambda: out.setdefault("text", psc.run_json(ROBUST_HW01)))
+    ticks = 0
+    worker.start()
+    while worker.is_alive():
+        ticks += 1
+        threading.Event().wait(0.005)
+    worker.join()
+    assert out["text"] == robust_hw01_text
+    assert ticks >= 10
 
 
 # --- batch, shard, merge --------------------------------------------------------------------
