@@ -147,21 +147,44 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "panic".into())
 }
 
+/// Runs `work`, catching a panic inside: `Ok` holds the run or its bad input (the structured
+/// error, for callers such as the Python binding), `Err` the message of an internal failure.
+fn caught(
+    work: impl FnOnce() -> Result<ProblemRun, InputError>,
+) -> Result<Result<ProblemRun, InputError>, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)).map_err(|p| {
+        format!(
+            "internal error (a bug in psc, please report it): {}",
+            panic_text(p.as_ref())
+        )
+    })
+}
+
+/// Runs one problem, catching a panic inside (see [`caught`]).
+pub fn run_caught(
+    problem: &Problem,
+    index: usize,
+    selection: Selection,
+) -> Result<Result<ProblemRun, InputError>, String> {
+    caught(|| run_problem_with(problem, index, selection))
+}
+
 /// Runs one problem; a panic inside becomes an internal failure of this problem alone.
 pub fn run_isolated(problem: &Problem, index: usize, selection: Selection) -> Outcome {
-    isolated(|| run_problem_with(problem, index, selection))
+    outcome(run_caught(problem, index, selection))
 }
 
 /// The outcome of `work`, with a panic caught and reported as an internal failure.
+#[cfg(test)]
 fn isolated(work: impl FnOnce() -> Result<ProblemRun, InputError>) -> Outcome {
-    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
-    match caught {
+    outcome(caught(work))
+}
+
+fn outcome(r: Result<Result<ProblemRun, InputError>, String>) -> Outcome {
+    match r {
         Ok(Ok(run)) => Outcome::Done(Box::new(run)),
         Ok(Err(e)) => Outcome::Failed(Failure::BadInput(e.to_string())),
-        Err(p) => Outcome::Failed(Failure::Internal(format!(
-            "internal error (a bug in psc, please report it): {}",
-            panic_text(p.as_ref())
-        ))),
+        Err(e) => Outcome::Failed(Failure::Internal(e)),
     }
 }
 

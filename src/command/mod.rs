@@ -140,6 +140,15 @@ impl Command {
             })
             .collect()
     }
+
+    /// Position u(t) at the sample times (from u(0) = 0), exact: [`Command::kinematics_at`].
+    /// After the last piece the jib stays where the command leaves it (at rest).
+    pub fn position_at(&self, times: &[f64]) -> Vec<f64> {
+        self.kinematics_at(times)
+            .iter()
+            .map(|k| k.position)
+            .collect()
+    }
 }
 
 /// The jib's state at one time: position u (m), velocity u̇ (m/s), acceleration ü (m/s²).
@@ -306,6 +315,10 @@ mod tests {
         assert!((k[1].velocity - 0.3).abs() < 1e-15 && k[1].acceleration == 0.0);
         assert!((k[2].position - 0.6).abs() < 1e-15 && k[2].velocity.abs() < 1e-15);
         assert!((k[3].position - k[2].position).abs() < 1e-15 && k[3].acceleration == 0.0);
+        // Bang–coast–bang: 0.05 m at the end of the bang (t = 1/3 s), the distance at T.
+        let u = c.position_at(&[0.0, 1.0 / 3.0, c.duration(), c.duration() + 1.0]);
+        assert!(u[0].abs() < 1e-15 && (u[1] - 0.05).abs() < 1e-12);
+        assert!((u[2] - 0.6).abs() < 1e-12 && (u[3] - 0.6).abs() < 1e-12);
     }
 
     #[test]
