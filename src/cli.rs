@@ -62,6 +62,8 @@ enum Cmd {
         #[arg(long, value_name = "K/N", value_parser = parse_shard)]
         shard: Option<(usize, usize)>,
     },
+    /// Print the JSON Schema of problem files (for editors; validation stays stricter).
+    Schema,
     /// Join a complete shard set into the files an unsharded batch writes.
     Merge {
         /// Shard folders or SHARD-K-of-N.json files.
@@ -133,6 +135,10 @@ pub fn main_with_args(args: &[String]) -> i32 {
             shard,
         } => batch_cmd(&inputs, &common, threads, shard),
         Cmd::Merge { inputs, common } => merge_cmd(&inputs, &common),
+        Cmd::Schema => {
+            println!("{}", crate::problem::json_schema());
+            Ok(Exit::Ok)
+        }
     };
     match outcome {
         Ok(code) => code as i32,

@@ -3,6 +3,7 @@
 //! Parsing is strict: unknown fields are rejected, and every error names the JSON
 //! path, the value found and what is allowed. `load_problem` is the one entry point.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Default gravitational acceleration (m/s²).
@@ -33,6 +34,13 @@ pub const MAX_STIFFNESS_NUMBER: f64 = 1e5;
 pub const MIN_SLOWNESS_NUMBER: f64 = 1e-2;
 /// Largest robustness work per problem: (designs + baselines) × sweep and grid points.
 pub const MAX_ROBUSTNESS_UNITS: usize = 100_000;
+
+/// The JSON Schema (draft 2020-12) of problem files, generated from the types that parse them.
+/// It checks structure and types; the numeric and physical rules are validation's.
+pub fn json_schema() -> String {
+    let schema = schemars::schema_for!(Problem);
+    serde_json::to_string_pretty(&schema).unwrap_or_default()
+}
 
 /// A design label as part of a file name: characters outside [A-Za-z0-9._-] become '_'.
 pub fn label_file_part(label: &str) -> String {
@@ -92,7 +100,7 @@ pub const MAX_EXPORT_SAMPLES: f64 = 1_000_000.0;
 
 /// `"export": {"rate_hz": 1000}`: the command and the simulated response sampled at t_k = k /
 /// rate_hz for the experiment (problem-wide, or per design, the design's overriding).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExportSpec {
     /// Sample rate (Hz), in [`EXPORT_RATE_HZ`].
@@ -100,7 +108,7 @@ pub struct ExportSpec {
 }
 
 /// One problem file.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Problem {
     /// Output file stem: `<name>.json`, `<name>.md`, …
@@ -135,7 +143,7 @@ fn is_default_amplitude(a: &Amplitude) -> bool {
 
 /// How the residual state at T is turned into one vibration amplitude (problem field
 /// `amplitude`). Both agree exactly on undamped coordinates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Amplitude {
     /// Eq. 25: Σ_k w_k sqrt(x_k² + (ẋ_k/ω_k)²). On a damped coordinate it depends on the phase
@@ -149,7 +157,7 @@ pub enum Amplitude {
 }
 
 /// The plant, tagged by `"kind"`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PlantSpec {
     /// Container on a rigid cable with Graham–Rodriguez sloshing modes (Eq. 18, 19, 26).
@@ -162,6 +170,7 @@ pub enum PlantSpec {
         gravity: f64,
         /// Retained sloshing modes n (N = n + 1 coordinates).
         #[serde(default = "default_modes")]
+        #[schemars(range(min = 1, max = MAX_MODES))]
         modes: usize,
     },
     /// Generic M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1).
@@ -186,7 +195,7 @@ pub enum PlantSpec {
     },
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Container {
     /// Width W (m), in the direction of motion.
@@ -199,7 +208,7 @@ pub struct Container {
     pub inertia: f64,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Liquid {
     /// Filling depth h (m).
@@ -212,7 +221,7 @@ pub struct Liquid {
 }
 
 /// Jib kinematics.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Limits {
     /// Travel distance d (m).
@@ -223,11 +232,12 @@ pub struct Limits {
     pub max_acceleration: f64,
 }
 
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
     /// Sloshing modes of the simulated tank (default: the design plant's).
     #[serde(default)]
+    #[schemars(range(min = 1, max = MAX_MODES))]
     pub modes: Option<usize>,
     /// Output sample step (s), default 0.01.
     #[serde(default)]
@@ -244,7 +254,7 @@ pub struct SimulationSpec {
 }
 
 /// What "checked" means for a design.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CheckSpec {
     /// Largest nonlinear Vib% of TORB on the design plant before a design is `check_failed` (default 5).
@@ -255,7 +265,7 @@ pub struct CheckSpec {
     pub max_linear_residual: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Smoothness {
     /// Eq. 20–21: rest-to-rest rows and the velocity row.
@@ -285,14 +295,14 @@ impl Smoothness {
 }
 
 /// `"tau": 1.23` (seconds), `"tau": "min"` or `"tau": "exact_min"`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
 pub enum TauSpec {
     Seconds(f64),
     Keyword(TauKeyword),
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TauKeyword {
     /// The smallest feasible τ on the grid.
@@ -301,7 +311,7 @@ pub enum TauKeyword {
     ExactMin,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DesignSpec {
     pub label: String,
@@ -328,7 +338,7 @@ pub struct DesignSpec {
 }
 
 /// Robust objectives (issue 3), tagged by `"kind"`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObjectiveSpec {
     /// Minimise ∫ü² dt (`"measure": "acceleration"`, default) or ∫(dü/dt)² dt (`"jerk"`).
@@ -370,7 +380,7 @@ pub enum ObjectiveSpec {
 }
 
 /// Sweeps of Vib% of TORB (issue 4).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RobustnessSpec {
     #[serde(default)]
@@ -386,14 +396,14 @@ pub struct RobustnessSpec {
 }
 
 /// Relative factors: the parameter is nominal × (1 + factor).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
     pub range: [f64; 2],
     pub points: usize,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
     pub depth_points: usize,
