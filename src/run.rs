@@ -328,7 +328,9 @@ fn check_design(
     cmd: &Command,
     metrics: &MetricsOut,
 ) -> Result<(CheckOut, f64), SimError> {
-    let lin_res = max_abs(&crate::sim::simulate_final(
+    // Integrated, not the closed form: the closed form goes through the same residual rows as
+    // the design, and this check is meant to be the independent route.
+    let lin_res = max_abs(&crate::sim::integrate_final(
         &setup.plant,
         &setup.ss,
         cmd,

@@ -290,7 +290,11 @@ pub struct Integrator {
     k: [Vec<f64>; 13],
     y_new: Vec<f64>,
     tmp: Vec<f64>,
+    err5: Vec<f64>,
+    err3: Vec<f64>,
     h: f64,
+    /// Longest step (∞ unless set).
+    pub h_max: f64,
     pub steps: usize,
     pub rejected: usize,
     opts: SimOptions,
@@ -302,7 +306,10 @@ impl Integrator {
             k: std::array::from_fn(|_| vec![0.0; dim]),
             y_new: vec![0.0; dim],
             tmp: vec![0.0; dim],
+            err5: vec![0.0; dim],
+            err3: vec![0.0; dim],
             h: 0.0,
+            h_max: f64::INFINITY,
             steps: 0,
             rejected: 0,
             opts,
@@ -337,19 +344,20 @@ impl Integrator {
             if !(self.h.is_finite() && self.h > 0.0) || y.iter().any(|v| !v.is_finite()) {
                 return Err(SimError::NonFinite { t });
             }
+            self.h = self.h.min(self.h_max);
             let remaining = t1 - t;
             let last = self.h >= remaining * (1.0 - 1e-12);
             let h = if last { remaining } else { self.h };
             for s in 1..13 {
-                let row = &A[s];
-                for i in 0..n {
-                    let mut acc = 0.0;
-                    for (j, a) in row[..s.min(12)].iter().enumerate() {
-                        if *a != 0.0 {
-                            acc += a * self.k[j][i];
+                // tmp = y + h Σ_j a_sj k_j, one column of stages at a time (axpy loops).
+                self.tmp.copy_from_slice(y);
+                for (j, &a) in A[s][..s].iter().enumerate() {
+                    if a != 0.0 {
+                        let ha = h * a;
+                        for (t, kj) in self.tmp.iter_mut().zip(&self.k[j]) {
+                            *t += ha * kj;
                         }
                     }
-                    self.tmp[i] = y[i] + h * acc;
                 }
                 if s == 12 {
                     self.y_new.copy_from_slice(&self.tmp);
@@ -358,16 +366,22 @@ impl Integrator {
                 let ts = if s == 12 { t + h } else { t + C[s] * h };
                 f.eval(ts, &self.tmp, &mut tail[0]);
             }
+            self.err5.fill(0.0);
+            self.err3.fill(0.0);
+            for s in 0..13 {
+                let (w5, w3) = (E5[s], E3[s]);
+                if w5 != 0.0 || w3 != 0.0 {
+                    for i in 0..n {
+                        self.err5[i] += w5 * self.k[s][i];
+                        self.err3[i] += w3 * self.k[s][i];
+                    }
+                }
+            }
             let (mut e5, mut e3) = (0.0, 0.0);
             for i in 0..n {
-                let (mut a5, mut a3) = (0.0, 0.0);
-                for s in 0..13 {
-                    a5 += E5[s] * self.k[s][i];
-                    a3 += E3[s] * self.k[s][i];
-                }
                 let sc = self.opts.atol + self.opts.rtol * y[i].abs().max(self.y_new[i].abs());
-                e5 += (a5 / sc).powi(2);
-                e3 += (a3 / sc).powi(2);
+                e5 += (self.err5[i] / sc).powi(2);
+                e3 += (self.err3[i] / sc).powi(2);
             }
             let err = if e5 == 0.0 && e3 == 0.0 {
                 0.0
@@ -468,7 +482,9 @@ pub fn simulate(
     })
 }
 
-/// The state at the end of the command (the sampled path is not kept).
+/// The state at the end of the command (no sampled path): the closed form of the linear model
+/// ([`linear_final`]) where the simulation is linear (`nonlinear = false`, or a plant without
+/// a nonlinear model), else the nonlinear integration with free steps ([`integrate_final`]).
 pub fn simulate_final(
     plant: &Plant,
     ss: &StateSpace,
@@ -476,7 +492,117 @@ pub fn simulate_final(
     nonlinear: bool,
     opts: SimOptions,
 ) -> Result<Vec<f64>, SimError> {
-    simulate(plant, ss, cmd, nonlinear, opts).map(|t| t.final_state)
+    if nonlinear && plant.has_nonlinear_model() {
+        integrate_final(plant, ss, cmd, true, opts)
+    } else {
+        linear_final(ss, cmd)
+    }
+}
+
+/// The state at the end of the command by DOP853 with free step sizes: steps stop only at the
+/// command's piece boundaries (hard breakpoints), never at output samples, and nothing is
+/// stored on the way. Also the independent route of the linear checks (`nonlinear = false`).
+///
+/// Steps are capped at dt, the resolution of the sampled path: DOP853's error estimate at
+/// rtol = 1e-10 lets longer steps put a near-zero residual (Vib% ~0.005 on a slow tank) off by
+/// up to 1e-5 relative, where the cap keeps it within ~1e-9 of the sample-landing integration.
+pub fn integrate_final(
+    plant: &Plant,
+    ss: &StateSpace,
+    cmd: &Command,
+    nonlinear: bool,
+    opts: SimOptions,
+) -> Result<Vec<f64>, SimError> {
+    let dim = 2 * plant.coordinates();
+    let mut y = vec![0.0; dim];
+    let mut integ = Integrator::new(dim, opts);
+    integ.h_max = opts.dt;
+    let mut t = 0.0f64;
+    for p in &cmd.pieces {
+        for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
+            let rhs = PlantRhs {
+                plant,
+                ss,
+                piece,
+                nonlinear,
+            };
+            integ.advance(&rhs, t0, t1, &mut y)?;
+        }
+        t = t.max(p.t1);
+    }
+    Ok(y)
+}
+
+/// The exact end state of the linear model ẋ = A x + b ü (Eq. 19) from rest, piece by piece:
+/// x ← e^{Ah} x + (response of the piece from rest). A constant piece's response is
+/// ∫₀^h e^{As} ds b ü (one exponential of the augmented matrix [[A, b], [0, 0]] h); a
+/// polynomial stage's is sign · R c with the residual rows R of `design::rows` (closed form on
+/// undamped plants, converged quadrature otherwise). No ODE solve, no step control.
+pub fn linear_final(ss: &StateSpace, cmd: &Command) -> Result<Vec<f64>, SimError> {
+    use crate::command::Shape;
+    use crate::design::rows;
+    use nalgebra::{DMatrix, DVector};
+    let ns = ss.b.len();
+    // (h, e^{Ah}, ∫₀^h e^{As} ds b): TORB and shaped commands repeat their piece lengths.
+    let mut propagators: Vec<(f64, DMatrix<f64>, DVector<f64>)> = Vec::new();
+    let mut propagator = |h: f64| -> (DMatrix<f64>, DVector<f64>) {
+        if let Some((_, e, g)) = propagators.iter().find(|(k, _, _)| *k == h) {
+            return (e.clone(), g.clone());
+        }
+        let mut aug = DMatrix::zeros(ns + 1, ns + 1);
+        aug.view_mut((0, 0), (ns, ns)).copy_from(&(&ss.a * h));
+        aug.view_mut((0, ns), (ns, 1)).copy_from(&(&ss.b * h));
+        let full = aug.exp();
+        let e = full.view((0, 0), (ns, ns)).into_owned();
+        let g = full.view((0, ns), (ns, 1)).column(0).into_owned();
+        propagators.push((h, e.clone(), g.clone()));
+        (e, g)
+    };
+    // (τ, h, coefficients, R c): the deceleration stage repeats the acceleration stage.
+    let mut stages: Vec<(f64, f64, &[f64], DVector<f64>)> = Vec::new();
+    let mut x = DVector::zeros(ns);
+    let mut t = 0.0f64;
+    for p in &cmd.pieces {
+        if p.t0 > t {
+            x = propagator(p.t0 - t).0 * &x;
+        }
+        let h = p.t1 - p.t0.max(t);
+        if h > 0.0 {
+            let (e, g) = propagator(h);
+            x = match &p.shape {
+                Shape::Constant(v) => e * &x + g * *v,
+                Shape::Polynomial {
+                    coefficients,
+                    tau,
+                    sign,
+                } => {
+                    let known = stages.iter().find(|(k, l, c, _)| {
+                        *k == *tau && *l == h && *c == coefficients.as_slice()
+                    });
+                    let rc = match known {
+                        Some((_, _, _, rc)) => rc.clone(),
+                        None => {
+                            let m = coefficients.len() - 1;
+                            let r = if h == *tau {
+                                rows::residual_rows(ss, *tau, m)
+                            } else {
+                                rows::response_rows(ss, *tau, h, m)
+                            };
+                            let rc = r * DVector::from_column_slice(coefficients);
+                            stages.push((*tau, h, coefficients, rc.clone()));
+                            rc
+                        }
+                    };
+                    e * &x + rc * *sign
+                }
+            };
+        }
+        t = t.max(p.t1);
+    }
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err(SimError::NonFinite { t });
+    }
+    Ok(x.iter().copied().collect())
 }
 
 impl Amplitude {
@@ -663,6 +789,93 @@ mod tests {
         assert!((x[1] - p * a / w * (w * t1).sin()).abs() < 1e-9);
         // Outputs at every dt sample, the last one at T.
         assert_eq!(traj.times.len(), 171);
+    }
+
+    /// The closed form of the linear model against DOP853 (free steps, tight tolerances) on
+    /// undamped and damped modal plants, the tank's linear model (undamped and damped) and a
+    /// non-proportionally damped `matrices` plant, under a PSC, TORB and a ZVD-shaped TORB.
+    #[test]
+    fn linear_closed_form_matches_the_integrator() {
+        use crate::command::shapers::{Shaper, ShaperKind};
+        use crate::problem::{Limits, PlantSpec};
+        let modal = |zeta: Option<Vec<f64>>| {
+            Plant::from_spec(&PlantSpec::Modal {
+                frequencies: vec![2.0, 5.0, 11.0],
+                damping_ratios: zeta,
+                participation: Some(vec![1.0, -0.5, 0.3]),
+            })
+            .unwrap()
+        };
+        let damped_tank = TankParams {
+            damping_ratio: 0.02,
+            ..TankParams::paper(3)
+        };
+        let plants = [
+            modal(None),
+            modal(Some(vec![0.05, 0.1, 0.02])),
+            Plant::Tank(TankPlant::new(TankParams::paper(3))),
+            Plant::Tank(TankPlant::new(damped_tank)),
+            Plant::Matrices(LinearModel {
+                m: DMatrix::from_row_slice(2, 2, &[2.0, 0.3, 0.3, 1.0]),
+                c: DMatrix::from_row_slice(2, 2, &[0.4, -0.1, -0.1, 0.05]),
+                k: DMatrix::from_row_slice(2, 2, &[30.0, -8.0, -8.0, 12.0]),
+                b: DVector::from_vec(vec![1.0, -0.4]),
+            }),
+        ];
+        let lim = Limits {
+            distance: 0.6,
+            max_velocity: 0.3,
+            max_acceleration: 0.9,
+        };
+        let torb = crate::command::torb_steps(&lim);
+        let zvd = Shaper::design(ShaperKind::Zvd, 4.0, 0.05, 0.05).shape_steps(&torb);
+        let cmds = [
+            Command::psc(&[0.4, -0.3, 0.2, 0.1, -0.05, 0.02], 1.3, 0.7),
+            Command::from_steps(&torb),
+            Command::from_steps(&zvd),
+        ];
+        let tight = SimOptions {
+            rtol: 1e-13,
+            atol: 1e-16,
+            ..SimOptions::default()
+        };
+        for (ip, plant) in plants.iter().enumerate() {
+            let ss = plant.linear().state_space();
+            for (ic, cmd) in cmds.iter().enumerate() {
+                let exact = linear_final(&ss, cmd).unwrap();
+                let num = integrate_final(plant, &ss, cmd, false, tight).unwrap();
+                let scale = num.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let diff = exact
+                    .iter()
+                    .zip(&num)
+                    .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+                assert!(scale > 1e-6, "plant {ip}, command {ic}: moved");
+                assert!(
+                    diff <= 1e-9 * scale,
+                    "plant {ip}, command {ic}: {diff:e} of {scale:e}"
+                );
+                // simulate_final takes the closed form on every linear point.
+                assert_eq!(
+                    simulate_final(plant, &ss, cmd, false, tight).unwrap(),
+                    exact
+                );
+            }
+        }
+    }
+
+    /// Free steps agree with the sample-landing integration of the same command.
+    #[test]
+    fn free_steps_match_the_sampled_path() {
+        let plant = Plant::Tank(TankPlant::new(TankParams::paper(3)));
+        let ss = plant.linear().state_space();
+        let cmd = Command::psc(&[0.4, -0.3, 0.2, 0.1, -0.05, 0.02], 1.3, 0.7);
+        let opts = SimOptions::default();
+        let sampled = simulate(&plant, &ss, &cmd, true, opts).unwrap().final_state;
+        let free = simulate_final(&plant, &ss, &cmd, true, opts).unwrap();
+        let scale = sampled.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for (a, b) in sampled.iter().zip(&free) {
+            assert!((a - b).abs() < 1e-8 * scale, "{a} vs {b}");
+        }
     }
 
     #[test]
