@@ -295,6 +295,64 @@ impl SweepPlan {
             .collect()
     }
 
+    /// The band of sweep `sweep` for one command, exactly as [`band_width`] reads it off the
+    /// full sweep (width, edges, open), but grown outward from the nominal point: each side
+    /// stops at its first point above the tolerance, so a narrow band costs a few simulations.
+    /// Each round simulates the next points of both open sides in parallel.
+    pub fn band(&self, sweep: usize, cmd: &Command) -> Result<(f64, [f64; 2], bool), SimError> {
+        let offset: usize = self.shape.sweeps[..sweep].iter().map(|s| s.1.len()).sum();
+        let fs = &self.shape.sweeps[sweep].1;
+        // Positions in ascending factor order, as `band_width` sorts them.
+        let mut order: Vec<usize> = (0..fs.len()).collect();
+        order.sort_by(|&a, &b| fs[a].total_cmp(&fs[b]));
+        let Some(i0) =
+            (0..order.len()).min_by(|&a, &b| fs[order[a]].abs().total_cmp(&fs[order[b]].abs()))
+        else {
+            return Ok(band_width(&[], self.shape.tolerance_pct));
+        };
+        let tol_in = self.shape.tolerance_pct * (1.0 + 1e-6);
+        let per_side = rayon::current_num_threads().div_ceil(2).max(1);
+        let mut points: Vec<[f64; 2]> = Vec::new();
+        let mut eval = |positions: &[usize]| -> Result<Vec<f64>, SimError> {
+            let units: Vec<usize> = positions.iter().map(|&p| offset + order[p]).collect();
+            let values = self.unit_values(cmd, &|i| units.contains(&i))?;
+            Ok(positions
+                .iter()
+                .zip(&units)
+                .map(|(&p, &u)| {
+                    let v = values[u].expect("selected unit").vib_pct;
+                    points.push([fs[order[p]], v]);
+                    v
+                })
+                .collect())
+        };
+        if eval(&[i0])?[0] <= tol_in {
+            // The next position to simulate on each side, while that side is still inside.
+            let (mut up, mut down) = (Some(i0 + 1), i0.checked_sub(1));
+            loop {
+                let ups: Vec<usize> = up.map_or(Vec::new(), |u| {
+                    (u..(u + per_side).min(order.len())).collect()
+                });
+                let downs: Vec<usize> = down.map_or(Vec::new(), |d| {
+                    (d.saturating_sub(per_side - 1)..=d).rev().collect()
+                });
+                if ups.is_empty() && downs.is_empty() {
+                    break;
+                }
+                let values = eval(&[ups.as_slice(), downs.as_slice()].concat())?;
+                let (vu, vd) = values.split_at(ups.len());
+                up = (!ups.is_empty() && vu.iter().all(|v| *v <= tol_in))
+                    .then(|| ups[ups.len() - 1] + 1);
+                down = if !downs.is_empty() && vd.iter().all(|v| *v <= tol_in) {
+                    downs[downs.len() - 1].checked_sub(1)
+                } else {
+                    None
+                };
+            }
+        }
+        Ok(band_width(&points, self.shape.tolerance_pct))
+    }
+
     /// Every sweep of one command.
     pub fn evaluate(&self, cmd: &Command) -> Result<RobustnessOut, SimError> {
         let values = self.unit_values(cmd, &|_| true)?;

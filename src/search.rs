@@ -57,14 +57,15 @@ pub fn solve_spec(
             Ok((out, info, smallest))
         }
         TauSpec::Keyword(_) => {
-            let search = match spec.width_target {
-                None => design::search_tau(grid, limits, spec.scan, solve),
+            let (search, short_of_target) = match spec.width_target {
+                None => (design::search_tau(grid, limits, spec.scan, solve), None),
                 Some(target) => {
                     // The shortest τ whose 5% band (depth for tanks, frequency otherwise) is at
                     // least `target` wide: a feasible design that misses the target counts as
                     // infeasible for the search, with the width it reached as the reason.
                     let (plan, param) = width_plan(setup)?;
-                    let widest = Cell::new((0.0f64, 0.0f64));
+                    // The widest band seen and its τ (None: no feasible τ was evaluated).
+                    let widest: Cell<Option<(f64, f64)>> = Cell::new(None);
                     let failure: RefCell<Option<SimError>> = RefCell::new(None);
                     let out = design::search_tau(grid, limits, spec.scan, |tau| match solve(tau) {
                         DesignOutcome::Ok(_) if failure.borrow().is_some() => {
@@ -79,8 +80,9 @@ pub fn solve_spec(
                                 sol.tau,
                                 sol.cruise_time(limits.max_velocity),
                             );
-                            let rob = match plan.evaluate(&cmd) {
-                                Ok(r) => r,
+                            // Only the band: grown from nominal, stopped at its edges.
+                            let w = match plan.band(0, &cmd) {
+                                Ok((w, _, _)) => w,
                                 Err(e) => {
                                     *failure.borrow_mut() = Some(e);
                                     return DesignOutcome::Infeasible {
@@ -89,13 +91,8 @@ pub fn solve_spec(
                                     };
                                 }
                             };
-                            let w = match param {
-                                Parameter::Depth => rob.depth,
-                                _ => rob.frequency,
-                            }
-                            .map_or(0.0, |s| s.width);
-                            if w > widest.get().0 {
-                                widest.set((w, tau));
+                            if widest.get().is_none_or(|(best, _)| w > best) {
+                                widest.set(Some((w, tau)));
                             }
                             if w >= target {
                                 DesignOutcome::Ok(sol)
@@ -116,16 +113,17 @@ pub fn solve_spec(
                     if let Some(e) = failure.into_inner() {
                         return Err(e.into());
                     }
-                    let (w, t) = widest.get();
-                    let mut out = out;
-                    if out.best.is_none() && w > 0.0 {
-                        out.last_reason = Some(format!(
-                            "no tau reaches width_target = {target}: the widest {} band was {w:.4} at tau = {} s",
+                    // Feasible designs that all miss the target: that is the whole reason.
+                    let short = widest.get().filter(|_| out.best.is_none()).map(|(w, t)| {
+                        format!(
+                            "no tau up to {} s reaches width_target = {target}; the widest {}% {} band is {w:.3} at tau = {} s",
+                            design::fmt_s(design::tau_upper(limits)),
+                            plan.shape.tolerance_pct,
                             param.name(),
                             design::fmt_s(t)
-                        ));
-                    }
-                    out
+                        )
+                    });
+                    (out, short)
                 }
             };
             let info = if spec.scan {
@@ -141,7 +139,7 @@ pub fn solve_spec(
             let outcome = match search.best {
                 Some(sol) => DesignOutcome::Ok(sol),
                 None => DesignOutcome::Infeasible {
-                    reason: {
+                    reason: short_of_target.unwrap_or_else(|| {
                         let along: Vec<String> = search
                             .reason_changes
                             .iter()
@@ -154,7 +152,7 @@ pub fn solve_spec(
                             along.join("; "),
                             search.last_reason.unwrap_or_default()
                         )
-                    },
+                    }),
                     solver: None,
                 },
             };

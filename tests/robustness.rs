@@ -172,3 +172,77 @@ fn width_target_picks_the_shortest_tau_that_reaches_it() {
         "tau {before} already reaches the target"
     );
 }
+
+/// The band grown from nominal (`SweepPlan::band`) is the full sweep's band, bit for bit, for
+/// PSC commands (narrow, wide and closed bands), TORB (no band) and a shaped TORB, on depth
+/// and cable sweeps whose nominal point is not on the grid, and on a modal frequency sweep.
+#[test]
+fn grown_band_is_the_full_sweeps_band() {
+    use psc::reference::Setup;
+    use psc::robustness::SweepPlan;
+    let tank = r#""plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
+        "liquid":{"depth":0.025,"density":1000.0},"cable_length":0.3,"modes":3},
+        "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
+        "robustness":{"depth":{"range":[-0.3,0.3],"points":61},"cable_length":{"range":[-0.45,0.5],"points":21}},"#;
+    let modal = r#""plant":{"kind":"modal","frequencies":[3.0, 7.5],"damping_ratios":[0.02, 0.0]},
+        "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
+        "robustness":{"frequency":{"range":[-0.5,0.5],"points":41}},"#;
+    for (head, sweeps) in [(tank, 2), (modal, 1)] {
+        let p = load_problem(&format!(
+            r#"{{"name":"band",{head}"designs":[
+                {{"label":"a","smoothness":"smooth","tau":"min"}},
+                {{"label":"b","smoothness":"smooth","tau":1.9}},
+                {{"label":"c","smoothness":"semismooth","tau":1.6}}],
+              "baselines":["zvd"]}}"#
+        ))
+        .unwrap();
+        let r = run_problem(&p).unwrap();
+        let plant = Plant::from_spec(&p.plant).unwrap();
+        let setup = Setup::new(&p, plant).unwrap();
+        let plan = SweepPlan::new(&setup, p.robustness.as_ref().unwrap()).unwrap();
+        let mut cmds: Vec<Command> = r
+            .designs
+            .iter()
+            .filter(|d| d.status == "ok")
+            .map(|d| {
+                let c = d.basis_coefficients.as_ref().unwrap();
+                Command::psc(c, d.tau.unwrap(), d.cruise_time.unwrap())
+            })
+            .collect();
+        let why: Vec<_> = r.designs.iter().map(|d| (&d.label, &d.reason)).collect();
+        assert_eq!(cmds.len(), 3, "{why:?}");
+        cmds.push(Command::from_steps(&r.torb.steps));
+        cmds.push(Command::from_steps(&r.baselines[0].steps));
+        for cmd in &cmds {
+            let full = plan.evaluate(cmd).unwrap();
+            let outs = [&full.depth, &full.cable_length, &full.frequency];
+            let outs: Vec<_> = outs.iter().filter_map(|s| s.as_ref()).collect();
+            assert_eq!(outs.len(), sweeps);
+            for (k, s) in outs.iter().enumerate() {
+                assert_eq!(plan.band(k, cmd).unwrap(), (s.width, s.band, s.open));
+            }
+        }
+    }
+}
+
+/// A `width_target` no τ reaches: the reason says so (and names the widest band), without the
+/// unrelated infeasibilities of the short τ.
+#[test]
+fn unreachable_width_target_says_so() {
+    let p = load_problem(
+        r#"{"name":"wt-far","plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
+            "liquid":{"depth":0.025,"density":1000.0},"cable_length":0.3,"modes":3},
+            "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
+            "designs":[{"label":"d","smoothness":"smooth","tau":"min","tau_grid":0.05,"width_target":0.9}]}"#,
+    )
+    .unwrap();
+    let r = run_problem(&p).unwrap();
+    let reason = r.designs[0].reason.clone().unwrap();
+    assert!(
+        reason.starts_with(
+            "no tau up to 3 s reaches width_target = 0.9; the widest 5% depth band is "
+        ),
+        "{reason}"
+    );
+    assert!(!reason.contains("a_max"), "{reason}");
+}
