@@ -274,6 +274,22 @@ struct PlantRhs<'a> {
     nonlinear: bool,
 }
 
+impl<'a> PlantRhs<'a> {
+    fn new(
+        plant: &'a Plant,
+        ss: &'a StateSpace,
+        piece: Option<&'a Piece>,
+        nonlinear: bool,
+    ) -> PlantRhs<'a> {
+        PlantRhs {
+            plant,
+            ss,
+            piece,
+            nonlinear,
+        }
+    }
+}
+
 impl Rhs for PlantRhs<'_> {
     fn eval(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let acc = self.piece.map_or(0.0, |p| p.acceleration(t));
@@ -459,12 +475,7 @@ pub fn simulate(
                 .pieces
                 .get(piece_idx)
                 .filter(|p| t + 1e-12 >= p.t0 && t < p.t1);
-            let rhs = PlantRhs {
-                plant,
-                ss,
-                piece,
-                nonlinear,
-            };
+            let rhs = PlantRhs::new(plant, ss, piece, nonlinear);
             integ.advance(&rhs, t, stop, &mut y)?;
             t = stop;
         }
@@ -520,13 +531,7 @@ pub fn integrate_final(
     let mut t = 0.0f64;
     for p in &cmd.pieces {
         for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
-            let rhs = PlantRhs {
-                plant,
-                ss,
-                piece,
-                nonlinear,
-            };
-            integ.advance(&rhs, t0, t1, &mut y)?;
+            integ.advance(&PlantRhs::new(plant, ss, piece, nonlinear), t0, t1, &mut y)?;
         }
         t = t.max(p.t1);
     }
