@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Names a problem may not take: the batch's own files.
-pub const RESERVED_NAMES: &[&str] = &["SUMMARY", "MANIFEST"];
+pub(crate) const RESERVED_NAMES: &[&str] = &["SUMMARY", "MANIFEST"];
 
 /// Reads and validates one problem file.
 pub fn load_file(path: &Path) -> Result<Problem, InputError> {
@@ -170,7 +170,7 @@ pub fn run_caught(
 }
 
 /// Runs one problem; a panic inside becomes an internal failure of this problem alone.
-pub fn run_isolated(problem: &Problem, index: usize, selection: Selection) -> Outcome {
+pub(crate) fn run_isolated(problem: &Problem, index: usize, selection: Selection) -> Outcome {
     outcome(run_caught(problem, index, selection))
 }
 
@@ -207,7 +207,7 @@ pub fn run_all<F: Fn() + Sync>(loaded: &[Loaded], selection: Selection, tick: F)
 
 /// Counts of a finished batch.
 #[derive(Debug, Default, Clone, Copy)]
-pub struct Tally {
+pub(crate) struct Tally {
     pub total: usize,
     pub bad_input: usize,
     pub internal: usize,
@@ -254,7 +254,7 @@ pub fn write_outputs(
 }
 
 /// Counts the outcomes.
-pub fn tally(outcomes: &[Outcome]) -> Tally {
+pub(crate) fn tally(outcomes: &[Outcome]) -> Tally {
     let mut t = Tally {
         total: outcomes.len(),
         ..Tally::default()

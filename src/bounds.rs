@@ -34,10 +34,10 @@ fn fail(path: impl Into<String>, value: impl Into<String>, allowed: String) -> I
 }
 
 /// Shortest acceleration ramp v_f/a_max as a fraction of TORB's manoeuvre time.
-pub const MIN_RAMP_FRACTION: f64 = 1e-6;
+pub(crate) const MIN_RAMP_FRACTION: f64 = 1e-6;
 
 /// TORB's manoeuvre time d/v_f + v_f/a_max (or 2 sqrt(d/a_max) without a cruise).
-pub fn torb_time(p: &Problem) -> f64 {
+pub(crate) fn torb_time(p: &Problem) -> f64 {
     let l = &p.limits;
     let (d, v, a) = (l.distance, l.max_velocity, l.max_acceleration);
     if d >= v * v / a {
@@ -48,7 +48,7 @@ pub fn torb_time(p: &Problem) -> f64 {
 }
 
 /// Checks the built design plant and the problem's scales.
-pub fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+pub(crate) fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     check_stiffness(p, plant)?;
     check_bands(p, plant)?;
     check_excitation(p, plant)?;

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 pub const MANIFEST: &str = "MANIFEST.txt";
 
 /// Reads a regular file of at most `cap` bytes as UTF-8 text.
-pub fn read_capped(path: &Path, cap: u64) -> Result<String, String> {
+pub(crate) fn read_capped(path: &Path, cap: u64) -> Result<String, String> {
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot be read: {e}"))?;
     if !meta.is_file() {
         return Err("is not a regular file".into());
@@ -101,7 +101,7 @@ fn plain_name(name: &str) -> bool {
 
 /// Removes the files the old manifest of `dir` lists that are not in `written`, then writes
 /// the new manifest (sorted). Returns the removed files.
-pub fn replace_manifest(dir: &Path, written: &[String]) -> Result<Vec<PathBuf>, String> {
+pub(crate) fn replace_manifest(dir: &Path, written: &[String]) -> Result<Vec<PathBuf>, String> {
     let mut removed = Vec::new();
     for old in manifest_entries(dir) {
         if plain_name(&old) && !written.contains(&old) && old != MANIFEST {

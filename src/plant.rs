@@ -307,7 +307,7 @@ impl TankPlant {
     }
 
     /// The pendulum estimate ω_0 = sqrt(g / l_eff), l_eff = l_c (jib to container centre of mass).
-    pub fn pendulum_frequency(&self) -> f64 {
+    pub(crate) fn pendulum_frequency(&self) -> f64 {
         (self.params.gravity / self.lc).sqrt()
     }
 
@@ -417,7 +417,7 @@ impl Plant {
     }
 
     /// The simulated plant: the design plant with `simulation.modes` / `damping_ratio` applied.
-    pub fn simulation_plant(&self, sim: &SimulationSpec) -> Plant {
+    pub(crate) fn simulation_plant(&self, sim: &SimulationSpec) -> Plant {
         match self {
             Plant::Tank(t) => {
                 let mut p = t.params.clone();
@@ -446,7 +446,7 @@ impl Plant {
     }
 
     /// Whether a nonlinear model exists (only the tank's Eq. 18).
-    pub fn has_nonlinear_model(&self) -> bool {
+    pub(crate) fn has_nonlinear_model(&self) -> bool {
         matches!(self, Plant::Tank(_))
     }
 
@@ -461,7 +461,7 @@ impl Plant {
 
     /// Whether the linear model has positive stiffness: M and K positive definite and every
     /// natural frequency finite and > 0 (what a rest-to-rest design and Eq. 25 need).
-    pub fn has_positive_stiffness(&self) -> bool {
+    pub(crate) fn has_positive_stiffness(&self) -> bool {
         let l = self.linear();
         l.m.clone().cholesky().is_some()
             && l.k.clone().cholesky().is_some()
@@ -474,7 +474,7 @@ impl Plant {
     /// Damping ratio of each coordinate for the envelope amplitude: a modal plant's own; a
     /// tank's liquid damping for each q_i and 0 for θ (the pendulum is undamped); for `matrices`
     /// the coordinate's own C_kk / (2 sqrt(K_kk M_kk)), capped below 1.
-    pub fn vib_damping_ratios(&self) -> Vec<f64> {
+    pub(crate) fn vib_damping_ratios(&self) -> Vec<f64> {
         match self {
             Plant::Tank(t) => {
                 let mut z = vec![t.params.damping_ratio; t.params.modes + 1];
@@ -496,7 +496,7 @@ impl Plant {
     }
 
     /// Weights of each coordinate in Eq. 25: 1 for θ, 1/h for each q_i of a tank; 1 otherwise.
-    pub fn vib_weights(&self) -> Vec<f64> {
+    pub(crate) fn vib_weights(&self) -> Vec<f64> {
         match self {
             Plant::Tank(t) => {
                 let mut w = vec![1.0 / t.params.depth; t.params.modes + 1];
@@ -508,7 +508,7 @@ impl Plant {
     }
 
     /// Nonlinear right-hand side ẋ = f(x, ü): Eq. 18a/18b for a tank, Eq. 1 otherwise.
-    pub fn nonlinear_rhs(&self, ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
+    pub(crate) fn nonlinear_rhs(&self, ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
         match self {
             Plant::Tank(t) => tank_rhs(t, x, acc, dx),
             _ => linear_rhs(ss, x, acc, dx),
@@ -517,7 +517,7 @@ impl Plant {
 }
 
 /// ẋ = A x + b ü.
-pub fn linear_rhs(ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
+pub(crate) fn linear_rhs(ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
     let n = x.len();
     for (i, d) in dx.iter_mut().enumerate() {
         let row = ss.a.row(i);

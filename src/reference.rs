@@ -25,7 +25,7 @@ use serde::Serialize;
 /// undamped mode is V_step · |2 sin(ω t₁/2)| · |2 sin(ω (t₁ + t_c)/2)|, up to 4 V_step; on every
 /// nominal and perturbed plant of the committed problems it stays above 0.6 V_step, so none of
 /// them switches.)
-pub const STEP_REFERENCE_FRACTION: f64 = 1e-3;
+pub(crate) const STEP_REFERENCE_FRACTION: f64 = 1e-3;
 
 /// Which amplitude a Vib% divides by.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -39,7 +39,7 @@ pub enum ReferenceKind {
 
 impl ReferenceKind {
     /// `Some(self)` where the reference is not TORB: what the outputs flag.
-    pub fn flag(self) -> Option<ReferenceKind> {
+    pub(crate) fn flag(self) -> Option<ReferenceKind> {
         (self != ReferenceKind::Torb).then_some(self)
     }
 }
@@ -53,7 +53,7 @@ pub struct Reference {
 
 impl Reference {
     /// TORB's amplitude, or the step amplitude where TORB's is below the documented fraction.
-    pub fn choose(torb: f64, step: f64) -> Reference {
+    pub(crate) fn choose(torb: f64, step: f64) -> Reference {
         if torb >= STEP_REFERENCE_FRACTION * step {
             Reference {
                 amplitude: torb,
@@ -88,14 +88,14 @@ fn static_deflection(l: &LinearModel, a: f64) -> Vec<f64> {
 }
 
 /// The state [Θ_s; 0] one acceleration step of `a` would oscillate about from rest.
-pub fn step_state(plant: &Plant, a: f64) -> Vec<f64> {
+pub(crate) fn step_state(plant: &Plant, a: f64) -> Vec<f64> {
     let mut x = static_deflection(plant.linear(), a);
     x.resize(2 * plant.coordinates(), 0.0);
     x
 }
 
 /// The step amplitude: Eq. 25 (or the envelope) of [`step_state`].
-pub fn step_amplitude(plant: &Plant, a: f64, amplitude: Amplitude) -> f64 {
+pub(crate) fn step_amplitude(plant: &Plant, a: f64, amplitude: Amplitude) -> f64 {
     amplitude.measure(plant, &step_state(plant, a))
 }
 
@@ -192,7 +192,7 @@ pub struct Setup {
 }
 
 /// A simulated TORB amplitude with its step-amplitude fallback on `plant`.
-pub fn torb_reference(
+pub(crate) fn torb_reference(
     plant: &Plant,
     ss: &StateSpace,
     torb: &Command,
@@ -266,7 +266,7 @@ impl Setup {
 
     /// The reference a perturbed plant's Vib% divides by: TORB simulated on it, or its step
     /// amplitude.
-    pub fn reference_on(
+    pub(crate) fn reference_on(
         &self,
         plant: &Plant,
         ss: &StateSpace,

@@ -111,13 +111,13 @@ impl SweepShape {
     }
 
     /// Work units per command: every sweep point, then the grid row by row ([cable][depth]).
-    pub fn unit_count(&self) -> usize {
+    pub(crate) fn unit_count(&self) -> usize {
         self.sweeps.iter().map(|s| s.1.len()).sum::<usize>()
             + self.grid.as_ref().map_or(0, |(d, c)| d.len() * c.len())
     }
 
     /// Builds the report of one command from the values of all its units.
-    pub fn assemble(&self, values: &[UnitValue]) -> RobustnessOut {
+    pub(crate) fn assemble(&self, values: &[UnitValue]) -> RobustnessOut {
         assert_eq!(values.len(), self.unit_count(), "one value per work unit");
         let mut out = RobustnessOut {
             tolerance_pct: self.tolerance_pct,
@@ -274,7 +274,7 @@ impl SweepPlan {
     }
 
     /// The value of the selected units (others: not computed, None).
-    pub fn unit_values(
+    pub(crate) fn unit_values(
         &self,
         cmd: &Command,
         select: &(dyn Fn(usize) -> bool + Sync),

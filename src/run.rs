@@ -19,7 +19,7 @@ use crate::sim::{Metrics, SimError};
 /// Default Vib% tolerance of the nonlinear check (the paper's 5% band).
 pub const DEFAULT_CHECK_VIB_PCT: f64 = 5.0;
 /// Default tolerance of the linear check, relative to TORB's residual.
-pub const DEFAULT_CHECK_LINEAR: f64 = 1e-6;
+pub(crate) const DEFAULT_CHECK_LINEAR: f64 = 1e-6;
 
 fn metrics_out(m: &Metrics, reference: Reference) -> MetricsOut {
     MetricsOut {
@@ -82,7 +82,7 @@ pub struct ProblemRun {
 }
 
 /// The commands robustness is evaluated on, in unit order.
-pub fn sweep_commands(result: &ProblemResult) -> Vec<Command> {
+pub(crate) fn sweep_commands(result: &ProblemResult) -> Vec<Command> {
     let designs =
         result
             .designs
@@ -102,7 +102,7 @@ pub fn sweep_commands(result: &ProblemResult) -> Vec<Command> {
 }
 
 /// Fills `robustness` of every design with a solution, then every baseline, from per-command reports.
-pub fn attach_robustness(
+pub(crate) fn attach_robustness(
     result: &mut ProblemResult,
     reports: Vec<crate::robustness::RobustnessOut>,
 ) {
@@ -228,12 +228,12 @@ fn problem_result(
 }
 
 /// Residual-vibration tolerance of the EI family of shapers.
-pub const SHAPER_V_TOL: f64 = 0.05;
+pub(crate) const SHAPER_V_TOL: f64 = 0.05;
 
 /// A classical shaper designed on every natural frequency of the design plant (multi-mode by
 /// convolution), applied to TORB. Damping ratios: a modal plant's own; a tank's liquid damping
 /// for its sloshing-dominated modes (all but the first); zero otherwise.
-pub fn run_baseline(setup: &Setup, kind: ShaperKind) -> Result<BaselineResult, SimError> {
+pub(crate) fn run_baseline(setup: &Setup, kind: ShaperKind) -> Result<BaselineResult, SimError> {
     let freqs = setup.plant.vib_frequencies();
     let zeta = |k: usize| -> f64 {
         match &setup.problem.plant {
@@ -272,7 +272,7 @@ pub fn run_baseline(setup: &Setup, kind: ShaperKind) -> Result<BaselineResult, S
     })
 }
 
-pub fn plant_summary(plant: &Plant) -> PlantSummary {
+pub(crate) fn plant_summary(plant: &Plant) -> PlantSummary {
     let (kind, lateral, pend, masses, mf) = match plant {
         Plant::Tank(t) => (
             "suspended_tank",

@@ -205,9 +205,9 @@ fn scan_info(grid: f64, search: &design::TauSearch) -> TauSearchOut {
 }
 
 /// Width of the `"exact_min"` bracket (s).
-pub const EXACT_TAU_WIDTH: f64 = 1e-9;
+pub(crate) const EXACT_TAU_WIDTH: f64 = 1e-9;
 /// Relative distance of max |ü| from a_max within which a_max counts as the active constraint.
-pub const ACTIVE_ACCEL_RTOL: f64 = 1e-6;
+pub(crate) const ACTIVE_ACCEL_RTOL: f64 = 1e-6;
 
 /// The smallest feasible τ to [`EXACT_TAU_WIDTH`], refined from a grid search.
 struct ExactBoundary {

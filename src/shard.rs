@@ -137,13 +137,13 @@ impl ShardFile {
 }
 
 /// A shard file named on the command line or found in a folder.
-pub struct ReadShard {
+pub(crate) struct ReadShard {
     pub path: PathBuf,
     pub file: ShardFile,
 }
 
 /// The `SHARD-*` files of the named folders (sorted) and the named files.
-pub fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+pub(crate) fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     let mut out = Vec::new();
     for p in inputs {
         if p.is_dir() {
@@ -173,7 +173,7 @@ pub fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
 }
 
 /// Reads and parses shard files (at most 64 × [`crate::problem::MAX_FILE_BYTES`] each).
-pub fn read_shards(paths: &[PathBuf]) -> Result<Vec<ReadShard>, String> {
+pub(crate) fn read_shards(paths: &[PathBuf]) -> Result<Vec<ReadShard>, String> {
     paths
         .iter()
         .map(|path| {
@@ -224,7 +224,7 @@ fn difference(a: &ShardFile, b: &ShardFile) -> String {
 
 /// Checks that the shards form one complete set: same version, same N, same fingerprint, each
 /// K once, none missing, and each fingerprint matching the shard's own contents. Returns N.
-pub fn check_set(shards: &[ReadShard]) -> Result<usize, String> {
+pub(crate) fn check_set(shards: &[ReadShard]) -> Result<usize, String> {
     let first = shards.first().ok_or("no shard files found")?;
     let n = first.file.shard[1];
     let show = |s: &ReadShard| s.path.display().to_string();
@@ -290,7 +290,7 @@ pub fn check_set(shards: &[ReadShard]) -> Result<usize, String> {
 }
 
 /// The unit values of problem `index` over all shards, per command: `per` units each.
-pub fn gather_units(
+pub(crate) fn gather_units(
     shards: &[ReadShard],
     index: usize,
     commands: usize,

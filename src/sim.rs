@@ -263,7 +263,7 @@ const E3: [f64; 13] = [
 ];
 
 /// A right-hand side ẋ = f(t, x).
-pub trait Rhs {
+pub(crate) trait Rhs {
     fn eval(&self, t: f64, x: &[f64], dx: &mut [f64]);
 }
 
@@ -302,7 +302,7 @@ impl Rhs for PlantRhs<'_> {
 }
 
 /// Reusable work space of the integrator (no allocation per step).
-pub struct Integrator {
+pub(crate) struct Integrator {
     k: [Vec<f64>; 13],
     y_new: Vec<f64>,
     tmp: Vec<f64>,
@@ -336,7 +336,7 @@ impl Integrator {
     /// Error control as in DOP853: the fifth-order estimate, damped by the third-order one.
     /// Fails (instead of running on) when the steps of one simulation exceed [`MAX_STEPS`] or
     /// the state or the step size stops being finite.
-    pub fn advance(
+    pub(crate) fn advance(
         &mut self,
         f: &dyn Rhs,
         t0: f64,
@@ -496,7 +496,7 @@ pub fn simulate(
 /// The state at the end of the command (no sampled path): the closed form of the linear model
 /// ([`linear_final`]) where the simulation is linear (`nonlinear = false`, or a plant without
 /// a nonlinear model), else the nonlinear integration with free steps ([`integrate_final`]).
-pub fn simulate_final(
+pub(crate) fn simulate_final(
     plant: &Plant,
     ss: &StateSpace,
     cmd: &Command,
@@ -517,7 +517,7 @@ pub fn simulate_final(
 /// Steps are capped at dt, the resolution of the sampled path: DOP853's error estimate at
 /// rtol = 1e-10 lets longer steps put a near-zero residual (Vib% ~0.005 on a slow tank) off by
 /// up to 1e-5 relative, where the cap keeps it within ~1e-9 of the sample-landing integration.
-pub fn integrate_final(
+pub(crate) fn integrate_final(
     plant: &Plant,
     ss: &StateSpace,
     cmd: &Command,
@@ -543,7 +543,7 @@ pub fn integrate_final(
 /// ∫₀^h e^{As} ds b ü (one exponential of the augmented matrix [[A, b], [0, 0]] h); a
 /// polynomial stage's is sign · R c with the residual rows R of `design::rows` (closed form on
 /// undamped plants, converged quadrature otherwise). No ODE solve, no step control.
-pub fn linear_final(ss: &StateSpace, cmd: &Command) -> Result<Vec<f64>, SimError> {
+pub(crate) fn linear_final(ss: &StateSpace, cmd: &Command) -> Result<Vec<f64>, SimError> {
     use crate::command::Shape;
     use crate::design::rows;
     use nalgebra::{DMatrix, DVector};
@@ -643,11 +643,11 @@ impl Amplitude {
 
 /// Most integrator steps (accepted and rejected) of one simulation. Validation bounds
 /// ρ̄·T (the stiffness of the manoeuvre) so that accepted problems stay far below it.
-pub const MAX_STEPS: usize = 2_000_000;
+pub(crate) const MAX_STEPS: usize = 2_000_000;
 
 /// Most output samples T/dt of one simulation (validation keeps TORB's T/dt ≤
 /// `problem::MAX_TORB_SAMPLES`, far below this even for the longest shaper).
-pub const MAX_SAMPLES: usize = 10_000_000;
+pub(crate) const MAX_SAMPLES: usize = 10_000_000;
 
 /// Why a simulation stopped.
 #[derive(Debug, Clone, PartialEq)]
@@ -720,7 +720,7 @@ pub fn metrics(plant: &Plant, traj: &Trajectory) -> Metrics {
 }
 
 /// [`metrics`] with Vib.Amp measured by `amplitude`.
-pub fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitude) -> Metrics {
+pub(crate) fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitude) -> Metrics {
     let vib = amplitude.measure(plant, &traj.final_state);
     let residual_state = crate::numeric::max_abs(&traj.final_state);
     match plant {

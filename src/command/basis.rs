@@ -4,7 +4,7 @@
 //! (the paper's Eq. 5) are produced only as an output for comparison with Table 3.
 
 /// Human-readable name and interval of the basis, written into every result.
-pub const BASIS_NAME: &str = "legendre on s = t/tau in [0, 1]";
+pub(crate) const BASIS_NAME: &str = "legendre on s = t/tau in [0, 1]";
 
 /// Values P̃_0(s), …, P̃_m(s) (three-term recurrence).
 pub fn values(s: f64, m: usize) -> Vec<f64> {
@@ -14,7 +14,7 @@ pub fn values(s: f64, m: usize) -> Vec<f64> {
 }
 
 /// Values P̃_0(s), …, P̃_{len−1}(s) written into `out`.
-pub fn values_into(s: f64, out: &mut [f64]) {
+pub(crate) fn values_into(s: f64, out: &mut [f64]) {
     let x = 2.0 * s - 1.0;
     if out.is_empty() {
         return;
@@ -32,7 +32,7 @@ pub fn values_into(s: f64, out: &mut [f64]) {
 /// Values at many points: `out[(g, j)]` = P̃_j(points[g]), j < out.ncols(). The recurrence runs
 /// across the points in the inner loop (independent lanes), the same arithmetic as
 /// [`values_into`].
-pub fn values_at(points: &[f64], out: &mut nalgebra::DMatrix<f64>) {
+pub(crate) fn values_at(points: &[f64], out: &mut nalgebra::DMatrix<f64>) {
     let (g, cols) = out.shape();
     assert_eq!(g, points.len(), "one output row per point");
     if cols == 0 {
@@ -69,7 +69,7 @@ fn recurrence(j: usize) -> (f64, f64) {
 }
 
 /// First derivatives d/ds P̃_j(s), j = 0..=m (P'_{j+1} = P'_{j−1} + (2j+1) P_j, times 2).
-pub fn derivatives(s: f64, m: usize) -> Vec<f64> {
+pub(crate) fn derivatives(s: f64, m: usize) -> Vec<f64> {
     let p = values(s, m);
     let mut d = vec![0.0; m + 1];
     for j in 1..=m {
@@ -122,7 +122,7 @@ pub fn eval(c: &[f64], s: f64) -> f64 {
 
 /// p(s_g) = Σ c_j P̃_j(s_g) at many points (`out[g]`): the Clenshaw recurrence of [`eval`]
 /// run across the points in the inner loop, the same arithmetic point by point.
-pub fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
+pub(crate) fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
     let g = points.len();
     assert_eq!(out.len(), g, "one output per point");
     let mut b1 = vec![0.0; g];
@@ -140,7 +140,7 @@ pub fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
 }
 
 /// Legendre coefficients of d/ds Σ c_j P̃_j.
-pub fn derivative_coefficients(c: &[f64]) -> Vec<f64> {
+pub(crate) fn derivative_coefficients(c: &[f64]) -> Vec<f64> {
     let n = c.len();
     let mut d = vec![0.0; n.max(1)];
     // d_j = 2 (2j+1) Σ_{k > j, k − j odd} c_k
@@ -162,7 +162,7 @@ pub fn derivative_coefficients(c: &[f64]) -> Vec<f64> {
 /// Legendre coefficients of the antiderivative ∫₀^s Σ c_j P̃_j(σ) dσ (one degree higher), exact:
 /// ∫₀^s P̃_0 = (P̃_0 + P̃_1)/2 and ∫₀^s P̃_j = (P̃_{j+1} − P̃_{j−1}) / (2(2j+1)) for j ≥ 1 (both
 /// vanish at s = 0 since P̃_k(0) = (−1)^k).
-pub fn integral_coefficients(c: &[f64]) -> Vec<f64> {
+pub(crate) fn integral_coefficients(c: &[f64]) -> Vec<f64> {
     let mut d = vec![0.0; c.len() + 1];
     if let Some(&c0) = c.first() {
         d[0] += 0.5 * c0;
@@ -177,14 +177,14 @@ pub fn integral_coefficients(c: &[f64]) -> Vec<f64> {
 }
 
 /// ∫₀¹ P̃_j(s) ds = δ_{j0}: the velocity row is τ c_0 = v_f (Eq. 21).
-pub fn integral_row(m: usize) -> Vec<f64> {
+pub(crate) fn integral_row(m: usize) -> Vec<f64> {
     let mut r = vec![0.0; m + 1];
     r[0] = 1.0;
     r
 }
 
 /// ∫₀¹ (1 − s) P̃_j(s) ds: s_a = τ² Σ c_j r_j (Eq. 24); only j = 0 (1/2) and j = 1 (−1/6) survive.
-pub fn distance_row(m: usize) -> Vec<f64> {
+pub(crate) fn distance_row(m: usize) -> Vec<f64> {
     let mut r = vec![0.0; m + 1];
     r[0] = 0.5;
     if m >= 1 {
@@ -194,12 +194,12 @@ pub fn distance_row(m: usize) -> Vec<f64> {
 }
 
 /// ∫₀¹ P̃_j P̃_k ds = δ_jk / (2j + 1).
-pub fn gram_diagonal(m: usize) -> Vec<f64> {
+pub(crate) fn gram_diagonal(m: usize) -> Vec<f64> {
     (0..=m).map(|j| 1.0 / (2.0 * j as f64 + 1.0)).collect()
 }
 
 /// Gauss–Legendre nodes and weights on [0, 1] (Newton on the Legendre recurrence).
-pub fn gauss_legendre01(n: usize) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn gauss_legendre01(n: usize) -> (Vec<f64>, Vec<f64>) {
     let mut xs = vec![0.0; n];
     let mut ws = vec![0.0; n];
     let nf = n as f64;
@@ -233,7 +233,7 @@ pub fn gauss_legendre01(n: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// Monomial coefficients b_k of Σ c_j P̃_j(s) in powers of s. Output only: the conversion
 /// loses about log10((3+2√2)^m) digits, so nothing feeds these back into computation.
-pub fn to_monomial_s(c: &[f64]) -> Vec<f64> {
+pub(crate) fn to_monomial_s(c: &[f64]) -> Vec<f64> {
     let n = c.len();
     let mut out = vec![0.0; n];
     // P̃_j as monomials in s via P̃_{j+1} = ((2j+1)(2s−1)P̃_j − j P̃_{j−1})/(j+1).
@@ -261,7 +261,7 @@ pub fn to_monomial_s(c: &[f64]) -> Vec<f64> {
 }
 
 /// Monomial coefficients a_k of ü(t) = Σ a_k t^k with t in seconds (the paper's Eq. 5, Table 3).
-pub fn to_monomial_seconds(c: &[f64], tau: f64) -> Vec<f64> {
+pub(crate) fn to_monomial_seconds(c: &[f64], tau: f64) -> Vec<f64> {
     to_monomial_s(c)
         .iter()
         .enumerate()
@@ -272,7 +272,7 @@ pub fn to_monomial_seconds(c: &[f64], tau: f64) -> Vec<f64> {
 /// Local maxima of |Σ c_j P̃_j(s)| on [0, 1], endpoints included: the derivative is scanned
 /// on 8(m+1) Chebyshev-spaced cells (its roots cluster towards the ends like the grid), and
 /// every sign change is refined by the Illinois method to rounding.
-pub fn local_extrema(c: &[f64]) -> Vec<(f64, f64)> {
+pub(crate) fn local_extrema(c: &[f64]) -> Vec<(f64, f64)> {
     let mut out = vec![(0.0, eval(c, 0.0).abs()), (1.0, eval(c, 1.0).abs())];
     if c.len() <= 2 {
         return out;

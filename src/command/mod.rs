@@ -153,7 +153,7 @@ impl Command {
 
 /// The jib's state at one time: position u (m), velocity u̇ (m/s), acceleration ü (m/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Kinematics {
+pub(crate) struct Kinematics {
     pub position: f64,
     pub velocity: f64,
     pub acceleration: f64,
@@ -164,7 +164,7 @@ impl Command {
     /// exactly (constant pieces in closed form, polynomial pieces through the Legendre
     /// antiderivatives of [`basis::integral_coefficients`]), no quadrature. At and after T the
     /// command is at rest where its pieces leave it (ü = 0).
-    pub fn kinematics_at(&self, times: &[f64]) -> Vec<Kinematics> {
+    pub(crate) fn kinematics_at(&self, times: &[f64]) -> Vec<Kinematics> {
         let integrals: Vec<PieceIntegral> = self.pieces.iter().map(PieceIntegral::new).collect();
         // (u, u̇) at the start of every piece, and the state at the end.
         let mut starts = Vec::with_capacity(self.pieces.len());
@@ -280,7 +280,7 @@ impl PieceIntegral {
 
 /// Time-optimal rigid-body command (TORB): bang–coast–bang at a_max and v_f. When the distance
 /// is too short to reach v_f it is bang–bang with peak velocity sqrt(d a_max).
-pub fn torb_steps(limits: &Limits) -> Vec<(f64, f64)> {
+pub(crate) fn torb_steps(limits: &Limits) -> Vec<(f64, f64)> {
     let a = limits.max_acceleration;
     let v = limits.max_velocity;
     let d = limits.distance;

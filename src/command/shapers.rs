@@ -84,7 +84,7 @@ impl ShaperKind {
     }
 
     /// Whether the design uses the vibration tolerance `v_tol` (the EI family).
-    pub fn uses_v_tol(self) -> bool {
+    pub(crate) fn uses_v_tol(self) -> bool {
         matches!(
             self,
             ShaperKind::Ei | ShaperKind::TwoHumpEi | ShaperKind::ThreeHumpEi
@@ -212,7 +212,7 @@ impl Shaper {
     /// Convolution of two sequences (multi-mode shaping); merge impulses at equal times
     /// (|Δt| < 1e-12). The result's amplitudes sum to the product of the two sums (1 for
     /// normalised shapers) and its duration is the sum of the durations.
-    pub fn convolve(&self, other: &Shaper) -> Shaper {
+    pub(crate) fn convolve(&self, other: &Shaper) -> Shaper {
         let mut imp = Vec::with_capacity(self.times.len() * other.times.len());
         for (&ti, &ai) in self.times.iter().zip(&self.amplitudes) {
             for (&tj, &aj) in other.times.iter().zip(&other.amplitudes) {
@@ -257,7 +257,7 @@ impl Shaper {
     /// at `t1`, `−a_max` at `t1+tc`, `+a_max` at `2t1+tc`.
     /// Output: all `(time + t_j, jump·A_j)`, sorted by time, equal times (|Δt| < 1e-12)
     /// merged; merged steps whose jump is exactly 0 are dropped.
-    pub fn shape_steps(&self, steps: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    pub(crate) fn shape_steps(&self, steps: &[(f64, f64)]) -> Vec<(f64, f64)> {
         let mut out = Vec::with_capacity(steps.len() * self.times.len());
         for &(ts, jump) in steps {
             for (&tj, &aj) in self.times.iter().zip(&self.amplitudes) {

@@ -469,7 +469,7 @@ fn stack(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// τ formatted on the grid (no binary noise in messages).
-pub fn fmt_s(t: f64) -> String {
+pub(crate) fn fmt_s(t: f64) -> String {
     let r = format!("{t:.6}");
     let r = r.trim_end_matches('0');
     r.trim_end_matches('.').to_string()
@@ -508,7 +508,7 @@ pub struct TauSearch {
 
 /// Upper end of the τ search: beyond d/v_f an undamped PSC has s_a = v_f τ/2 > d/2; damped
 /// plants shift s_a slightly, so the search runs to 1.5 d/v_f.
-pub fn tau_upper(limits: &Limits) -> f64 {
+pub(crate) fn tau_upper(limits: &Limits) -> f64 {
     1.5 * limits.distance / limits.max_velocity
 }
 

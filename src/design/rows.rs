@@ -21,7 +21,7 @@ pub fn residual_rows(ss: &StateSpace, tau: f64, m: usize) -> DMatrix<f64> {
 
 /// Closed-form residual rows of an undamped plant: with Θ = Φψ each mode obeys
 /// ψ̈_k + ω_k²ψ_k = p_k ü, and ψ̇_k(τ) + iω_kψ_k(τ) = p_k Σ_j c_j I_j(ω_k) ([`mode_integrals`]).
-pub fn modal_rows(modes: &UndampedModes, tau: f64, m: usize) -> DMatrix<f64> {
+pub(crate) fn modal_rows(modes: &UndampedModes, tau: f64, m: usize) -> DMatrix<f64> {
     let n = modes.omega.len();
     let mut psi = DMatrix::zeros(n, m + 1);
     let mut dpsi = DMatrix::zeros(n, m + 1);
@@ -73,7 +73,7 @@ pub fn mode_integrals(omega: f64, tau: f64, m: usize) -> (Vec<Complex<f64>>, Vec
 /// j_{n−1} = (2n+1)/z j_n − j_{n+1} from well above max(m, z), normalised with the identity
 /// Σ (2n+1) j_n² = 1 (which never vanishes, unlike j_0 = sin z / z at z = kπ), its sign fixed
 /// by the larger of the directly computed j_0 and j_1.
-pub fn spherical_bessel(m: usize, z: f64) -> Vec<f64> {
+pub(crate) fn spherical_bessel(m: usize, z: f64) -> Vec<f64> {
     if z < 1e-8 {
         let mut v = vec![0.0; m + 1];
         v[0] = 1.0 - z * z / 6.0;
@@ -118,7 +118,7 @@ pub fn spherical_bessel(m: usize, z: f64) -> Vec<f64> {
 /// of the exponential factor below 3e-17 relative, while the polynomial factor is integrated
 /// exactly. Kernel values come from G matrix exponentials e^{A H (1 − x_g)} b and powers of
 /// e^{A H}, so no eigen-decomposition (and no diagonalisability) is needed.
-pub fn response_rows(ss: &StateSpace, tau: f64, t_end: f64, m: usize) -> DMatrix<f64> {
+pub(crate) fn response_rows(ss: &StateSpace, tau: f64, t_end: f64, m: usize) -> DMatrix<f64> {
     let ns = ss.b.len();
     let mut r = DMatrix::zeros(ns, m + 1);
     if t_end <= 0.0 {
@@ -152,13 +152,13 @@ pub fn response_rows(ss: &StateSpace, tau: f64, t_end: f64, m: usize) -> DMatrix
 
 /// Panels of [0, span] with ρ̄H ≤ 2 (ρ̄ = `StateSpace::spectral_radius`): the panel length of
 /// the composite quadratures ([`response_rows`], the stage march of the peak objective).
-pub fn panel_count(ss: &StateSpace, span: f64) -> usize {
+pub(crate) fn panel_count(ss: &StateSpace, span: f64) -> usize {
     ((ss.spectral_radius * span / 2.0).ceil() as usize).max(1)
 }
 
 /// e^{AH} and the kernel columns e^{AH(1 − x_g)} b (unweighted, 2N × nodes) of one panel of
 /// length H at the Gauss nodes x_g ∈ [0, 1]: one panel's propagator and quadrature kernel.
-pub fn panel_kernel(ss: &StateSpace, h: f64, x: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+pub(crate) fn panel_kernel(ss: &StateSpace, h: f64, x: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
     let mut kernel = DMatrix::zeros(ss.b.len(), x.len());
     for (g, xg) in x.iter().enumerate() {
         let v = (&ss.a * (h * (1.0 - xg))).exp() * &ss.b;

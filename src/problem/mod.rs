@@ -7,43 +7,43 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Default gravitational acceleration (m/s²).
-pub const DEFAULT_GRAVITY: f64 = 9.81;
+pub(crate) const DEFAULT_GRAVITY: f64 = 9.81;
 /// Default output sample step of the simulator (s): the paper's actuator sampling.
-pub const DEFAULT_DT: f64 = 0.01;
+pub(crate) const DEFAULT_DT: f64 = 0.01;
 /// Default grid for the τ search (s).
 pub const DEFAULT_TAU_GRID: f64 = 0.01;
 /// Most sloshing modes a tank plant may retain.
-pub const MAX_MODES: usize = 20;
+pub(crate) const MAX_MODES: usize = 20;
 /// Most coordinates of a `matrices` or `modal` plant.
-pub const MAX_COORDINATES: usize = 40;
+pub(crate) const MAX_COORDINATES: usize = 40;
 /// Most extra polynomial degrees of a design.
-pub const MAX_EXTRA_DEGREES: usize = 24;
+pub(crate) const MAX_EXTRA_DEGREES: usize = 24;
 /// Largest problem file (bytes): refused before it is read.
-pub const MAX_FILE_BYTES: u64 = 4 << 20;
+pub(crate) const MAX_FILE_BYTES: u64 = 4 << 20;
 /// Most designs in one problem.
-pub const MAX_DESIGNS: usize = 200;
+pub(crate) const MAX_DESIGNS: usize = 200;
 /// Most output samples T/dt of TORB (the longest design and shaper stay within a few times it).
-pub const MAX_TORB_SAMPLES: f64 = 200_000.0;
+pub(crate) const MAX_TORB_SAMPLES: f64 = 200_000.0;
 /// Most candidates of a τ search, (1.5 d/v_f − v_f/a_max) / tau_grid.
-pub const MAX_TAU_CANDIDATES: f64 = 20_000.0;
+pub(crate) const MAX_TAU_CANDIDATES: f64 = 20_000.0;
 /// Largest ρ̄·T: the fastest rate of the plant (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, rad/s) times TORB's
 /// manoeuvre time. It bounds the integrator's steps (a few per radian) and the quadrature panels.
-pub const MAX_STIFFNESS_NUMBER: f64 = 1e5;
+pub(crate) const MAX_STIFFNESS_NUMBER: f64 = 1e5;
 /// Smallest ω_min·T: a mode whose period exceeds ~600 manoeuvre times is a rigid-body motion to
 /// the command, and its Vib.Amp (ψ̇/ω) overflows.
-pub const MIN_SLOWNESS_NUMBER: f64 = 1e-2;
+pub(crate) const MIN_SLOWNESS_NUMBER: f64 = 1e-2;
 /// Largest robustness work per problem: (designs + baselines) × sweep and grid points.
-pub const MAX_ROBUSTNESS_UNITS: usize = 100_000;
+pub(crate) const MAX_ROBUSTNESS_UNITS: usize = 100_000;
 
 /// The JSON Schema (draft 2020-12) of problem files, generated from the types that parse them.
 /// It checks structure and types; the numeric and physical rules are validation's.
-pub fn json_schema() -> String {
+pub(crate) fn json_schema() -> String {
     let schema = schemars::schema_for!(Problem);
     serde_json::to_string_pretty(&schema).unwrap_or_default()
 }
 
 /// A design label as part of a file name: characters outside [A-Za-z0-9._-] become '_'.
-pub fn label_file_part(label: &str) -> String {
+pub(crate) fn label_file_part(label: &str) -> String {
     label
         .chars()
         .map(|c| {
@@ -84,19 +84,19 @@ pub fn output_files(p: &Problem) -> Vec<String> {
 }
 
 /// The sampled command file of a design with `export`: `<name>-<label>-trajectory.csv`.
-pub fn trajectory_file(name: &str, label: &str) -> String {
+pub(crate) fn trajectory_file(name: &str, label: &str) -> String {
     format!("{name}-{}-trajectory.csv", label_file_part(label))
 }
 
 /// The export settings of a design: its own `export`, else the problem's.
-pub fn export_of<'a>(p: &'a Problem, d: &'a DesignSpec) -> Option<&'a ExportSpec> {
+pub(crate) fn export_of<'a>(p: &'a Problem, d: &'a DesignSpec) -> Option<&'a ExportSpec> {
     d.export.as_ref().or(p.export.as_ref())
 }
 
 /// Smallest and largest `export.rate_hz` (Hz).
-pub const EXPORT_RATE_HZ: [f64; 2] = [1.0, 100_000.0];
+pub(crate) const EXPORT_RATE_HZ: [f64; 2] = [1.0, 100_000.0];
 /// Most rows T·rate_hz of one exported trajectory.
-pub const MAX_EXPORT_SAMPLES: f64 = 1_000_000.0;
+pub(crate) const MAX_EXPORT_SAMPLES: f64 = 1_000_000.0;
 
 /// `"export": {"rate_hz": 1000}`: the command and the simulated response sampled at t_k = k /
 /// rate_hz for the experiment (problem-wide, or per design, the design's overriding).

@@ -11,10 +11,10 @@ use crate::result::{BaselineResult, MetricsOut, ProblemResult};
 use crate::robustness::RobustnessOut;
 
 /// Header of [`designs_csv`].
-pub const DESIGNS_HEADER: &str = "kind,label,status,smoothness,objective,tau_s,manoeuvre_time_s,max_abs_acceleration,q_rms_mm,peak_surface_mm,peak_swing_rad,vib_amp,vib_pct_of_torb,depth_width,cable_width,frequency_width";
+pub(crate) const DESIGNS_HEADER: &str = "kind,label,status,smoothness,objective,tau_s,manoeuvre_time_s,max_abs_acceleration,q_rms_mm,peak_surface_mm,peak_swing_rad,vib_amp,vib_pct_of_torb,depth_width,cable_width,frequency_width";
 
 /// Header of [`sweep_csv`].
-pub const SWEEP_HEADER: &str = "owner,label,parameter,factor,vib_pct";
+pub(crate) const SWEEP_HEADER: &str = "owner,label,parameter,factor,vib_pct";
 
 /// One text field, quoted when it must be.
 fn text(s: &str) -> String {
@@ -68,7 +68,7 @@ fn baseline_row(out: &mut String, kind: &str, b: &BaselineResult) {
 
 /// A row for TORB (`kind` torb), each design (design) and each baseline (baseline), under
 /// [`DESIGNS_HEADER`].
-pub fn designs_csv(result: &ProblemResult) -> String {
+pub(crate) fn designs_csv(result: &ProblemResult) -> String {
     let mut out = String::from(DESIGNS_HEADER);
     out.push('\n');
     baseline_row(&mut out, "torb", &result.torb);
@@ -97,7 +97,7 @@ pub fn designs_csv(result: &ProblemResult) -> String {
 /// format under [`SWEEP_HEADER`]: owner (torb, design or baseline), label, parameter
 /// (depth, cable_length or frequency), relative factor (nominal × (1 + factor)), Vib% of
 /// TORB. `None` when nothing was swept.
-pub fn sweep_csv(result: &ProblemResult) -> Option<String> {
+pub(crate) fn sweep_csv(result: &ProblemResult) -> Option<String> {
     let mut owners: Vec<(&str, &str, Option<&RobustnessOut>)> =
         vec![("torb", &result.torb.label, result.torb.robustness.as_ref())];
     owners.extend(

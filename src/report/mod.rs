@@ -107,7 +107,7 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 }
 
 /// Markdown summary of one problem.
-pub fn markdown(r: &ProblemResult) -> String {
+pub(crate) fn markdown(r: &ProblemResult) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}\n", r.name);
     let _ = writeln!(
@@ -237,7 +237,7 @@ pub enum SummaryRow {
     Failed(String, String),
 }
 
-pub fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), String> {
+pub(crate) fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), String> {
     let mut s = String::from(
         "# psc batch summary\n\n| problem | design | status | τ (s) | T (s) | max abs ü (m/s²) | Q (mm) | Vib% of TORB |\n|---|---|---|---|---|---|---|---|\n",
     );

@@ -98,7 +98,7 @@ fn horizon(setup: &Setup, t_max: f64) -> f64 {
 /// Responses are the nonlinear simulation (Eq. 18) on the simulation plant; each command is
 /// followed by rest until a common horizon so that the residual vibration shows.
 /// Non-tank plants show the first coordinate and the sum of the others instead.
-pub fn command_figure(setup: &Setup, result: &ProblemResult) -> Result<String, String> {
+pub(crate) fn command_figure(setup: &Setup, result: &ProblemResult) -> Result<String, String> {
     let mut drawn = vec![Drawn {
         label: format!("TORB (T = {:.2} s)", setup.torb_cmd.duration()),
         cmd: setup.torb_cmd.clone(),
@@ -275,7 +275,7 @@ fn owners(result: &ProblemResult) -> Vec<(bool, &str, Option<f64>, &RobustnessOu
 /// per parameter), a line per design (solid) and baseline (dashed) with its width of the
 /// tolerance band in the legend; the band [0, tolerance] is shaded and the y axis is clipped
 /// so that it stays readable. `None` when nothing was swept.
-pub fn robustness_figure(result: &ProblemResult) -> Option<String> {
+pub(crate) fn robustness_figure(result: &ProblemResult) -> Option<String> {
     let owners = owners(result);
     let tol = owners.first()?.3.tolerance_pct;
     let mut panels = Vec::new();
@@ -331,7 +331,7 @@ pub fn robustness_figure(result: &ProblemResult) -> Option<String> {
 
 /// Heat map of Vib% of TORB over the depth × cable-length grid of one design, with the
 /// tolerance contour. `None` when the design has no grid.
-pub fn grid_figure(result: &ProblemResult, design_index: usize) -> Option<String> {
+pub(crate) fn grid_figure(result: &ProblemResult, design_index: usize) -> Option<String> {
     let d = result.designs.get(design_index)?;
     let r = d.robustness.as_ref()?;
     let g = r.grid.as_ref()?;
@@ -435,7 +435,7 @@ pub(super) mod fixtures {
     }
 
     /// Table 3 with robustness on every design, and two baselines ("zv, shaped" and "ei").
-    pub fn with_robustness() -> ProblemResult {
+    pub(crate) fn with_robustness() -> ProblemResult {
         let (setup, r) = table3();
         let mut r = r.clone();
         for (i, d) in r.designs.iter_mut().enumerate() {

@@ -17,7 +17,7 @@ use crate::sim::{self, SimOptions};
 
 /// The header of a trajectory file on a plant with `coordinates` coordinates: θ and Σ q_i for
 /// tanks, else the first coordinate and the sum of the others.
-pub fn trajectory_header(plant: &Plant) -> String {
+pub(crate) fn trajectory_header(plant: &Plant) -> String {
     let n = plant.coordinates();
     let response = match plant {
         Plant::Tank(_) => "theta_rad,sum_q_m".to_string(),
@@ -30,7 +30,7 @@ pub fn trajectory_header(plant: &Plant) -> String {
 
 /// The sample times: k / rate_hz on the grid (printed) and the time each row is evaluated at
 /// (the last one T).
-pub fn sample_times(duration: f64, rate_hz: f64) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn sample_times(duration: f64, rate_hz: f64) -> (Vec<f64>, Vec<f64>) {
     let x = duration * rate_hz;
     let nearest = x.round();
     let on_grid = (x - nearest).abs() <= 1e-9;
@@ -47,7 +47,7 @@ pub fn sample_times(duration: f64, rate_hz: f64) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// The trajectory file of a design with a solution (None without one).
-pub fn trajectory_csv(
+pub(crate) fn trajectory_csv(
     setup: &Setup,
     design: &DesignResult,
     rate_hz: f64,

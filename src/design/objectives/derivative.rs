@@ -94,7 +94,7 @@ pub struct Derivative {
 
 /// What a derivative objective derives from the context: W D, and with `as_rows` its
 /// independent conditions (None where the exact rows cannot be eliminated).
-pub struct DerivativeData {
+pub(crate) struct DerivativeData {
     /// W D: the weighted blocks stacked.
     rows: DMatrix<f64>,
     conditions: Option<DerivativeConditions>,
@@ -113,7 +113,7 @@ struct DerivativeConditions {
 impl Derivative {
     /// The Eq.-25-weighted derivative blocks W D_b (2N × (m+1) each), in the order of
     /// `parameters` (frequencies: one block per mode).
-    pub fn weighted_blocks(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
+    pub(crate) fn weighted_blocks(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
         let (weights, freqs) = (ctx.plant.vib_weights(), ctx.plant.vib_frequencies());
         let mut blocks = Vec::new();
         for p in &self.parameters {

@@ -18,7 +18,7 @@ pub(super) const ACCELERATION_ENERGY: Energy = Energy { jerk: false };
 
 impl Energy {
     /// Gram matrix G with ∫ (measure)² dt = cᵀ G c.
-    pub fn gram(&self, ctx: &DesignContext) -> DMatrix<f64> {
+    pub(crate) fn gram(&self, ctx: &DesignContext) -> DMatrix<f64> {
         let m = ctx.degree;
         if !self.jerk {
             let d = basis::gram_diagonal(m);

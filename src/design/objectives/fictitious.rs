@@ -46,7 +46,7 @@ pub struct Fictitious {
 const REFERENCE_FLOOR: f64 = 0.1;
 
 /// One fictitious frequency: its rows and reference amplitude.
-pub struct FictitiousTarget {
+pub(crate) struct FictitiousTarget {
     mode: usize,
     omega: f64,
     v_ref: f64,

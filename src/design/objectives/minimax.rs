@@ -59,7 +59,7 @@ impl Minimax {
     }
 
     /// Eq.-25-weighted residual rows of each sample divided by its V_torb (2N × (m+1) each).
-    pub fn sample_rows(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
+    pub(crate) fn sample_rows(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
         let t = needs_tank(ctx, "minimax")?;
         Ok(self
             .factors()

@@ -59,7 +59,7 @@ pub trait Objective: Sync {
 /// apply to the plant), and what building, measuring and the hints do with it. Every staged
 /// objective is an [`Objective`]; by itself it prepares afresh on each call, inside
 /// [`Shared`] once per context.
-pub trait Staged: Sync {
+pub(crate) trait Staged: Sync {
     type Data: Send + Sync;
     fn name(&self) -> String;
     fn prepare(&self, ctx: &DesignContext) -> Result<Self::Data, String>;
@@ -95,7 +95,7 @@ pub trait Staged: Sync {
 }
 
 /// Prepared data, or why the objective does not apply (shared between the calls of a design).
-pub type Prepared<D> = Arc<Result<D, String>>;
+pub(crate) type Prepared<D> = Arc<Result<D, String>>;
 
 impl<T: Staged> Objective for T {
     fn name(&self) -> String {
@@ -123,7 +123,7 @@ impl<T: Staged> Objective for T {
 
 /// A staged objective that keeps the data of the last design context it saw: `build`,
 /// `extra_equalities`, `measure` and the hint of one design (one τ) prepare once.
-pub struct Shared<T: Staged> {
+pub(crate) struct Shared<T: Staged> {
     pub objective: T,
     last: Mutex<Option<(ContextKey, Prepared<T::Data>)>>,
 }
@@ -231,7 +231,7 @@ impl ContextKey {
 /// Eq. 25 weighting of a block of state rows B (2N × (m+1), state x = [Θ; Θ̇]): row i becomes
 /// w_i·B_i and row N+i becomes (w_i/ω_n,i)·B_{N+i}, so that for the state x = B c the paper's
 /// vibration amplitude is Σ_i ‖((Wx)_i, (Wx)_{N+i})‖₂ ([`eq25_amplitude`]).
-pub fn eq25_weighted(block: &DMatrix<f64>, weights: &[f64], freqs: &[f64]) -> DMatrix<f64> {
+pub(crate) fn eq25_weighted(block: &DMatrix<f64>, weights: &[f64], freqs: &[f64]) -> DMatrix<f64> {
     let n = weights.len();
     assert_eq!(block.nrows(), 2 * n, "state block has 2N rows");
     let mut out = block.clone();
@@ -243,7 +243,7 @@ pub fn eq25_weighted(block: &DMatrix<f64>, weights: &[f64], freqs: &[f64]) -> DM
 }
 
 /// Σ_i ‖(v_i, v_{N+i})‖₂ of an Eq.-25-weighted state v (2N entries): Vib.Amp of Eq. 25.
-pub fn eq25_amplitude(weighted: &[f64]) -> f64 {
+pub(crate) fn eq25_amplitude(weighted: &[f64]) -> f64 {
     let n = weighted.len() / 2;
     (0..n).map(|i| weighted[i].hypot(weighted[n + i])).sum()
 }
@@ -351,7 +351,7 @@ pub(crate) mod tests {
     use nalgebra::{DMatrix, DVector};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
-    pub fn modal_plant(freqs: &[f64], p: &[f64]) -> Plant {
+    pub(crate) fn modal_plant(freqs: &[f64], p: &[f64]) -> Plant {
         let n = freqs.len();
         Plant::Modal {
             frequencies: freqs.to_vec(),
@@ -364,7 +364,7 @@ pub(crate) mod tests {
         }
     }
 
-    pub fn paper_tank(modes: usize) -> TankPlant {
+    pub(crate) fn paper_tank(modes: usize) -> TankPlant {
         TankPlant::new(TankParams::paper(modes))
     }
 

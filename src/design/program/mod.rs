@@ -35,11 +35,11 @@ pub enum Cone {
 }
 
 /// A sparse row: (variable, coefficient) pairs and the right-hand side.
-pub type Row = (Vec<(usize, f64)>, f64);
+pub(crate) type Row = (Vec<(usize, f64)>, f64);
 
 /// Σ_i ‖u_i‖₂ + g·x ≤ b, each u_i given by rows (a, β) with components β − a·x.
 #[derive(Debug, Clone)]
-pub struct NormRow {
+pub(crate) struct NormRow {
     pub norms: Vec<Vec<Row>>,
     pub linear: Vec<(usize, f64)>,
     pub rhs: f64,
@@ -64,7 +64,7 @@ pub struct Program {
 /// scale is 1 + |b| + max |a|, see `Reduced::scale`). The exact (active-set) solutions are
 /// held to rounding level, clarabel's solutions are read at its own accuracy.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tolerances {
+pub(crate) struct Tolerances {
     /// A row or norm row holds while it is violated by at most this fraction of its scale.
     pub feasibility: f64,
     /// Newton has converged when the stationarity residual and the active constraints are
@@ -198,7 +198,7 @@ pub struct SolverReport {
 /// The verified active set of an exact solution and its multipliers: the warm start of the
 /// next exchange round. Row indices are stable as blocks are appended.
 #[derive(Debug, Clone)]
-pub struct ActiveSet {
+pub(crate) struct ActiveSet {
     /// Linear rows held with equality (an LP: the n rows of the simplex basis).
     rows: Vec<usize>,
     lambda: Vec<f64>,
@@ -214,7 +214,7 @@ pub struct ActiveSet {
 }
 
 #[derive(Debug, Clone)]
-pub enum Solved {
+pub(crate) enum Solved {
     /// `x` in the program's variables; `active` is set when the solution is exact (polished
     /// or warm-started) and can warm-start the next round.
     Optimal {
@@ -244,14 +244,14 @@ impl Program {
     }
 
     /// A new auxiliary variable (epigraph variables and the like); returns its index.
-    pub fn add_variable(&mut self) -> usize {
+    pub(crate) fn add_variable(&mut self) -> usize {
         self.variables += 1;
         self.q.push(0.0);
         self.variables - 1
     }
 
     /// Adds v·x_i x_j to ½xᵀPx (both triangles are kept symmetric).
-    pub fn add_quadratic(&mut self, i: usize, j: usize, v: f64) {
+    pub(crate) fn add_quadratic(&mut self, i: usize, j: usize, v: f64) {
         if i == j {
             self.p.push((i, i, v));
         } else {
@@ -260,7 +260,7 @@ impl Program {
         }
     }
 
-    pub fn add_linear(&mut self, i: usize, v: f64) {
+    pub(crate) fn add_linear(&mut self, i: usize, v: f64) {
         self.q[i] += v;
     }
 
@@ -271,19 +271,19 @@ impl Program {
     }
 
     /// Σ_i ‖u_i‖₂ + g·x ≤ b (see [`NormRow`]).
-    pub fn add_norm_row(&mut self, row: NormRow) {
+    pub(crate) fn add_norm_row(&mut self, row: NormRow) {
         self.norm_rows.push(row);
     }
 
     /// Rows a·x ≤ b that are cutting planes: those with `initial` enter the first solve, the
     /// rest join once a solution violates them. The optimum of the relaxed program that meets
     /// every lazy row is the optimum of the whole program.
-    pub fn add_lazy_rows(&mut self, rows: Vec<(Row, bool)>) {
+    pub(crate) fn add_lazy_rows(&mut self, rows: Vec<(Row, bool)>) {
         self.lazy.extend(rows);
     }
 
     /// The program with c = c_p + Z y substituted: dense rows in (y, auxiliaries).
-    pub fn reduce(&self, cp: &DVector<f64>, z: &DMatrix<f64>) -> Reduced {
+    pub(crate) fn reduce(&self, cp: &DVector<f64>, z: &DMatrix<f64>) -> Reduced {
         let nc = self.coefficients;
         let k = z.ncols();
         let naux = self.variables - nc;
@@ -426,7 +426,7 @@ impl ReducedNormRow {
 /// grown by blocks between exchange rounds (row indices stay stable, so an active set of one
 /// round is a warm start of the next).
 #[derive(Debug, Clone)]
-pub struct Reduced {
+pub(crate) struct Reduced {
     n: usize,
     nc: usize,
     k: usize,
@@ -479,7 +479,7 @@ impl Reduced {
     }
 
     /// Appends a block of rows given in the program's variables.
-    pub fn push_block(&mut self, cone: Cone, rows: &[Row]) {
+    pub(crate) fn push_block(&mut self, cone: Cone, rows: &[Row]) {
         let reduced = rows.iter().map(|r| self.reduce_row(r)).collect();
         self.push_reduced(cone, reduced);
     }
@@ -522,7 +522,7 @@ impl Reduced {
     /// Moves every lazy row that x (a solution in the program's variables) violates by more
     /// than `tol` of the row scale into the program, as one Nonneg block in their original
     /// order; returns how many joined.
-    pub fn add_violated_lazy(&mut self, x: &[f64], tol: f64) -> usize {
+    pub(crate) fn add_violated_lazy(&mut self, x: &[f64], tol: f64) -> usize {
         let y = self.reduce_point(x);
         let (joined, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut self.lazy)
             .into_iter()
@@ -593,7 +593,7 @@ impl Reduced {
     /// as they are violated): the exact optimum when the steps end primal and dual feasible,
     /// else None (solve with clarabel instead). `report` is carried over from the last
     /// clarabel solve with the objective of the new point.
-    pub fn warm_solve(&self, warm: ActiveSet, report: &SolverReport) -> Option<Solved> {
+    pub(crate) fn warm_solve(&self, warm: ActiveSet, report: &SolverReport) -> Option<Solved> {
         let active = if self.is_lp() {
             self.lp_basis(warm.rows, PIVOTS_PER_VARIABLE * self.n)?
         } else {

@@ -46,6 +46,6 @@ pub struct Panel {
 }
 
 /// Okabe–Ito palette, reordered so that the first colours read well on white (yellow last).
-pub const PALETTE: [&str; 8] = [
+pub(crate) const PALETTE: [&str; 8] = [
     "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442",
 ];
