@@ -68,7 +68,18 @@ pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
     Setup::new(problem, plant, baselines).map_err(sim_failure)
 }
 
-/// Runs one validated problem.
+/// Runs one validated problem: every design, its checks, the baselines and the robustness
+/// sweeps. Bad input that needs the built plant (stiffness, scales) is an `Err`; an infeasible
+/// design is an `Ok` result with its reason.
+///
+/// ```
+/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table4-n1.json")).unwrap();
+/// let problem = psc::problem::load_problem(&text).unwrap();
+/// let result = psc::run::run_problem(&problem).unwrap();
+/// // Table 4, n = 1: the feasible manoeuvre times on the 0.01 s grid start at 3.32 s (unsmooth).
+/// let unsmooth = result.designs.iter().find(|d| d.smoothness == "unsmooth").unwrap();
+/// assert_eq!(unsmooth.feasible_range.unwrap()[0], 3.32);
+/// ```
 pub fn run_problem(problem: &Problem) -> Result<ProblemResult, InputError> {
     run_problem_with(problem, 0, Selection::All).map(|r| r.result)
 }

@@ -612,6 +612,15 @@ pub(crate) fn linear_final(ss: &StateSpace, cmd: &Command) -> Result<Vec<f64>, S
 
 impl Amplitude {
     /// The vibration amplitude of the state x = [Θ; Θ̇].
+    ///
+    /// ```
+    /// use psc::{plant::Plant, problem::PlantSpec, sim::Amplitude};
+    /// let plant = Plant::from_spec(&PlantSpec::Modal {
+    ///     frequencies: vec![2.0], damping_ratios: None, participation: None }).unwrap();
+    /// // ψ = 0.3, ψ̇ = 0.8: sqrt(0.3² + (0.8/2)²) = 0.5 either way on an undamped mode.
+    /// assert!((Amplitude::Eq25.measure(&plant, &[0.3, 0.8]) - 0.5).abs() < 1e-15);
+    /// assert_eq!(Amplitude::Envelope.measure(&plant, &[0.3, 0.8]), Amplitude::Eq25.measure(&plant, &[0.3, 0.8]));
+    /// ```
     pub fn measure(self, plant: &Plant, x: &[f64]) -> f64 {
         let n = plant.coordinates();
         let w = plant.vib_frequencies();

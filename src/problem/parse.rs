@@ -15,7 +15,18 @@ use serde_path_to_error::Segment;
 /// Name shown for the document itself when an error has no deeper path.
 const ROOT: &str = "(root)";
 
-/// Parses a problem file strictly and validates it.
+/// Parses a problem file strictly and validates it. Every error names the JSON path, the
+/// value found and what is allowed.
+///
+/// ```
+/// let bad = r#"{"name": "x",
+///   "plant": {"kind": "modal", "frequencies": [4.0, -9.0]},
+///   "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+///   "designs": [{"label": "a", "smoothness": "smooth", "tau": "min"}]}"#;
+/// let e = psc::problem::load_problem(bad).unwrap_err();
+/// assert_eq!(e.path, "plant.frequencies[1]");
+/// assert_eq!(e.value, "-9.0");
+/// ```
 pub fn load_problem(text: &str) -> Result<Problem, InputError> {
     let mut de = serde_json::Deserializer::from_str(text);
     let parsed: Result<Problem, _> = serde_path_to_error::deserialize(&mut de);
