@@ -40,14 +40,6 @@ pub enum Failure {
     Internal(String),
 }
 
-impl Failure {
-    pub fn text(&self) -> &str {
-        match self {
-            Failure::BadInput(s) | Failure::Internal(s) => s,
-        }
-    }
-}
-
 /// What became of one problem.
 pub enum Outcome {
     Done(Box<ProblemRun>),
@@ -59,13 +51,9 @@ pub fn collect_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     let mut found = Vec::new();
     for p in paths {
         if p.is_dir() {
-            let mut inner: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| format!("{}: cannot list folder: {e}", p.display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.extension().is_some_and(|x| x == "json") && f.is_file())
-                .collect();
-            inner.sort();
-            found.extend(inner);
+            found.extend(files::list_folder(p, |f| {
+                f.extension().is_some_and(|x| x == "json")
+            })?);
         } else if p.is_file() {
             found.push(p.clone());
         } else if p.exists() {

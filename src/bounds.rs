@@ -50,9 +50,20 @@ pub(crate) fn torb_time(p: &Problem) -> f64 {
 /// Checks the built design plant and the problem's scales.
 pub(crate) fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     check_stiffness(p, plant)?;
-    check_bands(p, plant)?;
     check_excitation(p, plant)?;
-    check_time_scales(p, plant)?;
+    check_time_scales(p, plant)
+}
+
+/// Checks the perturbed plants and the work of the problem once: the minimax bands' corners
+/// on the design plant (the objective perturbs it), every robustness unit on the simulation
+/// plant (the sweeps perturb it), and the robustness work.
+pub(crate) fn check_perturbations(
+    p: &Problem,
+    plant: &Plant,
+    sim_plant: &Plant,
+) -> Result<(), InputError> {
+    check_bands(p, plant)?;
+    check_units(p, sim_plant)?;
     check_work(p)
 }
 
@@ -104,8 +115,8 @@ fn check_stiffness(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     Ok(())
 }
 
-/// The perturbed tanks of robust objectives (the minimax band's corners, the derivative's
-/// ±1e-5 steps lie well inside it) must keep positive stiffness.
+/// The perturbed tanks of robust objectives (the minimax band's corners; the derivative's
+/// ±1e-5 steps lie well inside any band) must keep positive stiffness.
 fn check_bands(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     let Plant::Tank(t) = plant else {
         return Ok(());
@@ -132,39 +143,26 @@ fn check_bands(p: &Problem, plant: &Plant) -> Result<(), InputError> {
             }
         }
     }
-    if let Some(r) = &p.robustness {
-        let shape = SweepShape::new(r);
-        for (param, fs) in &shape.sweeps {
-            for &f in fs {
-                if !crate::reference::perturbed(plant, *param, f).has_positive_stiffness() {
-                    return Err(fail(
-                        format!("robustness.{}.range", param.name()),
-                        "",
-                        format!(
-                            "at factor {f} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the swept range"
-                        ),
-                    ));
-                }
-            }
-        }
-        if let Some((df, cf)) = &shape.grid {
-            let ends = |v: &Vec<f64>| [v[0], v[v.len() - 1]];
-            for fd in ends(df) {
-                for fc in ends(cf) {
-                    if !perturbed_tank(t, fd, fc).has_positive_stiffness() {
-                        return Err(fail(
-                            "robustness.grid",
-                            "",
-                            format!(
-                                "the grid's corner (depth × (1 {fd:+}), cable × (1 {fc:+})) has no positive stiffness (K of Eq. 19 is not positive definite): narrow the grid's ranges"
-                            ),
-                        ));
-                    }
-                }
-            }
-        }
-    }
     Ok(())
+}
+
+/// Every robustness unit's perturbed plant must keep positive stiffness.
+fn check_units(p: &Problem, sim_plant: &Plant) -> Result<(), InputError> {
+    let Some(r) = &p.robustness else {
+        return Ok(());
+    };
+    let units = SweepShape::new(r).unit_plants(sim_plant);
+    match units.iter().find(|u| !u.plant.has_positive_stiffness()) {
+        Some(u) => Err(fail(
+            u.field.clone(),
+            "",
+            format!(
+                "{} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the swept range",
+                u.at
+            ),
+        )),
+        None => Ok(()),
+    }
 }
 
 fn check_excitation(p: &Problem, plant: &Plant) -> Result<(), InputError> {

@@ -39,6 +39,17 @@ pub(crate) fn read_capped(path: &Path, cap: u64) -> Result<String, String> {
     String::from_utf8(bytes).map_err(|e| format!("is not UTF-8 text: {e}"))
 }
 
+/// The files of a folder whose name `keep` accepts, sorted (not recursive).
+pub fn list_folder(dir: &Path, keep: impl Fn(&Path) -> bool) -> Result<Vec<PathBuf>, String> {
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: cannot list folder: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|f| f.is_file() && keep(f))
+        .collect();
+    found.sort();
+    Ok(found)
+}
+
 fn sync_dir(dir: &Path) -> std::io::Result<()> {
     // Folders can be opened for reading and synced on Unix; elsewhere this is a no-op.
     match File::open(dir) {

@@ -99,11 +99,6 @@ pub(crate) fn step_amplitude(plant: &Plant, a: f64, amplitude: Amplitude) -> f64
     amplitude.measure(plant, &step_state(plant, a))
 }
 
-/// A simulation that could not be completed, as bad input (see `From<SimError>`).
-pub fn sim_failure(e: SimError) -> crate::error::InputError {
-    e.into()
-}
-
 /// Largest |x|.
 pub fn max_abs(x: &[f64]) -> f64 {
     crate::numeric::max_abs(x)
@@ -184,8 +179,10 @@ pub struct Setup {
     /// The simulation plant is the design plant (no `simulation.modes` / `damping_ratio` that
     /// differs): the design-plant nonlinear check then reuses the metrics' simulation.
     pub sim_is_design: bool,
-    /// The reference of the linear check: TORB's linear residual max |x(T)| on the design plant,
-    /// or max |Θ_s| where TORB's is below the fraction of it.
+    /// TORB's linear residual max |x(T)| on the design plant (Eq. 19).
+    pub torb_linear_residual: f64,
+    /// The reference of the linear check: `torb_linear_residual`, or max |Θ_s| where TORB's
+    /// is below the fraction of it.
     pub torb_linear: Reference,
     /// The problem's baselines, typed (`run::prepare` parses them).
     pub baselines: Vec<ShaperKind>,
@@ -209,15 +206,15 @@ pub(crate) fn torb_reference(
 }
 
 impl Setup {
-    /// Simulates TORB on the design plant (built by `Plant::from_spec` from the problem) and on
-    /// the simulation plant.
+    /// Simulates TORB on the design plant and on the simulation plant
+    /// (`plant.simulation_plant(&problem.simulation)`), both built and checked by `run::prepare`.
     pub fn new(
         problem: &Problem,
         plant: Plant,
+        sim_plant: Plant,
         baselines: Vec<ShaperKind>,
     ) -> Result<Setup, SimError> {
         let ss = plant.linear().state_space();
-        let sim_plant = plant.simulation_plant(&problem.simulation);
         let sim_ss = sim_plant.linear().state_space();
         let opts = SimOptions {
             dt: problem.simulation.dt.unwrap_or(DEFAULT_DT),
@@ -238,10 +235,10 @@ impl Setup {
         } else {
             torb_reference(&plant, &ss, &torb_cmd, true, opts, amplitude, a_max)?
         };
-        let torb_linear = Reference::choose(
-            max_abs(&sim::simulate_final(&plant, &ss, &torb_cmd, false, opts)?),
-            max_abs(&step_state(&plant, a_max)),
-        );
+        let torb_linear_residual =
+            max_abs(&sim::simulate_final(&plant, &ss, &torb_cmd, false, opts)?);
+        let torb_linear =
+            Reference::choose(torb_linear_residual, max_abs(&step_state(&plant, a_max)));
         Ok(Setup {
             problem: problem.clone(),
             plant,
@@ -254,6 +251,7 @@ impl Setup {
             torb_vib_sim,
             torb_vib_design,
             sim_is_design,
+            torb_linear_residual,
             torb_linear,
             baselines,
         })

@@ -55,7 +55,6 @@ pub struct RobustnessOut {
 
 /// One perturbed plant and the reference on it (shared by every command of a problem).
 pub struct SweepPoint {
-    pub factor: f64,
     pub plant: Plant,
     pub ss: StateSpace,
     pub nonlinear: bool,
@@ -193,78 +192,76 @@ pub fn factors(range: [f64; 2], points: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The problem field of each work unit, in unit order (for messages).
-fn job_names(shape: &SweepShape) -> Vec<String> {
-    let mut names = Vec::with_capacity(shape.unit_count());
-    for (param, fs) in &shape.sweeps {
-        names.extend(
-            fs.iter()
-                .map(|_| format!("robustness.{}.range", param.name())),
-        );
-    }
-    if let Some((df, cf)) = &shape.grid {
-        names.extend((0..df.len() * cf.len()).map(|_| "robustness.grid".to_string()));
-    }
-    names
+/// One work unit's perturbed plant: what it is, where it comes from, how it is simulated.
+pub(crate) struct UnitPlant {
+    pub plant: Plant,
+    pub nonlinear: bool,
+    /// The problem field that makes it (`robustness.depth.range`, `robustness.grid`, …).
+    pub field: String,
+    /// Its perturbation in words, for messages.
+    pub at: String,
 }
 
-impl SweepPlan {
-    /// Builds every perturbed plant and simulates TORB on it (in parallel). A perturbed tank
-    /// without positive stiffness is bad input naming the sweep and the factor.
-    pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, InputError> {
-        let shape = SweepShape::new(spec);
-        let base = &setup.sim_plant;
-        let mut jobs: Vec<(Plant, f64, bool)> = Vec::with_capacity(shape.unit_count());
-        for (param, fs) in &shape.sweeps {
+impl SweepShape {
+    /// Every work unit's perturbed plant of `base` (the simulation plant), in unit order: the
+    /// one construction `SweepPlan` simulates and `bounds` checks.
+    pub(crate) fn unit_plants(&self, base: &Plant) -> Vec<UnitPlant> {
+        let mut units = Vec::with_capacity(self.unit_count());
+        for (param, fs) in &self.sweeps {
             for &f in fs {
-                let p = perturbed(base, *param, f);
-                let nonlinear = *param != Parameter::Frequency && p.has_nonlinear_model();
-                jobs.push((p, f, nonlinear));
+                let plant = perturbed(base, *param, f);
+                units.push(UnitPlant {
+                    nonlinear: *param != Parameter::Frequency && plant.has_nonlinear_model(),
+                    plant,
+                    field: format!("robustness.{}.range", param.name()),
+                    at: format!("at factor {f}"),
+                });
             }
         }
-        if let Some((df, cf)) = &shape.grid {
+        if let Some((df, cf)) = &self.grid {
             for &fc in cf {
                 for &fd in df {
-                    let p = perturbed(
+                    let plant = perturbed(
                         &perturbed(base, Parameter::CableLength, fc),
                         Parameter::Depth,
                         fd,
                     );
-                    let nonlinear = p.has_nonlinear_model();
-                    jobs.push((p, fd, nonlinear));
+                    units.push(UnitPlant {
+                        nonlinear: plant.has_nonlinear_model(),
+                        plant,
+                        field: "robustness.grid".into(),
+                        at: format!("at depth factor {fd}, cable factor {fc}"),
+                    });
                 }
             }
         }
-        if let Some((plant, factor, what)) = jobs
-            .iter()
-            .zip(job_names(&shape))
-            .find(|((p, _, _), _)| !p.has_positive_stiffness())
-            .map(|((p, f, _), w)| (p, *f, w))
-        {
-            let _ = plant;
-            return Err(InputError::new(
-                what,
-                "",
-                format!(
-                    "at factor {factor} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the swept range"
-                ),
-            ));
-        }
+        units
+    }
+}
+
+impl SweepPlan {
+    /// Builds every perturbed plant and simulates TORB on it (in parallel). Their stiffness was
+    /// checked by `run::prepare` (`bounds`).
+    pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, InputError> {
+        let shape = SweepShape::new(spec);
+        let jobs = shape.unit_plants(&setup.sim_plant);
         let points = jobs
             .into_par_iter()
-            .map(|(plant, factor, nonlinear)| {
-                let ss = plant.linear().state_space();
-                let reference = setup.reference_on(&plant, &ss, nonlinear)?;
-                Ok(SweepPoint {
-                    factor,
-                    plant,
-                    ss,
-                    nonlinear,
-                    reference,
-                })
-            })
-            .collect::<Result<Vec<_>, SimError>>()
-            .map_err(crate::reference::sim_failure)?;
+            .map(
+                |UnitPlant {
+                     plant, nonlinear, ..
+                 }| {
+                    let ss = plant.linear().state_space();
+                    let reference = setup.reference_on(&plant, &ss, nonlinear)?;
+                    Ok(SweepPoint {
+                        plant,
+                        ss,
+                        nonlinear,
+                        reference,
+                    })
+                },
+            )
+            .collect::<Result<Vec<_>, SimError>>()?;
         Ok(SweepPlan {
             shape,
             points,

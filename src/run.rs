@@ -9,7 +9,7 @@ use crate::design::{self, DesignOutcome, DesignSolution, objective_from_spec};
 use crate::error::InputError;
 use crate::plant::Plant;
 use crate::problem::Problem;
-use crate::reference::{Reference, ReferenceKind, Setup, max_abs, sim_failure};
+use crate::reference::{Reference, ReferenceKind, Setup, max_abs};
 pub use crate::result::*;
 use crate::robustness::{SweepPlan, UnitValue};
 use crate::search::{design_degree, solve_spec};
@@ -51,6 +51,7 @@ pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
             e.allowed,
         )
     })?;
+    crate::bounds::check_perturbations(problem, &plant, &sim_plant)?;
     let baselines = problem
         .baselines
         .iter()
@@ -65,7 +66,7 @@ pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Setup::new(problem, plant, baselines).map_err(sim_failure)
+    Ok(Setup::new(problem, plant, sim_plant, baselines)?)
 }
 
 /// Runs one validated problem: every design, its checks, the baselines and the robustness
@@ -149,9 +150,8 @@ pub fn run_problem_with(
         .baselines
         .iter()
         .map(|&kind| run_baseline(&setup, kind))
-        .collect::<Result<_, _>>()
-        .map_err(sim_failure)?;
-    let mut result = problem_result(&setup, designs, baselines).map_err(sim_failure)?;
+        .collect::<Result<_, _>>()?;
+    let mut result = problem_result(&setup, designs, baselines)?;
     let mut units = Vec::new();
     if let Some(spec) = &problem.robustness
         && selection != Selection::Nothing
@@ -162,7 +162,7 @@ pub fn run_problem_with(
         let mut reports = Vec::new();
         for (ci, cmd) in cmds.iter().enumerate() {
             let takes = |u: usize| selection.takes(index, ci * per + u);
-            let values = plan.unit_values(cmd, &takes).map_err(sim_failure)?;
+            let values = plan.unit_values(cmd, &takes)?;
             match selection {
                 Selection::All => reports.push(
                     plan.shape
@@ -221,13 +221,7 @@ fn problem_result(
             manoeuvre_time: setup.torb_cmd.duration(),
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
             metrics: metrics(setup, &setup.torb_cmd)?,
-            linear_residual: max_abs(&crate::sim::simulate_final(
-                &setup.plant,
-                &setup.ss,
-                &setup.torb_cmd,
-                false,
-                setup.opts,
-            )?),
+            linear_residual: setup.torb_linear_residual,
             impulses: Vec::new(),
             design_frequencies: Vec::new(),
             steps: command::torb_steps(&problem.limits),

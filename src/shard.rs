@@ -10,7 +10,7 @@
 use crate::problem::Problem;
 use crate::robustness::UnitValue;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Which robustness work units a run computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -147,15 +147,10 @@ pub(crate) fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     let mut out = Vec::new();
     for p in inputs {
         if p.is_dir() {
-            let mut inner: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| format!("{}: cannot list folder: {e}", p.display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| {
-                    f.file_name()
-                        .is_some_and(|n| n.to_string_lossy().starts_with("SHARD-"))
-                })
-                .collect();
-            inner.sort();
+            let inner = crate::files::list_folder(p, |f| {
+                f.file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with("SHARD-"))
+            })?;
             if inner.is_empty() {
                 return Err(format!("{}: holds no SHARD-*.json file", p.display()));
             }
@@ -323,12 +318,6 @@ pub(crate) fn gather_units(
                 .collect()
         })
         .collect()
-}
-
-/// The folder a shard path names, for messages.
-pub fn folder_of(path: &Path) -> String {
-    path.parent()
-        .map_or_else(|| path.display().to_string(), |p| p.display().to_string())
 }
 
 #[cfg(test)]

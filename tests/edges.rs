@@ -355,3 +355,26 @@ fn envelope_amplitude_is_phase_independent_on_a_damped_mode() {
         hi / lo
     );
 }
+
+/// The collision check reads `problem::output_files`; `report::write_all` names the files it
+/// writes on its own. Every file a batch wrote must be one the check knew about.
+#[test]
+fn output_files_list_every_file_a_batch_writes() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut known: Vec<String> = Vec::new();
+    for f in names(&root.join("problems")) {
+        let text = std::fs::read_to_string(root.join("problems").join(&f)).unwrap();
+        known.extend(psc::problem::output_files(
+            &psc::problem::load_problem(&text).unwrap(),
+        ));
+    }
+    for f in names(&root.join("results")) {
+        if f == "SUMMARY.md" || f == "MANIFEST.txt" {
+            continue;
+        }
+        assert!(
+            known.contains(&f),
+            "results/{f} is not in problem::output_files"
+        );
+    }
+}

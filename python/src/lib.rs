@@ -9,7 +9,7 @@ use psc_core::command::Command;
 use psc_core::error::InputError as CoreInputError;
 use psc_core::plant::Plant;
 use psc_core::problem::{Problem, RobustnessSpec, SweepSpec, load_problem};
-use psc_core::reference::{Parameter, Setup, sim_failure};
+use psc_core::reference::{Parameter, Setup};
 use psc_core::robustness::{SweepPlan, factors as sweep_factors};
 use psc_core::shard::{Selection, ShardFile};
 use psc_core::sim::{SimOptions, simulate};
@@ -493,7 +493,7 @@ fn sweep_values(
             SweepPlan::new(setup, &plan_spec(range, points)).map_err(|e| Fail::Input(e, None))?;
         let out = plan
             .evaluate(cmd)
-            .map_err(|e| Fail::Input(sim_failure(e), None))?;
+            .map_err(|e| Fail::Input(e.into(), None))?;
         let s = match param {
             Parameter::Depth => out.depth,
             Parameter::CableLength => out.cable_length,
@@ -607,7 +607,7 @@ impl Design {
         let setup = &self.setup;
         let traj = py
             .detach(|| simulate(&setup.sim_plant, &setup.sim_ss, cmd, nonlinear, opts))
-            .map_err(|e| PyErr::from(Fail::Input(sim_failure(e), None)))?;
+            .map_err(|e| PyErr::from(Fail::Input(e.into(), None)))?;
         let len = traj.times.len();
         let dim = traj
             .states
