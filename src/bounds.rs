@@ -157,8 +157,13 @@ fn check_units(p: &Problem, sim_plant: &Plant) -> Result<(), InputError> {
             u.field.clone(),
             "",
             format!(
-                "{} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the swept range",
-                u.at
+                "{} the perturbed tank has no positive stiffness (K of Eq. 19 is not positive definite): narrow the {}",
+                u.at,
+                if u.field == "robustness.monte_carlo" {
+                    "spread"
+                } else {
+                    "swept range"
+                }
             ),
         )),
         None => Ok(()),
@@ -308,6 +313,17 @@ fn check_work(p: &Problem) -> Result<(), InputError> {
     let units = SweepShape::new(r).unit_count();
     let commands = p.designs.len() + p.baselines.len();
     let work = units * commands;
+    if work > MAX_ROBUSTNESS_UNITS
+        && let Some(m) = &r.monte_carlo
+    {
+        return Err(fail(
+            "robustness.monte_carlo.samples",
+            m.samples.to_string(),
+            format!(
+                "{commands} commands × {units} sweep, grid and Monte Carlo units = {work} simulations; at most {MAX_ROBUSTNESS_UNITS} per problem (fewer samples, or split the problem)"
+            ),
+        ));
+    }
     if work > MAX_ROBUSTNESS_UNITS {
         return Err(fail(
             "robustness",

@@ -13,6 +13,9 @@ use crate::sim::{self, SimError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+pub mod monte_carlo;
+pub use monte_carlo::MonteCarloOut;
+
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepOut {
     /// [relative factor, Vib% of TORB]; points where TORB itself leaves no residual (0/0) are omitted.
@@ -51,6 +54,8 @@ pub struct RobustnessOut {
     pub frequency: Option<SweepOut>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grid: Option<GridOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub monte_carlo: Option<MonteCarloOut>,
 }
 
 /// One perturbed plant and the reference on it (shared by every command of a problem).
@@ -78,6 +83,8 @@ pub struct SweepShape {
     pub sweeps: Vec<(Parameter, Vec<f64>)>,
     /// (depth factors, cable factors).
     pub grid: Option<(Vec<f64>, Vec<f64>)>,
+    /// The Monte Carlo seed and samples (drawn here: they depend on the problem alone).
+    pub monte_carlo: Option<(u64, Vec<monte_carlo::Sample>)>,
 }
 
 impl SweepShape {
@@ -102,17 +109,29 @@ impl SweepShape {
                 .unwrap_or([-0.5, 0.5]);
             (factors(dr, g.depth_points), factors(cr, g.cable_points))
         });
+        let monte_carlo = spec
+            .monte_carlo
+            .as_ref()
+            .map(|m| (m.seed, monte_carlo::samples(m)));
         SweepShape {
             tolerance_pct: spec.tolerance_pct,
             sweeps,
             grid,
+            monte_carlo,
         }
     }
 
-    /// Work units per command: every sweep point, then the grid row by row ([cable][depth]).
+    /// Work units per command: every sweep point, then the grid row by row ([cable][depth]),
+    /// then the Monte Carlo samples.
     pub(crate) fn unit_count(&self) -> usize {
-        self.sweeps.iter().map(|s| s.1.len()).sum::<usize>()
+        self.sweep_unit_count()
             + self.grid.as_ref().map_or(0, |(d, c)| d.len() * c.len())
+            + self.monte_carlo.as_ref().map_or(0, |m| m.1.len())
+    }
+
+    /// The units of the 1-D sweeps: the first units of the layout.
+    pub(crate) fn sweep_unit_count(&self) -> usize {
+        self.sweeps.iter().map(|s| s.1.len()).sum()
     }
 
     /// Builds the report of one command from the values of all its units.
@@ -124,6 +143,7 @@ impl SweepShape {
             cable_length: None,
             frequency: None,
             grid: None,
+            monte_carlo: None,
         };
         let mut k = 0;
         for (param, fs) in &self.sweeps {
@@ -165,6 +185,11 @@ impl SweepShape {
                 vib_pct: z,
                 step_reference_cells,
             });
+            k += df.len() * cf.len();
+        }
+        if let Some((seed, samples)) = &self.monte_carlo {
+            let vals = &values[k..k + samples.len()];
+            out.monte_carlo = Some(monte_carlo::summarize(*seed, self.tolerance_pct, vals));
         }
         out
     }
@@ -234,6 +259,21 @@ impl SweepShape {
                     });
                 }
             }
+        }
+        for (i, s) in self.monte_carlo.iter().flat_map(|m| m.1.iter().enumerate()) {
+            let plant = monte_carlo::sample_plant(base, s);
+            let zeta = s
+                .damping_ratio
+                .map_or(String::new(), |z| format!(", damping ratio {z}"));
+            units.push(UnitPlant {
+                nonlinear: plant.has_nonlinear_model(),
+                plant,
+                field: "robustness.monte_carlo".into(),
+                at: format!(
+                    "at sample {i} (depth factor {}, cable factor {}{zeta})",
+                    s.depth_factor, s.cable_factor
+                ),
+            });
         }
         units
     }

@@ -299,6 +299,7 @@ fn width_plan(setup: &Setup) -> Result<(SweepPlan, Parameter), InputError> {
         frequency: (!tank).then_some(sweep),
         grid: None,
         tolerance_pct: given.map_or(5.0, |r| r.tolerance_pct),
+        monte_carlo: None,
     };
     Ok((
         SweepPlan::new(setup, &spec)?,

@@ -486,6 +486,7 @@ fn sweep_values(
             },
             grid: None,
             tolerance_pct: psc_core::run::DEFAULT_CHECK_VIB_PCT,
+            monte_carlo: None,
         }
     };
     let points = |range: [f64; 2], points: usize| -> Result<Vec<[f64; 2]>, Fail> {

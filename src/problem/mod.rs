@@ -74,6 +74,10 @@ pub fn output_files(p: &Problem) -> Vec<String> {
     if let Some(r) = &p.robustness {
         f.push(format!("{n}-sweeps.csv"));
         f.push(format!("{n}-robustness.svg"));
+        if r.monte_carlo.is_some() {
+            f.push(format!("{n}-monte-carlo.csv"));
+            f.push(format!("{n}-monte-carlo.svg"));
+        }
         if r.grid.is_some() {
             for d in &p.designs {
                 f.push(format!("{n}-grid-{}.svg", label_file_part(&d.label)));
@@ -393,6 +397,55 @@ pub struct RobustnessSpec {
     pub grid: Option<GridSpec>,
     #[serde(default = "default_tolerance_pct")]
     pub tolerance_pct: f64,
+    /// Random plants drawn around nominal (issue 12): statistics of Vib% of TORB.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub monte_carlo: Option<MonteCarloSpec>,
+}
+
+/// Most samples of `robustness.monte_carlo`.
+pub(crate) const MAX_MONTE_CARLO_SAMPLES: usize = 100_000;
+/// Largest relative standard deviation of a normal factor (truncated at ±3σ: the parameter
+/// stays ≥ 10 % of nominal).
+pub(crate) const MAX_NORMAL_SD: f64 = 0.3;
+/// Largest relative half-width of a uniform factor (the parameter stays ≥ 10 % of nominal).
+pub(crate) const MAX_UNIFORM_HALF_WIDTH: f64 = 0.9;
+/// Largest damping ratio a Monte Carlo sample may draw.
+pub(crate) const MAX_MONTE_CARLO_DAMPING: f64 = 0.5;
+
+/// `"monte_carlo": {"samples": 2000, "seed": 7, "depth": {"normal": 0.1}, "cable_length":
+/// {"uniform": 0.2}, "damping_ratio": {"uniform": [0.0, 0.02]}}`: every sample draws, from its
+/// own stream of (seed, sample index), depth, cable length and damping ratio in that order.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MonteCarloSpec {
+    /// Number of random plants, 1 to 100000.
+    pub samples: usize,
+    /// Seed of the generator (ChaCha8, one stream per sample).
+    pub seed: u64,
+    /// Relative spread of the liquid depth: nominal × (1 + factor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth: Option<Spread>,
+    /// Relative spread of the cable length: nominal × (1 + factor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cable_length: Option<Spread>,
+    /// Absolute range of the damping ratio (tank: every sloshing mode's; modal: every mode's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<RatioSpread>,
+}
+
+/// A relative factor: `{"normal": σ}` (truncated to ±3σ) or `{"uniform": w}` (on [−w, w]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Spread {
+    Normal(f64),
+    Uniform(f64),
+}
+
+/// An absolute value: `{"uniform": [a, b]}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum RatioSpread {
+    Uniform([f64; 2]),
 }
 
 /// Relative factors: the parameter is nominal × (1 + factor).

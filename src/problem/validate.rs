@@ -7,6 +7,10 @@ use super::{
     MAX_EXTRA_DEGREES, MAX_MODES, ObjectiveSpec, PlantSpec, Problem, RobustnessSpec,
     SimulationSpec, SweepSpec, TauKeyword, TauSpec, label_file_part,
 };
+use super::{
+    MAX_MONTE_CARLO_DAMPING, MAX_MONTE_CARLO_SAMPLES, MAX_NORMAL_SD, MAX_UNIFORM_HALF_WIDTH,
+    MonteCarloSpec, RatioSpread, Spread,
+};
 use crate::error::InputError;
 
 use super::checks::*;
@@ -621,6 +625,92 @@ fn validate_robustness(r: &RobustnessSpec, plant: &PlantInfo) -> Check {
         let effective = g.depth_range.or(sweep_range).unwrap_or([-0.3, 0.3]);
         let note = " (the grid's depth range defaults to the depth sweep's, else [-0.3, 0.3])";
         depth_fits("robustness.grid.depth_range", effective, plant, note)?;
+    }
+    if let Some(m) = &r.monte_carlo {
+        validate_monte_carlo(m, plant)?;
+    }
+    Ok(())
+}
+
+fn validate_monte_carlo(m: &MonteCarloSpec, plant: &PlantInfo) -> Check {
+    let at = "robustness.monte_carlo";
+    count_in(
+        &format!("{at}.samples"),
+        m.samples,
+        1,
+        MAX_MONTE_CARLO_SAMPLES,
+    )?;
+    if m.depth.is_none() && m.cable_length.is_none() && m.damping_ratio.is_none() {
+        return fail(
+            at,
+            json(m),
+            "must draw at least one of depth, cable_length, damping_ratio",
+        );
+    }
+    let hint = if plant.kind == "modal" {
+        "; a `modal` plant may only draw `damping_ratio`"
+    } else {
+        "; a `matrices` plant has nothing to draw"
+    };
+    for (name, s) in [("depth", m.depth), ("cable_length", m.cable_length)] {
+        let Some(s) = s else { continue };
+        let path = format!("{at}.{name}");
+        plant.tank_only(&path, json(&s), hint)?;
+        let (key, x, hi, what) = match s {
+            Spread::Normal(x) => (
+                "normal",
+                x,
+                MAX_NORMAL_SD,
+                "relative standard deviation (truncated at ±3σ)",
+            ),
+            Spread::Uniform(x) => ("uniform", x, MAX_UNIFORM_HALF_WIDTH, "relative half-width"),
+        };
+        let allowed = format!(
+            "a {what} must be in (0, {}] (the {name} stays ≥ 10 % of nominal)",
+            bound(hi)
+        );
+        if !(x.is_finite() && x > 0.0 && x <= hi) {
+            return fail(format!("{path}.{key}"), num(x), allowed);
+        }
+        let reach = match s {
+            Spread::Normal(x) => 3.0 * x,
+            Spread::Uniform(x) => x,
+        };
+        if let (Some((depth, height)), "depth") = (plant.tank, name) {
+            let deepest = depth * (1.0 + reach);
+            if deepest >= height {
+                let allowed = format!(
+                    "the deepest drawn depth {}·(1 + {}) = {} must stay below plant.container.height ({})",
+                    num(depth),
+                    num(reach),
+                    num(deepest),
+                    num(height)
+                );
+                return fail(path, json(&s), allowed);
+            }
+        }
+    }
+    if let Some(RatioSpread::Uniform([a, b])) = m.damping_ratio {
+        let path = format!("{at}.damping_ratio");
+        if plant.kind == "matrices" {
+            return fail(
+                path,
+                json(&m.damping_ratio),
+                "only allowed for a suspended_tank (liquid damping of every sloshing mode) or modal (every mode's ratio) plant; a `matrices` plant has no damping ratio to draw",
+            );
+        }
+        let ok =
+            a.is_finite() && b.is_finite() && 0.0 <= a && a <= b && b <= MAX_MONTE_CARLO_DAMPING;
+        if !ok {
+            return fail(
+                format!("{path}.uniform"),
+                format!("[{}, {}]", num(a), num(b)),
+                format!(
+                    "must be [a, b] with 0 ≤ a ≤ b ≤ {} (absolute damping ratios)",
+                    bound(MAX_MONTE_CARLO_DAMPING)
+                ),
+            );
+        }
     }
     Ok(())
 }

@@ -136,6 +136,49 @@ pub(crate) fn sweep_csv(result: &ProblemResult) -> Option<String> {
     any.then_some(out)
 }
 
+/// One row per Monte Carlo sample: its index, the drawn factors (damping_ratio empty where it
+/// is not drawn) and the Vib% of TORB of every command with a Monte Carlo report (designs by
+/// label, then baselines as `<label> (shaper)`). `None` without `robustness.monte_carlo`.
+pub(crate) fn monte_carlo_csv(
+    setup: &crate::reference::Setup,
+    result: &ProblemResult,
+) -> Option<String> {
+    let spec = setup.problem.robustness.as_ref()?;
+    let (_, samples) = crate::robustness::SweepShape::new(spec).monte_carlo?;
+    let cols: Vec<(String, &[f64])> = super::plots::owners(result)
+        .into_iter()
+        .filter_map(|(baseline, label, _, r)| {
+            let m = r.monte_carlo.as_ref()?;
+            let name = if baseline {
+                format!("{label} (shaper)")
+            } else {
+                label.to_string()
+            };
+            Some((name, m.vib_pct.as_slice()))
+        })
+        .collect();
+    if cols.is_empty() {
+        return None;
+    }
+    let mut out = String::from("sample,depth_factor,cable_factor,damping_ratio");
+    for (name, _) in &cols {
+        out.push(',');
+        out.push_str(&text(name));
+    }
+    out.push('\n');
+    for (i, smp) in samples.iter().enumerate() {
+        let mut cells = vec![
+            i.to_string(),
+            num(Some(smp.depth_factor)),
+            num(Some(smp.cable_factor)),
+            num(smp.damping_ratio),
+        ];
+        cells.extend(cols.iter().map(|(_, v)| num(v.get(i).copied())));
+        push_row(&mut out, &cells);
+    }
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::plots::fixtures::{table3, with_robustness};

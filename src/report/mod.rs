@@ -84,6 +84,12 @@ pub fn write_all(
     if let Some(s) = plots::robustness_figure(result) {
         files.push((format!("{name}-robustness.svg"), s));
     }
+    if let Some(s) = csv::monte_carlo_csv(setup, result) {
+        files.push((format!("{name}-monte-carlo.csv"), s));
+    }
+    if let Some(s) = plots::monte_carlo_figure(result) {
+        files.push((format!("{name}-monte-carlo.svg"), s));
+    }
     for (i, d) in result.designs.iter().enumerate() {
         if let Some(s) = plots::grid_figure(result, i) {
             files.push((format!("{name}-grid-{}.svg", label_file_part(&d.label)), s));
@@ -163,7 +169,9 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         );
     }
     let widths = |rb: Option<&crate::robustness::RobustnessOut>| -> Option<String> {
-        let rb = rb?;
+        let rb = rb.filter(|rb| {
+            rb.depth.is_some() || rb.cable_length.is_some() || rb.frequency.is_some()
+        })?;
         let w = |s: &Option<crate::robustness::SweepOut>| {
             s.as_ref().map_or("–".to_string(), |s| {
                 format!("{}{:.3}", if s.open { "≥ " } else { "" }, s.width)
@@ -202,6 +210,7 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
             let _ = writeln!(s, "{row}");
         }
     }
+    monte_carlo_table(&mut s, r);
     if !r.baselines.is_empty() {
         let _ = writeln!(
             s,
@@ -229,6 +238,39 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         );
     }
     s
+}
+
+/// The Monte Carlo table: a row per design and baseline with a Monte Carlo report.
+fn monte_carlo_table(s: &mut String, r: &ProblemResult) {
+    let rows: Vec<_> = plots::owners(r)
+        .into_iter()
+        .filter_map(|(b, label, _, rb)| {
+            Some((b, label, rb.tolerance_pct, rb.monte_carlo.as_ref()?))
+        })
+        .collect();
+    let Some(&(_, _, tol, first)) = rows.first() else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "\nMonte Carlo: Vib% of TORB on {} random plants (seed {}); within: the fraction with Vib% ≤ {tol}% and its Wilson 95% interval; p50, p95: type-7 quantiles.\n\n| command | within {tol}% | 95% interval | mean | p50 | p95 | max | step reference |\n|---|---|---|---|---|---|---|---|",
+        first.samples, first.seed
+    );
+    for (baseline, label, _, m) in rows {
+        let _ = writeln!(
+            s,
+            "| {label}{} | {:.4} | [{:.4}, {:.4}] | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
+            if baseline { " (shaper)" } else { "" },
+            m.within_tolerance,
+            m.within_tolerance_ci95[0],
+            m.within_tolerance_ci95[1],
+            m.mean,
+            m.p50,
+            m.p95,
+            m.max,
+            m.step_reference_samples
+        );
+    }
 }
 
 /// One line of SUMMARY.md.

@@ -256,7 +256,7 @@ pub(super) const SWEEPS: [(&str, &str, &str, SweepOf); 3] = [
 const Y_CLIP: f64 = 4.0;
 
 /// Every (owner kind, label, τ, robustness) of a result: designs first, then baselines.
-fn owners(result: &ProblemResult) -> Vec<(bool, &str, Option<f64>, &RobustnessOut)> {
+pub(super) fn owners(result: &ProblemResult) -> Vec<(bool, &str, Option<f64>, &RobustnessOut)> {
     let mut v: Vec<(bool, &str, Option<f64>, &RobustnessOut)> = result
         .designs
         .iter()
@@ -327,6 +327,70 @@ pub(crate) fn robustness_figure(result: &ProblemResult) -> Option<String> {
         result.name
     );
     Some(line_plot(&caption, &panels))
+}
+
+/// The empirical CDF of each command's Monte Carlo Vib% of TORB (a step line per design, solid,
+/// and baseline, dashed; its fraction within tolerance in the legend) with the tolerance as a
+/// vertical line; Vib% is clipped at 4 × the tolerance. `None` without Monte Carlo reports.
+pub(crate) fn monte_carlo_figure(result: &ProblemResult) -> Option<String> {
+    let owners: Vec<_> = owners(result)
+        .into_iter()
+        .filter_map(|(b, l, tau, r)| Some((b, l, tau, r.tolerance_pct, r.monte_carlo.as_ref()?)))
+        .collect();
+    let &(_, _, _, tol, first) = owners.first()?;
+    let cap = Y_CLIP * tol;
+    let mut clipped = false;
+    let mut series: Vec<Series> = owners
+        .iter()
+        .map(|&(baseline, label, tau, _, m)| {
+            let mut v = m.vib_pct.clone();
+            v.sort_by(f64::total_cmp);
+            let n = v.len() as f64;
+            // A step per sample: up from i/n to (i + 1)/n at the i-th smallest Vib%.
+            let mut points = vec![(0.0, 0.0)];
+            for (i, &x) in v.iter().enumerate() {
+                clipped |= x > cap;
+                let x = x.min(cap);
+                points.push((x, i as f64 / n));
+                points.push((x, (i + 1) as f64 / n));
+            }
+            let tau = tau.map_or(String::new(), |t| format!(" τ={t:.2} s"));
+            Series {
+                label: format!(
+                    "{label}{tau}: {:.1}% within {tol}%",
+                    100.0 * m.within_tolerance
+                ),
+                points,
+                dashed: baseline,
+            }
+        })
+        .collect();
+    series.push(Series {
+        label: format!("tolerance {tol}%"),
+        points: vec![(tol, 0.0), (tol, 1.0)],
+        dashed: true,
+    });
+    let note = if clipped {
+        format!(" (Vib% clipped at {cap}%)")
+    } else {
+        String::new()
+    };
+    let panel = Panel {
+        title: format!(
+            "(a) empirical CDF over {} random plants{note}",
+            first.samples
+        ),
+        x_label: "Vib% of TORB".into(),
+        y_label: "fraction of samples".into(),
+        series,
+        band: None,
+        y_range: Some((0.0, 1.0)),
+    };
+    let caption = format!(
+        "{}: Monte Carlo robustness, fraction of {} random plants (seed {}) with Vib% of TORB at most x; the dashed vertical line is the {tol}% tolerance",
+        result.name, first.samples, first.seed
+    );
+    Some(line_plot(&caption, &[panel]))
 }
 
 /// Heat map of Vib% of TORB over the depth × cable-length grid of one design, with the
@@ -431,6 +495,17 @@ pub(super) mod fixtures {
                 vib_pct,
                 step_reference_cells: Vec::new(),
             }),
+            // 40 samples 0.2·scale·j%, j = 0..39 (permuted): scale 1 puts 26 (j ≤ 25) within 5%.
+            monte_carlo: Some(crate::robustness::monte_carlo::summarize(
+                7,
+                5.0,
+                &(0..40)
+                    .map(|i| crate::robustness::UnitValue {
+                        vib_pct: scale * 8.0 * ((i * 17) % 40) as f64 / 40.0,
+                        step: false,
+                    })
+                    .collect::<Vec<_>>(),
+            )),
         }
     }
 
@@ -561,6 +636,32 @@ mod tests {
         assert_eq!(s.matches(r#"class="band""#).count(), 3);
         assert!(s.contains("stroke-dasharray"));
         assert_eq!(s, robustness_figure(&r).unwrap(), "deterministic");
+    }
+
+    #[test]
+    fn monte_carlo_figure_draws_each_cdf_and_the_tolerance() {
+        assert!(monte_carlo_figure(&table3().1).is_none());
+        let r = with_robustness();
+        let s = monte_carlo_figure(&r).expect("Monte Carlo reports");
+        assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
+        let legend = legend_text(&s);
+        // Design 0 (scale 1): 26 of 40 samples at ≤ 5%.
+        let d0 = &r.designs[0];
+        assert!(
+            legend.contains(&format!(
+                "{} τ={:.2} s: 65.0% within 5%",
+                d0.label,
+                d0.tau.unwrap()
+            )),
+            "{legend}"
+        );
+        assert!(legend.contains("ei: ") && legend.contains("tolerance 5%"));
+        assert_eq!(s.matches(r#"<g id="panel-"#).count(), 1);
+        // The largest value, 8 · 2 · 39/40 = 15.6%, stays below the 20% clip.
+        assert!(!s.contains("clipped"));
+        // A polyline per command and the tolerance line.
+        assert!(s.matches("<polyline").count() >= r.designs.len() + r.baselines.len() + 1);
+        assert_eq!(s, monte_carlo_figure(&r).unwrap(), "deterministic");
     }
 
     #[test]
