@@ -269,6 +269,48 @@ fn batch_problems(c: &mut Criterion) {
     g.finish();
 }
 
+/// Monte Carlo robustness (`robustness.monte_carlo`) of the n = 5 smooth minimal PSC at τ = 1.6 s
+/// on 2000 random plants (the issue's distributions: depth normal 10 %, cable uniform ±20 %,
+/// damping uniform [0, 0.02]): `plan` = the draws, 2000 plants and TORB simulated on each
+/// (`SweepPlan::new`); `evaluate` = the design simulated on all 2000 and the statistics. Both
+/// in parallel with rayon.
+fn monte_carlo(c: &mut Criterion) {
+    let mut p = load(5, r#"{"label": "d", "smoothness": "smooth", "tau": 1.6}"#);
+    p.robustness = Some(
+        serde_json::from_str(
+            r#"{"tolerance_pct": 5.0, "monte_carlo": {"samples": 2000, "seed": 7,
+                "depth": {"normal": 0.10}, "cable_length": {"uniform": 0.20},
+                "damping_ratio": {"uniform": [0.0, 0.02]}}}"#,
+        )
+        .unwrap(),
+    );
+    let setup = prepare(&p).unwrap();
+    let (out, _, _) = solve_spec(&setup, &p.designs[0]).unwrap();
+    let DesignOutcome::Ok(sol) = out else {
+        panic!("tau = 1.6 s is feasible")
+    };
+    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+    let spec = p.robustness.clone().unwrap();
+    let plan = psc::robustness::SweepPlan::new(&setup, &spec).unwrap();
+    let m = plan.evaluate(&cmd).unwrap().monte_carlo.unwrap();
+    eprintln!(
+        "monte_carlo: {} samples on {} rayon threads, within 5%: {} (p95 {:.2}%)",
+        m.samples,
+        rayon::current_num_threads(),
+        m.within_tolerance,
+        m.p95
+    );
+    let mut g = c.benchmark_group("monte_carlo");
+    g.sample_size(10);
+    g.bench_function("n5_smooth_2000/plan", |b| {
+        b.iter(|| psc::robustness::SweepPlan::new(black_box(&setup), black_box(&spec)).unwrap())
+    });
+    g.bench_function("n5_smooth_2000/evaluate", |b| {
+        b.iter(|| plan.evaluate(black_box(&cmd)).unwrap())
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
     batch_problems,
@@ -278,6 +320,7 @@ criterion_group!(
     nonlinear_sim,
     run_problem_table3,
     robust_objectives,
-    figure11_sweep
+    figure11_sweep,
+    monte_carlo
 );
 criterion_main!(benches);

@@ -4,6 +4,7 @@ fixed at the paper's values (n = 5 sloshing modes, h/W = 0.1, smooth design at t
 clock, process start included; peak resident memory by /usr/bin/time).
 
     cargo build --release && python3 benches/scaling/scaling.py > benches/scaling/scaling.md
+    python3 benches/scaling/scaling.py "Monte Carlo"    # only the studies whose name contains it
 
 Prints a Markdown table and, per size, the fitted growth exponent (log-log slope).
 """
@@ -13,6 +14,7 @@ import json
 import math
 import pathlib
 import subprocess
+import sys
 import tempfile
 import time
 
@@ -21,7 +23,7 @@ BIN = ROOT / "target" / "release" / "psc"
 BASE = json.loads((ROOT / "problems" / "robust-vs-minimal-hw01.json").read_text())
 
 
-def problem(modes=5, extra=0, objective=None, sweep=61, grid=None):
+def problem(modes=5, extra=0, objective=None, sweep=61, grid=None, monte_carlo=None):
     p = copy.deepcopy(BASE)
     p["name"] = "scaling"
     p.pop("description", None)
@@ -38,6 +40,10 @@ def problem(modes=5, extra=0, objective=None, sweep=61, grid=None):
         rob["depth"] = {"range": [-0.3, 0.3], "points": sweep}
     if grid:
         rob["grid"] = {"depth_points": grid, "cable_points": grid}
+    if monte_carlo:
+        rob["monte_carlo"] = {"samples": monte_carlo, "seed": 7, "depth": {"normal": 0.10},
+                              "cable_length": {"uniform": 0.20},
+                              "damping_ratio": {"uniform": [0.0, 0.02]}}
     p["robustness"] = rob
     return p
 
@@ -76,6 +82,8 @@ STUDIES = [
     ("minimax 2-D side b (b², 8 extra)", [21, 41],
      lambda b: problem(extra=8, sweep=0,
                        objective={"kind": "minimax", "depth": 0.15, "cable_length": 0.2, "points": b})),
+    ("Monte Carlo samples (issue 12 distributions, no sweep)", [1000, 10000],
+     lambda m: problem(sweep=0, monte_carlo=m)),
 ]
 
 
@@ -83,7 +91,8 @@ def main():
     print("| size | value | wall (s) | peak memory (MB) |")
     print("|---|---|---|---|")
     growth = []
-    for name, values, make in STUDIES:
+    only = sys.argv[1] if len(sys.argv) > 1 else ""
+    for name, values, make in (s for s in STUDIES if only in s[0]):
         times = []
         for v in values:
             wall, mb = measure(make(v))
