@@ -274,3 +274,63 @@ fn monte_carlo_output_is_deterministic_and_shards_merge() {
         "merged shards differ from the unsharded run"
     );
 }
+
+/// A damping range of one point at the plant's own ratio draws the nominal plant every time:
+/// each sample's Vib% is the command's nominal Vib% on the simulation plant (tank and modal),
+/// and another ratio is not (the sample plants really carry the drawn damping).
+#[test]
+fn a_point_distribution_reproduces_the_nominal_metrics() {
+    let tank = r#""plant": {"kind": "suspended_tank",
+        "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+        "liquid": {"depth": 0.025, "density": 1000.0, "damping_ratio": 0.01}, "cable_length": 0.3, "modes": 2}"#;
+    let modal =
+        r#""plant": {"kind": "modal", "frequencies": [4.0, 11.0], "damping_ratios": [0.05, 0.05]}"#;
+    for (plant, zeta) in [(tank, 0.01), (modal, 0.05)] {
+        let text = |z: f64| {
+            format!(
+                r#"{{"name": "point", {plant},
+                "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+                "designs": [{{"label": "d", "smoothness": "smooth", "tau": "min"}}], "baselines": ["zv"],
+                "robustness": {{"monte_carlo": {{"samples": 4, "seed": 3, "damping_ratio": {{"uniform": [{z}, {z}]}}}}}}}}"#
+            )
+        };
+        let result =
+            psc::run::run_problem(&psc::problem::load_problem(&text(zeta)).unwrap()).unwrap();
+        let owners = [
+            (
+                &result.designs[0].metrics.as_ref().unwrap().vib_pct_of_torb,
+                &result.designs[0].robustness,
+            ),
+            (
+                &result.baselines[0].metrics.vib_pct_of_torb,
+                &result.baselines[0].robustness,
+            ),
+        ];
+        for (nominal, r) in owners {
+            let m = r.as_ref().unwrap().monte_carlo.as_ref().unwrap();
+            assert_eq!(m.vib_pct.len(), 4);
+            for v in &m.vib_pct {
+                assert!(
+                    (v - nominal).abs() <= 1e-6 * nominal.max(1e-3),
+                    "{v} vs nominal {nominal}"
+                );
+            }
+            assert_eq!((m.p50, m.max), (m.vib_pct[0], m.vib_pct[0]));
+        }
+        let other =
+            psc::run::run_problem(&psc::problem::load_problem(&text(4.0 * zeta)).unwrap()).unwrap();
+        let m = other.baselines[0]
+            .robustness
+            .as_ref()
+            .unwrap()
+            .monte_carlo
+            .as_ref()
+            .unwrap();
+        let nominal = result.baselines[0].metrics.vib_pct_of_torb;
+        assert!(
+            (m.mean - nominal).abs() > 1e-3 * nominal.max(1e-3),
+            "{} vs {nominal}",
+            m.mean
+        );
+    }
+}
