@@ -138,7 +138,7 @@ fn within_tolerance_agrees_with_an_independent_estimate() {
         }
     }
     // (2) Independent draws.
-    let mut rng = SplitMix(0x5eed_0f7e_57);
+    let mut rng = SplitMix(0x005e_ed0f_7e57);
     let mut inside = [0usize; 2];
     for _ in 0..n {
         let depth = 0.10 * rng.truncated_normal();

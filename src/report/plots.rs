@@ -660,7 +660,10 @@ mod tests {
         // The largest value, 8 · 2 · 39/40 = 15.6%, stays below the 20% clip.
         assert!(!s.contains("clipped"));
         // A polyline per command and the tolerance line.
-        assert!(s.matches("<polyline").count() >= r.designs.len() + r.baselines.len() + 1);
+        assert_eq!(
+            s.matches("<polyline").count(),
+            r.designs.len() + r.baselines.len() + 1
+        );
         assert_eq!(s, monte_carlo_figure(&r).unwrap(), "deterministic");
     }
 
