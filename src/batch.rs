@@ -8,7 +8,10 @@ use crate::files::{self, MANIFEST, write_atomic};
 use crate::problem::{MAX_FILE_BYTES, Problem, load_problem, output_files};
 use crate::report;
 use crate::robustness::SweepShape;
-use crate::run::{ProblemRun, attach_robustness, run_problem_with, sweep_commands};
+use crate::run::{
+    ProblemRun, attach_frontier, attach_robustness, frontier_commands, run_problem_with,
+    sweep_commands,
+};
 use crate::shard::{self, ReadShard, Selection, ShardFile};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -316,15 +319,25 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(Vec<Loaded>, Vec<Outcome>), String> 
             continue;
         };
         let shape = SweepShape::new(spec);
-        let values = shard::gather_units(
-            &shards,
-            i,
-            sweep_commands(&run.result).len(),
-            shape.unit_count(),
-        )
-        .map_err(|e| format!("{}: {e}", loaded[i].label))?;
-        let reports = values.iter().map(|v| shape.assemble(v)).collect();
+        let main = sweep_commands(&run.result).len();
+        let frontier = run
+            .result
+            .frontier
+            .as_ref()
+            .map_or(0, |f| frontier_commands(f).len());
+        let per: Vec<usize> = std::iter::repeat_n(shape.unit_count(), main)
+            .chain(std::iter::repeat_n(shape.sweep_unit_count(), frontier))
+            .collect();
+        let values = shard::gather_units(&shards, i, &per)
+            .map_err(|e| format!("{}: {e}", loaded[i].label))?;
+        let (main_values, frontier_values) = values.split_at(main);
+        let reports = main_values.iter().map(|v| shape.assemble(v)).collect();
         attach_robustness(&mut run.result, reports);
+        let widths = frontier_values
+            .iter()
+            .map(|v| crate::result::Widths::from_bands(&shape.sweep_widths(v)))
+            .collect();
+        attach_frontier(&mut run.result, widths);
     }
     Ok((loaded, outcomes))
 }

@@ -203,6 +203,7 @@ fn longest_time(p: &Problem) -> f64 {
             TauSpec::Seconds(t) => t,
             TauSpec::Keyword(_) => 1.5 * d_v,
         })
+        .chain(p.frontier.as_ref().map(|f| f.tau.range[1]))
         .fold(0.0f64, f64::max);
     torb_time(p).max(2.0 * tau_max + d_v)
 }
@@ -245,6 +246,20 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
         ));
     }
     let longest = longest_time(p);
+    if let Some(f) = &p.frontier {
+        let tau = f.tau.range[1];
+        let s = (2.0 * tau + p.limits.distance / p.limits.max_velocity) / dt;
+        if s > 4.0 * MAX_TORB_SAMPLES {
+            return Err(fail(
+                "frontier.tau.range",
+                num(tau),
+                format!(
+                    "the longest manoeuvre 2τ + d/v_f needs {s:.3e} samples at dt = {dt} s; at most {:e}",
+                    4.0 * MAX_TORB_SAMPLES
+                ),
+            ));
+        }
+    }
     for (i, d) in p.designs.iter().enumerate() {
         if let TauSpec::Seconds(tau) = d.tau {
             let s = (2.0 * tau + p.limits.distance / p.limits.max_velocity) / dt;
@@ -305,9 +320,24 @@ fn check_work(p: &Problem) -> Result<(), InputError> {
     let Some(r) = &p.robustness else {
         return Ok(());
     };
-    let units = SweepShape::new(r).unit_count();
+    let shape = SweepShape::new(r);
+    let units = shape.unit_count();
     let commands = p.designs.len() + p.baselines.len();
     let work = units * commands;
+    if let Some(f) = &p.frontier {
+        let points = p.designs.len() * f.tau.points;
+        let frontier = points * shape.sweep_unit_count();
+        if work + frontier > MAX_ROBUSTNESS_UNITS {
+            return Err(fail(
+                "frontier.tau.points",
+                f.tau.points.to_string(),
+                format!(
+                    "{points} frontier points × {} sweep points = {frontier} simulations beside the robustness block's {work}; at most {MAX_ROBUSTNESS_UNITS} per problem (fewer τ points, designs or sweep points)",
+                    shape.sweep_unit_count()
+                ),
+            ));
+        }
+    }
     if work > MAX_ROBUSTNESS_UNITS {
         return Err(fail(
             "robustness",

@@ -19,6 +19,7 @@
 //! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
 //! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`result`] | the result JSON contract (plain data) |
+//! | [`frontier`] | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
 //! | [`run`] | one problem from spec to result (orchestration only) |
 //! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
@@ -61,6 +62,7 @@ pub mod command;
 pub mod design;
 pub mod error;
 pub mod files;
+pub mod frontier;
 pub mod numeric;
 pub mod plant;
 pub mod problem;

@@ -44,6 +44,9 @@ pub struct ProblemResult {
     pub designs: Vec<DesignResult>,
     /// Classical input shapers applied to TORB (problem field `baselines`).
     pub baselines: Vec<BaselineResult>,
+    /// The time–robustness frontier (problem field `frontier`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frontier: Option<FrontierOut>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -222,4 +225,97 @@ impl PartialEq<&str> for DesignStatus {
     fn eq(&self, other: &&str) -> bool {
         self.name() == *other
     }
+}
+
+/// The time–robustness frontier (problem field `frontier`): every design as a family solved
+/// at each τ of the range, the baselines as points, and the Pareto sets per parameter.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrontierOut {
+    pub tolerance_pct: f64,
+    /// The τ values (s) every family is solved at.
+    pub taus: Vec<f64>,
+    pub families: Vec<FrontierFamily>,
+    pub baselines: Vec<FrontierBaseline>,
+    /// Per swept parameter, the points (families' `ok` ones and baselines) that no other point
+    /// beats in both manoeuvre time (shorter or equal) and width (wider or equal), by T.
+    pub pareto: ParetoOut,
+}
+
+/// One design of the problem, solved at every τ of the frontier.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrontierFamily {
+    pub label: String,
+    pub smoothness: String,
+    pub objective: String,
+    pub extra_degrees: usize,
+    pub points: Vec<FrontierPoint>,
+}
+
+/// One (family, τ) point.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrontierPoint {
+    pub tau: f64,
+    /// As a design's: `ok`, `infeasible` or `check_failed` (with `reason`).
+    pub status: DesignStatus,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub manoeuvre_time: Option<f64>,
+    /// Cruise time t_c (s): with τ and the coefficients it rebuilds the command.
+    #[serde(skip)]
+    pub cruise_time: Option<f64>,
+    pub basis: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub basis_coefficients: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_acceleration: Option<f64>,
+    /// Nonlinear Vib% of TORB on the nominal simulation plant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vib_pct_of_torb: Option<f64>,
+    /// Widths of the `robustness` sweeps (points with a command).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub widths: Option<Widths>,
+}
+
+/// The widths of the tolerance band around nominal of each 1-D sweep (fraction of nominal).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Widths {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cable_length: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frequency: Option<f64>,
+    /// The parameters whose band reaches an end of the sweep (the width is a lower bound).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub open: Vec<String>,
+}
+
+/// A baseline of the frontier: its manoeuvre time and widths (from its `robustness`).
+#[derive(Debug, Clone, Serialize)]
+pub struct FrontierBaseline {
+    pub label: String,
+    pub manoeuvre_time: f64,
+    pub widths: Widths,
+}
+
+/// The Pareto sets of a frontier, per swept parameter.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ParetoOut {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<Vec<ParetoPoint>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cable_length: Option<Vec<ParetoPoint>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frequency: Option<Vec<ParetoPoint>>,
+}
+
+/// One point of a Pareto set: a family's (with its τ) or a baseline's (no τ).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParetoPoint {
+    pub label: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau: Option<f64>,
+    pub manoeuvre_time: f64,
+    pub width: f64,
 }

@@ -115,6 +115,37 @@ impl SweepShape {
             + self.grid.as_ref().map_or(0, |(d, c)| d.len() * c.len())
     }
 
+    /// Work units of the 1-D sweeps alone: the first units of the layout, which frontier
+    /// points evaluate.
+    pub(crate) fn sweep_unit_count(&self) -> usize {
+        self.sweeps.iter().map(|s| s.1.len()).sum()
+    }
+
+    /// The widths of one command's 1-D sweeps from the values of the first
+    /// [`Self::sweep_unit_count`] units: (parameter, width, open), exactly as [`Self::assemble`]
+    /// reads them.
+    pub(crate) fn sweep_widths(&self, values: &[UnitValue]) -> Vec<(Parameter, f64, bool)> {
+        assert_eq!(
+            values.len(),
+            self.sweep_unit_count(),
+            "one value per sweep unit"
+        );
+        let mut k = 0;
+        self.sweeps
+            .iter()
+            .map(|(param, fs)| {
+                let points: Vec<[f64; 2]> = fs
+                    .iter()
+                    .zip(&values[k..k + fs.len()])
+                    .map(|(f, v)| [*f, v.vib_pct])
+                    .collect();
+                k += fs.len();
+                let (width, _, open) = band_width(&points, self.tolerance_pct);
+                (*param, width, open)
+            })
+            .collect()
+    }
+
     /// Builds the report of one command from the values of all its units.
     pub(crate) fn assemble(&self, values: &[UnitValue]) -> RobustnessOut {
         assert_eq!(values.len(), self.unit_count(), "one value per work unit");

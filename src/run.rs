@@ -113,6 +113,44 @@ pub(crate) fn sweep_commands(result: &ProblemResult) -> Vec<Command> {
         .collect()
 }
 
+/// The commands of the frontier points that have one, in unit order
+/// ([`crate::frontier::commanded_points`]).
+pub(crate) fn frontier_commands(f: &FrontierOut) -> Vec<Command> {
+    crate::frontier::commanded_points(f)
+        .into_iter()
+        .filter_map(|(fi, pi)| f.families[fi].points[pi].command())
+        .collect()
+}
+
+/// The widths of every frontier command: each band grown from nominal
+/// ([`SweepPlan::band`]), the same widths the full sweeps of a shard set give.
+fn frontier_widths(
+    plan: &SweepPlan,
+    cmds: &[Command],
+) -> Result<Vec<crate::result::Widths>, SimError> {
+    use rayon::prelude::*;
+    cmds.par_iter()
+        .map(|cmd| {
+            let bands = (0..plan.shape.sweeps.len())
+                .map(|i| {
+                    let (w, _, open) = plan.band(i, cmd)?;
+                    Ok((plan.shape.sweeps[i].0, w, open))
+                })
+                .collect::<Result<Vec<_>, SimError>>()?;
+            Ok(crate::result::Widths::from_bands(&bands))
+        })
+        .collect()
+}
+
+/// Completes the frontier of a result whose robustness is attached: the commanded points'
+/// widths (in [`frontier_commands`] order), the baselines and the Pareto sets.
+pub(crate) fn attach_frontier(result: &mut ProblemResult, widths: Vec<crate::result::Widths>) {
+    if let Some(mut f) = result.frontier.take() {
+        crate::frontier::complete(&mut f, widths, &result.baselines);
+        result.frontier = Some(f);
+    }
+}
+
 /// Fills `robustness` of every design with a solution, then every baseline, from per-command reports.
 pub(crate) fn attach_robustness(
     result: &mut ProblemResult,
@@ -152,6 +190,9 @@ pub fn run_problem_with(
         .map(|&kind| run_baseline(&setup, kind))
         .collect::<Result<_, _>>()?;
     let mut result = problem_result(&setup, designs, baselines)?;
+    if let Some(f) = &problem.frontier {
+        result.frontier = Some(run_frontier(&setup, f)?);
+    }
     let mut units = Vec::new();
     if let Some(spec) = &problem.robustness
         && selection != Selection::Nothing
@@ -178,6 +219,31 @@ pub fn run_problem_with(
         }
         if selection == Selection::All {
             attach_robustness(&mut result, reports);
+        }
+        if let Some(f) = &result.frontier {
+            let cmds = frontier_commands(f);
+            match selection {
+                Selection::All => {
+                    let widths = frontier_widths(&plan, &cmds)?;
+                    attach_frontier(&mut result, widths);
+                }
+                _ => {
+                    let per_sweeps = plan.shape.sweep_unit_count();
+                    let base = sweep_commands(&result).len();
+                    for (fi, cmd) in cmds.iter().enumerate() {
+                        let ci = base + fi;
+                        let offset = base * per + fi * per_sweeps;
+                        let takes = |u: usize| u < per_sweeps && selection.takes(index, offset + u);
+                        let values = plan.unit_values(cmd, &takes)?;
+                        units.extend(
+                            values
+                                .into_iter()
+                                .enumerate()
+                                .filter_map(|(u, v)| v.map(|v| (ci, u, v))),
+                        );
+                    }
+                }
+            }
         }
     }
     Ok(ProblemRun {
@@ -229,6 +295,7 @@ fn problem_result(
         },
         designs,
         baselines,
+        frontier: None,
     })
 }
 
@@ -381,6 +448,7 @@ fn check_design(
     ))
 }
 
+/// Designs one spec (its τ policy), simulates and checks the command.
 pub fn run_design(
     setup: &Setup,
     spec: &crate::problem::DesignSpec,
@@ -392,6 +460,16 @@ pub fn run_design(
         r.feasible_range = Some([round_time(lo), round_time(hi)]);
     }
     r.tau_search = search;
+    finish_design(setup, r, outcome)
+}
+
+/// A design's result from its outcome: the reason where infeasible, else the command
+/// simulated (metrics) and checked.
+fn finish_design(
+    setup: &Setup,
+    mut r: DesignResult,
+    outcome: DesignOutcome,
+) -> Result<DesignResult, InputError> {
     let sol: DesignSolution = match outcome {
         DesignOutcome::Ok(s) => s,
         DesignOutcome::Infeasible { reason, solver, .. } => {
@@ -430,6 +508,66 @@ pub fn run_design(
     r.solver = sol.solver.clone().map(solver_out);
     r.objective_value = sol.objective_value;
     Ok(r)
+}
+
+/// Every design of the problem solved at each τ of the frontier (in parallel), simulated and
+/// checked as a design is; widths, baselines and Pareto sets are filled in later
+/// ([`crate::frontier::complete`]).
+fn run_frontier(
+    setup: &Setup,
+    spec: &crate::problem::FrontierSpec,
+) -> Result<FrontierOut, InputError> {
+    use rayon::prelude::*;
+    let taus = spec.tau.taus();
+    let designs = &setup.problem.designs;
+    let jobs: Vec<(usize, f64)> = (0..designs.len())
+        .flat_map(|d| taus.iter().map(move |&t| (d, t)))
+        .collect();
+    let points: Vec<FrontierPoint> = jobs
+        .par_iter()
+        .map(|&(d, tau)| {
+            let spec = &designs[d];
+            let outcome = crate::search::solve_fixed(setup, spec, tau);
+            let r = finish_design(setup, empty_design(setup, spec), outcome)?;
+            Ok(FrontierPoint {
+                tau,
+                status: r.status,
+                reason: r.reason,
+                manoeuvre_time: r.manoeuvre_time,
+                cruise_time: r.cruise_time,
+                basis: r.basis,
+                basis_coefficients: r.basis_coefficients,
+                max_abs_acceleration: r.max_abs_acceleration,
+                vib_pct_of_torb: r.metrics.map(|m| m.vib_pct_of_torb),
+                widths: None,
+            })
+        })
+        .collect::<Result<_, InputError>>()?;
+    let mut points = points.into_iter();
+    let families = designs
+        .iter()
+        .map(|spec| {
+            let e = empty_design(setup, spec);
+            FrontierFamily {
+                label: e.label,
+                smoothness: e.smoothness,
+                objective: e.objective,
+                extra_degrees: e.extra_degrees,
+                points: points.by_ref().take(taus.len()).collect(),
+            }
+        })
+        .collect();
+    Ok(FrontierOut {
+        tolerance_pct: setup
+            .problem
+            .robustness
+            .as_ref()
+            .map_or(5.0, |r| r.tolerance_pct),
+        taus,
+        families,
+        baselines: Vec::new(),
+        pareto: ParetoOut::default(),
+    })
 }
 
 /// Manoeuvre times on the grid are reported to 1e-9 s (binary noise removed).

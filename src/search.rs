@@ -30,19 +30,8 @@ pub fn solve_spec(
     spec: &DesignSpec,
 ) -> Result<(DesignOutcome, Option<TauSearchOut>, Option<f64>), InputError> {
     let objective = objective_from_spec(spec.objective.as_ref());
-    let degree = design_degree(&setup.plant, spec);
     let limits = &setup.problem.limits;
-    let solve = |tau: f64| {
-        let ctx = DesignContext {
-            plant: &setup.plant,
-            ss: &setup.ss,
-            tau,
-            degree,
-            smoothness: spec.smoothness,
-            limits,
-        };
-        design::solve_at(&ctx, objective.as_ref())
-    };
+    let solve = |tau: f64| solve_with(setup, spec, objective.as_ref(), tau);
     let grid = spec.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
     match spec.tau {
         TauSpec::Seconds(tau) => {
@@ -186,6 +175,31 @@ pub fn solve_spec(
             Ok((outcome, Some(info), None))
         }
     }
+}
+
+/// The design of `spec` at one τ on the setup's plant, with the given objective.
+fn solve_with(
+    setup: &Setup,
+    spec: &DesignSpec,
+    objective: &dyn design::objectives::Objective,
+    tau: f64,
+) -> DesignOutcome {
+    let ctx = DesignContext {
+        plant: &setup.plant,
+        ss: &setup.ss,
+        tau,
+        degree: design_degree(&setup.plant, spec),
+        smoothness: spec.smoothness,
+        limits: &setup.problem.limits,
+    };
+    design::solve_at(&ctx, objective)
+}
+
+/// The design of `spec` at a fixed τ, whatever its own `tau` says, and no search: a frontier
+/// point.
+pub(crate) fn solve_fixed(setup: &Setup, spec: &DesignSpec, tau: f64) -> DesignOutcome {
+    let objective = objective_from_spec(spec.objective.as_ref());
+    solve_with(setup, spec, objective.as_ref(), tau)
 }
 
 /// What a scan found: every feasible τ and the manoeuvre times at both ends.

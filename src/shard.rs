@@ -19,7 +19,8 @@ pub enum Selection {
     All,
     /// Shard k of n (1-based): unit u of the problem with batch index i is computed when
     /// (i + u) mod n = k − 1, where units count over the commands (designs with a solution, then
-    /// baselines) × the sweep layout ([`crate::robustness::SweepShape`]).
+    /// baselines) × the sweep layout ([`crate::robustness::SweepShape`]), then over the
+    /// frontier's commanded points × the 1-D sweep units of that layout.
     Shard { k: usize, n: usize },
     /// None: designs and baselines only (what `psc merge` recomputes).
     Nothing,
@@ -284,14 +285,15 @@ pub(crate) fn check_set(shards: &[ReadShard]) -> Result<usize, String> {
     Ok(n)
 }
 
-/// The unit values of problem `index` over all shards, per command: `per` units each.
+/// The unit values of problem `index` over all shards, per command: `per[c]` units of command c
+/// (the robustness block's commands, then the frontier's).
 pub(crate) fn gather_units(
     shards: &[ReadShard],
     index: usize,
-    commands: usize,
-    per: usize,
+    per: &[usize],
 ) -> Result<Vec<Vec<UnitValue>>, String> {
-    let mut values: Vec<Vec<Option<UnitValue>>> = vec![vec![None; per]; commands];
+    let commands = per.len();
+    let mut values: Vec<Vec<Option<UnitValue>>> = per.iter().map(|&n| vec![None; n]).collect();
     for s in shards {
         for &(c, u, v) in &s.file.problems[index].units {
             let slot = values
@@ -299,7 +301,7 @@ pub(crate) fn gather_units(
                 .and_then(|row| row.get_mut(u))
                 .ok_or_else(|| {
                     format!(
-                        "{}: unit ({c}, {u}) lies outside the problem's {commands} × {per} units",
+                        "{}: unit ({c}, {u}) lies outside the problem's {commands} commands' units",
                         s.path.display()
                     )
                 })?;

@@ -517,7 +517,7 @@ pub(crate) fn simulate_final(
 /// Steps are capped at dt, the resolution of the sampled path: DOP853's error estimate at
 /// rtol = 1e-10 lets longer steps put a near-zero residual (Vib% ~0.005 on a slow tank) off by
 /// up to 1e-5 relative, where the cap keeps it within ~1e-9 of the sample-landing integration.
-pub(crate) fn integrate_final(
+pub fn integrate_final(
     plant: &Plant,
     ss: &StateSpace,
     cmd: &Command,

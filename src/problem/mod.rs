@@ -71,6 +71,10 @@ pub fn output_files(p: &Problem) -> Vec<String> {
             f.push(trajectory_file(n, &d.label));
         }
     }
+    if p.frontier.is_some() {
+        f.push(format!("{n}-frontier.csv"));
+        f.push(format!("{n}-frontier.svg"));
+    }
     if let Some(r) = &p.robustness {
         f.push(format!("{n}-sweeps.csv"));
         f.push(format!("{n}-robustness.svg"));
@@ -135,6 +139,47 @@ pub struct Problem {
     /// `"envelope"` (phase-independent on damped modes).
     #[serde(default, skip_serializing_if = "is_default_amplitude")]
     pub amplitude: Amplitude,
+    /// The time–robustness frontier: every design solved at each τ of a range, with the widths
+    /// of the `robustness` sweeps at each point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frontier: Option<FrontierSpec>,
+}
+
+/// Most τ points of a frontier.
+pub(crate) const MAX_FRONTIER_POINTS: usize = 201;
+
+/// `"frontier": {"tau": {"range": [1.3, 2.0], "points": 15}}`: every design of the problem is a
+/// family (its smoothness, extra degrees, objective) solved at each τ of the range; each
+/// feasible point gets its manoeuvre time and the widths of the problem's 1-D `robustness`
+/// sweeps. Baselines enter as points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrontierSpec {
+    pub tau: FrontierTauSpec,
+}
+
+/// The τ values of a frontier: `points` evenly spaced over `range` (s), both ends included.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrontierTauSpec {
+    /// [first, last] τ (s).
+    pub range: [f64; 2],
+    /// Number of τ values, in [2, 201].
+    #[schemars(range(min = 2, max = MAX_FRONTIER_POINTS))]
+    pub points: usize,
+}
+
+impl FrontierTauSpec {
+    /// The τ values (s): evenly spaced, rounded to 1e-9 s so that 1.3 + k·0.05 reads 1.35.
+    pub fn taus(&self) -> Vec<f64> {
+        let [a, b] = self.range;
+        (0..self.points)
+            .map(|i| {
+                let t = a + (b - a) * i as f64 / (self.points - 1) as f64;
+                (t * 1e9).round() / 1e9
+            })
+            .collect()
+    }
 }
 
 fn is_default_amplitude(a: &Amplitude) -> bool {

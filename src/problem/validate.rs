@@ -3,9 +3,10 @@
 //! what is allowed. Parsing (with JSON-path recovery) is in `parse`.
 
 use super::{
-    DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, MAX_COORDINATES, MAX_DESIGNS, MAX_EXPORT_SAMPLES,
-    MAX_EXTRA_DEGREES, MAX_MODES, ObjectiveSpec, PlantSpec, Problem, RobustnessSpec,
-    SimulationSpec, SweepSpec, TauKeyword, TauSpec, label_file_part,
+    DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, FrontierSpec, MAX_COORDINATES, MAX_DESIGNS,
+    MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES, MAX_FRONTIER_POINTS, MAX_MODES, ObjectiveSpec,
+    PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword, TauSpec,
+    label_file_part,
 };
 use crate::error::InputError;
 
@@ -53,7 +54,53 @@ pub fn validate_problem(p: &Problem) -> Check {
     if let Some(r) = &p.robustness {
         validate_robustness(r, &plant)?;
     }
+    if let Some(f) = &p.frontier {
+        validate_frontier(p, f, dt)?;
+    }
     validate_baselines(&p.baselines)
+}
+
+/// `frontier`: needs designs (the families) and a 1-D robustness sweep (the widths); τ range
+/// 0 < first < last ≤ 1000 s with first ≥ simulation.dt, 2 to [`MAX_FRONTIER_POINTS`] points.
+fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check {
+    if p.designs.is_empty() {
+        return fail(
+            "frontier",
+            json(f),
+            "needs at least one design: each design is a family solved at every τ of the range",
+        );
+    }
+    let swept = p
+        .robustness
+        .as_ref()
+        .is_some_and(|r| r.depth.is_some() || r.cable_length.is_some() || r.frequency.is_some());
+    if !swept {
+        return fail(
+            "frontier",
+            json(f),
+            "needs robustness.depth, robustness.cable_length or robustness.frequency: the frontier's widths are read off those sweeps",
+        );
+    }
+    count_in("frontier.tau.points", f.tau.points, 2, MAX_FRONTIER_POINTS)?;
+    let [a, b] = f.tau.range;
+    let path = "frontier.tau.range";
+    check_in(path, a, interval(0.0, false, 1000.0, true))?;
+    check_in(path, b, interval(0.0, false, 1000.0, true))?;
+    if a >= b {
+        return fail(
+            path,
+            format!("[{}, {}]", num(a), num(b)),
+            "must be [first, last] with first < last (s)",
+        );
+    }
+    if a < dt {
+        let allowed = format!(
+            "must start at τ ≥ simulation.dt ({}): every command needs at least one sample",
+            num(dt)
+        );
+        return fail(path, format!("[{}, {}]", num(a), num(b)), allowed);
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------

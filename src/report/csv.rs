@@ -136,6 +136,76 @@ pub(crate) fn sweep_csv(result: &ProblemResult) -> Option<String> {
     any.then_some(out)
 }
 
+/// Header of [`frontier_csv`].
+pub(crate) const FRONTIER_HEADER: &str = "kind,label,tau_s,manoeuvre_time_s,status,max_abs_acceleration,vib_pct_of_torb,depth_width,cable_width,frequency_width,open,pareto";
+
+/// The frontier: a row per (family, τ) point (`kind` family) and per baseline (baseline),
+/// under [`FRONTIER_HEADER`]; `open` lists the parameters whose band reaches the sweep's end
+/// (`;`-separated), `pareto` those whose Pareto set holds the point.
+pub(crate) fn frontier_csv(result: &ProblemResult) -> Option<String> {
+    use crate::frontier::PARAMETERS;
+    use crate::result::{ParetoPoint, Widths};
+    let f = result.frontier.as_ref()?;
+    let sets: Vec<(&str, &Vec<ParetoPoint>)> = [
+        ("depth", &f.pareto.depth),
+        ("cable_length", &f.pareto.cable_length),
+        ("frequency", &f.pareto.frequency),
+    ]
+    .into_iter()
+    .filter_map(|(n, s)| s.as_ref().map(|s| (n, s)))
+    .collect();
+    let on_front = |label: &str, tau: Option<f64>| -> String {
+        let names: Vec<&str> = sets
+            .iter()
+            .filter(|(_, s)| s.iter().any(|p| p.label == label && p.tau == tau))
+            .map(|(n, _)| *n)
+            .collect();
+        text(&names.join(";"))
+    };
+    let width_cells = |w: Option<&Widths>| -> Vec<String> {
+        let mut cells: Vec<String> = PARAMETERS
+            .iter()
+            .map(|&p| num(w.and_then(|w| w.get(p))))
+            .collect();
+        cells.push(text(&w.map_or(String::new(), |w| w.open.join(";"))));
+        cells
+    };
+    let mut out = String::from(FRONTIER_HEADER);
+    out.push('\n');
+    for fam in &f.families {
+        for p in &fam.points {
+            let mut cells = vec![
+                "family".to_string(),
+                text(&fam.label),
+                num(Some(p.tau)),
+                num(p.manoeuvre_time),
+                text(p.status.name()),
+                num(p.max_abs_acceleration),
+                num(p.vib_pct_of_torb),
+            ];
+            cells.extend(width_cells(p.widths.as_ref()));
+            cells.push(on_front(&fam.label, Some(p.tau)));
+            push_row(&mut out, &cells);
+        }
+    }
+    for b in &f.baselines {
+        let metrics = result.baselines.iter().find(|r| r.label == b.label);
+        let mut cells = vec![
+            "baseline".to_string(),
+            text(&b.label),
+            String::new(),
+            num(Some(b.manoeuvre_time)),
+            "ok".to_string(),
+            num(metrics.map(|m| m.max_abs_acceleration)),
+            num(metrics.map(|m| m.metrics.vib_pct_of_torb)),
+        ];
+        cells.extend(width_cells(Some(&b.widths)));
+        cells.push(on_front(&b.label, None));
+        push_row(&mut out, &cells);
+    }
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::plots::fixtures::{table3, with_robustness};

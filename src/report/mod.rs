@@ -84,6 +84,12 @@ pub fn write_all(
     if let Some(s) = plots::robustness_figure(result) {
         files.push((format!("{name}-robustness.svg"), s));
     }
+    if let Some(s) = csv::frontier_csv(result) {
+        files.push((format!("{name}-frontier.csv"), s));
+    }
+    if let Some(s) = plots::frontier_figure(result) {
+        files.push((format!("{name}-frontier.svg"), s));
+    }
     for (i, d) in result.designs.iter().enumerate() {
         if let Some(s) = plots::grid_figure(result, i) {
             files.push((format!("{name}-grid-{}.svg", label_file_part(&d.label)), s));
@@ -219,6 +225,9 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
             );
         }
     }
+    if let Some(f) = &r.frontier {
+        frontier_markdown(&mut s, f);
+    }
     for d in r.designs.iter().filter(|d| d.reason.is_some()) {
         let _ = writeln!(
             s,
@@ -229,6 +238,73 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         );
     }
     s
+}
+
+/// The frontier's tables: per swept parameter, the shortest manoeuvre time of each family
+/// and baseline that reaches each of [`crate::frontier::REPORTED_WIDTHS`], and the Pareto set.
+fn frontier_markdown(s: &mut String, f: &crate::result::FrontierOut) {
+    use crate::frontier::{PARAMETERS, REPORTED_WIDTHS, shortest_time};
+    let _ = writeln!(
+        s,
+        "\n## Frontier: width against manoeuvre time\n\nEvery design solved at τ = {} … {} s ({} points). The shortest manoeuvre time T (s) that reaches each width of the {}% band (fraction of nominal), with its τ; – where no τ of the range (or the shaper) reaches it.",
+        f.taus.first().copied().unwrap_or(0.0),
+        f.taus.last().copied().unwrap_or(0.0),
+        f.taus.len(),
+        f.tolerance_pct
+    );
+    for p in PARAMETERS {
+        let front = match p {
+            crate::reference::Parameter::Depth => f.pareto.depth.as_ref(),
+            crate::reference::Parameter::CableLength => f.pareto.cable_length.as_ref(),
+            crate::reference::Parameter::Frequency => f.pareto.frequency.as_ref(),
+        };
+        let Some(front) = front else { continue };
+        let head: Vec<String> = REPORTED_WIDTHS.iter().map(|w| format!("w ≥ {w}")).collect();
+        let _ = writeln!(
+            s,
+            "\n### {}\n\n| command | {} |\n|---|{}",
+            p.name().replace('_', " "),
+            head.join(" | "),
+            "---|".repeat(head.len())
+        );
+        for fam in &f.families {
+            let cells: Vec<String> = REPORTED_WIDTHS
+                .iter()
+                .map(|&w| {
+                    shortest_time(&fam.points, p, w)
+                        .map_or("–".into(), |(t, tau)| format!("{t:.4} (τ {tau:.3})"))
+                })
+                .collect();
+            let _ = writeln!(s, "| {} | {} |", fam.label, cells.join(" | "));
+        }
+        for b in &f.baselines {
+            let Some(width) = b.widths.get(p) else {
+                continue;
+            };
+            let cells: Vec<String> = REPORTED_WIDTHS
+                .iter()
+                .map(|&w| {
+                    if width >= w {
+                        format!("{:.4}", b.manoeuvre_time)
+                    } else {
+                        "–".into()
+                    }
+                })
+                .collect();
+            let _ = writeln!(s, "| {} (shaper) | {} |", b.label, cells.join(" | "));
+        }
+        let listed: Vec<String> = front
+            .iter()
+            .map(|q| {
+                let tau = q.tau.map_or(String::new(), |t| format!(" τ {t:.3}"));
+                format!(
+                    "{}{tau}: T {:.4}, w {:.3}",
+                    q.label, q.manoeuvre_time, q.width
+                )
+            })
+            .collect();
+        let _ = writeln!(s, "\nPareto set (by T): {}.", listed.join("; "));
+    }
 }
 
 /// One line of SUMMARY.md.

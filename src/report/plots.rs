@@ -133,6 +133,7 @@ pub(crate) fn command_figure(setup: &Setup, result: &ProblemResult) -> Result<St
             label: d.label.clone(),
             points,
             dashed: d.dashed,
+            markers: false,
         };
         // at rest before t = 0, so that a jump at the start draws vertically too
         let mut a = vec![(0.0, 0.0)];
@@ -293,6 +294,7 @@ pub(crate) fn robustness_figure(result: &ProblemResult) -> Option<String> {
                     ),
                     points: s.points.iter().map(|p| (100.0 * p[0], p[1])).collect(),
                     dashed: baseline,
+                    markers: false,
                 })
             })
             .collect();
@@ -325,6 +327,88 @@ pub(crate) fn robustness_figure(result: &ProblemResult) -> Option<String> {
     let caption = format!(
         "{}: robustness, Vib% of TORB vs relative parameter change (shaded: the {tol}% band; width: the relative range around nominal inside it, ≥ where it reaches the end of the sweep)",
         result.name
+    );
+    Some(line_plot(&caption, &panels))
+}
+
+/// The frontier: width of the tolerance band against manoeuvre time T, one panel per swept
+/// parameter; a line per family through its `ok` points (broken where a τ is infeasible or
+/// fails its check), the baselines as markers, the Pareto front dashed. `None` without a
+/// frontier.
+pub(crate) fn frontier_figure(result: &ProblemResult) -> Option<String> {
+    use crate::frontier::PARAMETERS;
+    let f = result.frontier.as_ref()?;
+    let mut panels = Vec::new();
+    for p in PARAMETERS {
+        let front = match p {
+            crate::reference::Parameter::Depth => f.pareto.depth.as_ref(),
+            crate::reference::Parameter::CableLength => f.pareto.cable_length.as_ref(),
+            crate::reference::Parameter::Frequency => f.pareto.frequency.as_ref(),
+        };
+        let Some(front) = front else { continue };
+        let mut series: Vec<Series> = f
+            .families
+            .iter()
+            .map(|fam| Series {
+                label: format!("{} ({}, +{})", fam.label, fam.smoothness, fam.extra_degrees),
+                points: fam
+                    .points
+                    .iter()
+                    .map(|pt| {
+                        let w = pt.widths.as_ref().and_then(|w| w.get(p));
+                        match (pt.status, pt.manoeuvre_time, w) {
+                            (crate::result::DesignStatus::Ok, Some(t), Some(w)) => (t, w),
+                            _ => (f64::NAN, f64::NAN),
+                        }
+                    })
+                    .collect(),
+                dashed: false,
+                markers: false,
+            })
+            .collect();
+        series.extend(f.baselines.iter().filter_map(|b| {
+            let w = b.widths.get(p)?;
+            Some(Series {
+                label: format!("{} (shaper)", b.label),
+                points: vec![(b.manoeuvre_time, w)],
+                dashed: false,
+                markers: true,
+            })
+        }));
+        series.push(Series {
+            label: "Pareto front".into(),
+            points: front.iter().map(|q| (q.manoeuvre_time, q.width)).collect(),
+            dashed: true,
+            markers: false,
+        });
+        let y_max = series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|q| q.1))
+            .filter(|y| y.is_finite())
+            .fold(0.0, f64::max);
+        panels.push(Panel {
+            title: format!(
+                "({}) {}",
+                (b'a' + panels.len() as u8) as char,
+                p.name().replace('_', " ")
+            ),
+            x_label: "manoeuvre time T (s)".into(),
+            y_label: format!("{}% width", f.tolerance_pct),
+            series,
+            band: None,
+            y_range: Some((0.0, (1.1 * y_max).max(0.05))),
+        });
+    }
+    if panels.is_empty() {
+        return None;
+    }
+    let caption = format!(
+        "{}: time-robustness frontier, width of the {}% band around nominal (fraction of nominal) vs manoeuvre time; each family solved at τ = {} … {} s ({} points)",
+        result.name,
+        f.tolerance_pct,
+        f.taus.first().copied().unwrap_or(0.0),
+        f.taus.last().copied().unwrap_or(0.0),
+        f.taus.len()
     );
     Some(line_plot(&caption, &panels))
 }

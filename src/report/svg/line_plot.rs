@@ -315,6 +315,9 @@ fn band_rect(out: &mut String, (ba, bb): (f64, f64), my: Map, a: Area) {
     );
 }
 
+/// Radius of a point marker (px), as written.
+const MARKER_R: &str = "3.50";
+
 /// ` stroke-dasharray` attribute of a dashed series (empty for a solid one).
 fn dash(s: &Series) -> &'static str {
     if s.dashed {
@@ -331,7 +334,16 @@ fn series_lines(out: &mut String, series: &[Series], mx: Map, my: Map) -> Vec<Ve
         let colour = PALETTE[si % PALETTE.len()];
         let dash = dash(s);
         for run in pixel_runs(s, mx, my) {
-            if run.len() == 1 {
+            if s.markers {
+                for &(x, y) in &run {
+                    let _ = writeln!(
+                        out,
+                        r##"<circle cx="{}" cy="{}" r="{MARKER_R}" fill="{colour}" stroke="#ffffff" stroke-width="0.80"/>"##,
+                        n(x),
+                        n(y)
+                    );
+                }
+            } else if run.len() == 1 {
                 let _ = writeln!(
                     out,
                     r#"<circle cx="{}" cy="{}" r="1.80" fill="{colour}"/>"#,
@@ -373,13 +385,22 @@ fn legend(
     for (i, (s, ls)) in series.iter().zip(lines).enumerate() {
         let colour = PALETTE[i % PALETTE.len()];
         let dash = dash(s);
-        let _ = writeln!(
-            out,
-            r#"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="{colour}" stroke-width="1.80"{dash}/>"#,
-            n(x + 6.0),
-            n(x + 32.0),
-            y = n(yy)
-        );
+        if s.markers {
+            let _ = writeln!(
+                out,
+                r##"<circle cx="{}" cy="{}" r="{MARKER_R}" fill="{colour}" stroke="#ffffff" stroke-width="0.80"/>"##,
+                n(x + 19.0),
+                n(yy)
+            );
+        } else {
+            let _ = writeln!(
+                out,
+                r#"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="{colour}" stroke-width="1.80"{dash}/>"#,
+                n(x + 6.0),
+                n(x + 32.0),
+                y = n(yy)
+            );
+        }
         for (k, l) in ls.iter().enumerate() {
             let _ = writeln!(
                 out,
@@ -410,6 +431,7 @@ mod tests {
                         label: "unshaped".into(),
                         points: t.iter().map(|&x| (x, (2.0 * x).sin() * 0.1)).collect(),
                         dashed: true,
+                        markers: false,
                     },
                     Series {
                         label: "ZV & ZVD".into(),
@@ -427,6 +449,7 @@ mod tests {
                             })
                             .collect(),
                         dashed: false,
+                        markers: false,
                     },
                 ],
                 band: Some((-0.05, 0.05)),
@@ -440,6 +463,7 @@ mod tests {
                     label: "position".into(),
                     points: t.iter().map(|&x| (x, x * x / 10.0)).collect(),
                     dashed: false,
+                    markers: false,
                 }],
                 band: None,
                 y_range: Some((0.0, 12.0)),
@@ -474,6 +498,7 @@ mod tests {
                 label: format!("s{k}"),
                 points: vec![(0.0, k as f64), (1.0, k as f64)],
                 dashed: false,
+                markers: false,
             })
             .collect();
         let p = Panel {

@@ -26,6 +26,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Draw dashed instead of solid.
     pub dashed: bool,
+    /// Draw a marker (circle) at every point and no line: isolated points such as baselines.
+    pub markers: bool,
 }
 
 /// One plot panel (axes, lines, legend).

@@ -1,0 +1,283 @@
+//! The time–robustness frontier (`"frontier"`), re-checked by other routes than the one psc
+//! takes: every point's command against its rows (integrated linear model), |ü| ≤ a_max on a
+//! dense grid with a Legendre evaluation written here, the travel distance by quadrature of
+//! ü, the widths against the full sweeps (psc grows each band from nominal), the Pareto sets
+//! by brute force; and sharded + merged runs against the unsharded one, byte for byte.
+
+use psc::frontier::PARAMETERS;
+use psc::result::{DesignStatus, FrontierOut, ParetoPoint};
+use std::path::PathBuf;
+use std::process::Command as Process;
+
+const BIN: &str = env!("CARGO_BIN_EXE_psc");
+
+/// The paper plant (h/W = 0.1, l/H = 0.6) with 3 modes, a minimal and an energy family, ZV,
+/// two 21-point sweeps and 6 τ: small enough to re-check every point.
+const PROBLEM: &str = r#"{
+  "name": "frontier-check",
+  "plant": {"kind": "suspended_tank",
+            "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+            "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 3},
+  "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+  "designs": [
+    {"label": "minimal", "smoothness": "smooth", "tau": 1.6},
+    {"label": "energy", "smoothness": "smooth", "tau": 1.6, "extra_degrees": 6,
+     "objective": {"kind": "energy"}}
+  ],
+  "baselines": ["zv", "zvd"],
+  "robustness": {"depth": {"range": [-0.3, 0.3], "points": 21},
+                 "cable_length": {"range": [-0.5, 0.5], "points": 21}},
+  "frontier": {"tau": {"range": [1.2, 1.95], "points": 6}}
+}"#;
+
+/// Shifted Legendre p(s) = Σ c_j P_j(2s − 1) by Bonnet's recurrence (not psc's Clenshaw).
+fn legendre(c: &[f64], s: f64) -> f64 {
+    let x = 2.0 * s - 1.0;
+    let (mut p0, mut p1) = (1.0, x);
+    let mut sum = c[0] + c.get(1).map_or(0.0, |c1| c1 * x);
+    for (j, cj) in c.iter().enumerate().skip(2) {
+        let k = (j - 1) as f64;
+        let p2 = ((2.0 * k + 1.0) * x * p1 - k * p0) / (k + 1.0);
+        sum += cj * p2;
+        (p0, p1) = (p1, p2);
+    }
+    sum
+}
+
+/// ∫₀¹ f by composite 8-point Gauss–Legendre on `panels` panels.
+fn gauss(f: impl Fn(f64) -> f64, panels: usize) -> f64 {
+    const X: [f64; 4] = [
+        0.183_434_642_495_649_8,
+        0.525_532_409_916_329,
+        0.796_666_477_413_626_7,
+        0.960_289_856_497_536_3,
+    ];
+    const W: [f64; 4] = [
+        0.362_683_783_378_362,
+        0.313_706_645_877_887_3,
+        0.222_381_034_453_374_5,
+        0.101_228_536_290_376_3,
+    ];
+    let h = 1.0 / panels as f64;
+    (0..panels)
+        .map(|k| {
+            let mid = (k as f64 + 0.5) * h;
+            X.iter()
+                .zip(W)
+                .map(|(x, w)| w * (f(mid + 0.5 * h * x) + f(mid - 0.5 * h * x)))
+                .sum::<f64>()
+                * 0.5
+                * h
+        })
+        .sum()
+}
+
+fn frontier(result: &psc::result::ProblemResult) -> &FrontierOut {
+    result.frontier.as_ref().expect("a frontier")
+}
+
+#[test]
+fn every_frontier_point_meets_its_rows_bound_distance_and_widths() {
+    let problem = psc::problem::load_problem(PROBLEM).unwrap();
+    let result = psc::run::run_problem(&problem).unwrap();
+    let setup = psc::run::prepare(&problem).unwrap();
+    let plan =
+        psc::robustness::SweepPlan::new(&setup, problem.robustness.as_ref().unwrap()).unwrap();
+    let f = frontier(&result);
+    assert_eq!(f.taus, [1.2, 1.35, 1.5, 1.65, 1.8, 1.95]);
+    let (d, v_f, a_max) = (0.6, 0.3, 0.9);
+    let mut checked = 0;
+    for fam in &f.families {
+        assert_eq!(fam.points.len(), 6);
+        for p in &fam.points {
+            let Some(c) = &p.basis_coefficients else {
+                assert_eq!(
+                    p.status,
+                    DesignStatus::Infeasible,
+                    "{} τ {}",
+                    fam.label,
+                    p.tau
+                );
+                continue;
+            };
+            let tau = p.tau;
+            // |ü| ≤ a_max on 20 001 points of the acceleration stage.
+            let peak = (0..=20_000)
+                .map(|i| legendre(c, i as f64 / 20_000.0).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                peak <= a_max * (1.0 + 1e-9),
+                "{} τ {tau}: {peak}",
+                fam.label
+            );
+            // ∫ü = v_f over the stage and the travel 2 s_a + v_f t_c = d.
+            let v = tau * gauss(|s| legendre(c, s), 64);
+            assert!((v - v_f).abs() < 1e-10, "{} τ {tau}: v = {v}", fam.label);
+            let s_a = tau * tau * gauss(|s| (1.0 - s) * legendre(c, s), 64);
+            let t = p.manoeuvre_time.unwrap();
+            let t_c = t - 2.0 * tau;
+            assert!(
+                ((2.0 * s_a + v_f * t_c) - d).abs() < 1e-9 * d,
+                "{} τ {tau}",
+                fam.label
+            );
+            // The rows: the integrated linear model at rest at T (relative to TORB's residual).
+            let cmd = p.command().unwrap();
+            let x = psc::sim::integrate_final(
+                &setup.plant,
+                &setup.ss,
+                &cmd,
+                false,
+                psc::sim::SimOptions::default(),
+            )
+            .unwrap();
+            let lin = psc::reference::max_abs(&x) / setup.torb_linear_residual;
+            assert!(lin < 1e-6, "{} τ {tau}: linear residual {lin:e}", fam.label);
+            // The widths: the full sweeps give what the grown bands gave.
+            let full = plan.evaluate(&cmd).unwrap();
+            let w = p.widths.as_ref().unwrap();
+            assert_eq!(w.depth, full.depth.as_ref().map(|s| s.width));
+            assert_eq!(w.cable_length, full.cable_length.as_ref().map(|s| s.width));
+            assert_eq!(w.frequency, None);
+            checked += 1;
+        }
+    }
+    assert!(checked >= 9, "only {checked} points with a command");
+    // Baselines: their own robustness widths.
+    assert_eq!(f.baselines.len(), 2);
+    for (b, r) in f.baselines.iter().zip(&result.baselines) {
+        assert_eq!(b.label, r.label);
+        assert_eq!(b.manoeuvre_time, r.manoeuvre_time);
+        let rb = r.robustness.as_ref().unwrap();
+        assert_eq!(b.widths.depth, rb.depth.as_ref().map(|s| s.width));
+    }
+}
+
+/// Whether `q` beats `p` in both manoeuvre time and width.
+fn beats(q: &ParetoPoint, p: &ParetoPoint) -> bool {
+    q.manoeuvre_time <= p.manoeuvre_time
+        && q.width >= p.width
+        && (q.manoeuvre_time < p.manoeuvre_time || q.width > p.width)
+}
+
+#[test]
+fn pareto_sets_are_the_undominated_points() {
+    let problem = psc::problem::load_problem(PROBLEM).unwrap();
+    let result = psc::run::run_problem(&problem).unwrap();
+    let f = frontier(&result);
+    for p in PARAMETERS {
+        let set = match p {
+            psc::reference::Parameter::Depth => f.pareto.depth.as_ref(),
+            psc::reference::Parameter::CableLength => f.pareto.cable_length.as_ref(),
+            psc::reference::Parameter::Frequency => f.pareto.frequency.as_ref(),
+        };
+        let Some(set) = set else {
+            assert_eq!(p, psc::reference::Parameter::Frequency);
+            continue;
+        };
+        // Every ok point and every baseline, collected here from the points themselves.
+        let mut all = Vec::new();
+        for fam in &f.families {
+            for pt in fam.points.iter().filter(|pt| pt.status == DesignStatus::Ok) {
+                all.push(ParetoPoint {
+                    label: fam.label.clone(),
+                    tau: Some(pt.tau),
+                    manoeuvre_time: pt.manoeuvre_time.unwrap(),
+                    width: pt.widths.as_ref().unwrap().get(p).unwrap(),
+                });
+            }
+        }
+        for b in &f.baselines {
+            all.push(ParetoPoint {
+                label: b.label.clone(),
+                tau: None,
+                manoeuvre_time: b.manoeuvre_time,
+                width: b.widths.get(p).unwrap(),
+            });
+        }
+        for q in &all {
+            let undominated = !all.iter().any(|r| beats(r, q));
+            assert_eq!(set.contains(q), undominated, "{p:?}: {q:?}");
+        }
+        assert!(!set.is_empty());
+        for w in set.windows(2) {
+            assert!(w[0].manoeuvre_time <= w[1].manoeuvre_time && w[0].width <= w[1].width);
+        }
+        // The shortest ok point is always on the front (nothing is shorter).
+        let shortest = all
+            .iter()
+            .map(|q| q.manoeuvre_time)
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(set[0].manoeuvre_time, shortest);
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("psc-frontier-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().to_string(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn psc(args: &[&std::ffi::OsStr]) {
+    let r = Process::new(BIN).args(args).output().unwrap();
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+}
+
+#[test]
+fn frontier_files_are_the_same_for_any_thread_count_and_sharding() {
+    let input = tmp("in");
+    std::fs::write(input.join("frontier-check.json"), PROBLEM).unwrap();
+    let run = |out: &PathBuf, extra: &[&str]| {
+        let mut args: Vec<&std::ffi::OsStr> = vec![
+            "batch".as_ref(),
+            input.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--quiet".as_ref(),
+        ];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        psc(&args);
+    };
+    let one = tmp("threads1");
+    run(&one, &["--threads", "1"]);
+    let two = tmp("threads2");
+    run(&two, &["--threads", "2"]);
+    assert_eq!(files(&one), files(&two));
+    let names: Vec<String> = files(&one).into_iter().map(|f| f.0).collect();
+    for f in ["frontier-check-frontier.csv", "frontier-check-frontier.svg"] {
+        assert!(names.iter().any(|n| n == f), "{f} missing from {names:?}");
+    }
+    let mut shards = Vec::new();
+    for k in 1..=3 {
+        let d = tmp(&format!("shard{k}"));
+        run(&d, &["--shard", &format!("{k}/3")]);
+        shards.push(d);
+    }
+    let merged = tmp("merged");
+    let mut args: Vec<&std::ffi::OsStr> = vec!["merge".as_ref()];
+    args.extend(shards.iter().map(|s| s.as_os_str()));
+    args.extend(["--out".as_ref(), merged.as_os_str(), "--quiet".as_ref()]);
+    psc(&args);
+    assert_eq!(files(&one), files(&merged));
+}
