@@ -268,6 +268,30 @@ fn frontier_files_are_the_same_for_any_thread_count_and_sharding() {
     for f in ["frontier-check-frontier.csv", "frontier-check-frontier.svg"] {
         assert!(names.iter().any(|n| n == f), "{f} missing from {names:?}");
     }
+    // The CSV: a row per (family, τ) and per baseline; its pareto column names exactly the
+    // sets of the JSON.
+    let csv = std::fs::read_to_string(one.join("frontier-check-frontier.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2 * 6 + 2);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("frontier-check.json")).unwrap())
+            .unwrap();
+    let depth_front = json["frontier"]["pareto"]["depth"].as_array().unwrap();
+    let on_front = rows.iter().filter(|r| r[11].contains("depth")).count();
+    assert_eq!(on_front, depth_front.len());
+    // The figure: a panel per swept parameter, a marker per baseline and panel.
+    let svg = std::fs::read_to_string(one.join("frontier-check-frontier.svg")).unwrap();
+    assert!(svg.contains("(a) depth") && svg.contains("(b) cable length"));
+    assert!(svg.contains("Pareto front") && svg.contains("zvd (shaper)"));
+    assert_eq!(
+        svg.matches(r#"r="3.50""#).count(),
+        2 * (2 + 2),
+        "markers + legend samples"
+    );
     let mut shards = Vec::new();
     for k in 1..=3 {
         let d = tmp(&format!("shard{k}"));
@@ -280,4 +304,45 @@ fn frontier_files_are_the_same_for_any_thread_count_and_sharding() {
     args.extend(["--out".as_ref(), merged.as_os_str(), "--quiet".as_ref()]);
     psc(&args);
     assert_eq!(files(&one), files(&merged));
+}
+
+/// The committed frontiers pass through the committed robust-vs-minimal designs: at τ = 1.6 s
+/// each family's point is that problem's design (same plant, same sweeps), to the last bit.
+#[test]
+fn committed_frontiers_meet_the_robust_vs_minimal_designs_at_their_tau() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("results");
+    let read = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(root.join(name)).unwrap()).unwrap()
+    };
+    for h in ["01", "02", "04"] {
+        let f = read(&format!("frontier-hw{h}.json"));
+        let r = read(&format!("robust-vs-minimal-hw{h}.json"));
+        let mut met = 0;
+        for fam in f["frontier"]["families"].as_array().unwrap() {
+            let d = r["designs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|d| d["label"] == fam["label"])
+                .unwrap();
+            let p = fam["points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|p| p["tau"] == 1.6)
+                .unwrap();
+            assert_eq!(p["status"], d["status"], "hw{h} {}", fam["label"]);
+            assert_eq!(p["basis_coefficients"], d["basis_coefficients"]);
+            assert_eq!(p["manoeuvre_time"], d["manoeuvre_time"]);
+            for param in ["depth", "cable_length"] {
+                assert_eq!(
+                    p["widths"][param], d["robustness"][param]["width"],
+                    "hw{h} {} {param}",
+                    fam["label"]
+                );
+            }
+            met += 1;
+        }
+        assert_eq!(met, 6, "hw{h}");
+    }
 }

@@ -366,6 +366,13 @@ pub(crate) fn frontier_figure(result: &ProblemResult) -> Option<String> {
                 markers: false,
             })
             .collect();
+        // After the families (black with the paper's six), before the baselines' markers.
+        series.push(Series {
+            label: "Pareto front".into(),
+            points: front.iter().map(|q| (q.manoeuvre_time, q.width)).collect(),
+            dashed: true,
+            markers: false,
+        });
         series.extend(f.baselines.iter().filter_map(|b| {
             let w = b.widths.get(p)?;
             Some(Series {
@@ -375,12 +382,6 @@ pub(crate) fn frontier_figure(result: &ProblemResult) -> Option<String> {
                 markers: true,
             })
         }));
-        series.push(Series {
-            label: "Pareto front".into(),
-            points: front.iter().map(|q| (q.manoeuvre_time, q.width)).collect(),
-            dashed: true,
-            markers: false,
-        });
         let y_max = series
             .iter()
             .flat_map(|s| s.points.iter().map(|q| q.1))
