@@ -269,8 +269,38 @@ fn batch_problems(c: &mut Criterion) {
     g.finish();
 }
 
+/// `psc run problems/frontier-hw01.json` without the file writes: the frontier of 15 τ × 6
+/// families (minimal + five robust objectives, n = 5), each point designed, simulated, checked
+/// and given its two 61-point sweep widths, beside the problem's own designs, ZV/ZVD/EI and
+/// their sweeps.
+fn frontier(c: &mut Criterion) {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/frontier-hw01.json"
+    ))
+    .unwrap();
+    let p = load_problem(&text).unwrap();
+    let r = run::run_problem(&p).unwrap();
+    let f = r.frontier.as_ref().unwrap();
+    eprintln!(
+        "frontier: {} families × {} τ, {} points with a command, on {} rayon threads",
+        f.families.len(),
+        f.taus.len(),
+        psc::frontier::commanded_points(f).len(),
+        rayon::current_num_threads()
+    );
+    let mut g = c.benchmark_group("frontier");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(40));
+    g.bench_function("hw01_15tau_6families_2x61", |b| {
+        b.iter(|| run::run_problem(black_box(&p)).unwrap())
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
+    frontier,
     batch_problems,
     exact_design,
     tau_min_search,
