@@ -84,8 +84,8 @@ fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check {
     count_in("frontier.tau.points", f.tau.points, 2, MAX_FRONTIER_POINTS)?;
     let [a, b] = f.tau.range;
     let path = "frontier.tau.range";
-    check_in(path, a, interval(0.0, false, 1000.0, true))?;
-    check_in(path, b, interval(0.0, false, 1000.0, true))?;
+    check_in(&format!("{path}[0]"), a, interval(0.0, false, 1000.0, true))?;
+    check_in(&format!("{path}[1]"), b, interval(0.0, false, 1000.0, true))?;
     if a >= b {
         return fail(
             path,
