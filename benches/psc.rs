@@ -269,6 +269,35 @@ fn batch_problems(c: &mut Criterion) {
     g.finish();
 }
 
+/// `psc run problems/frontier-hw01.json` without the file writes: the frontier of 15 τ × 6
+/// families (minimal + five robust objectives, n = 5), each point designed, simulated, checked
+/// and given its two 61-point sweep widths, beside the problem's own designs, ZV/ZVD/EI and
+/// their sweeps.
+fn frontier(c: &mut Criterion) {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/frontier-hw01.json"
+    ))
+    .unwrap();
+    let p = load_problem(&text).unwrap();
+    let r = run::run_problem(&p).unwrap();
+    let f = r.frontier.as_ref().unwrap();
+    eprintln!(
+        "frontier: {} families × {} τ, {} points with a command, on {} rayon threads",
+        f.families.len(),
+        f.taus.len(),
+        psc::frontier::commanded_points(f).len(),
+        rayon::current_num_threads()
+    );
+    let mut g = c.benchmark_group("frontier");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(40));
+    g.bench_function("hw01_15tau_6families_2x61", |b| {
+        b.iter(|| run::run_problem(black_box(&p)).unwrap())
+    });
+    g.finish();
+}
+
 /// Monte Carlo robustness (`robustness.monte_carlo`) of the n = 5 smooth minimal PSC at τ = 1.6 s
 /// on 2000 random plants (the distributions: depth normal 10 %, cable uniform ±20 %,
 /// damping uniform [0, 0.02]): `plan` = the draws, 2000 plants and TORB simulated on each
@@ -313,6 +342,7 @@ fn monte_carlo(c: &mut Criterion) {
 
 criterion_group!(
     benches,
+    frontier,
     batch_problems,
     exact_design,
     tau_min_search,
