@@ -211,6 +211,21 @@ fn run(args: &[&std::ffi::OsStr]) {
 fn monte_carlo_output_is_deterministic_and_shards_merge() {
     let input = tmp("in");
     std::fs::write(input.join("mc.json"), problem("mc-determinism", 60, 1)).unwrap();
+    // Monte Carlo beside a sweep, a grid and a frontier (whose units follow the whole block).
+    std::fs::write(
+        input.join("mixed.json"),
+        r#"{"name": "mc-mixed", "plant": {"kind": "suspended_tank",
+            "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+            "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 1},
+            "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+            "designs": [{"label": "minimal", "smoothness": "smooth", "tau": 1.6}], "baselines": ["zv"],
+            "frontier": {"tau": {"range": [1.3, 2.0], "points": 3}},
+            "robustness": {"depth": {"range": [-0.3, 0.3], "points": 11},
+                "grid": {"depth_points": 3, "cable_points": 3},
+                "monte_carlo": {"samples": 30, "seed": 7, "depth": {"normal": 0.1},
+                                "damping_ratio": {"uniform": [0.0, 0.02]}}}}"#,
+    )
+    .unwrap();
     let os = |s: &str| std::ffi::OsString::from(s);
     let mut outs = Vec::new();
     for threads in ["1", "2"] {
@@ -239,7 +254,7 @@ fn monte_carlo_output_is_deterministic_and_shards_merge() {
     let csv = String::from_utf8(
         outs[0]
             .iter()
-            .find(|f| f.0.ends_with("monte-carlo.csv"))
+            .find(|f| f.0 == "mc-determinism-monte-carlo.csv")
             .unwrap()
             .1
             .clone(),
