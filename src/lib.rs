@@ -15,7 +15,7 @@
 //! | [`design`] | exact residual rows, `objectives/` (one file each), `program/` (clarabel and the warm-start active-set solver), the τ grid |
 //! | [`sim`] | DOP853 integrator, Eq. 25 and the envelope amplitude, metrics |
 //! | [`reference`] | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
-//! | [`robustness`] | sweeps and grids of Vib%, insensitivity widths |
+//! | [`robustness`] | sweeps and grids of Vib%, insensitivity widths, Monte Carlo statistics (`robustness/monte_carlo.rs`) |
 //! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
 //! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`result`] | the result JSON contract (plain data) |

@@ -1,7 +1,8 @@
 //! Robustness: Vib% of TORB (Eq. 25 at the end of the manoeuvre) of a command designed on the
 //! nominal plant, applied to perturbed plants — liquid depth and cable length (nonlinear Eq. 18,
 //! as in Figure 11), all natural frequencies scaled together (linear model), and a 2-D
-//! depth × cable grid — and the insensitivity width of each sweep.
+//! depth × cable grid — and the insensitivity width of each sweep; random plants and the
+//! statistics of Vib% over them in [`monte_carlo`] (issue 12).
 
 use crate::command::Command;
 use crate::error::InputError;

@@ -60,7 +60,7 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
 
 /// All files of one problem: `<name>.json` (complete), `<name>.md`, `<name>.csv`, and where they
 /// apply `<name>-sweeps.csv`, `<name>-command.svg`, `<name>-robustness.svg`,
-/// `<name>-grid-<design>.svg`, `<name>-<design>-trajectory.csv` (file names as [`crate::problem::output_files`] lists them).
+/// `<name>-grid-<design>.svg`, `<name>-monte-carlo.csv`, `<name>-monte-carlo.svg`, `<name>-<design>-trajectory.csv` (file names as [`crate::problem::output_files`] lists them).
 /// Everything is rendered before the first file is written. Returns the names written.
 pub fn write_all(
     dir: &Path,
