@@ -49,12 +49,13 @@ def factors(rng, points):
     return out
 
 
-def tank(problem, depth=0.0, cable=0.0):
+def tank(problem, depth=0.0, cable=0.0, zeta=None):
+    """The simulation tank with depth and cable length × (1 + factor), liquid damping `zeta`."""
     p = json.loads(json.dumps(problem["plant"]))
     sim = problem.get("simulation", {})
     p["liquid"]["depth"] *= 1.0 + depth
     p["cable_length"] *= 1.0 + cable
-    return ref.tank_from_spec(p, sim.get("modes"), sim.get("damping_ratio"))
+    return ref.tank_from_spec(p, sim.get("modes"), sim.get("damping_ratio") if zeta is None else zeta)
 
 
 def simulate_steps(t, steps, rtol, atol):
@@ -80,9 +81,9 @@ def torb_steps(lim):
     return [(0.0, a), (t1, -a), (t1 + tc, -a), (2 * t1 + tc, a)]
 
 
-def vib_pct(problem, cmd, depth, cable, rtol, atol):
+def vib_pct(problem, cmd, depth, cable, rtol, atol, zeta=None):
     """Vib% of TORB of one command on one perturbed tank: cmd is ("psc", c, tau, tc) or ("steps", steps)."""
-    t = tank(problem, depth, cable)
+    t = tank(problem, depth, cable, zeta)
     lim = problem["limits"]
     x_torb = simulate_steps(t, torb_steps(lim), rtol, atol)
     if cmd[0] == "psc":
