@@ -213,7 +213,7 @@ pub fn write_outputs(
     let mut written = Vec::new();
     for o in outcomes.iter_mut() {
         if let Outcome::Done(run) = o {
-            match report::write_all(out, &run.setup, &run.result, timings) {
+            match report::write_all(out, run, timings) {
                 Ok(names) => written.extend(names),
                 Err(e) => *o = Outcome::Failed(Failure::Internal(e)),
             }

@@ -185,7 +185,7 @@ fn run_cmd(file: PathBuf, out: Option<PathBuf>, timings: bool) -> Result<Exit, F
             Ok(Exit::Ok)
         }
         Some(dir) => {
-            report::write_all(&dir, &run.setup, &run.result, timings).map_err(internal)?;
+            report::write_all(&dir, &run, timings).map_err(internal)?;
             eprintln!(
                 "{}: ok ({} designs) → {}",
                 file.display(),

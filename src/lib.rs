@@ -20,9 +20,9 @@
 //! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`result`] | the result JSON contract (plain data) |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
-//! | [`run`] | one problem from spec to result (orchestration only) |
+//! | [`run`] | one problem from spec to result and the simulated responses (orchestration only) |
 //! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
-//! | [`report`] | JSON, Markdown, CSV and SVG renderings of a result; sampled trajectories (`export`) |
+//! | [`report`] | JSON, Markdown, CSV and SVG renderings of a run (figures draw its `run::Responses`); sampled trajectories (`export`) |
 //! | [`batch`] | many problem files: collisions, isolated runs, outputs, shard and merge |
 //! | [`cli`] | argument parsing (clap) and dispatch |
 //!

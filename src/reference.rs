@@ -262,6 +262,33 @@ impl Setup {
         sim::simulate(&self.sim_plant, &self.sim_ss, cmd, true, self.opts)
     }
 
+    /// [`Setup::simulate`] continued at rest to `horizon` in the same integration.
+    pub fn simulate_continued(
+        &self,
+        cmd: &Command,
+        horizon: f64,
+    ) -> Result<sim::Continued, SimError> {
+        sim::simulate_continued(&self.sim_plant, &self.sim_ss, cmd, horizon, true, self.opts)
+    }
+
+    /// The common horizon the responses of commands up to `t_max` long are simulated (and
+    /// drawn) to: `t_max` plus time for the free response, one period of the slowest simulated
+    /// mode, between 20 % and 50 % of `t_max`.
+    pub(crate) fn response_horizon(&self, t_max: f64) -> f64 {
+        let w_min = self
+            .sim_plant
+            .vib_frequencies()
+            .into_iter()
+            .filter(|w| w.is_finite() && *w > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let tail = if w_min.is_finite() {
+            2.0 * std::f64::consts::PI / w_min
+        } else {
+            0.0
+        };
+        t_max + tail.clamp(0.2 * t_max, (0.5 * t_max).max(1e-9))
+    }
+
     /// The reference a perturbed plant's Vib% divides by: TORB simulated on it, or its step
     /// amplitude.
     pub(crate) fn reference_on(

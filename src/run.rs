@@ -14,7 +14,7 @@ pub use crate::result::*;
 use crate::robustness::{SweepPlan, UnitValue};
 use crate::search::{design_degree, solve_spec};
 use crate::shard::Selection;
-use crate::sim::{Metrics, SimError};
+use crate::sim::{Continued, Metrics, SimError};
 
 /// Default Vib% tolerance of the nonlinear check (the paper's 5% band).
 pub const DEFAULT_CHECK_VIB_PCT: f64 = 5.0;
@@ -34,9 +34,22 @@ fn metrics_out(m: &Metrics, reference: Reference) -> MetricsOut {
 
 /// Nonlinear metrics of a command on the simulation plant, Vib% relative to TORB there.
 fn metrics(setup: &Setup, cmd: &Command) -> Result<MetricsOut, SimError> {
-    let traj = setup.simulate(cmd)?;
-    let m = crate::sim::metrics_with(&setup.sim_plant, &traj, setup.amplitude);
-    Ok(metrics_out(&m, setup.torb_vib_sim))
+    Ok(measured(setup, &setup.simulate(cmd)?))
+}
+
+fn measured(setup: &Setup, traj: &crate::sim::Trajectory) -> MetricsOut {
+    let m = crate::sim::metrics_with(&setup.sim_plant, traj, setup.amplitude);
+    metrics_out(&m, setup.torb_vib_sim)
+}
+
+/// [`metrics`] from a simulation that goes on at rest to `horizon`, handed back for the figures.
+fn metrics_and_response(
+    setup: &Setup,
+    cmd: &Command,
+    horizon: f64,
+) -> Result<(MetricsOut, Continued), SimError> {
+    let c = setup.simulate_continued(cmd, horizon)?;
+    Ok((measured(setup, &c.manoeuvre), c))
 }
 
 /// Builds the design plant of a validated problem and checks its physics and scales.
@@ -85,12 +98,24 @@ pub fn run_problem(problem: &Problem) -> Result<ProblemResult, InputError> {
     run_problem_with(problem, 0, Selection::All).map(|r| r.result)
 }
 
-/// A problem's result, the setup that produced it (figures re-simulate from it) and, for a
-/// shard, the values of its units: (command, unit, value).
+/// A problem's result, the setup that produced it, the simulated responses the figures draw
+/// and, for a shard, the values of its units: (command, unit, value).
 pub struct ProblemRun {
     pub setup: Setup,
     pub result: ProblemResult,
     pub units: Vec<(usize, usize, UnitValue)>,
+    pub responses: Responses,
+}
+
+/// The nonlinear responses on the simulation plant that the command figure draws: the run's
+/// own metric simulations of TORB and of every design with a command, each continued at rest
+/// (ü = 0) to one horizon so that the residual vibration shows. Not part of the result JSON.
+pub struct Responses {
+    /// The common end of every response ([`Setup`]'s response horizon of the longest command).
+    pub horizon: f64,
+    pub torb: Continued,
+    /// One per design of the result, in its order; `None` where the design has no command.
+    pub designs: Vec<Option<Continued>>,
 }
 
 /// The commands robustness is evaluated on, in unit order.
@@ -137,21 +162,38 @@ pub fn run_problem_with(
     index: usize,
     selection: Selection,
 ) -> Result<ProblemRun, InputError> {
+    use rayon::prelude::*;
     let setup = prepare(problem)?;
-    let designs: Vec<DesignResult> = {
-        use rayon::prelude::*;
-        problem
-            .designs
-            .par_iter()
-            .map(|d| run_design(&setup, d))
-            .collect::<Result<_, _>>()?
-    };
+    let solved: Vec<Solved> = problem
+        .designs
+        .par_iter()
+        .map(|d| solve_design(&setup, d))
+        .collect::<Result<_, _>>()?;
+    // The responses are simulated to one horizon after the longest command (TORB included).
+    let horizon = setup.response_horizon(
+        solved
+            .iter()
+            .filter_map(|s| Some(s.1.as_ref()?.1.duration()))
+            .fold(setup.torb_cmd.duration(), f64::max),
+    );
+    let (designs, design_responses): (Vec<DesignResult>, Vec<Option<Continued>>) = solved
+        .into_par_iter()
+        .map(|(r, sol)| finish_design(&setup, r, sol, Some(horizon)))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
     let baselines: Vec<BaselineResult> = setup
         .baselines
         .iter()
         .map(|&kind| run_baseline(&setup, kind))
         .collect::<Result<_, _>>()?;
-    let mut result = problem_result(&setup, designs, baselines)?;
+    let (torb_metrics, torb_response) = metrics_and_response(&setup, &setup.torb_cmd, horizon)?;
+    let mut result = problem_result(&setup, torb_metrics, designs, baselines);
+    let responses = Responses {
+        horizon,
+        torb: torb_response,
+        designs: design_responses,
+    };
     let mut units = Vec::new();
     if let Some(spec) = &problem.robustness
         && selection != Selection::Nothing
@@ -184,16 +226,18 @@ pub fn run_problem_with(
         setup,
         result,
         units,
+        responses,
     })
 }
 
 fn problem_result(
     setup: &Setup,
+    torb_metrics: MetricsOut,
     designs: Vec<DesignResult>,
     baselines: Vec<BaselineResult>,
-) -> Result<ProblemResult, SimError> {
+) -> ProblemResult {
     let problem = &setup.problem;
-    Ok(ProblemResult {
+    ProblemResult {
         name: problem.name.clone(),
         psc_version: env!("CARGO_PKG_VERSION").to_string(),
         plant: plant_summary(&setup.plant),
@@ -220,7 +264,7 @@ fn problem_result(
             label: "torb".into(),
             manoeuvre_time: setup.torb_cmd.duration(),
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
-            metrics: metrics(setup, &setup.torb_cmd)?,
+            metrics: torb_metrics,
             linear_residual: setup.torb_linear_residual,
             impulses: Vec::new(),
             design_frequencies: Vec::new(),
@@ -229,7 +273,7 @@ fn problem_result(
         },
         designs,
         baselines,
-    })
+    }
 }
 
 /// Residual-vibration tolerance of the EI family of shapers.
@@ -381,10 +425,20 @@ fn check_design(
     ))
 }
 
+/// Designs one command of a problem (τ policy, solve, simulated check); its simulation ends at T.
 pub fn run_design(
     setup: &Setup,
     spec: &crate::problem::DesignSpec,
 ) -> Result<DesignResult, InputError> {
+    let (r, sol) = solve_design(setup, spec)?;
+    Ok(finish_design(setup, r, sol, None)?.0)
+}
+
+/// A design result before its simulation, and its solution and command where it has one.
+type Solved = (DesignResult, Option<(DesignSolution, Command)>);
+
+/// The τ policy and the solve of one design (an infeasible one is complete here).
+fn solve_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> Result<Solved, InputError> {
     let (outcome, search, smallest) = solve_spec(setup, spec)?;
     let mut r = empty_design(setup, spec);
     r.smallest_feasible_tau = smallest;
@@ -398,12 +452,29 @@ pub fn run_design(
             r.status = DesignStatus::Infeasible;
             r.reason = Some(reason);
             r.solver = solver.map(solver_out);
-            return Ok(r);
+            return Ok((r, None));
         }
     };
     let v_f = setup.problem.limits.max_velocity;
     let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
-    let metrics = metrics(setup, &cmd)?;
+    Ok((r, Some((sol, cmd))))
+}
+
+/// The simulation (to `horizon` where given) and the check of a solved design, and its numbers.
+fn finish_design(
+    setup: &Setup,
+    mut r: DesignResult,
+    solved: Option<(DesignSolution, Command)>,
+    horizon: Option<f64>,
+) -> Result<(DesignResult, Option<Continued>), SimError> {
+    let Some((sol, cmd)) = solved else {
+        return Ok((r, None));
+    };
+    let v_f = setup.problem.limits.max_velocity;
+    let (metrics, response) = match horizon {
+        Some(h) => metrics_and_response(setup, &cmd, h).map(|(m, c)| (m, Some(c)))?,
+        None => (metrics(setup, &cmd)?, None),
+    };
     let (check, lin_res) = check_design(setup, &cmd, &metrics)?;
     if !check.passed {
         r.status = DesignStatus::CheckFailed;
@@ -429,7 +500,7 @@ pub fn run_design(
     r.metrics = Some(metrics);
     r.solver = sol.solver.clone().map(solver_out);
     r.objective_value = sol.objective_value;
-    Ok(r)
+    Ok((r, response))
 }
 
 /// Manoeuvre times on the grid are reported to 1e-9 s (binary noise removed).

@@ -434,6 +434,114 @@ impl Integrator {
     }
 }
 
+/// The output samples j·dt ≤ `t_end` (to within 1e-9 dt).
+fn sample_times(t_end: f64, dt: f64) -> Result<Vec<f64>, SimError> {
+    let samples_f = (t_end / dt + 1e-9).floor();
+    if !(samples_f.is_finite() && samples_f <= MAX_SAMPLES as f64) {
+        return Err(SimError::TooManySamples { samples: samples_f });
+    }
+    Ok((0..=samples_f as usize).map(|j| j as f64 * dt).collect())
+}
+
+/// Where the integrator stops: every sample, piece boundary and the end of `cmd`, sorted,
+/// stops within 1e-12 s of the one before merged into it.
+fn stops_of(cmd: &Command, samples: &[f64]) -> Vec<f64> {
+    let mut stops: Vec<f64> = samples.to_vec();
+    for p in &cmd.pieces {
+        stops.push(p.t0);
+        stops.push(p.t1);
+    }
+    stops.push(cmd.duration());
+    stops.sort_by(f64::total_cmp);
+    stops.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    stops
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Sampled simulations started on this thread (tests count them).
+    pub(crate) static SAMPLED_RUNS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// One sampled integration from rest: it goes through a list of stops, recording the state
+/// at every sample it lands on, and can be resumed with more stops (and another command that
+/// extends the first).
+struct Sampler<'a> {
+    plant: &'a Plant,
+    ss: &'a StateSpace,
+    nonlinear: bool,
+    samples: Vec<f64>,
+    integ: Integrator,
+    y: Vec<f64>,
+    states: Vec<Vec<f64>>,
+    piece_idx: usize,
+    t: f64,
+}
+
+impl<'a> Sampler<'a> {
+    fn new(
+        plant: &'a Plant,
+        ss: &'a StateSpace,
+        nonlinear: bool,
+        opts: SimOptions,
+        samples: Vec<f64>,
+    ) -> Sampler<'a> {
+        #[cfg(test)]
+        SAMPLED_RUNS.with(|c| c.set(c.get() + 1));
+        let dim = 2 * plant.coordinates();
+        Sampler {
+            plant,
+            ss,
+            nonlinear,
+            states: Vec::with_capacity(samples.len()),
+            samples,
+            integ: Integrator::new(dim, opts),
+            y: vec![0.0; dim],
+            piece_idx: 0,
+            t: 0.0,
+        }
+    }
+
+    /// Integrates under `cmd` through `stops` (all after the last one done).
+    fn run(&mut self, cmd: &Command, stops: &[f64]) -> Result<(), SimError> {
+        for &stop in stops {
+            let t = self.t;
+            if stop > t {
+                while self.piece_idx + 1 < cmd.pieces.len()
+                    && cmd.pieces[self.piece_idx].t1 <= t + 1e-12
+                {
+                    self.piece_idx += 1;
+                }
+                let piece = cmd
+                    .pieces
+                    .get(self.piece_idx)
+                    .filter(|p| t + 1e-12 >= p.t0 && t < p.t1);
+                let rhs = PlantRhs::new(self.plant, self.ss, piece, self.nonlinear);
+                self.integ.advance(&rhs, t, stop, &mut self.y)?;
+                self.t = stop;
+            }
+            while let Some(&s) = self.samples.get(self.states.len()) {
+                if (s - self.t).abs() >= 1e-9 {
+                    break;
+                }
+                self.states.push(self.y.clone());
+            }
+        }
+        Ok(())
+    }
+
+    /// The samples `from..` recorded so far, the current state as the final one.
+    fn trajectory(&self, from: usize, to: usize) -> Trajectory {
+        Trajectory {
+            times: self.samples[from..to].to_vec(),
+            states: self.states[from..to].to_vec(),
+            final_state: self.y.clone(),
+            steps: self.integ.steps,
+            rejected: self.integ.rejected,
+        }
+    }
+}
+
 /// Simulates the plant from rest under the command, with outputs on the dt grid.
 /// `nonlinear` selects Eq. 18 (tank) instead of Eq. 19.
 pub fn simulate(
@@ -443,54 +551,99 @@ pub fn simulate(
     nonlinear: bool,
     opts: SimOptions,
 ) -> Result<Trajectory, SimError> {
-    let dim = 2 * plant.coordinates();
-    let t_end = cmd.duration();
-    let samples_f = (t_end / opts.dt + 1e-9).floor();
-    if !(samples_f.is_finite() && samples_f <= MAX_SAMPLES as f64) {
-        return Err(SimError::TooManySamples { samples: samples_f });
-    }
-    let n_samples = samples_f as usize;
-    let samples: Vec<f64> = (0..=n_samples).map(|j| j as f64 * opts.dt).collect();
-    let mut stops: Vec<f64> = samples.clone();
-    for p in &cmd.pieces {
-        stops.push(p.t0);
-        stops.push(p.t1);
-    }
-    stops.push(t_end);
-    stops.sort_by(f64::total_cmp);
-    stops.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    let samples = sample_times(cmd.duration(), opts.dt)?;
+    let stops = stops_of(cmd, &samples);
+    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples);
+    s.run(cmd, &stops)?;
+    Ok(s.trajectory(0, s.states.len()))
+}
 
-    let mut y = vec![0.0; dim];
-    let mut integ = Integrator::new(dim, opts);
-    let mut states = Vec::with_capacity(samples.len());
-    let mut next_sample = 0;
-    let mut piece_idx = 0;
-    let mut t = 0.0;
-    for &stop in &stops {
-        if stop > t {
-            while piece_idx + 1 < cmd.pieces.len() && cmd.pieces[piece_idx].t1 <= t + 1e-12 {
-                piece_idx += 1;
-            }
-            let piece = cmd
-                .pieces
-                .get(piece_idx)
-                .filter(|p| t + 1e-12 >= p.t0 && t < p.t1);
-            let rhs = PlantRhs::new(plant, ss, piece, nonlinear);
-            integ.advance(&rhs, t, stop, &mut y)?;
-            t = stop;
-        }
-        while next_sample < samples.len() && (samples[next_sample] - t).abs() < 1e-9 {
-            states.push(y.clone());
-            next_sample += 1;
-        }
+/// A simulation that goes on at rest (ü = 0) after its command, to a later horizon.
+#[derive(Debug, Clone)]
+pub struct Continued {
+    /// The command's own trajectory: exactly what [`simulate`] returns.
+    pub manoeuvre: Trajectory,
+    /// The samples after it, up to the horizon (`final_state`: the state there), or why the
+    /// integration past the end of the command failed.
+    pub rest: Result<Trajectory, SimError>,
+}
+
+impl Continued {
+    /// Every sample (t, state) on [0, horizon], the manoeuvre's first (none when `rest` failed).
+    pub fn samples(&self) -> Result<Vec<(f64, &[f64])>, SimError> {
+        let rest = self.rest.as_ref().map_err(Clone::clone)?;
+        Ok([&self.manoeuvre, rest]
+            .into_iter()
+            .flat_map(|tr| {
+                tr.times
+                    .iter()
+                    .copied()
+                    .zip(tr.states.iter().map(Vec::as_slice))
+            })
+            .collect())
     }
-    Ok(Trajectory {
-        times: samples[..states.len()].to_vec(),
-        states,
-        final_state: y,
-        steps: integ.steps,
-        rejected: integ.rejected,
-    })
+}
+
+/// [`simulate`] of `cmd`, then of the plant at rest (ü = 0) up to `horizon` in the same
+/// integration: the manoeuvre's trajectory is [`simulate`]'s (metrics at T are unchanged), and
+/// its continuation is the sampled simulation of [`Command::followed_by_rest`] — one
+/// integration instead of two.
+///
+/// ```
+/// use psc::{command::Command, plant::Plant, problem::PlantSpec, sim};
+/// let plant = Plant::from_spec(&PlantSpec::Modal {
+///     frequencies: vec![2.0], damping_ratios: None, participation: None }).unwrap();
+/// let ss = plant.linear().state_space();
+/// let cmd = Command::from_steps(&[(0.0, 1.0), (1.0, -1.0)]); // ü = 1 on [0, 1)
+/// let opts = sim::SimOptions::default();
+/// let c = sim::simulate_continued(&plant, &ss, &cmd, 3.0, false, opts).unwrap();
+/// let alone = sim::simulate(&plant, &ss, &cmd, false, opts).unwrap();
+/// assert_eq!(c.manoeuvre.final_state, alone.final_state);
+/// // after the step: free oscillation ψ(t) = (cos ω(t−1) − cos ωt)/ω², ω = 2
+/// let (t, x) = *c.samples().unwrap().last().unwrap();
+/// assert_eq!(t, 3.0);
+/// assert!((x[0] - ((2.0f64 * 2.0).cos() - (2.0f64 * 3.0).cos()) / 4.0).abs() < 1e-9);
+/// ```
+pub fn simulate_continued(
+    plant: &Plant,
+    ss: &StateSpace,
+    cmd: &Command,
+    horizon: f64,
+    nonlinear: bool,
+    opts: SimOptions,
+) -> Result<Continued, SimError> {
+    let own = sample_times(cmd.duration(), opts.dt)?;
+    let own_stops = stops_of(cmd, &own);
+    let longer = cmd.followed_by_rest(horizon);
+    let samples = match sample_times(longer.duration(), opts.dt) {
+        Ok(s) => s,
+        Err(e) => {
+            return Ok(Continued {
+                manoeuvre: simulate(plant, ss, cmd, nonlinear, opts)?,
+                rest: Err(e),
+            });
+        }
+    };
+    let stops = stops_of(&longer, &samples);
+    if !stops.starts_with(&own_stops) {
+        // not one integration (never seen): simulate both, as if apart
+        return Ok(Continued {
+            manoeuvre: simulate(plant, ss, cmd, nonlinear, opts)?,
+            rest: simulate(plant, ss, &longer, nonlinear, opts).map(|mut tr| {
+                tr.times.drain(..own.len().min(tr.times.len()));
+                tr.states.drain(..own.len().min(tr.states.len()));
+                tr
+            }),
+        });
+    }
+    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples);
+    s.run(cmd, &own_stops)?;
+    let k = s.states.len().min(own.len());
+    let manoeuvre = s.trajectory(0, k);
+    let rest = s
+        .run(&longer, &stops[own_stops.len()..])
+        .map(|()| s.trajectory(k, s.states.len()));
+    Ok(Continued { manoeuvre, rest })
 }
 
 /// The state at the end of the command (no sampled path): the closed form of the linear model
@@ -890,6 +1043,49 @@ mod tests {
         for (a, b) in sampled.iter().zip(&free) {
             assert!((a - b).abs() < 1e-8 * scale, "{a} vs {b}");
         }
+    }
+
+    /// One integration continued at rest gives bit for bit the two it replaces: the command's
+    /// own simulation (the metrics) and the simulation of the command followed by rest (the
+    /// figures), on and off the dt grid, and the manoeuvre even where the rest cannot be sampled.
+    #[test]
+    fn continued_is_both_simulations_at_once() {
+        let plant = Plant::Tank(TankPlant::new(TankParams::paper(3)));
+        let ss = plant.linear().state_space();
+        let opts = SimOptions::default();
+        for (cmd, horizon) in [
+            (
+                Command::psc(&[0.4, -0.3, 0.2, 0.1, -0.05, 0.02], 1.3, 0.7),
+                4.6,
+            ),
+            (Command::psc(&[0.4, -0.3, 0.2], 1.2345, 0.0), 3.0001), // T, horizon off the grid
+            (
+                Command::from_steps(&[(0.0, 0.9), (0.5, -0.9), (1.5, -0.9), (2.0, 0.9)]),
+                2.4,
+            ),
+        ] {
+            let c = simulate_continued(&plant, &ss, &cmd, horizon, true, opts).unwrap();
+            let alone = simulate(&plant, &ss, &cmd, true, opts).unwrap();
+            assert_eq!(c.manoeuvre.times, alone.times);
+            assert_eq!(c.manoeuvre.states, alone.states);
+            assert_eq!(c.manoeuvre.final_state, alone.final_state);
+            assert_eq!(c.manoeuvre.steps, alone.steps);
+            let longer = simulate(&plant, &ss, &cmd.followed_by_rest(horizon), true, opts).unwrap();
+            let samples = c.samples().unwrap();
+            assert_eq!(samples.len(), longer.states.len());
+            for ((t, x), (tl, xl)) in samples.iter().zip(longer.times.iter().zip(&longer.states)) {
+                assert_eq!((*t, *x), (*tl, xl.as_slice()));
+            }
+            assert_eq!(c.rest.as_ref().unwrap().final_state, longer.final_state);
+        }
+        let cmd = Command::psc(&[0.4, -0.3, 0.2], 1.0, 0.0);
+        let far = 1.0 + MAX_SAMPLES as f64 * opts.dt * 2.0;
+        let c = simulate_continued(&plant, &ss, &cmd, far, true, opts).unwrap();
+        assert!(matches!(c.rest, Err(SimError::TooManySamples { .. })));
+        assert_eq!(
+            c.manoeuvre.final_state,
+            simulate(&plant, &ss, &cmd, true, opts).unwrap().final_state
+        );
     }
 
     #[test]

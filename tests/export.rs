@@ -48,7 +48,7 @@ fn trajectories_are_sampled_exactly_and_end_at_rest() {
     });
     let run = run_problem_with(&problem, 0, Selection::All).unwrap();
     let dir = tmp("table3");
-    let written = psc::report::write_all(&dir, &run.setup, &run.result, false).unwrap();
+    let written = psc::report::write_all(&dir, &run, false).unwrap();
     let listed = output_files(&problem);
     let d = problem.limits.distance;
     let mut seen = 0;
@@ -149,7 +149,7 @@ fn generic_plants_name_their_coordinates() {
     let problem = load_problem(text).unwrap();
     let run = run_problem_with(&problem, 0, Selection::All).unwrap();
     let dir = tmp("modal");
-    psc::report::write_all(&dir, &run.setup, &run.result, false).unwrap();
+    psc::report::write_all(&dir, &run, false).unwrap();
     let text = std::fs::read_to_string(dir.join("modal-export-s-trajectory.csv")).unwrap();
     let (header, rows) = rows(&text);
     assert_eq!(

@@ -108,6 +108,21 @@ impl Command {
         Command { pieces }
     }
 
+    /// The command followed by rest (ü = 0) up to `horizon` (unchanged when it ends later), so
+    /// that a simulation shows the free response after T.
+    pub fn followed_by_rest(&self, horizon: f64) -> Command {
+        let mut c = self.clone();
+        let t_end = c.duration();
+        if horizon > t_end {
+            c.pieces.push(Piece {
+                t0: t_end,
+                t1: horizon,
+                shape: Shape::Constant(0.0),
+            });
+        }
+        c
+    }
+
     /// Largest |ü| over the command.
     pub fn max_abs_acceleration(&self) -> f64 {
         self.pieces

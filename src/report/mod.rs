@@ -8,8 +8,8 @@ pub mod trajectory;
 
 pub use crate::files::write_atomic;
 use crate::problem::{export_of, label_file_part, trajectory_file};
-use crate::reference::Setup;
 use crate::result::ProblemResult;
+use crate::run::ProblemRun;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -61,13 +61,10 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
 /// All files of one problem: `<name>.json` (complete), `<name>.md`, `<name>.csv`, and where they
 /// apply `<name>-sweeps.csv`, `<name>-command.svg`, `<name>-robustness.svg`,
 /// `<name>-grid-<design>.svg`, `<name>-<design>-trajectory.csv` (file names as [`crate::problem::output_files`] lists them).
-/// Everything is rendered before the first file is written. Returns the names written.
-pub fn write_all(
-    dir: &Path,
-    setup: &Setup,
-    result: &ProblemResult,
-    timings: bool,
-) -> Result<Vec<String>, String> {
+/// Everything is rendered before the first file is written; the figures draw the run's own
+/// simulations ([`crate::run::Responses`]). Returns the names written.
+pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<String>, String> {
+    let (setup, result) = (&run.setup, &run.result);
     let name = &result.name;
     let mut files: Vec<(String, String)> = vec![
         (format!("{name}.json"), to_json(result, timings)?),
@@ -75,7 +72,7 @@ pub fn write_all(
         (format!("{name}.csv"), csv::designs_csv(result)),
         (
             format!("{name}-command.svg"),
-            plots::command_figure(setup, result)?,
+            plots::command_figure(setup, result, &run.responses)?,
         ),
     ];
     if let Some(s) = csv::sweep_csv(result) {

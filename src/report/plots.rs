@@ -5,11 +5,13 @@
 //! Everything is deterministic: same result → same bytes.
 
 use super::svg::{Panel, Series, heat_map, line_plot};
-use crate::command::{Command, Piece, Shape};
+use crate::command::Command;
 use crate::plant::Plant;
 use crate::reference::Setup;
 use crate::result::{DesignResult, DesignStatus, ProblemResult};
 use crate::robustness::{RobustnessOut, SweepOut};
+use crate::run::Responses;
+use crate::sim::Continued;
 
 /// Samples of the command panels (a), (b) over the plotted horizon.
 const COMMAND_SAMPLES: usize = 1000;
@@ -18,32 +20,18 @@ const EDGE: f64 = 1e-9;
 /// Most points drawn per response line (longer trajectories are thinned evenly).
 const MAX_RESPONSE_POINTS: usize = 2000;
 
-/// One command of the figure: legend label, the command, dashed or not.
-struct Drawn {
+/// One command of the figure: legend label, the command, dashed or not, its simulated response.
+struct Drawn<'a> {
     label: String,
     cmd: Command,
     dashed: bool,
+    response: &'a Continued,
 }
 
 /// The PSC command of a design, when it has one.
 fn design_command(d: &DesignResult) -> Option<Command> {
     let c = d.basis_coefficients.as_ref()?;
     Some(Command::psc(c, d.tau?, d.cruise_time?))
-}
-
-/// The command followed by rest (ü = 0) up to `horizon`, so that the free response after T
-/// is simulated and drawn too.
-fn extended(cmd: &Command, horizon: f64) -> Command {
-    let mut c = cmd.clone();
-    let t_end = c.duration();
-    if horizon > t_end {
-        c.pieces.push(Piece {
-            t0: t_end,
-            t1: horizon,
-            shape: Shape::Constant(0.0),
-        });
-    }
-    c
 }
 
 /// Sample times on [0, horizon]: an even grid plus both sides of every piece boundary.
@@ -76,49 +64,39 @@ fn thinned(len: usize) -> Vec<usize> {
     idx
 }
 
-/// Plotted time horizon: the longest command plus time for the free response (one period of
-/// the slowest simulated mode, between 20 % and 50 % of the longest T).
-fn horizon(setup: &Setup, t_max: f64) -> f64 {
-    let w_min = setup
-        .sim_plant
-        .vib_frequencies()
-        .into_iter()
-        .filter(|w| w.is_finite() && *w > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    let tail = if w_min.is_finite() {
-        2.0 * std::f64::consts::PI / w_min
-    } else {
-        0.0
-    };
-    t_max + tail.clamp(0.2 * t_max, (0.5 * t_max).max(1e-9))
-}
-
 /// Figures 3–8: ü, u̇, the swing angle θ and the free-surface motion at the wall Σ q_i of
 /// every design that has a command (status other than "infeasible") against TORB (dashed).
-/// Responses are the nonlinear simulation (Eq. 18) on the simulation plant; each command is
-/// followed by rest until a common horizon so that the residual vibration shows.
-/// Non-tank plants show the first coordinate and the sum of the others instead.
-pub(crate) fn command_figure(setup: &Setup, result: &ProblemResult) -> Result<String, String> {
+/// Responses are the run's nonlinear simulations (Eq. 18) on the simulation plant, each command
+/// followed by rest until a common horizon so that the residual vibration shows (nothing is
+/// simulated here). Non-tank plants show the first coordinate and the sum of the others instead.
+pub(crate) fn command_figure(
+    setup: &Setup,
+    result: &ProblemResult,
+    responses: &Responses,
+) -> Result<String, String> {
     let mut drawn = vec![Drawn {
         label: format!("TORB (T = {:.2} s)", setup.torb_cmd.duration()),
         cmd: setup.torb_cmd.clone(),
         dashed: true,
+        response: &responses.torb,
     }];
-    for d in result
-        .designs
-        .iter()
-        .filter(|d| d.status != DesignStatus::Infeasible)
-    {
+    for (d, response) in result.designs.iter().zip(&responses.designs) {
+        if d.status == DesignStatus::Infeasible {
+            continue;
+        }
         if let Some(cmd) = design_command(d) {
+            let response = response.as_ref().ok_or_else(|| {
+                format!("figure of {}: {} was not simulated", result.name, d.label)
+            })?;
             drawn.push(Drawn {
                 label: format!("{} (T = {:.2} s)", d.label, cmd.duration()),
                 cmd,
                 dashed: false,
+                response,
             });
         }
     }
-    let t_max = drawn.iter().map(|d| d.cmd.duration()).fold(0.0, f64::max);
-    let t_h = horizon(setup, t_max);
+    let t_h = responses.horizon;
 
     let tank = matches!(setup.sim_plant, Plant::Tank(_));
     let n = setup.sim_plant.coordinates();
@@ -127,7 +105,7 @@ pub(crate) fn command_figure(setup: &Setup, result: &ProblemResult) -> Result<St
     let mut first = Vec::new();
     let mut rest = Vec::new();
     for d in &drawn {
-        let cmd = extended(&d.cmd, t_h);
+        let cmd = d.cmd.followed_by_rest(t_h);
         let times = command_times(&cmd, t_h);
         let series = |points: Vec<(f64, f64)>| Series {
             label: d.label.clone(),
@@ -141,10 +119,11 @@ pub(crate) fn command_figure(setup: &Setup, result: &ProblemResult) -> Result<St
         vel.push(series(
             times.iter().copied().zip(cmd.velocity_at(&times)).collect(),
         ));
-        let traj = setup
-            .simulate(&cmd)
+        let samples = d
+            .response
+            .samples()
             .map_err(|e| format!("figure of {}: {e}", result.name))?;
-        let idx = thinned(traj.states.len());
+        let idx = thinned(samples.len());
         let (s0, s1) = if tank {
             (180.0 / std::f64::consts::PI, 1e3)
         } else {
@@ -152,12 +131,12 @@ pub(crate) fn command_figure(setup: &Setup, result: &ProblemResult) -> Result<St
         };
         first.push(series(
             idx.iter()
-                .map(|&k| (traj.times[k], s0 * traj.states[k][0]))
+                .map(|&k| (samples[k].0, s0 * samples[k].1[0]))
                 .collect(),
         ));
         rest.push(series(
             idx.iter()
-                .map(|&k| (traj.times[k], s1 * traj.states[k][1..n].iter().sum::<f64>()))
+                .map(|&k| (samples[k].0, s1 * samples[k].1[1..n].iter().sum::<f64>()))
                 .collect(),
         ));
     }
@@ -376,17 +355,23 @@ pub(super) mod fixtures {
     use crate::command::torb_steps;
     use crate::reference::Setup;
     use crate::robustness::{GridOut, RobustnessOut, SweepOut};
-    pub use crate::run::prepare;
-    use crate::run::{ProblemResult, run_problem};
+    use crate::run::{ProblemResult, ProblemRun, run_problem_with};
+    use crate::shard::Selection;
     use std::sync::OnceLock;
 
-    pub fn table3() -> &'static (Setup, ProblemResult) {
-        static CELL: OnceLock<(Setup, ProblemResult)> = OnceLock::new();
+    /// The run of paper Table 3 (every unit, as a batch computes it).
+    pub fn table3_run() -> &'static ProblemRun {
+        static CELL: OnceLock<ProblemRun> = OnceLock::new();
         CELL.get_or_init(|| {
             let text = include_str!("../../problems/paper-table3.json");
             let problem = crate::problem::load_problem(text).expect("paper-table3 loads");
-            (prepare(&problem).unwrap(), run_problem(&problem).unwrap())
+            run_problem_with(&problem, 0, Selection::All).unwrap()
         })
+    }
+
+    pub fn table3() -> (&'static Setup, &'static ProblemResult) {
+        let run = table3_run();
+        (&run.setup, &run.result)
     }
 
     /// A V-shaped sweep: Vib% = 100 |f| / (1 + 10 |f|) · scale, with its 5% width.
@@ -460,7 +445,14 @@ mod tests {
     #[test]
     fn command_figure_has_every_design() {
         let (setup, r) = table3();
-        let s = command_figure(setup, r).unwrap();
+        let responses = &super::fixtures::table3_run().responses;
+        let before = crate::sim::SAMPLED_RUNS.with(|c| c.get());
+        let s = command_figure(setup, r, responses).unwrap();
+        assert_eq!(
+            crate::sim::SAMPLED_RUNS.with(|c| c.get()),
+            before,
+            "the figure draws the run's simulations and simulates nothing"
+        );
         assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
         let torb = format!(">TORB (T = {:.2} s)</text>", setup.torb_cmd.duration());
         assert!(s.contains(&torb), "legend {torb}");
@@ -482,7 +474,62 @@ mod tests {
         assert!(s.contains("θ (deg)") && s.contains("Σ qᵢ (mm)"));
         assert_eq!(s.matches(r#"<g id="panel-"#).count(), 4);
         assert!(s.contains(&r.name));
-        assert_eq!(s, command_figure(setup, r).unwrap(), "deterministic");
+        assert_eq!(
+            s,
+            command_figure(setup, r, responses).unwrap(),
+            "deterministic"
+        );
+    }
+
+    /// A run simulates each command once (TORB, every solved design, every baseline) and hands
+    /// the responses to the report, which simulates nothing; a merge (`Selection::Nothing`)
+    /// draws the same figure.
+    #[test]
+    fn one_simulation_per_command_none_in_the_report() {
+        let mut v: serde_json::Value =
+            serde_json::from_str(include_str!("../../problems/paper-table3.json")).unwrap();
+        v["baselines"] = serde_json::json!(["zv"]);
+        v["designs"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"label": "short", "smoothness": "smooth", "tau": 0.5}));
+        let p = crate::problem::load_problem(&v.to_string()).unwrap();
+        let count = || crate::sim::SAMPLED_RUNS.with(|c| c.get());
+        // one worker thread: every simulation of the run is counted on it
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let (run, sims) = pool.install(|| {
+            let before = count();
+            let run = crate::run::run_problem_with(&p, 0, crate::shard::Selection::Nothing);
+            (run.unwrap(), count() - before)
+        });
+        let r = &run.result;
+        let solved = r
+            .designs
+            .iter()
+            .filter(|d| d.basis_coefficients.is_some())
+            .count();
+        assert_eq!((solved, r.designs.len(), r.baselines.len()), (3, 4, 1));
+        assert_eq!(sims, 1 + solved + r.baselines.len());
+        assert!(
+            run.responses.designs[3].is_none(),
+            "infeasible: no response"
+        );
+        let dir = std::env::temp_dir().join(format!("psc-plots-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let before = count();
+        super::super::write_all(&dir, &run, false).unwrap();
+        assert_eq!(count(), before, "the report simulates nothing");
+        let figure = std::fs::read_to_string(dir.join("paper-table3-command.svg")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let all = super::fixtures::table3_run();
+        let plain = command_figure(&all.setup, &all.result, &all.responses).unwrap();
+        assert_eq!(
+            figure, plain,
+            "baselines and infeasible designs are not drawn"
+        );
     }
 
     #[test]
@@ -491,11 +538,8 @@ mod tests {
             "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
             "designs":[{"label":"smooth","smoothness":"smooth","tau":"min"}]}"#;
         let p = crate::problem::load_problem(text).expect("valid modal problem");
-        let (setup, r) = (
-            crate::run::prepare(&p).unwrap(),
-            crate::run::run_problem(&p).unwrap(),
-        );
-        let s = command_figure(&setup, &r).unwrap();
+        let run = crate::run::run_problem_with(&p, 0, crate::shard::Selection::All).unwrap();
+        let s = command_figure(&run.setup, &run.result, &run.responses).unwrap();
         assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
         assert!(s.contains("x₁ (model units)") && s.contains("sum of coordinates 2…3"));
         assert!(s.contains("linear simulation") && !s.contains("θ (deg)"));
@@ -507,7 +551,7 @@ mod tests {
     fn command_samples_both_sides_of_jumps() {
         let (setup, _) = table3();
         let t = setup.torb_cmd.duration();
-        let cmd = extended(&setup.torb_cmd, 1.2 * t);
+        let cmd = setup.torb_cmd.followed_by_rest(1.2 * t);
         let times = command_times(&cmd, 1.2 * t);
         for p in &setup.torb_cmd.pieces {
             assert!(times.contains(&(p.t0 + EDGE)) && times.contains(&(p.t1 - EDGE)));
@@ -573,6 +617,6 @@ mod tests {
         assert_eq!(s, grid_figure(&r, 0).unwrap());
         assert!(grid_figure(&r, 1).is_none());
         assert!(grid_figure(&r, 99).is_none());
-        assert!(grid_figure(&table3().1, 0).is_none());
+        assert!(grid_figure(table3().1, 0).is_none());
     }
 }
