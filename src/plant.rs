@@ -97,6 +97,19 @@ impl LinearModel {
     }
 
     /// Undamped natural frequencies ω_n,i (rad/s, ascending) from (K − ω² M) Φ = 0 (Eq. 2).
+    ///
+    /// ```
+    /// use psc::{plant::Plant, problem::PlantSpec};
+    /// // Two unit masses, springs 1–1–1: K = [[2, −1], [−1, 2]], ω² = 1 and 3.
+    /// let plant = Plant::from_spec(&PlantSpec::Matrices {
+    ///     m: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
+    ///     c: None,
+    ///     k: vec![vec![2.0, -1.0], vec![-1.0, 2.0]],
+    ///     b: vec![1.0, 0.0],
+    /// }).unwrap();
+    /// let w = plant.linear().natural_frequencies();
+    /// assert!((w[0] - 1.0).abs() < 1e-12 && (w[1] - 3f64.sqrt()).abs() < 1e-12);
+    /// ```
     pub fn natural_frequencies(&self) -> Vec<f64> {
         self.undamped_modes().omega
     }
@@ -357,6 +370,19 @@ pub enum Plant {
 
 impl Plant {
     /// Builds the design plant from a validated spec.
+    ///
+    /// ```
+    /// use psc::plant::Plant;
+    /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
+    /// let problem = psc::problem::load_problem(&text).unwrap();
+    /// let Plant::Tank(tank) = Plant::from_spec(&problem.plant).unwrap() else { unreachable!() };
+    /// // First lateral sloshing mode of the rectangular tank: ω² = g k tanh(k h), k = π/W.
+    /// let k = std::f64::consts::PI / 0.25;
+    /// assert!((tank.lateral_frequencies[0] - (9.81 * k * (k * 0.025).tanh()).sqrt()).abs() < 1e-12);
+    /// // The coupled swing and sloshing frequencies (Eq. 2), as results/paper-table3.json records.
+    /// let w = Plant::Tank(tank).vib_frequencies();
+    /// assert!((w[0] - 3.796737521815259).abs() < 1e-9 && (w[1] - 7.6930732995818625).abs() < 1e-9);
+    /// ```
     pub fn from_spec(spec: &PlantSpec) -> Result<Plant, InputError> {
         Ok(match spec {
             PlantSpec::SuspendedTank {

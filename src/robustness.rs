@@ -179,6 +179,10 @@ pub struct SweepPlan {
 }
 
 /// `points` factors evenly spaced over `range`, with 0 (nominal) snapped exactly when it is on the grid.
+///
+/// ```
+/// assert_eq!(psc::robustness::factors([-0.2, 0.2], 5), vec![-0.2, -0.1, 0.0, 0.1, 0.2]);
+/// ```
 pub fn factors(range: [f64; 2], points: usize) -> Vec<f64> {
     (0..points)
         .map(|i| {
@@ -363,6 +367,17 @@ impl SweepPlan {
 /// Returns (width, [lo, hi], open) — open when the band reaches an end of the sweep. A point
 /// counts as inside up to tol (1 + 1e-6): EI shapers sit exactly at their tolerance at the design
 /// frequency, where integration noise (~1e-9) must not decide the band.
+///
+/// ```
+/// // Vib% = 100 |f| on f = −0.2 … 0.2: the 5% band is |f| ≤ 0.05, width 0.1, inside the sweep.
+/// let points: Vec<[f64; 2]> = psc::robustness::factors([-0.2, 0.2], 9)
+///     .into_iter().map(|f| [f, 100.0 * f.abs()]).collect();
+/// let (width, [lo, hi], open) = psc::robustness::band_width(&points, 5.0);
+/// assert!((width - 0.1).abs() < 1e-12 && (lo + 0.05).abs() < 1e-12 && (hi - 0.05).abs() < 1e-12);
+/// assert!(!open);
+/// // With a 50% band it reaches both ends of the sweep: open, width ≥ 0.4.
+/// assert_eq!(psc::robustness::band_width(&points, 50.0), (0.4, [-0.2, 0.2], true));
+/// ```
 pub fn band_width(points: &[[f64; 2]], tol: f64) -> (f64, [f64; 2], bool) {
     let tol_in = tol * (1.0 + 1e-6);
     let mut pts = points.to_vec();

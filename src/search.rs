@@ -25,6 +25,17 @@ pub fn design_degree(plant: &Plant, spec: &DesignSpec) -> usize {
 /// Returns the outcome, what the search saw (with `scan`) and, for an infeasible fixed τ, the
 /// smallest feasible τ on the grid. Fails only where a simulation of the `width_target` sweep
 /// fails.
+///
+/// ```
+/// use psc::design::DesignOutcome;
+/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
+/// let problem = psc::problem::load_problem(&text).unwrap();
+/// let setup = psc::run::prepare(&problem).unwrap();
+/// // "unsmooth", τ = "min": Table 3's smallest manoeuvre time on the 0.01 s grid is 3.32 s.
+/// let (outcome, _, _) = psc::search::solve_spec(&setup, &problem.designs[0]).unwrap();
+/// let DesignOutcome::Ok(sol) = outcome else { panic!() };
+/// assert!((sol.manoeuvre_time(problem.limits.max_velocity) - 3.32).abs() < 1e-9);
+/// ```
 pub fn solve_spec(
     setup: &Setup,
     spec: &DesignSpec,

@@ -27,6 +27,17 @@ pub enum Selection {
 
 impl Selection {
     /// Whether unit `unit` (counted over all commands) of problem `index` is computed.
+    ///
+    /// ```
+    /// use psc::shard::Selection;
+    /// // Every unit of every problem is taken by exactly one of N shards.
+    /// for (index, unit) in [(0, 0), (0, 5), (3, 7)] {
+    ///     let takers = (1..=3).filter(|&k| Selection::Shard { k, n: 3 }.takes(index, unit)).count();
+    ///     assert_eq!(takers, 1);
+    /// }
+    /// assert!(Selection::Shard { k: 2, n: 3 }.takes(0, 1));
+    /// assert!(Selection::All.takes(0, 1) && !Selection::Nothing.takes(0, 1));
+    /// ```
     pub fn takes(self, index: usize, unit: usize) -> bool {
         match self {
             Selection::All => true,

@@ -544,6 +544,21 @@ impl<'a> Sampler<'a> {
 
 /// Simulates the plant from rest under the command, with outputs on the dt grid.
 /// `nonlinear` selects Eq. 18 (tank) instead of Eq. 19.
+///
+/// ```
+/// use psc::{command::Command, plant::Plant, problem::PlantSpec, sim};
+/// // ψ̈ + ω²ψ = ü with ü = 1 on [0, 1): ψ(t) = (1 − cos ωt)/ω² while it lasts.
+/// let plant = Plant::from_spec(&PlantSpec::Modal {
+///     frequencies: vec![2.0], damping_ratios: None, participation: None }).unwrap();
+/// let ss = plant.linear().state_space();
+/// let cmd = Command::from_steps(&[(0.0, 1.0), (1.0, -1.0)]);
+/// let tr = sim::simulate(&plant, &ss, &cmd, false, sim::SimOptions { dt: 0.25, ..Default::default() }).unwrap();
+/// assert_eq!(tr.times, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+/// for (t, x) in tr.times.iter().zip(&tr.states) {
+///     assert!((x[0] - (1.0 - (2.0 * t).cos()) / 4.0).abs() < 1e-10);
+/// }
+/// assert!((sim::vib_amp(&plant, &tr.final_state) - (1.0 - 2f64.cos()).hypot(2f64.sin()) / 4.0).abs() < 1e-10);
+/// ```
 pub fn simulate(
     plant: &Plant,
     ss: &StateSpace,

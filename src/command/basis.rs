@@ -107,6 +107,16 @@ fn clenshaw_coefficients(j: usize) -> (f64, f64) {
 }
 
 /// p(s) = Σ c_j P̃_j(s) (Clenshaw, with the recurrence coefficients from a table).
+///
+/// ```
+/// use psc::command::basis;
+/// // P̃₁(s) = 2s − 1, P̃₂(s) = 6s² − 6s + 1
+/// let s = 0.3;
+/// let p = basis::eval(&[0.5, 2.0, -1.0], s);
+/// assert!((p - (0.5 + 2.0 * (2.0 * s - 1.0) - (6.0 * s * s - 6.0 * s + 1.0))).abs() < 1e-15);
+/// let v = basis::values(s, 2);
+/// assert!(v[0] == 1.0 && (v[1] - (2.0 * s - 1.0)).abs() < 1e-15 && (v[2] - (6.0 * s * s - 6.0 * s + 1.0)).abs() < 1e-15);
+/// ```
 pub fn eval(c: &[f64], s: f64) -> f64 {
     let x = 2.0 * s - 1.0;
     let (mut b1, mut b2) = (0.0, 0.0);

@@ -60,6 +60,18 @@ impl Command {
 
     /// Rest-to-rest PSC manoeuvre (Eq. 24): acceleration stage ü on [0, τ], cruise of
     /// t_c = s_c / v_f, deceleration stage −ü on [τ + t_c, 2τ + t_c].
+    ///
+    /// ```
+    /// use psc::command::Command;
+    /// // A constant stage ü = v/τ (the Legendre P̃₀ alone): τ = 0.5 s, v = 0.3 m/s, cruise 1.5 s.
+    /// let cmd = Command::psc(&[0.6], 0.5, 1.5);
+    /// assert_eq!(cmd.duration(), 2.5);
+    /// assert_eq!((cmd.acceleration(0.2), cmd.acceleration(1.0), cmd.acceleration(2.2)), (0.6, 0.0, -0.6));
+    /// let v = cmd.velocity_at(&[0.5, 2.5]);
+    /// assert!((v[0] - 0.3).abs() < 1e-15 && v[1].abs() < 1e-15);
+    /// // distance: 2 · v τ/2 + v · 1.5 = 0.6 m
+    /// assert!((cmd.position_at(&[2.5])[0] - 0.6).abs() < 1e-15);
+    /// ```
     pub fn psc(coefficients: &[f64], tau: f64, cruise_time: f64) -> Command {
         let poly = |sign: f64| Shape::Polynomial {
             coefficients: coefficients.to_vec(),

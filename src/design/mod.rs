@@ -109,6 +109,26 @@ impl InfeasibleKind {
 }
 
 /// Solves one design at a fixed τ (with warm starts and polishing, [`SolveOptions::DEFAULT`]).
+///
+/// ```
+/// use psc::design::{DesignContext, DesignOutcome, objective_from_spec, solve_at};
+/// use psc::plant::Plant;
+/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
+/// let problem = psc::problem::load_problem(&text).unwrap();
+/// let spec = &problem.designs[2]; // "smooth"
+/// let plant = Plant::from_spec(&problem.plant).unwrap();
+/// let ss = plant.linear().state_space();
+/// let ctx = DesignContext {
+///     plant: &plant, ss: &ss, tau: 1.27,
+///     degree: psc::search::design_degree(&plant, spec),
+///     smoothness: spec.smoothness, limits: &problem.limits,
+/// };
+/// let DesignOutcome::Ok(sol) = solve_at(&ctx, objective_from_spec(None).as_ref()) else { panic!() };
+/// // The mean of ü over the stage is its Legendre c₀ = v_f/τ; Table 3's smooth T = 3.27 s.
+/// assert!((sol.coefficients[0] - 0.3 / 1.27).abs() < 1e-12);
+/// assert!((sol.manoeuvre_time(0.3) - 3.27).abs() < 1e-9);
+/// assert!(sol.max_abs_acceleration <= 0.9);
+/// ```
 pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome {
     solve_at_with(ctx, objective, &SolveOptions::DEFAULT)
 }

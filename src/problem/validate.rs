@@ -25,6 +25,17 @@ const ENERGY_MEASURES: &[&str] = &["acceleration", "jerk"];
 const DERIVATIVE_PARAMETERS: &[&str] = &["frequencies", "depth", "cable_length"];
 
 /// Physical and structural validation; the first error wins.
+///
+/// ```
+/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
+/// let problem = psc::problem::load_problem(&text).unwrap();
+/// let mut p = problem.clone();
+/// assert!(psc::problem::validate_problem(&p).is_ok());
+/// // A PSC cruises at v_f: v_f²/a_max = 0.3²/0.9 = 0.1 m must fit 1.5 times the move.
+/// p.limits.distance = 0.06;
+/// let e = psc::problem::validate_problem(&p).unwrap_err();
+/// assert_eq!((e.path.as_str(), e.value.as_str()), ("limits.max_velocity", "0.3"));
+/// ```
 pub fn validate_problem(p: &Problem) -> Check {
     validate_name(&p.name)?;
     let plant = validate_plant(&p.plant)?;
