@@ -27,7 +27,9 @@ pub fn load_file(path: &Path) -> Result<Problem, InputError> {
 pub struct Loaded {
     /// The file's name without its folder (SUMMARY.md does not depend on how psc was called).
     pub label: String,
+    /// The file as named on the command line (or in the shard).
     pub path: PathBuf,
+    /// The validated problem, or why the file is not one.
     pub problem: Result<Problem, InputError>,
 }
 
@@ -42,7 +44,9 @@ pub enum Failure {
 
 /// What became of one problem.
 pub enum Outcome {
+    /// The run, with its result and the responses its figures draw.
     Done(Box<ProblemRun>),
+    /// No result: bad input or an internal failure.
     Failed(Failure),
 }
 

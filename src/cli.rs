@@ -16,8 +16,11 @@ pub const MAX_THREADS: usize = 256;
 /// Exit status of the binary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Exit {
+    /// Every problem done.
     Ok = 0,
+    /// psc is at fault (a panic, an output that cannot be written).
     Internal = 1,
+    /// The input is at fault (usage, a bad problem file).
     BadInput = 2,
 }
 

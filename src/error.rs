@@ -14,6 +14,7 @@ pub struct InputError {
 }
 
 impl InputError {
+    /// An error at `path` with the `value` found and what is `allowed`.
     pub fn new(
         path: impl Into<String>,
         value: impl Into<String>,

@@ -12,16 +12,22 @@ use nalgebra::{DMatrix, DVector};
 /// M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1).
 #[derive(Debug, Clone)]
 pub struct LinearModel {
+    /// Mass matrix M.
     pub m: DMatrix<f64>,
+    /// Damping matrix C.
     pub c: DMatrix<f64>,
+    /// Stiffness matrix K.
     pub k: DMatrix<f64>,
+    /// Input vector B.
     pub b: DVector<f64>,
 }
 
 /// ẋ = A x + b ü with A = [[0, I], [−M⁻¹K, −M⁻¹C]], b = [0; M⁻¹B].
 #[derive(Debug, Clone)]
 pub struct StateSpace {
+    /// System matrix A.
     pub a: DMatrix<f64>,
+    /// Input vector b.
     pub b: DVector<f64>,
     /// An upper bound on max |λ(A)| (ω_max + ‖L⁻¹CL⁻ᵀ‖_F): sets the quadrature resolution of the
     /// residual rows; exact (ω_max) for undamped plants.
@@ -59,10 +65,12 @@ pub fn undamped_modes(plant: &Plant) -> UndampedModes {
 }
 
 impl LinearModel {
+    /// Number of coordinates N (Θ has N entries, the state 2N).
     pub fn coordinates(&self) -> usize {
         self.b.len()
     }
 
+    /// The first-order form ẋ = A x + b ü of the model.
     pub fn state_space(&self) -> StateSpace {
         let n = self.coordinates();
         let chol = self.cholesky();
@@ -162,15 +170,25 @@ fn inverse_factor(chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>) -> DMatrix<f64>
 /// per unit depth (m_f = ρ W h), and its coupling to the pendulum (Eq. 15–19).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TankParams {
+    /// Container width W (m).
     pub width: f64,
+    /// Container height H (m).
     pub height: f64,
+    /// Container mass (kg).
     pub container_mass: f64,
+    /// Container moment of inertia (kg m²).
     pub container_inertia: f64,
+    /// Liquid depth h (m).
     pub depth: f64,
+    /// Liquid density ρ (kg/m³).
     pub density: f64,
+    /// Damping ratio of the sloshing modes.
     pub damping_ratio: f64,
+    /// Cable length l (m).
     pub cable_length: f64,
+    /// Gravity g (m/s²).
     pub gravity: f64,
+    /// Sloshing modes n.
     pub modes: usize,
 }
 
@@ -196,6 +214,7 @@ impl TankParams {
 /// Derived quantities of the tank model.
 #[derive(Debug, Clone)]
 pub struct TankPlant {
+    /// The parameters it is built from.
     pub params: TankParams,
     /// m_f = ρ W h (kg per unit depth).
     pub liquid_mass: f64,
@@ -207,16 +226,21 @@ pub struct TankPlant {
     pub lateral_frequencies: Vec<f64>,
     /// Rigid liquid mass m_0 (Eq. 26f), its height h_0 (Eq. 26g) and inertia I_0 (Eq. 26h).
     pub m0: f64,
+    /// h_0 (m).
     pub h0: f64,
+    /// I_0 (kg m²).
     pub i0: f64,
     /// I_F of the whole liquid (Eq. 26i).
     pub i_f: f64,
     /// Lever arms from the jib: l_c = l + H/2, l_0 = l + H − h/2 + h_0, l_i = l + H − h/2 − h_i.
     pub lc: f64,
+    /// l_0 (m).
     pub l0: f64,
+    /// l_i (m), one per sloshing mode.
     pub li: Vec<f64>,
     /// I_eq and M_l of Eq. 18a.
     pub i_eq: f64,
+    /// M_l (Eq. 18a).
     pub m_l: f64,
     /// I_eq − Σ m_i l_i²: the pivot of the arrowhead mass matrix of Eq. 18 at q = 0.
     arrow_pivot: f64,
@@ -224,6 +248,7 @@ pub struct TankPlant {
 }
 
 impl TankPlant {
+    /// Evaluates Eq. 26 and the linear model (Eq. 19) of the parameters.
     pub fn new(p: TankParams) -> TankPlant {
         use std::f64::consts::PI;
         let (w, h, g, n) = (p.width, p.depth, p.gravity, p.modes);
@@ -360,10 +385,15 @@ pub fn perturbed_tank(t: &TankPlant, depth_factor: f64, cable_factor: f64) -> Pl
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)] // built once per problem, never copied in hot loops
 pub enum Plant {
+    /// A suspended liquid tank (nonlinear Eq. 18, linear Eq. 19).
     Tank(TankPlant),
+    /// A linear model given by its matrices.
     Matrices(LinearModel),
+    /// Decoupled modes ψ̈ + 2ζωψ̇ + ω²ψ = p ü.
     Modal {
+        /// ω of each mode (rad/s).
         frequencies: Vec<f64>,
+        /// The diagonal model.
         linear: LinearModel,
     },
 }
@@ -459,6 +489,7 @@ impl Plant {
         }
     }
 
+    /// The linear model M, C, K, B.
     pub fn linear(&self) -> &LinearModel {
         match self {
             Plant::Tank(t) => &t.linear,
@@ -467,6 +498,7 @@ impl Plant {
         }
     }
 
+    /// Number of coordinates N.
     pub fn coordinates(&self) -> usize {
         self.linear().coordinates()
     }

@@ -47,7 +47,9 @@ impl ReferenceKind {
 /// A reference amplitude and where it came from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
+    /// The amplitude a Vib% divides by.
     pub amplitude: f64,
+    /// Whose amplitude it is.
     pub kind: ReferenceKind,
 }
 
@@ -110,13 +112,16 @@ pub fn max_abs(x: &[f64]) -> f64 {
 /// Which physical quantity a sweep perturbs: the value is nominal × (1 + factor).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Parameter {
+    /// Liquid depth h (tanks).
     Depth,
+    /// Cable length l (tanks).
     CableLength,
     /// Every natural frequency: K → (1+f)² K, C → (1+f) C (same mode shapes and damping ratios).
     Frequency,
 }
 
 impl Parameter {
+    /// The name in problem and result files.
     pub fn name(self) -> &'static str {
         match self {
             Parameter::Depth => "depth",
@@ -164,17 +169,25 @@ fn scaled(l: &LinearModel, s: f64) -> LinearModel {
 /// Everything shared by the designs of one problem: the plants, the integrator settings, TORB
 /// and the references on the simulation plant and on the design plant.
 pub struct Setup {
+    /// The validated problem.
     pub problem: Problem,
+    /// The design plant.
     pub plant: Plant,
+    /// Its state space.
     pub ss: StateSpace,
+    /// The simulation plant (`simulation.modes` / `damping_ratio` applied).
     pub sim_plant: Plant,
+    /// Its state space.
     pub sim_ss: StateSpace,
+    /// Integrator settings of every simulation.
     pub opts: SimOptions,
     /// How a residual state is measured (Eq. 25 or the damped envelope).
     pub amplitude: Amplitude,
+    /// TORB of the problem's limits.
     pub torb_cmd: Command,
     /// The reference of Vib% on the simulation plant (nonlinear TORB) and on the design plant.
     pub torb_vib_sim: Reference,
+    /// The reference of Vib% on the design plant (the nonlinear check).
     pub torb_vib_design: Reference,
     /// The simulation plant is the design plant (no `simulation.modes` / `damping_ratio` that
     /// differs): the design-plant nonlinear check then reuses the metrics' simulation.

@@ -13,6 +13,7 @@ use crate::sim::{self, SimError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// One robustness sweep of a command: Vib% against one parameter, and its insensitivity width.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepOut {
     /// [relative factor, Vib% of TORB]; points where TORB itself leaves no residual (0/0) are omitted.
@@ -29,9 +30,12 @@ pub struct SweepOut {
     pub step_reference_factors: Vec<f64>,
 }
 
+/// Vib% over the depth × cable-length grid.
 #[derive(Debug, Clone, Serialize)]
 pub struct GridOut {
+    /// Relative depth changes (columns).
     pub depth_factors: Vec<f64>,
+    /// Relative cable-length changes (rows).
     pub cable_factors: Vec<f64>,
     /// Vib% of TORB, indexed [cable][depth].
     pub vib_pct: Vec<Vec<f64>>,
@@ -40,23 +44,32 @@ pub struct GridOut {
     pub step_reference_cells: Vec<[usize; 2]>,
 }
 
+/// The robustness of one command: its sweeps and grid.
 #[derive(Debug, Clone, Serialize)]
 pub struct RobustnessOut {
+    /// The Vib% tolerance of the widths.
     pub tolerance_pct: f64,
+    /// Against the liquid depth.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub depth: Option<SweepOut>,
+    /// Against the cable length.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cable_length: Option<SweepOut>,
+    /// Against every natural frequency.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frequency: Option<SweepOut>,
+    /// Over depth × cable length.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grid: Option<GridOut>,
 }
 
 /// One perturbed plant and the reference on it (shared by every command of a problem).
 pub struct SweepPoint {
+    /// The perturbed plant.
     pub plant: Plant,
+    /// Its state space.
     pub ss: StateSpace,
+    /// Whether it is simulated nonlinearly (Eq. 18).
     pub nonlinear: bool,
     /// TORB's Vib.Amp on this plant, or the step amplitude where TORB's vanishes.
     pub reference: Reference,
@@ -65,6 +78,7 @@ pub struct SweepPoint {
 /// The value of one work unit: Vib% on one perturbed plant, and what it is relative to.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct UnitValue {
+    /// Vib% (of TORB, or of the step amplitude where `step`).
     pub vib_pct: f64,
     /// True where the reference is the step amplitude.
     pub step: bool,
@@ -74,13 +88,16 @@ pub struct UnitValue {
 /// layout of the work units that `evaluate`, sharded batches and `psc merge` share.
 #[derive(Debug, Clone)]
 pub struct SweepShape {
+    /// The Vib% tolerance of the widths.
     pub tolerance_pct: f64,
+    /// The swept parameters and their factors, in unit order.
     pub sweeps: Vec<(Parameter, Vec<f64>)>,
     /// (depth factors, cable factors).
     pub grid: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl SweepShape {
+    /// The layout of a problem's robustness block.
     pub fn new(spec: &RobustnessSpec) -> SweepShape {
         let list: [(Parameter, &Option<SweepSpec>); 3] = [
             (Parameter::Depth, &spec.depth),
@@ -172,6 +189,7 @@ impl SweepShape {
 
 /// All perturbed plants of a problem's robustness block, in unit order.
 pub struct SweepPlan {
+    /// The layout of the units.
     pub shape: SweepShape,
     points: Vec<SweepPoint>,
     opts: sim::SimOptions,

@@ -101,9 +101,13 @@ pub fn run_problem(problem: &Problem) -> Result<ProblemResult, InputError> {
 /// A problem's result, the setup that produced it, the simulated responses the figures draw
 /// and, for a shard, the values of its units: (command, unit, value).
 pub struct ProblemRun {
+    /// The plants and references the run used.
     pub setup: Setup,
+    /// The result (the JSON contract).
     pub result: ProblemResult,
+    /// A shard's unit values (empty for `Selection::All` and `Nothing`).
     pub units: Vec<(usize, usize, UnitValue)>,
+    /// The simulated responses the figures draw.
     pub responses: Responses,
 }
 
@@ -113,6 +117,7 @@ pub struct ProblemRun {
 pub struct Responses {
     /// The common end of every response ([`Setup`]'s response horizon of the longest command).
     pub horizon: f64,
+    /// TORB's.
     pub torb: Continued,
     /// One per design of the result, in its order; `None` where the design has no command.
     pub designs: Vec<Option<Continued>>,

@@ -20,7 +20,12 @@ pub enum Selection {
     /// Shard k of n (1-based): unit u of the problem with batch index i is computed when
     /// (i + u) mod n = k − 1, where units count over the commands (designs with a solution, then
     /// baselines) × the sweep layout ([`crate::robustness::SweepShape`]).
-    Shard { k: usize, n: usize },
+    Shard {
+        /// This shard, 1 ≤ k ≤ n.
+        k: usize,
+        /// Number of shards.
+        n: usize,
+    },
     /// None: designs and baselines only (what `psc merge` recomputes).
     Nothing,
 }
@@ -50,9 +55,13 @@ impl Selection {
 /// One problem of a shard: what it was computed from and its unit values.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ShardProblem {
+    /// Batch index of the problem.
     pub index: usize,
+    /// Its file name.
     pub file: String,
+    /// The validated problem (None when the file was bad input).
     pub problem: Option<Problem>,
+    /// Why the file is bad input.
     pub error: Option<String>,
     /// (command, unit, value).
     pub units: Vec<(usize, usize, UnitValue)>,
@@ -63,9 +72,11 @@ pub struct ShardProblem {
 pub struct ShardFile {
     /// psc's version (merge refuses shards of another version).
     pub psc_version: String,
+    /// [k, n]: this is shard k of n.
     pub shard: [usize; 2],
     /// FNV-1a 64 of the canonical batch description ([`fingerprint`]), in hex.
     pub fingerprint: String,
+    /// Every problem of the batch, in batch order.
     pub problems: Vec<ShardProblem>,
 }
 
@@ -102,6 +113,7 @@ pub fn fingerprint(n: usize, sources: &[Source]) -> String {
 }
 
 impl ShardFile {
+    /// Shard k of n of the batch `sources`, with each problem's unit values.
     pub fn new(
         k: usize,
         n: usize,

@@ -13,7 +13,9 @@ pub use crate::problem::Amplitude;
 pub struct SimOptions {
     /// Output sample step (s).
     pub dt: f64,
+    /// Relative tolerance of the step control.
     pub rtol: f64,
+    /// Absolute tolerance of the step control.
     pub atol: f64,
 }
 
@@ -30,10 +32,15 @@ impl Default for SimOptions {
 /// States at the output samples t_j = j·dt ≤ T, and the final state at T.
 #[derive(Debug, Clone)]
 pub struct Trajectory {
+    /// Sample times j·dt (s).
     pub times: Vec<f64>,
+    /// The state [Θ; Θ̇] at each sample.
     pub states: Vec<Vec<f64>>,
+    /// The state at the end of the command.
     pub final_state: Vec<f64>,
+    /// Accepted integrator steps.
     pub steps: usize,
+    /// Rejected integrator steps.
     pub rejected: usize,
 }
 
@@ -810,6 +817,7 @@ impl Amplitude {
         }
     }
 
+    /// The name in problem files (`amplitude`).
     pub fn name(self) -> &'static str {
         match self {
             Amplitude::Eq25 => "eq25",
@@ -830,11 +838,20 @@ pub(crate) const MAX_SAMPLES: usize = 10_000_000;
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimError {
     /// More than [`MAX_STEPS`] steps before the end of the command.
-    TooManySteps { t: f64 },
+    TooManySteps {
+        /// Where it stopped (s).
+        t: f64,
+    },
     /// The state or the step size stopped being finite.
-    NonFinite { t: f64 },
+    NonFinite {
+        /// Where it stopped (s).
+        t: f64,
+    },
     /// T/dt output samples exceed [`MAX_SAMPLES`].
-    TooManySamples { samples: f64 },
+    TooManySamples {
+        /// T/dt.
+        samples: f64,
+    },
 }
 
 impl std::fmt::Display for SimError {
@@ -892,6 +909,7 @@ pub struct Metrics {
     pub residual_state: f64,
 }
 
+/// Metrics of a simulated manoeuvre, Vib.Amp by Eq. 25.
 pub fn metrics(plant: &Plant, traj: &Trajectory) -> Metrics {
     metrics_with(plant, traj, Amplitude::Eq25)
 }

@@ -12,8 +12,11 @@ pub enum Shape {
     Constant(f64),
     /// ü(t) = sign · Σ c_j P̃_j((t − t0)/τ).
     Polynomial {
+        /// Legendre coefficients of ü on the stage (m/s²).
         coefficients: Vec<f64>,
+        /// Stage length τ (s): s = (t − t0)/τ.
         tau: f64,
+        /// +1 for the acceleration stage, −1 for the deceleration stage.
         sign: f64,
     },
 }
@@ -21,12 +24,16 @@ pub enum Shape {
 /// One smooth piece [t0, t1] of ü; piece boundaries are hard breakpoints for the integrator.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Piece {
+    /// Start (s).
     pub t0: f64,
+    /// End (s).
     pub t1: f64,
+    /// ü on the piece.
     pub shape: Shape,
 }
 
 impl Piece {
+    /// ü(t) on this piece (t in [t0, t1]).
     pub fn acceleration(&self, t: f64) -> f64 {
         match &self.shape {
             Shape::Constant(v) => *v,
@@ -42,6 +49,7 @@ impl Piece {
 /// A jib acceleration command ü(t) on [0, T], contiguous pieces, at rest before and after.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Command {
+    /// The pieces in time order, from t = 0 to T.
     pub pieces: Vec<Piece>,
 }
 
@@ -51,6 +59,7 @@ impl Command {
         self.pieces.last().map_or(0.0, |p| p.t1)
     }
 
+    /// ü(t): the piece that holds t, zero before 0 and from T on.
     pub fn acceleration(&self, t: f64) -> f64 {
         self.pieces
             .iter()
@@ -319,6 +328,7 @@ pub(crate) fn torb_steps(limits: &Limits) -> Vec<(f64, f64)> {
     vec![(0.0, a), (t1, -a), (t1 + tc, -a), (2.0 * t1 + tc, a)]
 }
 
+/// TORB, the time-optimal rigid-body (bang–coast–bang) command of the limits.
 pub fn torb(limits: &Limits) -> Command {
     Command::from_steps(&torb_steps(limits))
 }

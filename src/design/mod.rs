@@ -25,18 +25,24 @@ const ACCEL_MARGIN: f64 = 1e-8;
 
 /// Everything an objective may need to add rows to the program.
 pub struct DesignContext<'a> {
+    /// The design plant.
     pub plant: &'a Plant,
+    /// Its state space.
     pub ss: &'a StateSpace,
+    /// Acceleration-stage length τ (s).
     pub tau: f64,
     /// Highest Legendre degree m (m + 1 coefficients).
     pub degree: usize,
+    /// Which boundary rows apply (Eq. 22, 23).
     pub smoothness: Smoothness,
+    /// Distance, v_f and a_max.
     pub limits: &'a Limits,
 }
 
 /// A solved design at one τ.
 #[derive(Debug, Clone)]
 pub struct DesignSolution {
+    /// Acceleration-stage length τ (s).
     pub tau: f64,
     /// Legendre coefficients of ü(s) (m/s²), the full-precision solution.
     pub coefficients: Vec<f64>,
@@ -48,16 +54,20 @@ pub struct DesignSolution {
     pub stage_residual: Vec<f64>,
     /// Distance covered while accelerating, s_a (Eq. 24), and the cruise s_c = d − 2 s_a.
     pub accel_distance: f64,
+    /// Distance covered at v_f (m).
     pub cruise_distance: f64,
+    /// Coefficients beyond those the exact rows fix (the objective's freedom).
     pub free_coefficients: usize,
     /// How |ü| ≤ a_max was assured.
     pub bound_assurance: String,
+    /// The program's solver report (None for a square system).
     pub solver: Option<SolverReport>,
     /// The objective's own measure at the solution (None for a square system).
     pub objective_value: Option<f64>,
 }
 
 impl DesignSolution {
+    /// t_c = s_c / v_f.
     pub fn cruise_time(&self, v_f: f64) -> f64 {
         self.cruise_distance / v_f
     }
@@ -67,12 +77,18 @@ impl DesignSolution {
     }
 }
 
+/// What a design at one τ gives: a solution, or why there is none.
 #[derive(Debug, Clone)]
 pub enum DesignOutcome {
+    /// A solution that satisfies every row and |ü| ≤ a_max.
     Ok(DesignSolution),
+    /// No design at this τ.
     Infeasible {
+        /// Which constraint stops it.
         kind: InfeasibleKind,
+        /// The explanation, with its numbers.
         reason: String,
+        /// The solver's report where the program ran.
         solver: Option<SolverReport>,
     },
 }
@@ -521,6 +537,7 @@ pub struct TauSearch {
     /// Where the kind of failure changed along the grid (τ, kind, reason), at most four
     /// entries: e.g. max_acceleration for short τ, then cruise for long τ.
     pub reason_changes: Vec<(f64, InfeasibleKind, String)>,
+    /// Grid points tried.
     pub candidates: usize,
     /// The infeasible grid point just below `best` (None when `best` is the first candidate).
     pub below_best: Option<f64>,

@@ -172,12 +172,15 @@ pub(crate) fn panel_kernel(ss: &StateSpace, h: f64, x: &[f64]) -> (DMatrix<f64>,
 /// and smooth (Eq. 23: also zero jerk at both ends) commands.
 #[derive(Debug, Clone)]
 pub struct ExactRows {
+    /// Scaled equality rows E.
     pub matrix: DMatrix<f64>,
+    /// Their right-hand side f.
     pub rhs: DVector<f64>,
     /// Unscaled residual rows R(τ) (2N × (m+1)).
     pub residual: DMatrix<f64>,
 }
 
+/// The exact rows of a PSC with m + 1 coefficients at τ on the plant `ss`.
 pub fn exact_rows(
     ss: &StateSpace,
     tau: f64,

@@ -242,7 +242,9 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
 
 /// One line of SUMMARY.md.
 pub enum SummaryRow {
+    /// A problem file and its result.
     Done(String, Box<ProblemResult>),
+    /// A problem file and why it has no result.
     Failed(String, String),
 }
 

@@ -39,7 +39,9 @@ pub fn frequency_derivative_rows(plant: &Plant, tau: f64, m: usize) -> Vec<DMatr
 /// A tank parameter whose relative sensitivity the derivative objective may minimise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TankParameter {
+    /// Liquid depth h.
     Depth,
+    /// Cable length l.
     CableLength,
 }
 
@@ -88,7 +90,9 @@ pub fn parameter_derivative_rows(
 /// 2N(N + p) rows (p tank parameters), its Gram O(N(N + p)(m+1)²); one QP in the free
 /// coefficients; with `as_rows` one more SVD of W D Z. Prepared once per design (τ).
 pub struct Derivative {
+    /// The parameters: `frequencies`, `depth`, `cable_length`.
     pub parameters: Vec<String>,
+    /// Zero derivatives as equality rows instead of minimising them.
     pub as_rows: bool,
 }
 

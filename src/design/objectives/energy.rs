@@ -10,6 +10,7 @@ use nalgebra::{DMatrix, DVector};
 /// jerk (m + 1 Gauss nodes); one QP in the free coefficients; the plant (N) enters only
 /// through the exact rows.
 pub struct Energy {
+    /// ∫(d³u/dt³)² (jerk) instead of ∫ü².
     pub jerk: bool,
 }
 

@@ -37,8 +37,11 @@ pub fn modal_residual_rows(omega: f64, p: f64, tau: f64, m: usize) -> DMatrix<f6
 /// length m + ωτ/2 + 40) after one N × N eigenproblem; the program gains 2·modes cones of
 /// dimension 3 (v_tol > 0) or 4·modes equality rows (v_tol = 0).
 pub struct Fictitious {
+    /// Relative spread ±δ of the fictitious frequencies around each mode.
     pub delta: f64,
+    /// The modes (1-based) that get targets; None: every mode.
     pub modes: Option<Vec<usize>>,
+    /// Residual allowed at each target, relative to TORB's (0: equality rows).
     pub v_tol: f64,
 }
 

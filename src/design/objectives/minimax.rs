@@ -25,12 +25,16 @@ use nalgebra::DMatrix;
 /// epigraph variables and S(3N + 1) cone rows, so the solver's work and memory grow with
 /// S·N times the free coefficients when the conic form is assembled sparse.
 pub struct Minimax {
+    /// Relative depth range ±δ_h sampled (tanks).
     pub depth: Option<f64>,
+    /// Relative cable-length range ±δ_l sampled (tanks).
     pub cable_length: Option<f64>,
+    /// Samples per range.
     pub points: usize,
 }
 
 impl Minimax {
+    /// The objective over the given ranges and samples per range.
     pub fn new(depth: Option<f64>, cable_length: Option<f64>, points: usize) -> Minimax {
         Minimax {
             depth,

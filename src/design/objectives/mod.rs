@@ -36,6 +36,7 @@ pub use fictitious::{Fictitious, modal_residual_rows};
 pub use minimax::Minimax;
 pub use peak_elevation::{PeakElevation, stage_outputs, stage_states};
 
+/// A design objective over the free coefficients: the terms it adds to the convex program, and its own measure of a solution.
 pub trait Objective: Sync {
     /// Name written into results, e.g. `"energy"`.
     fn name(&self) -> String;

@@ -22,6 +22,7 @@ use nalgebra::DMatrix;
 /// `max_surface`), an eighth of them in the first solve; the measure is one single-command
 /// march over 4K samples.
 pub struct PeakElevation {
+    /// Upper bound on |Σ q_i| (m) as a constraint, besides the minimised peak.
     pub max_surface: Option<f64>,
 }
 

@@ -45,10 +45,12 @@ pub(crate) struct NormRow {
     pub rhs: f64,
 }
 
+/// A convex program in the coefficients and auxiliary variables: ½ xᵀPx + qᵀx over cones of linear rows (what clarabel solves).
 #[derive(Debug, Clone)]
 pub struct Program {
     /// Number of variables; the first `coefficients` are the Legendre coefficients c.
     pub variables: usize,
+    /// Number of Legendre coefficients (the first variables).
     pub coefficients: usize,
     /// Symmetric quadratic term (full matrix, grown with the variables).
     p: Vec<(usize, usize, f64)>,
@@ -189,9 +191,13 @@ const PIVOTS_PER_VARIABLE: usize = 4;
 /// What clarabel said.
 #[derive(Debug, Clone)]
 pub struct SolverReport {
+    /// Clarabel's status, e.g. `Solved`.
     pub status: String,
+    /// Interior-point iterations.
     pub iterations: u32,
+    /// Objective value at the solution.
     pub objective: f64,
+    /// Wall-clock solve time (s).
     pub solve_time_s: f64,
 }
 
@@ -231,6 +237,7 @@ pub(crate) enum Solved {
 }
 
 impl Program {
+    /// An empty program in `coefficients` variables.
     pub fn new(coefficients: usize) -> Program {
         Program {
             variables: coefficients,
@@ -264,6 +271,7 @@ impl Program {
         self.q[i] += v;
     }
 
+    /// Adds rows in one cone (nothing when `rows` is empty).
     pub fn add_block(&mut self, cone: Cone, rows: Vec<Row>) {
         if !rows.is_empty() {
             self.blocks.push((cone, rows));
