@@ -14,7 +14,7 @@
 //! | [`command`] | the Legendre basis and its exact integrals, manoeuvre pieces (Eq. 24), TORB, classical shapers |
 //! | [`design`] | exact residual rows, `objectives/` (one file each), `program/` (clarabel and the warm-start active-set solver), the τ grid |
 //! | [`sim`] | DOP853 integrator, Eq. 25 and the envelope amplitude, metrics |
-//! | [`reference`] | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
+//! | [`reference`](mod@reference) | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
 //! | [`robustness`] | sweeps and grids of Vib%, insensitivity widths |
 //! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
 //! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
@@ -53,6 +53,7 @@
 
 // Index loops mirror the paper's sums (Σ_i m_i l_i …) and keep several arrays in step.
 #![allow(clippy::needless_range_loop)]
+#![warn(missing_docs)]
 
 pub mod batch;
 pub mod bounds;

@@ -34,21 +34,31 @@ impl std::fmt::Display for DesignStatus {
     }
 }
 
+/// The result of one problem: the plant, the simulation, TORB, every design and baseline (the result JSON).
 #[derive(Debug, Clone, Serialize)]
 pub struct ProblemResult {
+    /// The problem's name.
     pub name: String,
+    /// The psc version that computed it.
     pub psc_version: String,
+    /// The design plant.
     pub plant: PlantSummary,
+    /// The simulation plant and the integrator.
     pub simulation: SimulationSummary,
+    /// TORB, the reference of every Vib%.
     pub torb: BaselineResult,
+    /// The designs, in problem order.
     pub designs: Vec<DesignResult>,
     /// Classical input shapers applied to TORB (problem field `baselines`).
     pub baselines: Vec<BaselineResult>,
 }
 
+/// The design plant in numbers.
 #[derive(Debug, Clone, Serialize)]
 pub struct PlantSummary {
+    /// `suspended_tank`, `matrices` or `modal`.
     pub kind: String,
+    /// Number of coordinates N.
     pub coordinates: usize,
     /// Coupled natural frequencies (rad/s, ascending), Eq. 2.
     pub natural_frequencies: Vec<f64>,
@@ -58,34 +68,51 @@ pub struct PlantSummary {
     /// sqrt(g / l_c) (rad/s) (tanks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pendulum_frequency: Option<f64>,
+    /// Sloshing masses m_i (kg per unit depth), Eq. 26a (tanks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sloshing_masses: Option<Vec<f64>>,
+    /// Liquid mass m_f (kg per unit depth) (tanks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub liquid_mass: Option<f64>,
 }
 
+/// How commands were simulated.
 #[derive(Debug, Clone, Serialize)]
 pub struct SimulationSummary {
+    /// Number of coordinates of the simulation plant.
     pub coordinates: usize,
+    /// Its sloshing modes (tanks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub modes: Option<usize>,
+    /// Its natural frequencies (rad/s, ascending).
     pub natural_frequencies: Vec<f64>,
+    /// Nonlinear Eq. 18 or linear Eq. 1.
     pub model: String,
+    /// The integrator.
     pub integrator: String,
+    /// Output sample step (s).
     pub dt: f64,
+    /// Relative tolerance.
     pub rtol: f64,
+    /// Absolute tolerance.
     pub atol: f64,
 }
 
+/// The nonlinear metrics of a command on the simulation plant.
 #[derive(Debug, Clone, Serialize)]
 pub struct MetricsOut {
+    /// Q: RMS of Σ q_i over [0, T] (mm) (tanks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub q_rms_mm: Option<f64>,
+    /// Peak |Σ q_i| over [0, T] (mm) (tanks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub peak_surface_mm: Option<f64>,
+    /// Peak |θ| over [0, T] (rad) (tanks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub peak_swing: Option<f64>,
+    /// Vib.Amp at T (Eq. 25 or the envelope).
     pub vib_amp: f64,
+    /// Vib.Amp relative to TORB's (%).
     pub vib_pct_of_torb: f64,
     /// `"step"` where TORB leaves almost no residual and Vib% is relative to the step
     /// amplitude instead (absent: relative to TORB).
@@ -93,11 +120,16 @@ pub struct MetricsOut {
     pub reference: Option<ReferenceKind>,
 }
 
+/// TORB or a classical shaper applied to it.
 #[derive(Debug, Clone, Serialize)]
 pub struct BaselineResult {
+    /// `torb` or the shaper's name.
     pub label: String,
+    /// Manoeuvre time T (s).
     pub manoeuvre_time: f64,
+    /// Largest |ü| (m/s²).
     pub max_abs_acceleration: f64,
+    /// Nonlinear metrics on the simulation plant.
     pub metrics: MetricsOut,
     /// Largest |state| at T of the linear model (Eq. 19) on the design plant.
     pub linear_residual: f64,
@@ -109,13 +141,17 @@ pub struct BaselineResult {
     pub design_frequencies: Vec<f64>,
     /// The command as (time in s, jump in ü in m/s²) steps: `Command::from_steps` rebuilds it.
     pub steps: Vec<(f64, f64)>,
+    /// Robustness sweeps (with a `robustness` block).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robustness: Option<RobustnessOut>,
 }
 
+/// What the convex solver reported.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolverOut {
+    /// Clarabel's status, e.g. `Solved`.
     pub status: String,
+    /// Interior-point iterations.
     pub iterations: u32,
     /// Clarabel's objective value; absent where it is not finite (infeasible solves).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -125,14 +161,18 @@ pub struct SolverOut {
     pub solve_time_s: Option<f64>,
 }
 
+/// The simulated check of a design.
 #[derive(Debug, Clone, Serialize)]
 pub struct CheckOut {
     /// Linear residual at T (design plant, simulated) relative to TORB's.
     pub linear_residual_rel: f64,
     /// Nonlinear Vib% of TORB on the design plant.
     pub nonlinear_vib_pct_design_plant: f64,
+    /// The Vib% allowed.
     pub max_vib_pct: f64,
+    /// The relative linear residual allowed.
     pub max_linear_residual: f64,
+    /// Both within what is allowed.
     pub passed: bool,
     /// `"step"` where the check's references are the step amplitude and deflection (TORB
     /// leaves almost no residual on the design plant).
@@ -140,9 +180,12 @@ pub struct CheckOut {
     pub reference: Option<ReferenceKind>,
 }
 
+/// What the τ search saw.
 #[derive(Debug, Clone, Serialize)]
 pub struct TauSearchOut {
+    /// Grid step (s).
     pub grid: f64,
+    /// Grid points tried.
     pub candidates: usize,
     /// Every feasible τ on the grid (with `scan`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -163,35 +206,51 @@ pub struct TauSearchOut {
     pub bisections: Option<usize>,
 }
 
+/// One designed command and everything known about it.
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignResult {
+    /// The design's label.
     pub label: String,
     /// `ok`, `infeasible` (with `reason`) or `check_failed` (with `reason`).
     pub status: DesignStatus,
+    /// Why it is infeasible or failed its check.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
+    /// Unsmooth, semismooth or smooth.
     pub smoothness: String,
+    /// The objective's name.
     pub objective: String,
+    /// Polynomial degrees beyond the minimal ones.
     pub extra_degrees: usize,
+    /// Coefficients m + 1.
     pub coefficient_count: usize,
+    /// Acceleration-stage length τ (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tau: Option<f64>,
+    /// For an infeasible fixed τ: the smallest feasible τ on the grid.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub smallest_feasible_tau: Option<f64>,
+    /// Manoeuvre time T = 2τ + t_c (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub manoeuvre_time: Option<f64>,
+    /// Cruise time t_c (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cruise_time: Option<f64>,
+    /// Distance covered while accelerating (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_distance: Option<f64>,
     /// Monomial a_0..a_m of ü(t) = Σ a_k t^k, t in seconds (Eq. 5): output only.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coefficients: Option<Vec<f64>>,
+    /// The basis of `basis_coefficients`.
     pub basis: String,
+    /// Legendre coefficients of ü(s), s = t/τ: the full-precision design.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub basis_coefficients: Option<Vec<f64>>,
+    /// Exact max |ü| (m/s²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_abs_acceleration: Option<f64>,
+    /// How |ü| ≤ a_max was assured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub acceleration_bound: Option<String>,
     /// Largest |state| at T of the simulated linear model (Eq. 19) on the design plant.
@@ -203,16 +262,22 @@ pub struct DesignResult {
     /// Nonlinear simulation (Eq. 18) on the simulation plant.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub metrics: Option<MetricsOut>,
+    /// The simulated check.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub check: Option<CheckOut>,
+    /// First and last feasible T on the grid (with `scan`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub feasible_range: Option<[f64; 2]>,
+    /// What the τ search saw.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tau_search: Option<TauSearchOut>,
+    /// The solver's report (designs with free coefficients).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solver: Option<SolverOut>,
+    /// The objective's own measure at the solution.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub objective_value: Option<f64>,
+    /// Robustness sweeps (with a `robustness` block).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robustness: Option<RobustnessOut>,
 }

@@ -103,7 +103,7 @@ pub(crate) const MAX_EXPORT_SAMPLES: f64 = 1_000_000.0;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExportSpec {
-    /// Sample rate (Hz), in [`EXPORT_RATE_HZ`].
+    /// Sample rate (Hz), in `EXPORT_RATE_HZ`.
     pub rate_hz: f64,
 }
 
@@ -113,19 +113,26 @@ pub struct ExportSpec {
 pub struct Problem {
     /// Output file stem: `<name>.json`, `<name>.md`, …
     pub name: String,
+    /// Free text, copied nowhere (for the reader of the file).
     #[serde(default)]
     pub description: Option<String>,
+    /// The design plant.
     pub plant: PlantSpec,
+    /// The jib kinematics.
     pub limits: Limits,
+    /// How commands are simulated (default: the design plant, dt = 0.01 s).
     #[serde(default)]
     pub simulation: SimulationSpec,
+    /// The commands to design.
     #[serde(default)]
     pub designs: Vec<DesignSpec>,
+    /// Sweeps of Vib% of TORB against parameter changes.
     #[serde(default)]
     pub robustness: Option<RobustnessSpec>,
     /// Classical shapers applied to the bang–coast–bang command: "zv", "zvd", "ei", "2hump_ei", "3hump_ei", "mzv".
     #[serde(default)]
     pub baselines: Vec<String>,
+    /// What "checked" means for a design.
     #[serde(default)]
     pub check: CheckSpec,
     /// Sampled trajectories of every design with a solution (`<name>-<label>-trajectory.csv`).
@@ -162,10 +169,13 @@ pub enum Amplitude {
 pub enum PlantSpec {
     /// Container on a rigid cable with Graham–Rodriguez sloshing modes (Eq. 18, 19, 26).
     SuspendedTank {
+        /// The container.
         container: Container,
+        /// The liquid.
         liquid: Liquid,
         /// Cable length l (m), jib to container top.
         cable_length: f64,
+        /// Gravity g (m/s²), default 9.81.
         #[serde(default = "default_gravity")]
         gravity: f64,
         /// Retained sloshing modes n (N = n + 1 coordinates).
@@ -175,12 +185,16 @@ pub enum PlantSpec {
     },
     /// Generic M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1).
     Matrices {
+        /// Mass matrix M (`"M"`), symmetric positive definite.
         #[serde(rename = "M")]
         m: Vec<Vec<f64>>,
+        /// Damping matrix C (`"C"`), default zero.
         #[serde(rename = "C", default)]
         c: Option<Vec<Vec<f64>>>,
+        /// Stiffness matrix K (`"K"`), symmetric positive definite.
         #[serde(rename = "K")]
         k: Vec<Vec<f64>>,
+        /// Input vector B (`"B"`).
         #[serde(rename = "B")]
         b: Vec<f64>,
     },
@@ -188,13 +202,16 @@ pub enum PlantSpec {
     Modal {
         /// Natural frequencies ω (rad/s).
         frequencies: Vec<f64>,
+        /// Damping ratios ζ, default zero.
         #[serde(default)]
         damping_ratios: Option<Vec<f64>>,
+        /// Participation factors p, default one.
         #[serde(default)]
         participation: Option<Vec<f64>>,
     },
 }
 
+/// The container of a suspended tank.
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Container {
@@ -208,6 +225,7 @@ pub struct Container {
     pub inertia: f64,
 }
 
+/// The liquid in the container.
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Liquid {
@@ -232,6 +250,7 @@ pub struct Limits {
     pub max_acceleration: f64,
 }
 
+/// How commands are simulated (problem field `simulation`).
 #[derive(Debug, Clone, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
@@ -265,6 +284,7 @@ pub struct CheckSpec {
     pub max_linear_residual: Option<f64>,
 }
 
+/// Which boundary rows a PSC satisfies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Smoothness {
@@ -285,6 +305,7 @@ impl Smoothness {
             Smoothness::Smooth => 4,
         }
     }
+    /// The name in problem and result files.
     pub fn name(self) -> &'static str {
         match self {
             Smoothness::Unsmooth => "unsmooth",
@@ -298,10 +319,13 @@ impl Smoothness {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
 pub enum TauSpec {
+    /// A fixed τ (s).
     Seconds(f64),
+    /// A τ search.
     Keyword(TauKeyword),
 }
 
+/// The τ searches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TauKeyword {
@@ -311,11 +335,15 @@ pub enum TauKeyword {
     ExactMin,
 }
 
+/// One command to design (problem field `designs[]`).
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DesignSpec {
+    /// Unique label: the design's name in every output.
     pub label: String,
+    /// Unsmooth, semismooth or smooth.
     pub smoothness: Smoothness,
+    /// A fixed τ or the τ search.
     pub tau: TauSpec,
     /// Grid of the τ search (s), default 0.01.
     #[serde(default)]
@@ -327,6 +355,7 @@ pub struct DesignSpec {
     /// Polynomial degrees beyond the minimal 2N+1 / 2N+3 / 2N+5 coefficients.
     #[serde(default)]
     pub extra_degrees: usize,
+    /// What the free coefficients minimise (default ∫ü² where there are any).
     #[serde(default)]
     pub objective: Option<ObjectiveSpec>,
     /// With `"tau": "min"` and a robustness objective: the 5% depth-band width to reach.
@@ -343,37 +372,47 @@ pub struct DesignSpec {
 pub enum ObjectiveSpec {
     /// Minimise ∫ü² dt (`"measure": "acceleration"`, default) or ∫(dü/dt)² dt (`"jerk"`).
     Energy {
+        /// `"acceleration"` (default) or `"jerk"`.
         #[serde(default)]
         measure: Option<String>,
     },
     /// Minimise the derivative of the residual with respect to the modelled frequencies
     /// and/or physical parameters ("frequencies", "depth", "cable_length").
     Derivative {
+        /// Default `["frequencies"]`.
         #[serde(default)]
         parameters: Option<Vec<String>>,
+        /// Zero derivatives as equality rows instead of minimising them.
         #[serde(default)]
         as_rows: bool,
     },
     /// Zero (or ≤ v_tol) residual at ω_i(1 ± Δ) next to the chosen modes (0-based, default all).
     Fictitious {
+        /// Relative spread Δ, default 0.1.
         #[serde(default = "default_delta")]
         delta: f64,
+        /// The modes that get targets (0-based), default all.
         #[serde(default)]
         modes: Option<Vec<usize>>,
+        /// Residual allowed at each target (0: equality rows).
         #[serde(default)]
         v_tol: f64,
     },
     /// Minimise max_t |Σ q_i(t)| over the manoeuvre; optional hard cap (m).
     PeakElevation {
+        /// Hard cap on |Σ q_i| (m).
         #[serde(default)]
         max_surface: Option<f64>,
     },
     /// Minimise the worst Eq.-25-weighted residual over a band of depth and/or cable length (relative half-widths).
     Minimax {
+        /// Relative half-width of the depth band.
         #[serde(default)]
         depth: Option<f64>,
+        /// Relative half-width of the cable-length band.
         #[serde(default)]
         cable_length: Option<f64>,
+        /// Samples per band.
         #[serde(default = "default_points")]
         points: usize,
     },
@@ -383,14 +422,19 @@ pub enum ObjectiveSpec {
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RobustnessSpec {
+    /// Sweep of the liquid depth (tanks).
     #[serde(default)]
     pub depth: Option<SweepSpec>,
+    /// Sweep of the cable length (tanks).
     #[serde(default)]
     pub cable_length: Option<SweepSpec>,
+    /// Sweep of every natural frequency.
     #[serde(default)]
     pub frequency: Option<SweepSpec>,
+    /// Depth × cable-length grid (tanks).
     #[serde(default)]
     pub grid: Option<GridSpec>,
+    /// The Vib% band of the widths, default 5.
     #[serde(default = "default_tolerance_pct")]
     pub tolerance_pct: f64,
 }
@@ -399,14 +443,19 @@ pub struct RobustnessSpec {
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
+    /// Smallest and largest relative factor.
     pub range: [f64; 2],
+    /// Evenly spaced factors over the range.
     pub points: usize,
 }
 
+/// A depth × cable-length grid of Vib% of TORB.
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
+    /// Depth factors.
     pub depth_points: usize,
+    /// Cable-length factors.
     pub cable_points: usize,
     /// Relative depth range, default the depth sweep's or [-0.3, 0.3].
     #[serde(default)]
