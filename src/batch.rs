@@ -161,7 +161,7 @@ fn caught(
     })
 }
 
-/// Runs one problem, catching a panic inside (see [`caught`]).
+/// Runs one problem, catching a panic inside (see `caught`).
 pub fn run_caught(
     problem: &Problem,
     index: usize,

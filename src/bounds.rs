@@ -6,14 +6,14 @@
 //! |---|---|---|
 //! | coupled natural frequencies | real and > 0 | a rest-to-rest design needs positive stiffness |
 //! | modal participation Φᵀ B | not all zero | otherwise no mode is excited |
-//! | TORB samples T/dt | ≤ [`MAX_TORB_SAMPLES`] | memory of the sampled path |
-//! | fixed-τ samples (2τ + d/v_f)/dt | ≤ 4 × [`MAX_TORB_SAMPLES`] | the same |
-//! | τ candidates (1.5 d/v_f − v_f/a_max)/tau_grid | ≤ [`MAX_TAU_CANDIDATES`] | time of the τ search |
-//! | ρ̄·T (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, times the longest T) | ≤ [`MAX_STIFFNESS_NUMBER`] | integrator steps and quadrature panels |
-//! | v_f/a_max | ≥ [`MIN_RAMP_FRACTION`] · T_TORB | shorter ramps are impulses the integrator cannot resolve |
-//! | ω_min·T_TORB | ≥ [`MIN_SLOWNESS_NUMBER`] | a slower mode is a rigid-body motion to the command; ψ̇/ω overflows |
+//! | TORB samples T/dt | ≤ `MAX_TORB_SAMPLES` | memory of the sampled path |
+//! | fixed-τ samples (2τ + d/v_f)/dt | ≤ 4 × `MAX_TORB_SAMPLES` | the same |
+//! | τ candidates (1.5 d/v_f − v_f/a_max)/tau_grid | ≤ `MAX_TAU_CANDIDATES` | time of the τ search |
+//! | ρ̄·T (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, times the longest T) | ≤ `MAX_STIFFNESS_NUMBER` | integrator steps and quadrature panels |
+//! | v_f/a_max | ≥ `MIN_RAMP_FRACTION` · T_TORB | shorter ramps are impulses the integrator cannot resolve |
+//! | ω_min·T_TORB | ≥ `MIN_SLOWNESS_NUMBER` | a slower mode is a rigid-body motion to the command; ψ̇/ω overflows |
 //! | static deflection max \|K⁻¹B\|·a_max | in [1e-100, 1e100] | residuals and references stay normal doubles |
-//! | (designs + baselines) × robustness units | ≤ [`MAX_ROBUSTNESS_UNITS`] | time of the sweeps |
+//! | (designs + baselines) × robustness units | ≤ `MAX_ROBUSTNESS_UNITS` | time of the sweeps |
 
 use crate::error::InputError;
 use crate::plant::{Plant, perturbed_tank};

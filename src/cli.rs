@@ -112,6 +112,13 @@ fn parse_shard(v: &str) -> Result<(usize, usize), String> {
 }
 
 /// Entry point used by `main`; returns the exit code.
+///
+/// ```
+/// use psc::cli::{Exit, main_with_args};
+/// assert_eq!(main_with_args(&["schema".into()]), Exit::Ok as i32);
+/// assert_eq!(main_with_args(&["run".into(), "no-such-file.json".into()]), Exit::BadInput as i32);
+/// assert_eq!(main_with_args(&["frobnicate".into()]), Exit::BadInput as i32);
+/// ```
 pub fn main_with_args(args: &[String]) -> i32 {
     let argv = std::iter::once("psc".to_string()).chain(args.iter().cloned());
     let cli = match Cli::try_parse_from(argv) {

@@ -28,6 +28,13 @@ impl InputError {
     }
 }
 
+/// `path = value: allowed`, or `path: allowed` without a value.
+///
+/// ```
+/// let e = psc::error::InputError::new("limits.distance", "-1", "must be > 0");
+/// assert_eq!(e.to_string(), "limits.distance = -1: must be > 0");
+/// assert_eq!(psc::error::InputError::new("plant", "", "is missing").to_string(), "plant: is missing");
+/// ```
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.value.is_empty() {

@@ -59,6 +59,17 @@ fn sync_dir(dir: &Path) -> std::io::Result<()> {
 }
 
 /// Writes `text` to `path` atomically and durably.
+///
+/// ```
+/// let dir = std::env::temp_dir().join(format!("psc-doc-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// psc::files::write_atomic(&dir.join("a.txt"), "one").unwrap();
+/// psc::files::write_atomic(&dir.join("a.txt"), "two").unwrap(); // replaces it whole
+/// assert_eq!(std::fs::read_to_string(dir.join("a.txt")).unwrap(), "two");
+/// let listed = psc::files::list_folder(&dir, |_| true).unwrap();
+/// assert_eq!(listed, vec![dir.join("a.txt")], "no temporary file left behind");
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
 pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,

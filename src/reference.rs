@@ -9,7 +9,7 @@
 //! failed). The *step amplitude* V_step = Eq. 25 of the static deflection Θ_s = K⁻¹ B a_max
 //! (zero rates) is the amplitude of the free oscillation one acceleration step of a_max starts
 //! from rest; it vanishes only for B = 0 (refused as input). Wherever TORB's own amplitude on a
-//! plant is below [`STEP_REFERENCE_FRACTION`] · V_step, Vib% on that plant is
+//! plant is below `STEP_REFERENCE_FRACTION` · V_step, Vib% on that plant is
 //! 100 · Vib.Amp / V_step instead, and the number is flagged (`reference: "step"` on metrics
 //! and checks, `step_reference_factors` / `step_reference_cells` on sweeps and grids).
 
@@ -33,7 +33,7 @@ pub(crate) const STEP_REFERENCE_FRACTION: f64 = 1e-3;
 pub enum ReferenceKind {
     /// TORB's Vib.Amp on the same plant (the paper's definition).
     Torb,
-    /// The step amplitude (TORB leaves less than [`STEP_REFERENCE_FRACTION`] of it).
+    /// The step amplitude (TORB leaves less than `STEP_REFERENCE_FRACTION` of it).
     Step,
 }
 
@@ -132,6 +132,16 @@ impl Parameter {
 }
 
 /// The plant with one parameter perturbed (depth and cable length: tanks only; others unchanged).
+///
+/// ```
+/// use psc::{plant::Plant, problem::PlantSpec, reference::{Parameter, perturbed}};
+/// let plant = Plant::from_spec(&PlantSpec::Modal {
+///     frequencies: vec![2.0, 5.0], damping_ratios: None, participation: None }).unwrap();
+/// let w = perturbed(&plant, Parameter::Frequency, 0.1).vib_frequencies();
+/// assert!((w[0] - 2.2).abs() < 1e-12 && (w[1] - 5.5).abs() < 1e-12);
+/// // depth and cable length exist on tanks only: other plants are unchanged
+/// assert_eq!(perturbed(&plant, Parameter::Depth, 0.1).vib_frequencies(), vec![2.0, 5.0]);
+/// ```
 pub fn perturbed(base: &Plant, param: Parameter, factor: f64) -> Plant {
     match (param, base) {
         (Parameter::Depth, Plant::Tank(t)) => perturbed_tank(t, factor, 0.0),

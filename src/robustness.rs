@@ -37,7 +37,7 @@ pub struct GridOut {
     pub depth_factors: Vec<f64>,
     /// Relative cable-length changes (rows).
     pub cable_factors: Vec<f64>,
-    /// Vib% of TORB, indexed [cable][depth].
+    /// Vib% of TORB, indexed `[cable][depth]`.
     pub vib_pct: Vec<Vec<f64>>,
     /// [cable, depth] indices of cells whose Vib% is relative to the step amplitude.
     #[serde(skip_serializing_if = "Vec::is_empty")]

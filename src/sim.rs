@@ -837,7 +837,7 @@ pub(crate) const MAX_SAMPLES: usize = 10_000_000;
 /// Why a simulation stopped.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimError {
-    /// More than [`MAX_STEPS`] steps before the end of the command.
+    /// More than `MAX_STEPS` steps before the end of the command.
     TooManySteps {
         /// Where it stopped (s).
         t: f64,
@@ -847,7 +847,7 @@ pub enum SimError {
         /// Where it stopped (s).
         t: f64,
     },
-    /// T/dt output samples exceed [`MAX_SAMPLES`].
+    /// T/dt output samples exceed `MAX_SAMPLES`.
     TooManySamples {
         /// T/dt.
         samples: f64,

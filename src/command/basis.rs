@@ -348,7 +348,7 @@ fn illinois(d: &[f64], mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> f64 
     if fa.abs() < fb.abs() { a } else { b }
 }
 
-/// max_{s∈[0,1]} |Σ c_j P̃_j(s)| and its location s, exact to rounding (see [`local_extrema`]).
+/// max_{s∈\[0,1\]} |Σ c_j P̃_j(s)| and its location s, exact to rounding (see `local_extrema`).
 pub fn max_abs(c: &[f64]) -> (f64, f64) {
     let extrema = local_extrema(c);
     let max = extrema.iter().fold(

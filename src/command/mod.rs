@@ -177,7 +177,7 @@ impl Command {
             .collect()
     }
 
-    /// Position u(t) at the sample times (from u(0) = 0), exact: [`Command::kinematics_at`].
+    /// Position u(t) at the sample times (from u(0) = 0), exact: `Command::kinematics_at`.
     /// After the last piece the jib stays where the command leaves it (at rest).
     pub fn position_at(&self, times: &[f64]) -> Vec<f64> {
         self.kinematics_at(times)

@@ -115,6 +115,20 @@ impl Shaper {
     /// # Panics
     /// If `omega` is not finite and positive, `zeta` not in `[0, 1)`, or (EI family)
     /// `v_tol` not in `[0, 1)`.
+    ///
+    /// ```
+    /// use psc::command::shapers::{Shaper, ShaperKind, insensitivity_band};
+    /// // ZV on ω = 2 rad/s, ζ = 0.1: amplitudes 1/(1+K), K/(1+K) at 0 and half the damped period.
+    /// let (w, z) = (2.0f64, 0.1f64);
+    /// let s = Shaper::design(ShaperKind::Zv, w, z, 0.05);
+    /// let k = (-z * std::f64::consts::PI / (1.0 - z * z).sqrt()).exp();
+    /// assert!((s.amplitudes[0] - 1.0 / (1.0 + k)).abs() < 1e-15 && (s.amplitudes[1] - k / (1.0 + k)).abs() < 1e-15);
+    /// assert!((s.times[1] - std::f64::consts::PI / (w * (1.0 - z * z).sqrt())).abs() < 1e-15);
+    /// // Undamped ZV: V(r) = |cos(π r/2)| ≤ 0.05 for r within 1 ± (2/π) asin(0.05)
+    /// let (lo, hi) = insensitivity_band(&Shaper::design(ShaperKind::Zv, w, 0.0, 0.05), w, 0.05);
+    /// let half = 2.0 / std::f64::consts::PI * 0.05f64.asin();
+    /// assert!((lo - (1.0 - half)).abs() < 1e-6 && (hi - (1.0 + half)).abs() < 1e-6);
+    /// ```
     pub fn design(kind: ShaperKind, omega: f64, zeta: f64, v_tol: f64) -> Shaper {
         assert!(
             omega.is_finite() && omega > 0.0,

@@ -10,8 +10,8 @@ use nalgebra::{DMatrix, DVector};
 /// the state-space form of the paper's Eq. 10–12, valid for any damping (non-proportional,
 /// over- or critically damped alike). Column j is the response to P̃_j(t/τ).
 ///
-/// Undamped plants (C = 0) use the closed form through their modes ([`modal_rows`]); every
-/// other plant the quadrature of [`response_rows`]. Tests hold the two to 1e-13.
+/// Undamped plants (C = 0) use the closed form through their modes (`modal_rows`); every
+/// other plant the quadrature of `response_rows`. Tests hold the two to 1e-13.
 pub fn residual_rows(ss: &StateSpace, tau: f64, m: usize) -> DMatrix<f64> {
     match &ss.modes {
         Some(modes) => modal_rows(modes, tau, m),
@@ -44,7 +44,7 @@ pub(crate) fn modal_rows(modes: &UndampedModes, tau: f64, m: usize) -> DMatrix<f
 /// I_j = ∫₀^τ e^{iω(τ−t)} P̃_j(t/τ) dt and I'_j = ∂I_j/∂ω, j = 0..=m, in closed form:
 /// with z = ωτ/2, ∫₋₁¹ e^{−izx} P_j(x) dx = 2(−i)^j j_j(z) gives I_j = τ e^{iz} (−i)^j j_j(z) and
 /// I'_j = (τ²/2) e^{iz} (−i)^j (i j_j(z) + j_j'(z)), j_j' = j_{j−1} − (j+1) j_j / z
-/// (spherical Bessel functions, [`spherical_bessel`]). For ψ̈ + ω²ψ = p ü from rest,
+/// (spherical Bessel functions, `spherical_bessel`). For ψ̈ + ω²ψ = p ü from rest,
 /// ψ̇(τ) + iωψ(τ) = p Σ_j c_j I_j.
 pub fn mode_integrals(omega: f64, tau: f64, m: usize) -> (Vec<Complex<f64>>, Vec<Complex<f64>>) {
     let z = omega * tau / 2.0;

@@ -5,7 +5,7 @@
 //! Rows at t_k = k / rate_hz, k = 0..=⌊T·rate_hz⌋, and a last row exactly at T when T is not on
 //! the grid (T·rate_hz within 1e-9 of an integer counts as on it: that row is printed at k /
 //! rate_hz and evaluated at T). u, u̇ and ü come from the exact integrals of the Legendre basis
-//! ([`Command::kinematics_at`]), so the file ends at rest at the distance; the response is the
+//! (`Command::kinematics_at`), so the file ends at rest at the distance; the response is the
 //! simulation plant's (nonlinear Eq. 18 for tanks), integrated with its output samples on the
 //! same grid. Numbers as in [`super::csv`]: Rust's shortest round-trip form.
 

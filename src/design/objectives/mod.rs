@@ -2,12 +2,12 @@
 //! quadratic terms to the same program; the exact rows and |ü| ≤ a_max are added by the caller.
 //!
 //! One file per objective ([`energy`], [`derivative`], [`fictitious`], [`peak_elevation`],
-//! [`minimax`]). Each is a [`Staged`] objective: what it derives from the design context
+//! [`minimax`]). Each is a `Staged` objective: what it derives from the design context
 //! (rows, targets, sample blocks) is prepared once and handed to building, measuring and the
-//! infeasibility hint; [`Shared`] (what [`objective_from_spec`] returns) keeps the last
+//! infeasibility hint; `Shared` (what [`objective_from_spec`] returns) keeps the last
 //! context's data, so `measure` after `build` recomputes nothing.
 //!
-//! Shared pieces: [`eq25_weighted`] (the paper's Eq.-25 weighting of a block of state rows),
+//! Shared pieces: `eq25_weighted` (the paper's Eq.-25 weighting of a block of state rows),
 //! [`perturbed_tank`] (the tank rebuilt with relative depth / cable changes),
 //! [`undamped_modes`] and [`mode_integrals`] (closed-form modal residuals and their frequency
 //! derivatives, by Gauss–Legendre quadrature in the Legendre basis).

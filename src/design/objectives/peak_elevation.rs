@@ -150,12 +150,12 @@ pub fn stage_states(ss: &StateSpace, tau: f64, samples: usize, m: usize) -> Vec<
 /// identity, so the outputs are rows in c), O = `output` (r × 2N).
 ///
 /// One march through the sample times: panels of length H = τ/(K·sub) with ρ̄H ≤ 2
-/// ([`rows::panel_count`], as in [`rows::response_rows`]), x ← e^{AH} x + H Σ_g w_g
+/// (`rows::panel_count`, as in `rows::response_rows`), x ← e^{AH} x + H Σ_g w_g
 /// e^{AH(1−x_g)} b ü((q + x_g)H), with G = ⌈(m + 1 + d)/2⌉ Gauss nodes, d the smallest degree
 /// with (ρ̄H)^d/d! ≤ 1e-17: the polynomial factor is integrated exactly and the exponential's
 /// Taylor remainder is below 1e-17 relative. Undamped plants march in modal coordinates
 /// (ψ, ψ̇), where e^{AH} is a rotation per mode and the kernel is closed form; others use the
-/// matrix exponentials of [`rows::panel_kernel`]. The node sums are matrix products (kernel ×
+/// matrix exponentials of `rows::panel_kernel`. The node sums are matrix products (kernel ×
 /// basis values). `response_rows` itself is not called per sample: it integrates each sample
 /// from rest with its own panels and nodes, K times the work of one march and different
 /// rounding.

@@ -10,8 +10,8 @@
 //! hold to rounding (so the point is the exact optimum of the convex program); otherwise
 //! clarabel solves again.
 //!
-//! Here: the program types, the [`SolveOptions`] switches and the [`Tolerances`], and the
-//! entry points ([`Reduced::solve`], [`Reduced::warm_solve`], [`eliminate`]); `clarabel` (the
+//! Here: the program types, the [`SolveOptions`] switches and the `Tolerances`, and the
+//! entry points (`Reduced::solve`, `Reduced::warm_solve`, [`eliminate`]); `clarabel` (the
 //! conic form and the interior-point solve), `polish` (its solution made exact), `simplex`
 //! (LP pivots), `newton` (QP and norm-row steps) and `kkt` (the KKT algebra they share).
 

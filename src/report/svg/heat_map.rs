@@ -121,7 +121,7 @@ fn contour_segments(
     segs
 }
 
-/// A heat map of z over a regular x × y grid (z[iy][ix]), with a colour bar and labelled
+/// A heat map of z over a regular x × y grid (`z[iy][ix]`), with a colour bar and labelled
 /// axes; `contour` draws the z = level iso-line (marching squares) if given.
 ///
 /// `xs`, `ys` are cell centres (ascending); cells extend half-way to their neighbours.
