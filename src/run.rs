@@ -14,7 +14,7 @@ pub use crate::result::*;
 use crate::robustness::{SweepPlan, UnitValue};
 use crate::search::{design_degree, solve_spec};
 use crate::shard::Selection;
-use crate::sim::{Continued, Metrics, SimError};
+use crate::sim::{Continued, Metrics, SimError, SimOptions, Trajectory};
 
 /// Default Vib% tolerance of the nonlinear check (the paper's 5% band).
 pub const DEFAULT_CHECK_VIB_PCT: f64 = 5.0;
@@ -121,6 +121,35 @@ pub struct Responses {
     pub torb: Continued,
     /// One per design of the result, in its order; `None` where the design has no command.
     pub designs: Vec<Option<Continued>>,
+    /// The sampled trajectory (to T, on the export rate's grid) of every design with a command
+    /// and an `export`, or why it could not be simulated; aligned with `designs`.
+    pub exports: Vec<Option<Result<Trajectory, SimError>>>,
+}
+
+/// The trajectory a design's `export` asks for: its response when the export rate is the
+/// simulation's dt, else its own simulation at that rate.
+fn export_trajectory(
+    setup: &Setup,
+    spec: &crate::problem::DesignSpec,
+    design: &DesignResult,
+    response: Option<&Continued>,
+) -> Option<Result<Trajectory, SimError>> {
+    let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
+    let response = response?;
+    let cmd = Command::psc(
+        design.basis_coefficients.as_ref()?,
+        design.tau?,
+        design.cruise_time?,
+    );
+    let opts = SimOptions {
+        dt: 1.0 / rate_hz,
+        ..setup.opts
+    };
+    Some(if opts.dt == setup.opts.dt {
+        Ok(response.manoeuvre.clone())
+    } else {
+        crate::sim::simulate(&setup.sim_plant, &setup.sim_ss, &cmd, true, opts)
+    })
 }
 
 /// The commands robustness is evaluated on, in unit order.
@@ -194,10 +223,18 @@ pub fn run_problem_with(
         .collect::<Result<_, _>>()?;
     let (torb_metrics, torb_response) = metrics_and_response(&setup, &setup.torb_cmd, horizon)?;
     let mut result = problem_result(&setup, torb_metrics, designs, baselines);
+    let exports = (problem
+        .designs
+        .iter()
+        .zip(&result.designs)
+        .zip(&design_responses))
+    .map(|((spec, d), r)| export_trajectory(&setup, spec, d, r.as_ref()))
+    .collect();
     let responses = Responses {
         horizon,
         torb: torb_response,
         designs: design_responses,
+        exports,
     };
     let mut units = Vec::new();
     if let Some(spec) = &problem.robustness

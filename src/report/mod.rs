@@ -98,9 +98,11 @@ pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<Stri
             files.push((format!("{name}-grid-{}.svg", label_file_part(&d.label)), s));
         }
     }
-    for (d, spec) in result.designs.iter().zip(&setup.problem.designs) {
+    let exports = result.designs.iter().zip(&setup.problem.designs);
+    for (i, (d, spec)) in exports.enumerate() {
+        let simulated = run.responses.exports.get(i).and_then(Option::as_ref);
         let rendered = export_of(&setup.problem, spec)
-            .and_then(|e| trajectory::trajectory_csv(setup, d, e.rate_hz));
+            .and_then(|e| trajectory::trajectory_csv(setup, d, e.rate_hz, simulated));
         if let Some(text) = rendered {
             files.push((trajectory_file(name, &d.label), text?));
         }

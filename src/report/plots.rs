@@ -481,14 +481,16 @@ mod tests {
         );
     }
 
-    /// A run simulates each command once (TORB, every solved design, every baseline) and hands
-    /// the responses to the report, which simulates nothing; a merge (`Selection::Nothing`)
-    /// draws the same figure.
+    /// A run simulates each command once (TORB, every solved design, every baseline; an export
+    /// at another rate than dt once more) and hands the responses to the report, which
+    /// simulates nothing; a merge (`Selection::Nothing`) draws the same figure.
     #[test]
     fn one_simulation_per_command_none_in_the_report() {
         let mut v: serde_json::Value =
             serde_json::from_str(include_str!("../../problems/paper-table3.json")).unwrap();
         v["baselines"] = serde_json::json!(["zv"]);
+        v["export"] = serde_json::json!({"rate_hz": 100}); // 1/dt: the response itself
+        v["designs"][1]["export"] = serde_json::json!({"rate_hz": 333});
         v["designs"]
             .as_array_mut()
             .unwrap()
@@ -512,11 +514,15 @@ mod tests {
             .filter(|d| d.basis_coefficients.is_some())
             .count();
         assert_eq!((solved, r.designs.len(), r.baselines.len()), (3, 4, 1));
-        assert_eq!(sims, 1 + solved + r.baselines.len());
+        assert_eq!(sims, 1 + solved + r.baselines.len() + 1);
         assert!(
             run.responses.designs[3].is_none(),
             "infeasible: no response"
         );
+        assert!(run.responses.exports[3].is_none());
+        let manoeuvre = &run.responses.designs[0].as_ref().unwrap().manoeuvre;
+        let export = run.responses.exports[0].as_ref().unwrap().as_ref().unwrap();
+        assert_eq!(export.states, manoeuvre.states);
         let dir = std::env::temp_dir().join(format!("psc-plots-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let before = count();

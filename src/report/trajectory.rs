@@ -13,7 +13,7 @@ use crate::command::Command;
 use crate::plant::Plant;
 use crate::reference::Setup;
 use crate::result::DesignResult;
-use crate::sim::{self, SimOptions};
+use crate::sim::{SimError, Trajectory};
 
 /// The header of a trajectory file on a plant with `coordinates` coordinates: θ and Σ q_i for
 /// tanks, else the first coordinate and the sum of the others.
@@ -46,26 +46,33 @@ pub(crate) fn sample_times(duration: f64, rate_hz: f64) -> (Vec<f64>, Vec<f64>) 
     (printed, eval)
 }
 
-/// The trajectory file of a design with a solution (None without one).
+/// The trajectory file of a design with a solution (None without one), its response from
+/// the run ([`crate::run::Responses::exports`]).
 pub(crate) fn trajectory_csv(
     setup: &Setup,
     design: &DesignResult,
     rate_hz: f64,
+    simulated: Option<&Result<Trajectory, SimError>>,
 ) -> Option<Result<String, String>> {
     let c = design.basis_coefficients.as_ref()?;
     let cmd = Command::psc(c, design.tau?, design.cruise_time?);
-    Some(render(setup, &design.label, &cmd, rate_hz))
+    let label = &design.label;
+    Some(match simulated {
+        Some(Ok(traj)) => render(setup, label, &cmd, rate_hz, traj),
+        Some(Err(e)) => Err(format!("trajectory of {label}: {e}")),
+        None => Err(format!("trajectory of {label}: not simulated")),
+    })
 }
 
-fn render(setup: &Setup, label: &str, cmd: &Command, rate_hz: f64) -> Result<String, String> {
+fn render(
+    setup: &Setup,
+    label: &str,
+    cmd: &Command,
+    rate_hz: f64,
+    traj: &Trajectory,
+) -> Result<String, String> {
     let (printed, eval) = sample_times(cmd.duration(), rate_hz);
     let kin = cmd.kinematics_at(&eval);
-    let opts = SimOptions {
-        dt: 1.0 / rate_hz,
-        ..setup.opts
-    };
-    let traj = sim::simulate(&setup.sim_plant, &setup.sim_ss, cmd, true, opts)
-        .map_err(|e| format!("trajectory of {label}: {e}"))?;
     let n = setup.sim_plant.coordinates();
     let last = printed.len() - 1;
     let mut out = trajectory_header(&setup.sim_plant);
