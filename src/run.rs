@@ -111,16 +111,24 @@ pub struct ProblemRun {
     pub responses: Responses,
 }
 
+/// Most samples of a response kept for the figures (longer ones are thinned evenly).
+pub const DRAWN_POINTS: usize = 2000;
+
+/// The samples (t, state) of one response that the figures draw (at most [`DRAWN_POINTS`]
+/// and the last), or why the simulation past T failed.
+pub type ResponsePoints = Result<Vec<(f64, Vec<f64>)>, SimError>;
+
 /// The nonlinear responses on the simulation plant that the command figure draws: the run's
 /// own metric simulations of TORB and of every design with a command, each continued at rest
-/// (ü = 0) to one horizon so that the residual vibration shows. Not part of the result JSON.
+/// (ü = 0) to one horizon so that the residual vibration shows, thinned to what is drawn
+/// (a batch keeps them until its files are written). Not part of the result JSON.
 pub struct Responses {
     /// The common end of every response ([`Setup`]'s response horizon of the longest command).
     pub horizon: f64,
     /// TORB's.
-    pub torb: Continued,
+    pub torb: ResponsePoints,
     /// One per design of the result, in its order; `None` where the design has no command.
-    pub designs: Vec<Option<Continued>>,
+    pub designs: Vec<Option<ResponsePoints>>,
     /// The sampled trajectory (to T, on the export rate's grid) of every design with a command
     /// and an `export`, or why it could not be simulated; aligned with `designs`.
     pub exports: Vec<Option<Result<Trajectory, SimError>>>,
@@ -232,8 +240,11 @@ pub fn run_problem_with(
     .collect();
     let responses = Responses {
         horizon,
-        torb: torb_response,
-        designs: design_responses,
+        torb: torb_response.thinned(DRAWN_POINTS),
+        designs: design_responses
+            .iter()
+            .map(|r| r.as_ref().map(|c| c.thinned(DRAWN_POINTS)))
+            .collect(),
         exports,
     };
     let mut units = Vec::new();

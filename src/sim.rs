@@ -604,6 +604,29 @@ impl Continued {
             })
             .collect())
     }
+
+    /// [`Continued::samples`] thinned evenly to at most `most` + 1: every k-th sample,
+    /// k = ⌈len/most⌉, and always the last; owned, so that the full trajectory can go.
+    pub fn thinned(&self, most: usize) -> Result<Vec<(f64, Vec<f64>)>, SimError> {
+        let all = self.samples()?;
+        Ok(thinned_indices(all.len(), most)
+            .into_iter()
+            .map(|k| (all[k].0, all[k].1.to_vec()))
+            .collect())
+    }
+}
+
+/// Every `k`-th index of `0..len` so that at most `most` (+ the last) remain, always with the last.
+pub(crate) fn thinned_indices(len: usize, most: usize) -> Vec<usize> {
+    if len == 0 {
+        return Vec::new();
+    }
+    let k = len.div_ceil(most.max(1)).max(1);
+    let mut idx: Vec<usize> = (0..len).step_by(k).collect();
+    if idx.last() != Some(&(len - 1)) {
+        idx.push(len - 1);
+    }
+    idx
 }
 
 /// [`simulate`] of `cmd`, then of the plant at rest (ü = 0) up to `horizon` in the same

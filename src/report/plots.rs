@@ -10,22 +10,19 @@ use crate::plant::Plant;
 use crate::reference::Setup;
 use crate::result::{DesignResult, DesignStatus, ProblemResult};
 use crate::robustness::{RobustnessOut, SweepOut};
-use crate::run::Responses;
-use crate::sim::Continued;
+use crate::run::{ResponsePoints, Responses};
 
 /// Samples of the command panels (a), (b) over the plotted horizon.
 const COMMAND_SAMPLES: usize = 1000;
 /// Offset from a piece boundary at which both sides of a jump are sampled (s).
 const EDGE: f64 = 1e-9;
-/// Most points drawn per response line (longer trajectories are thinned evenly).
-const MAX_RESPONSE_POINTS: usize = 2000;
 
 /// One command of the figure: legend label, the command, dashed or not, its simulated response.
 struct Drawn<'a> {
     label: String,
     cmd: Command,
     dashed: bool,
-    response: &'a Continued,
+    response: &'a ResponsePoints,
 }
 
 /// The PSC command of a design, when it has one.
@@ -49,19 +46,6 @@ fn command_times(cmd: &Command, horizon: f64) -> Vec<f64> {
     t.sort_by(f64::total_cmp);
     t.dedup();
     t
-}
-
-/// Every `k`-th index so that at most `MAX_RESPONSE_POINTS` remain, always with the last.
-fn thinned(len: usize) -> Vec<usize> {
-    if len == 0 {
-        return Vec::new();
-    }
-    let k = len.div_ceil(MAX_RESPONSE_POINTS).max(1);
-    let mut idx: Vec<usize> = (0..len).step_by(k).collect();
-    if idx.last() != Some(&(len - 1)) {
-        idx.push(len - 1);
-    }
-    idx
 }
 
 /// Figures 3–8: ü, u̇, the swing angle θ and the free-surface motion at the wall Σ q_i of
@@ -121,22 +105,20 @@ pub(crate) fn command_figure(
         ));
         let samples = d
             .response
-            .samples()
+            .as_ref()
             .map_err(|e| format!("figure of {}: {e}", result.name))?;
-        let idx = thinned(samples.len());
         let (s0, s1) = if tank {
             (180.0 / std::f64::consts::PI, 1e3)
         } else {
             (1.0, 1.0)
         };
         first.push(series(
-            idx.iter()
-                .map(|&k| (samples[k].0, s0 * samples[k].1[0]))
-                .collect(),
+            samples.iter().map(|(t, x)| (*t, s0 * x[0])).collect(),
         ));
         rest.push(series(
-            idx.iter()
-                .map(|&k| (samples[k].0, s1 * samples[k].1[1..n].iter().sum::<f64>()))
+            samples
+                .iter()
+                .map(|(t, x)| (*t, s1 * x[1..n].iter().sum::<f64>()))
                 .collect(),
         ));
     }
@@ -520,9 +502,13 @@ mod tests {
             "infeasible: no response"
         );
         assert!(run.responses.exports[3].is_none());
-        let manoeuvre = &run.responses.designs[0].as_ref().unwrap().manoeuvre;
+        // the 1/dt export is the design's own response (not thinned at this length) to T
+        let drawn = run.responses.designs[0].as_ref().unwrap().as_ref().unwrap();
         let export = run.responses.exports[0].as_ref().unwrap().as_ref().unwrap();
-        assert_eq!(export.states, manoeuvre.states);
+        assert!(drawn.len() < crate::run::DRAWN_POINTS && export.states.len() < drawn.len());
+        for ((t, x), (te, xe)) in drawn.iter().zip(export.times.iter().zip(&export.states)) {
+            assert_eq!((t, x), (te, xe));
+        }
         let dir = std::env::temp_dir().join(format!("psc-plots-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let before = count();
@@ -572,10 +558,11 @@ mod tests {
 
     #[test]
     fn thinning_keeps_ends() {
-        assert!(thinned(0).is_empty());
-        assert_eq!(thinned(3), vec![0, 1, 2]);
-        let idx = thinned(10_001);
-        assert!(idx.len() <= MAX_RESPONSE_POINTS + 1);
+        use crate::sim::thinned_indices as thinned;
+        assert!(thinned(0, 2000).is_empty());
+        assert_eq!(thinned(3, 2000), vec![0, 1, 2]);
+        let idx = thinned(10_001, 2000);
+        assert!(idx.len() <= 2000 + 1);
         assert_eq!((idx[0], *idx.last().unwrap()), (0, 10_000));
     }
 
