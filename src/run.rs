@@ -131,7 +131,30 @@ pub struct Responses {
     pub designs: Vec<Option<ResponsePoints>>,
     /// The sampled trajectory (to T, on the export rate's grid) of every design with a command
     /// and an `export`, or why it could not be simulated; aligned with `designs`.
-    pub exports: Vec<Option<Result<Trajectory, SimError>>>,
+    pub exports: Vec<Option<Result<ExportPoints, SimError>>>,
+}
+
+/// The response columns of an exported trajectory: per sample, and at T, the first
+/// coordinate and the sum of the others (θ and Σ q_i on a tank; 0 for a one-coordinate plant).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportPoints {
+    /// Sample times k / rate_hz ≤ T (s).
+    pub times: Vec<f64>,
+    /// [x_1, Σ x_k, k ≥ 2] at each sample.
+    pub samples: Vec<[f64; 2]>,
+    /// The same at T.
+    pub at_end: [f64; 2],
+}
+
+impl ExportPoints {
+    fn of(tr: &Trajectory, n: usize) -> ExportPoints {
+        let cols = |x: &[f64]| [x[0], x[1..n].iter().sum::<f64>()];
+        ExportPoints {
+            times: tr.times.clone(),
+            samples: tr.states.iter().map(|x| cols(x)).collect(),
+            at_end: cols(&tr.final_state),
+        }
+    }
 }
 
 /// The trajectory a design's `export` asks for: its response when the export rate is the
@@ -141,7 +164,7 @@ fn export_trajectory(
     spec: &crate::problem::DesignSpec,
     design: &DesignResult,
     response: Option<&Continued>,
-) -> Option<Result<Trajectory, SimError>> {
+) -> Option<Result<ExportPoints, SimError>> {
     let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
     let response = response?;
     let cmd = Command::psc(
@@ -153,10 +176,12 @@ fn export_trajectory(
         dt: 1.0 / rate_hz,
         ..setup.opts
     };
+    let n = setup.sim_plant.coordinates();
     Some(if opts.dt == setup.opts.dt {
-        Ok(response.manoeuvre.clone())
+        Ok(ExportPoints::of(&response.manoeuvre, n))
     } else {
         crate::sim::simulate(&setup.sim_plant, &setup.sim_ss, &cmd, true, opts)
+            .map(|tr| ExportPoints::of(&tr, n))
     })
 }
 

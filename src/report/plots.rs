@@ -505,9 +505,10 @@ mod tests {
         // the 1/dt export is the design's own response (not thinned at this length) to T
         let drawn = run.responses.designs[0].as_ref().unwrap().as_ref().unwrap();
         let export = run.responses.exports[0].as_ref().unwrap().as_ref().unwrap();
-        assert!(drawn.len() < crate::run::DRAWN_POINTS && export.states.len() < drawn.len());
-        for ((t, x), (te, xe)) in drawn.iter().zip(export.times.iter().zip(&export.states)) {
-            assert_eq!((t, x), (te, xe));
+        assert!(drawn.len() < crate::run::DRAWN_POINTS);
+        assert!(export.samples.len() < drawn.len());
+        for ((t, x), (te, xe)) in drawn.iter().zip(export.times.iter().zip(&export.samples)) {
+            assert_eq!((*t, [x[0], x[1]]), (*te, *xe)); // one mode: Σ q_i = q_1
         }
         let dir = std::env::temp_dir().join(format!("psc-plots-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

@@ -13,7 +13,8 @@ use crate::command::Command;
 use crate::plant::Plant;
 use crate::reference::Setup;
 use crate::result::DesignResult;
-use crate::sim::{SimError, Trajectory};
+use crate::run::ExportPoints;
+use crate::sim::SimError;
 
 /// The header of a trajectory file on a plant with `coordinates` coordinates: θ and Σ q_i for
 /// tanks, else the first coordinate and the sum of the others.
@@ -52,7 +53,7 @@ pub(crate) fn trajectory_csv(
     setup: &Setup,
     design: &DesignResult,
     rate_hz: f64,
-    simulated: Option<&Result<Trajectory, SimError>>,
+    simulated: Option<&Result<ExportPoints, SimError>>,
 ) -> Option<Result<String, String>> {
     let c = design.basis_coefficients.as_ref()?;
     let cmd = Command::psc(c, design.tau?, design.cruise_time?);
@@ -69,7 +70,7 @@ fn render(
     label: &str,
     cmd: &Command,
     rate_hz: f64,
-    traj: &Trajectory,
+    traj: &ExportPoints,
 ) -> Result<String, String> {
     let (printed, eval) = sample_times(cmd.duration(), rate_hz);
     let kin = cmd.kinematics_at(&eval);
@@ -79,9 +80,9 @@ fn render(
     out.push('\n');
     for (k, (t, q)) in printed.iter().zip(&kin).enumerate() {
         let x = if k == last {
-            &traj.final_state
+            &traj.at_end
         } else {
-            traj.states
+            traj.samples
                 .get(k)
                 .ok_or_else(|| format!("trajectory of {label}: no simulated sample {k}"))?
         };
@@ -91,7 +92,7 @@ fn render(
             .collect::<Vec<_>>();
         cells.push(format!("{}", x[0]));
         if n > 1 {
-            cells.push(format!("{}", x[1..n].iter().sum::<f64>()));
+            cells.push(format!("{}", x[1]));
         }
         out.push_str(&cells.join(","));
         out.push('\n');
