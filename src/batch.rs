@@ -30,7 +30,9 @@ pub fn load_file(path: &Path) -> Result<Problem, InputError> {
 pub struct Loaded {
     /// The file's name without its folder (SUMMARY.md does not depend on how psc was called).
     pub label: String,
+    /// The file as named on the command line (or in the shard).
     pub path: PathBuf,
+    /// The validated problem, or why the file is not one.
     pub problem: Result<Problem, InputError>,
 }
 
@@ -45,7 +47,9 @@ pub enum Failure {
 
 /// What became of one problem.
 pub enum Outcome {
+    /// The run, with its result and the responses its figures draw.
     Done(Box<ProblemRun>),
+    /// No result: bad input or an internal failure.
     Failed(Failure),
 }
 
@@ -83,6 +87,15 @@ fn file_label(file: &Path) -> String {
 }
 
 /// Loads every problem file (bad ones are kept with their error).
+///
+/// ```
+/// let dir = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/problems"));
+/// let loaded = psc::batch::load_all(&[dir]).unwrap();
+/// assert!(loaded.iter().all(|l| l.problem.is_ok()), "every committed problem is valid");
+/// assert!(loaded.windows(2).all(|w| w[0].label < w[1].label), "sorted by file name");
+/// assert!(loaded.iter().any(|l| l.label == "paper-table3.json"));
+/// assert!(psc::batch::load_all(&["no/such/folder".into()]).is_err());
+/// ```
 pub fn load_all(inputs: &[PathBuf]) -> Result<Vec<Loaded>, String> {
     Ok(collect_files(inputs)?
         .into_iter()
@@ -151,7 +164,7 @@ fn caught(
     })
 }
 
-/// Runs one problem, catching a panic inside (see [`caught`]).
+/// Runs one problem, catching a panic inside (see `caught`).
 pub fn run_caught(
     problem: &Problem,
     index: usize,
@@ -216,7 +229,7 @@ pub fn write_outputs(
     let mut written = Vec::new();
     for o in outcomes.iter_mut() {
         if let Outcome::Done(run) = o {
-            match report::write_all(out, &run.setup, &run.result, timings) {
+            match report::write_all(out, run, timings) {
                 Ok(names) => written.extend(names),
                 Err(e) => *o = Outcome::Failed(Failure::Internal(e)),
             }

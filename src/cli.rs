@@ -16,8 +16,11 @@ pub const MAX_THREADS: usize = 256;
 /// Exit status of the binary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Exit {
+    /// Every problem done.
     Ok = 0,
+    /// psc is at fault (a panic, an output that cannot be written).
     Internal = 1,
+    /// The input is at fault (usage, a bad problem file).
     BadInput = 2,
 }
 
@@ -109,6 +112,13 @@ fn parse_shard(v: &str) -> Result<(usize, usize), String> {
 }
 
 /// Entry point used by `main`; returns the exit code.
+///
+/// ```
+/// use psc::cli::{Exit, main_with_args};
+/// assert_eq!(main_with_args(&["schema".into()]), Exit::Ok as i32);
+/// assert_eq!(main_with_args(&["run".into(), "no-such-file.json".into()]), Exit::BadInput as i32);
+/// assert_eq!(main_with_args(&["frobnicate".into()]), Exit::BadInput as i32);
+/// ```
 pub fn main_with_args(args: &[String]) -> i32 {
     let argv = std::iter::once("psc".to_string()).chain(args.iter().cloned());
     let cli = match Cli::try_parse_from(argv) {
@@ -185,7 +195,7 @@ fn run_cmd(file: PathBuf, out: Option<PathBuf>, timings: bool) -> Result<Exit, F
             Ok(Exit::Ok)
         }
         Some(dir) => {
-            report::write_all(&dir, &run.setup, &run.result, timings).map_err(internal)?;
+            report::write_all(&dir, &run, timings).map_err(internal)?;
             eprintln!(
                 "{}: ok ({} designs) → {}",
                 file.display(),

@@ -14,6 +14,7 @@ pub struct InputError {
 }
 
 impl InputError {
+    /// An error at `path` with the `value` found and what is `allowed`.
     pub fn new(
         path: impl Into<String>,
         value: impl Into<String>,
@@ -27,6 +28,13 @@ impl InputError {
     }
 }
 
+/// `path = value: allowed`, or `path: allowed` without a value.
+///
+/// ```
+/// let e = psc::error::InputError::new("limits.distance", "-1", "must be > 0");
+/// assert_eq!(e.to_string(), "limits.distance = -1: must be > 0");
+/// assert_eq!(psc::error::InputError::new("plant", "", "is missing").to_string(), "plant: is missing");
+/// ```
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.value.is_empty() {

@@ -14,16 +14,16 @@
 //! | [`command`] | the Legendre basis and its exact integrals, manoeuvre pieces (Eq. 24), TORB, classical shapers |
 //! | [`design`] | exact residual rows, `objectives/` (one file each), `program/` (clarabel and the warm-start active-set solver), the τ grid |
 //! | [`sim`] | DOP853 integrator, Eq. 25 and the envelope amplitude, metrics |
-//! | [`reference`] | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
+//! | [`reference`](mod@reference) | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
 //! | [`robustness`] | sweeps and grids of Vib%, insensitivity widths, Monte Carlo statistics (`robustness/monte_carlo.rs`) |
 //! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
 //! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`result`] | the result JSON contract (plain data) |
 //! | [`frontier`] | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
-//! | [`run`] | one problem from spec to result (orchestration only) |
+//! | [`run`] | one problem from spec to result and the simulated responses (orchestration only) |
 //! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
-//! | [`report`] | JSON, Markdown, CSV and SVG renderings of a result; sampled trajectories (`export`) |
+//! | [`report`] | JSON, Markdown, CSV and SVG renderings of a run (figures draw its `run::Responses`); sampled trajectories (`export`) |
 //! | [`batch`] | many problem files: collisions, isolated runs, outputs, shard and merge |
 //! | [`cli`] | argument parsing (clap) and dispatch |
 //!
@@ -54,6 +54,7 @@
 
 // Index loops mirror the paper's sums (Σ_i m_i l_i …) and keep several arrays in step.
 #![allow(clippy::needless_range_loop)]
+#![warn(missing_docs)]
 
 pub mod batch;
 pub mod bounds;

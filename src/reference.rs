@@ -9,7 +9,7 @@
 //! failed). The *step amplitude* V_step = Eq. 25 of the static deflection Θ_s = K⁻¹ B a_max
 //! (zero rates) is the amplitude of the free oscillation one acceleration step of a_max starts
 //! from rest; it vanishes only for B = 0 (refused as input). Wherever TORB's own amplitude on a
-//! plant is below [`STEP_REFERENCE_FRACTION`] · V_step, Vib% on that plant is
+//! plant is below `STEP_REFERENCE_FRACTION` · V_step, Vib% on that plant is
 //! 100 · Vib.Amp / V_step instead, and the number is flagged (`reference: "step"` on metrics
 //! and checks, `step_reference_factors` / `step_reference_cells` on sweeps and grids).
 
@@ -33,7 +33,7 @@ pub(crate) const STEP_REFERENCE_FRACTION: f64 = 1e-3;
 pub enum ReferenceKind {
     /// TORB's Vib.Amp on the same plant (the paper's definition).
     Torb,
-    /// The step amplitude (TORB leaves less than [`STEP_REFERENCE_FRACTION`] of it).
+    /// The step amplitude (TORB leaves less than `STEP_REFERENCE_FRACTION` of it).
     Step,
 }
 
@@ -47,7 +47,9 @@ impl ReferenceKind {
 /// A reference amplitude and where it came from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
+    /// The amplitude a Vib% divides by.
     pub amplitude: f64,
+    /// Whose amplitude it is.
     pub kind: ReferenceKind,
 }
 
@@ -110,13 +112,16 @@ pub fn max_abs(x: &[f64]) -> f64 {
 /// Which physical quantity a sweep perturbs: the value is nominal × (1 + factor).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Parameter {
+    /// Liquid depth h (tanks).
     Depth,
+    /// Cable length l (tanks).
     CableLength,
     /// Every natural frequency: K → (1+f)² K, C → (1+f) C (same mode shapes and damping ratios).
     Frequency,
 }
 
 impl Parameter {
+    /// The name in problem and result files.
     pub fn name(self) -> &'static str {
         match self {
             Parameter::Depth => "depth",
@@ -127,6 +132,16 @@ impl Parameter {
 }
 
 /// The plant with one parameter perturbed (depth and cable length: tanks only; others unchanged).
+///
+/// ```
+/// use psc::{plant::Plant, problem::PlantSpec, reference::{Parameter, perturbed}};
+/// let plant = Plant::from_spec(&PlantSpec::Modal {
+///     frequencies: vec![2.0, 5.0], damping_ratios: None, participation: None }).unwrap();
+/// let w = perturbed(&plant, Parameter::Frequency, 0.1).vib_frequencies();
+/// assert!((w[0] - 2.2).abs() < 1e-12 && (w[1] - 5.5).abs() < 1e-12);
+/// // depth and cable length exist on tanks only: other plants are unchanged
+/// assert_eq!(perturbed(&plant, Parameter::Depth, 0.1).vib_frequencies(), vec![2.0, 5.0]);
+/// ```
 pub fn perturbed(base: &Plant, param: Parameter, factor: f64) -> Plant {
     match (param, base) {
         (Parameter::Depth, Plant::Tank(t)) => perturbed_tank(t, factor, 0.0),
@@ -164,17 +179,25 @@ fn scaled(l: &LinearModel, s: f64) -> LinearModel {
 /// Everything shared by the designs of one problem: the plants, the integrator settings, TORB
 /// and the references on the simulation plant and on the design plant.
 pub struct Setup {
+    /// The validated problem.
     pub problem: Problem,
+    /// The design plant.
     pub plant: Plant,
+    /// Its state space.
     pub ss: StateSpace,
+    /// The simulation plant (`simulation.modes` / `damping_ratio` applied).
     pub sim_plant: Plant,
+    /// Its state space.
     pub sim_ss: StateSpace,
+    /// Integrator settings of every simulation.
     pub opts: SimOptions,
     /// How a residual state is measured (Eq. 25 or the damped envelope).
     pub amplitude: Amplitude,
+    /// TORB of the problem's limits.
     pub torb_cmd: Command,
     /// The reference of Vib% on the simulation plant (nonlinear TORB) and on the design plant.
     pub torb_vib_sim: Reference,
+    /// The reference of Vib% on the design plant (the nonlinear check).
     pub torb_vib_design: Reference,
     /// The simulation plant is the design plant (no `simulation.modes` / `damping_ratio` that
     /// differs): the design-plant nonlinear check then reuses the metrics' simulation.
@@ -260,6 +283,33 @@ impl Setup {
     /// The nonlinear simulation of a command on the simulation plant.
     pub fn simulate(&self, cmd: &Command) -> Result<sim::Trajectory, SimError> {
         sim::simulate(&self.sim_plant, &self.sim_ss, cmd, true, self.opts)
+    }
+
+    /// [`Setup::simulate`] continued at rest to `horizon` in the same integration.
+    pub fn simulate_continued(
+        &self,
+        cmd: &Command,
+        horizon: f64,
+    ) -> Result<sim::Continued, SimError> {
+        sim::simulate_continued(&self.sim_plant, &self.sim_ss, cmd, horizon, true, self.opts)
+    }
+
+    /// The common horizon the responses of commands up to `t_max` long are simulated (and
+    /// drawn) to: `t_max` plus time for the free response, one period of the slowest simulated
+    /// mode, between 20 % and 50 % of `t_max`.
+    pub(crate) fn response_horizon(&self, t_max: f64) -> f64 {
+        let w_min = self
+            .sim_plant
+            .vib_frequencies()
+            .into_iter()
+            .filter(|w| w.is_finite() && *w > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let tail = if w_min.is_finite() {
+            2.0 * std::f64::consts::PI / w_min
+        } else {
+            0.0
+        };
+        t_max + tail.clamp(0.2 * t_max, (0.5 * t_max).max(1e-9))
     }
 
     /// The reference a perturbed plant's Vib% divides by: TORB simulated on it, or its step

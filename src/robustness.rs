@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 pub mod monte_carlo;
 pub use monte_carlo::MonteCarloOut;
 
+/// One robustness sweep of a command: Vib% against one parameter, and its insensitivity width.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepOut {
     /// [relative factor, Vib% of TORB]; points where TORB itself leaves no residual (0/0) are omitted.
@@ -33,36 +34,49 @@ pub struct SweepOut {
     pub step_reference_factors: Vec<f64>,
 }
 
+/// Vib% over the depth × cable-length grid.
 #[derive(Debug, Clone, Serialize)]
 pub struct GridOut {
+    /// Relative depth changes (columns).
     pub depth_factors: Vec<f64>,
+    /// Relative cable-length changes (rows).
     pub cable_factors: Vec<f64>,
-    /// Vib% of TORB, indexed [cable][depth].
+    /// Vib% of TORB, indexed `[cable][depth]`.
     pub vib_pct: Vec<Vec<f64>>,
     /// [cable, depth] indices of cells whose Vib% is relative to the step amplitude.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub step_reference_cells: Vec<[usize; 2]>,
 }
 
+/// The robustness of one command: its sweeps and grid.
 #[derive(Debug, Clone, Serialize)]
 pub struct RobustnessOut {
+    /// The Vib% tolerance of the widths.
     pub tolerance_pct: f64,
+    /// Against the liquid depth.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub depth: Option<SweepOut>,
+    /// Against the cable length.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cable_length: Option<SweepOut>,
+    /// Against every natural frequency.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frequency: Option<SweepOut>,
+    /// Over depth × cable length.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grid: Option<GridOut>,
+    /// Over random plants (`robustness.monte_carlo`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub monte_carlo: Option<MonteCarloOut>,
 }
 
 /// One perturbed plant and the reference on it (shared by every command of a problem).
 pub struct SweepPoint {
+    /// The perturbed plant.
     pub plant: Plant,
+    /// Its state space.
     pub ss: StateSpace,
+    /// Whether it is simulated nonlinearly (Eq. 18).
     pub nonlinear: bool,
     /// TORB's Vib.Amp on this plant, or the step amplitude where TORB's vanishes.
     pub reference: Reference,
@@ -71,6 +85,7 @@ pub struct SweepPoint {
 /// The value of one work unit: Vib% on one perturbed plant, and what it is relative to.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct UnitValue {
+    /// Vib% (of TORB, or of the step amplitude where `step`).
     pub vib_pct: f64,
     /// True where the reference is the step amplitude.
     pub step: bool,
@@ -80,7 +95,9 @@ pub struct UnitValue {
 /// layout of the work units that `evaluate`, sharded batches and `psc merge` share.
 #[derive(Debug, Clone)]
 pub struct SweepShape {
+    /// The Vib% tolerance of the widths.
     pub tolerance_pct: f64,
+    /// The swept parameters and their factors, in unit order.
     pub sweeps: Vec<(Parameter, Vec<f64>)>,
     /// (depth factors, cable factors).
     pub grid: Option<(Vec<f64>, Vec<f64>)>,
@@ -89,6 +106,7 @@ pub struct SweepShape {
 }
 
 impl SweepShape {
+    /// The layout of a problem's robustness block.
     pub fn new(spec: &RobustnessSpec) -> SweepShape {
         let list: [(Parameter, &Option<SweepSpec>); 3] = [
             (Parameter::Depth, &spec.depth),
@@ -224,6 +242,7 @@ impl SweepShape {
 
 /// All perturbed plants of a problem's robustness block, in unit order.
 pub struct SweepPlan {
+    /// The layout of the units.
     pub shape: SweepShape,
     points: Vec<SweepPoint>,
     opts: sim::SimOptions,
@@ -231,6 +250,10 @@ pub struct SweepPlan {
 }
 
 /// `points` factors evenly spaced over `range`, with 0 (nominal) snapped exactly when it is on the grid.
+///
+/// ```
+/// assert_eq!(psc::robustness::factors([-0.2, 0.2], 5), vec![-0.2, -0.1, 0.0, 0.1, 0.2]);
+/// ```
 pub fn factors(range: [f64; 2], points: usize) -> Vec<f64> {
     (0..points)
         .map(|i| {
@@ -430,6 +453,17 @@ impl SweepPlan {
 /// Returns (width, [lo, hi], open) — open when the band reaches an end of the sweep. A point
 /// counts as inside up to tol (1 + 1e-6): EI shapers sit exactly at their tolerance at the design
 /// frequency, where integration noise (~1e-9) must not decide the band.
+///
+/// ```
+/// // Vib% = 100 |f| on f = −0.2 … 0.2: the 5% band is |f| ≤ 0.05, width 0.1, inside the sweep.
+/// let points: Vec<[f64; 2]> = psc::robustness::factors([-0.2, 0.2], 9)
+///     .into_iter().map(|f| [f, 100.0 * f.abs()]).collect();
+/// let (width, [lo, hi], open) = psc::robustness::band_width(&points, 5.0);
+/// assert!((width - 0.1).abs() < 1e-12 && (lo + 0.05).abs() < 1e-12 && (hi - 0.05).abs() < 1e-12);
+/// assert!(!open);
+/// // With a 50% band it reaches both ends of the sweep: open, width ≥ 0.4.
+/// assert_eq!(psc::robustness::band_width(&points, 50.0), (0.4, [-0.2, 0.2], true));
+/// ```
 pub fn band_width(points: &[[f64; 2]], tol: f64) -> (f64, [f64; 2], bool) {
     let tol_in = tol * (1.0 + 1e-6);
     let mut pts = points.to_vec();

@@ -14,7 +14,7 @@ pub use crate::result::*;
 use crate::robustness::{SweepPlan, UnitValue};
 use crate::search::{design_degree, solve_spec};
 use crate::shard::Selection;
-use crate::sim::{Metrics, SimError};
+use crate::sim::{Continued, Metrics, SimError, SimOptions, Trajectory};
 
 /// Default Vib% tolerance of the nonlinear check (the paper's 5% band).
 pub const DEFAULT_CHECK_VIB_PCT: f64 = 5.0;
@@ -34,9 +34,22 @@ fn metrics_out(m: &Metrics, reference: Reference) -> MetricsOut {
 
 /// Nonlinear metrics of a command on the simulation plant, Vib% relative to TORB there.
 fn metrics(setup: &Setup, cmd: &Command) -> Result<MetricsOut, SimError> {
-    let traj = setup.simulate(cmd)?;
-    let m = crate::sim::metrics_with(&setup.sim_plant, &traj, setup.amplitude);
-    Ok(metrics_out(&m, setup.torb_vib_sim))
+    Ok(measured(setup, &setup.simulate(cmd)?))
+}
+
+fn measured(setup: &Setup, traj: &crate::sim::Trajectory) -> MetricsOut {
+    let m = crate::sim::metrics_with(&setup.sim_plant, traj, setup.amplitude);
+    metrics_out(&m, setup.torb_vib_sim)
+}
+
+/// [`metrics`] from a simulation that goes on at rest to `horizon`, handed back for the figures.
+fn metrics_and_response(
+    setup: &Setup,
+    cmd: &Command,
+    horizon: f64,
+) -> Result<(MetricsOut, Continued), SimError> {
+    let c = setup.simulate_continued(cmd, horizon)?;
+    Ok((measured(setup, &c.manoeuvre), c))
 }
 
 /// Builds the design plant of a validated problem and checks its physics and scales.
@@ -85,12 +98,91 @@ pub fn run_problem(problem: &Problem) -> Result<ProblemResult, InputError> {
     run_problem_with(problem, 0, Selection::All).map(|r| r.result)
 }
 
-/// A problem's result, the setup that produced it (figures re-simulate from it) and, for a
-/// shard, the values of its units: (command, unit, value).
+/// A problem's result, the setup that produced it, the simulated responses the figures draw
+/// and, for a shard, the values of its units: (command, unit, value).
 pub struct ProblemRun {
+    /// The plants and references the run used.
     pub setup: Setup,
+    /// The result (the JSON contract).
     pub result: ProblemResult,
+    /// A shard's unit values (empty for `Selection::All` and `Nothing`).
     pub units: Vec<(usize, usize, UnitValue)>,
+    /// The simulated responses the figures draw.
+    pub responses: Responses,
+}
+
+/// Most samples of a response kept for the figures (longer ones are thinned evenly).
+pub const DRAWN_POINTS: usize = 2000;
+
+/// The samples (t, state) of one response that the figures draw (at most [`DRAWN_POINTS`]
+/// and the last), or why the simulation past T failed.
+pub type ResponsePoints = Result<Vec<(f64, Vec<f64>)>, SimError>;
+
+/// The nonlinear responses on the simulation plant that the command figure draws: the run's
+/// own metric simulations of TORB and of every design with a command, each continued at rest
+/// (ü = 0) to one horizon so that the residual vibration shows, thinned to what is drawn
+/// (a batch keeps them until its files are written). Not part of the result JSON.
+pub struct Responses {
+    /// The common end of every response ([`Setup`]'s response horizon of the longest command).
+    pub horizon: f64,
+    /// TORB's.
+    pub torb: ResponsePoints,
+    /// One per design of the result, in its order; `None` where the design has no command.
+    pub designs: Vec<Option<ResponsePoints>>,
+    /// The sampled trajectory (to T, on the export rate's grid) of every design with a command
+    /// and an `export`, or why it could not be simulated; aligned with `designs`.
+    pub exports: Vec<Option<Result<ExportPoints, SimError>>>,
+}
+
+/// The response columns of an exported trajectory: per sample, and at T, the first
+/// coordinate and the sum of the others (θ and Σ q_i on a tank; 0 for a one-coordinate plant).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportPoints {
+    /// Sample times k / rate_hz ≤ T (s).
+    pub times: Vec<f64>,
+    /// [x_1, Σ x_k, k ≥ 2] at each sample.
+    pub samples: Vec<[f64; 2]>,
+    /// The same at T.
+    pub at_end: [f64; 2],
+}
+
+impl ExportPoints {
+    fn of(tr: &Trajectory, n: usize) -> ExportPoints {
+        let cols = |x: &[f64]| [x[0], x[1..n].iter().sum::<f64>()];
+        ExportPoints {
+            times: tr.times.clone(),
+            samples: tr.states.iter().map(|x| cols(x)).collect(),
+            at_end: cols(&tr.final_state),
+        }
+    }
+}
+
+/// The trajectory a design's `export` asks for: its response when the export rate is the
+/// simulation's dt, else its own simulation at that rate.
+fn export_trajectory(
+    setup: &Setup,
+    spec: &crate::problem::DesignSpec,
+    design: &DesignResult,
+    response: Option<&Continued>,
+) -> Option<Result<ExportPoints, SimError>> {
+    let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
+    let response = response?;
+    let cmd = Command::psc(
+        design.basis_coefficients.as_ref()?,
+        design.tau?,
+        design.cruise_time?,
+    );
+    let opts = SimOptions {
+        dt: 1.0 / rate_hz,
+        ..setup.opts
+    };
+    let n = setup.sim_plant.coordinates();
+    Some(if opts.dt == setup.opts.dt {
+        Ok(ExportPoints::of(&response.manoeuvre, n))
+    } else {
+        crate::sim::simulate(&setup.sim_plant, &setup.sim_ss, &cmd, true, opts)
+            .map(|tr| ExportPoints::of(&tr, n))
+    })
 }
 
 /// The commands robustness is evaluated on, in unit order.
@@ -175,24 +267,52 @@ pub fn run_problem_with(
     index: usize,
     selection: Selection,
 ) -> Result<ProblemRun, InputError> {
+    use rayon::prelude::*;
     let setup = prepare(problem)?;
-    let designs: Vec<DesignResult> = {
-        use rayon::prelude::*;
-        problem
-            .designs
-            .par_iter()
-            .map(|d| run_design(&setup, d))
-            .collect::<Result<_, _>>()?
-    };
+    let solved: Vec<Solved> = problem
+        .designs
+        .par_iter()
+        .map(|d| solve_design(&setup, d))
+        .collect::<Result<_, _>>()?;
+    // The responses are simulated to one horizon after the longest command (TORB included).
+    let horizon = setup.response_horizon(
+        solved
+            .iter()
+            .filter_map(|s| Some(s.1.as_ref()?.1.duration()))
+            .fold(setup.torb_cmd.duration(), f64::max),
+    );
+    let (designs, design_responses): (Vec<DesignResult>, Vec<Option<Continued>>) = solved
+        .into_par_iter()
+        .map(|(r, sol)| finish_design(&setup, r, sol, Some(horizon)))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
     let baselines: Vec<BaselineResult> = setup
         .baselines
         .iter()
         .map(|&kind| run_baseline(&setup, kind))
         .collect::<Result<_, _>>()?;
-    let mut result = problem_result(&setup, designs, baselines)?;
+    let (torb_metrics, torb_response) = metrics_and_response(&setup, &setup.torb_cmd, horizon)?;
+    let mut result = problem_result(&setup, torb_metrics, designs, baselines);
     if let Some(f) = &problem.frontier {
         result.frontier = Some(run_frontier(&setup, f)?);
     }
+    let exports = (problem
+        .designs
+        .iter()
+        .zip(&result.designs)
+        .zip(&design_responses))
+    .map(|((spec, d), r)| export_trajectory(&setup, spec, d, r.as_ref()))
+    .collect();
+    let responses = Responses {
+        horizon,
+        torb: torb_response.thinned(DRAWN_POINTS),
+        designs: design_responses
+            .iter()
+            .map(|r| r.as_ref().map(|c| c.thinned(DRAWN_POINTS)))
+            .collect(),
+        exports,
+    };
     let mut units = Vec::new();
     if let Some(spec) = &problem.robustness
         && selection != Selection::Nothing
@@ -250,16 +370,18 @@ pub fn run_problem_with(
         setup,
         result,
         units,
+        responses,
     })
 }
 
 fn problem_result(
     setup: &Setup,
+    torb_metrics: MetricsOut,
     designs: Vec<DesignResult>,
     baselines: Vec<BaselineResult>,
-) -> Result<ProblemResult, SimError> {
+) -> ProblemResult {
     let problem = &setup.problem;
-    Ok(ProblemResult {
+    ProblemResult {
         name: problem.name.clone(),
         psc_version: env!("CARGO_PKG_VERSION").to_string(),
         plant: plant_summary(&setup.plant),
@@ -286,7 +408,7 @@ fn problem_result(
             label: "torb".into(),
             manoeuvre_time: setup.torb_cmd.duration(),
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
-            metrics: metrics(setup, &setup.torb_cmd)?,
+            metrics: torb_metrics,
             linear_residual: setup.torb_linear_residual,
             impulses: Vec::new(),
             design_frequencies: Vec::new(),
@@ -296,7 +418,7 @@ fn problem_result(
         designs,
         baselines,
         frontier: None,
-    })
+    }
 }
 
 /// Residual-vibration tolerance of the EI family of shapers.
@@ -448,11 +570,20 @@ fn check_design(
     ))
 }
 
-/// Designs one spec (its τ policy), simulates and checks the command.
+/// Designs one command of a problem (τ policy, solve, simulated check); its simulation ends at T.
 pub fn run_design(
     setup: &Setup,
     spec: &crate::problem::DesignSpec,
 ) -> Result<DesignResult, InputError> {
+    let (r, sol) = solve_design(setup, spec)?;
+    Ok(finish_design(setup, r, sol, None)?.0)
+}
+
+/// A design result before its simulation, and its solution and command where it has one.
+type Solved = (DesignResult, Option<(DesignSolution, Command)>);
+
+/// The τ policy and the solve of one design (an infeasible one is complete here).
+fn solve_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> Result<Solved, InputError> {
     let (outcome, search, smallest) = solve_spec(setup, spec)?;
     let mut r = empty_design(setup, spec);
     r.smallest_feasible_tau = smallest;
@@ -460,28 +591,41 @@ pub fn run_design(
         r.feasible_range = Some([round_time(lo), round_time(hi)]);
     }
     r.tau_search = search;
-    finish_design(setup, r, outcome)
+    Ok(solved(setup, r, outcome))
 }
 
-/// A design's result from its outcome: the reason where infeasible, else the command
-/// simulated (metrics) and checked.
-fn finish_design(
-    setup: &Setup,
-    mut r: DesignResult,
-    outcome: DesignOutcome,
-) -> Result<DesignResult, InputError> {
+/// A design result and its solution and command, from the outcome of its solve (an
+/// infeasible one is complete here).
+fn solved(setup: &Setup, mut r: DesignResult, outcome: DesignOutcome) -> Solved {
     let sol: DesignSolution = match outcome {
         DesignOutcome::Ok(s) => s,
         DesignOutcome::Infeasible { reason, solver, .. } => {
             r.status = DesignStatus::Infeasible;
             r.reason = Some(reason);
             r.solver = solver.map(solver_out);
-            return Ok(r);
+            return (r, None);
         }
     };
     let v_f = setup.problem.limits.max_velocity;
     let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
-    let metrics = metrics(setup, &cmd)?;
+    (r, Some((sol, cmd)))
+}
+
+/// The simulation (to `horizon` where given) and the check of a solved design, and its numbers.
+fn finish_design(
+    setup: &Setup,
+    mut r: DesignResult,
+    solved: Option<(DesignSolution, Command)>,
+    horizon: Option<f64>,
+) -> Result<(DesignResult, Option<Continued>), SimError> {
+    let Some((sol, cmd)) = solved else {
+        return Ok((r, None));
+    };
+    let v_f = setup.problem.limits.max_velocity;
+    let (metrics, response) = match horizon {
+        Some(h) => metrics_and_response(setup, &cmd, h).map(|(m, c)| (m, Some(c)))?,
+        None => (metrics(setup, &cmd)?, None),
+    };
     let (check, lin_res) = check_design(setup, &cmd, &metrics)?;
     if !check.passed {
         r.status = DesignStatus::CheckFailed;
@@ -507,7 +651,7 @@ fn finish_design(
     r.metrics = Some(metrics);
     r.solver = sol.solver.clone().map(solver_out);
     r.objective_value = sol.objective_value;
-    Ok(r)
+    Ok((r, response))
 }
 
 /// Every design of the problem solved at each τ of the frontier (in parallel), simulated and
@@ -528,7 +672,8 @@ fn run_frontier(
         .map(|&(d, tau)| {
             let spec = &designs[d];
             let outcome = crate::search::solve_fixed(setup, spec, tau);
-            let r = finish_design(setup, empty_design(setup, spec), outcome)?;
+            let (r, sol) = solved(setup, empty_design(setup, spec), outcome);
+            let (r, _) = finish_design(setup, r, sol, None)?;
             Ok(FrontierPoint {
                 tau,
                 status: r.status,

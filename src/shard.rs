@@ -21,13 +21,29 @@ pub enum Selection {
     /// (i + u) mod n = k − 1, where units count over the commands (designs with a solution, then
     /// baselines) × the sweep layout ([`crate::robustness::SweepShape`]), then over the
     /// frontier's commanded points × the 1-D sweep units of that layout.
-    Shard { k: usize, n: usize },
+    Shard {
+        /// This shard, 1 ≤ k ≤ n.
+        k: usize,
+        /// Number of shards.
+        n: usize,
+    },
     /// None: designs and baselines only (what `psc merge` recomputes).
     Nothing,
 }
 
 impl Selection {
     /// Whether unit `unit` (counted over all commands) of problem `index` is computed.
+    ///
+    /// ```
+    /// use psc::shard::Selection;
+    /// // Every unit of every problem is taken by exactly one of N shards.
+    /// for (index, unit) in [(0, 0), (0, 5), (3, 7)] {
+    ///     let takers = (1..=3).filter(|&k| Selection::Shard { k, n: 3 }.takes(index, unit)).count();
+    ///     assert_eq!(takers, 1);
+    /// }
+    /// assert!(Selection::Shard { k: 2, n: 3 }.takes(0, 1));
+    /// assert!(Selection::All.takes(0, 1) && !Selection::Nothing.takes(0, 1));
+    /// ```
     pub fn takes(self, index: usize, unit: usize) -> bool {
         match self {
             Selection::All => true,
@@ -40,9 +56,13 @@ impl Selection {
 /// One problem of a shard: what it was computed from and its unit values.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ShardProblem {
+    /// Batch index of the problem.
     pub index: usize,
+    /// Its file name.
     pub file: String,
+    /// The validated problem (None when the file was bad input).
     pub problem: Option<Problem>,
+    /// Why the file is bad input.
     pub error: Option<String>,
     /// (command, unit, value).
     pub units: Vec<(usize, usize, UnitValue)>,
@@ -53,9 +73,11 @@ pub struct ShardProblem {
 pub struct ShardFile {
     /// psc's version (merge refuses shards of another version).
     pub psc_version: String,
+    /// [k, n]: this is shard k of n.
     pub shard: [usize; 2],
     /// FNV-1a 64 of the canonical batch description ([`fingerprint`]), in hex.
     pub fingerprint: String,
+    /// Every problem of the batch, in batch order.
     pub problems: Vec<ShardProblem>,
 }
 
@@ -92,6 +114,7 @@ pub fn fingerprint(n: usize, sources: &[Source]) -> String {
 }
 
 impl ShardFile {
+    /// Shard k of n of the batch `sources`, with each problem's unit values.
     pub fn new(
         k: usize,
         n: usize,

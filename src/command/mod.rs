@@ -12,8 +12,11 @@ pub enum Shape {
     Constant(f64),
     /// ü(t) = sign · Σ c_j P̃_j((t − t0)/τ).
     Polynomial {
+        /// Legendre coefficients of ü on the stage (m/s²).
         coefficients: Vec<f64>,
+        /// Stage length τ (s): s = (t − t0)/τ.
         tau: f64,
+        /// +1 for the acceleration stage, −1 for the deceleration stage.
         sign: f64,
     },
 }
@@ -21,12 +24,16 @@ pub enum Shape {
 /// One smooth piece [t0, t1] of ü; piece boundaries are hard breakpoints for the integrator.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Piece {
+    /// Start (s).
     pub t0: f64,
+    /// End (s).
     pub t1: f64,
+    /// ü on the piece.
     pub shape: Shape,
 }
 
 impl Piece {
+    /// ü(t) on this piece (t in [t0, t1]).
     pub fn acceleration(&self, t: f64) -> f64 {
         match &self.shape {
             Shape::Constant(v) => *v,
@@ -42,6 +49,7 @@ impl Piece {
 /// A jib acceleration command ü(t) on [0, T], contiguous pieces, at rest before and after.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Command {
+    /// The pieces in time order, from t = 0 to T.
     pub pieces: Vec<Piece>,
 }
 
@@ -51,6 +59,7 @@ impl Command {
         self.pieces.last().map_or(0.0, |p| p.t1)
     }
 
+    /// ü(t): the piece that holds t, zero before 0 and from T on.
     pub fn acceleration(&self, t: f64) -> f64 {
         self.pieces
             .iter()
@@ -60,6 +69,18 @@ impl Command {
 
     /// Rest-to-rest PSC manoeuvre (Eq. 24): acceleration stage ü on [0, τ], cruise of
     /// t_c = s_c / v_f, deceleration stage −ü on [τ + t_c, 2τ + t_c].
+    ///
+    /// ```
+    /// use psc::command::Command;
+    /// // A constant stage ü = v/τ (the Legendre P̃₀ alone): τ = 0.5 s, v = 0.3 m/s, cruise 1.5 s.
+    /// let cmd = Command::psc(&[0.6], 0.5, 1.5);
+    /// assert_eq!(cmd.duration(), 2.5);
+    /// assert_eq!((cmd.acceleration(0.2), cmd.acceleration(1.0), cmd.acceleration(2.2)), (0.6, 0.0, -0.6));
+    /// let v = cmd.velocity_at(&[0.5, 2.5]);
+    /// assert!((v[0] - 0.3).abs() < 1e-15 && v[1].abs() < 1e-15);
+    /// // distance: 2 · v τ/2 + v · 1.5 = 0.6 m
+    /// assert!((cmd.position_at(&[2.5])[0] - 0.6).abs() < 1e-15);
+    /// ```
     pub fn psc(coefficients: &[f64], tau: f64, cruise_time: f64) -> Command {
         let poly = |sign: f64| Shape::Polynomial {
             coefficients: coefficients.to_vec(),
@@ -108,6 +129,21 @@ impl Command {
         Command { pieces }
     }
 
+    /// The command followed by rest (ü = 0) up to `horizon` (unchanged when it ends later), so
+    /// that a simulation shows the free response after T.
+    pub fn followed_by_rest(&self, horizon: f64) -> Command {
+        let mut c = self.clone();
+        let t_end = c.duration();
+        if horizon > t_end {
+            c.pieces.push(Piece {
+                t0: t_end,
+                t1: horizon,
+                shape: Shape::Constant(0.0),
+            });
+        }
+        c
+    }
+
     /// Largest |ü| over the command.
     pub fn max_abs_acceleration(&self) -> f64 {
         self.pieces
@@ -141,7 +177,7 @@ impl Command {
             .collect()
     }
 
-    /// Position u(t) at the sample times (from u(0) = 0), exact: [`Command::kinematics_at`].
+    /// Position u(t) at the sample times (from u(0) = 0), exact: `Command::kinematics_at`.
     /// After the last piece the jib stays where the command leaves it (at rest).
     pub fn position_at(&self, times: &[f64]) -> Vec<f64> {
         self.kinematics_at(times)
@@ -292,6 +328,7 @@ pub(crate) fn torb_steps(limits: &Limits) -> Vec<(f64, f64)> {
     vec![(0.0, a), (t1, -a), (t1 + tc, -a), (2.0 * t1 + tc, a)]
 }
 
+/// TORB, the time-optimal rigid-body (bang–coast–bang) command of the limits.
 pub fn torb(limits: &Limits) -> Command {
     Command::from_steps(&torb_steps(limits))
 }

@@ -8,14 +8,26 @@ pub mod trajectory;
 
 pub use crate::files::write_atomic;
 use crate::problem::{export_of, label_file_part, trajectory_file};
-use crate::reference::Setup;
 use crate::result::ProblemResult;
+use crate::run::ProblemRun;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Result JSON, pretty-printed; refuses to write a non-finite number (serde_json would write null).
 /// Wall-clock solve times (`solve_time_s`) are kept only with `timings`: they would make the
 /// output differ from run to run.
+///
+/// ```
+/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
+/// let problem = psc::problem::load_problem(&text).unwrap();
+/// let result = psc::run::run_problem(&problem).unwrap();
+/// let text = psc::report::to_json(&result, false).unwrap();
+/// assert!(!text.contains("solve_time_s"), "timings only on request");
+/// let back: serde_json::Value = serde_json::from_str(&text).unwrap();
+/// assert_eq!(back["torb"]["manoeuvre_time"], 0.6 / 0.3 + 0.3 / 0.9); // TORB: d/v + v/a
+/// // Table 3's designs are square (the rows fix every coefficient): no solver, nothing timed.
+/// assert_eq!(psc::report::to_json(&result, true).unwrap(), text);
+/// ```
 pub fn to_json(result: &ProblemResult, timings: bool) -> Result<String, String> {
     let mut v =
         serde_json::to_value(result).map_err(|e| format!("serialising {}: {e}", result.name))?;
@@ -60,14 +72,11 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
 
 /// All files of one problem: `<name>.json` (complete), `<name>.md`, `<name>.csv`, and where they
 /// apply `<name>-sweeps.csv`, `<name>-command.svg`, `<name>-robustness.svg`,
-/// `<name>-grid-<design>.svg`, `<name>-monte-carlo.csv`, `<name>-monte-carlo.svg`, `<name>-<design>-trajectory.csv` (file names as [`crate::problem::output_files`] lists them).
-/// Everything is rendered before the first file is written. Returns the names written.
-pub fn write_all(
-    dir: &Path,
-    setup: &Setup,
-    result: &ProblemResult,
-    timings: bool,
-) -> Result<Vec<String>, String> {
+/// `<name>-grid-<design>.svg`, `<name>-monte-carlo.csv`, `<name>-monte-carlo.svg`, `<name>-frontier.csv`, `<name>-frontier.svg`, `<name>-<design>-trajectory.csv` (file names as [`crate::problem::output_files`] lists them).
+/// Everything is rendered before the first file is written; the figures draw the run's own
+/// simulations ([`crate::run::Responses`]). Returns the names written.
+pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<String>, String> {
+    let (setup, result) = (&run.setup, &run.result);
     let name = &result.name;
     let mut files: Vec<(String, String)> = vec![
         (format!("{name}.json"), to_json(result, timings)?),
@@ -75,7 +84,7 @@ pub fn write_all(
         (format!("{name}.csv"), csv::designs_csv(result)),
         (
             format!("{name}-command.svg"),
-            plots::command_figure(setup, result)?,
+            plots::command_figure(setup, result, &run.responses)?,
         ),
     ];
     if let Some(s) = csv::sweep_csv(result) {
@@ -101,9 +110,11 @@ pub fn write_all(
             files.push((format!("{name}-grid-{}.svg", label_file_part(&d.label)), s));
         }
     }
-    for (d, spec) in result.designs.iter().zip(&setup.problem.designs) {
+    let exports = result.designs.iter().zip(&setup.problem.designs);
+    for (i, (d, spec)) in exports.enumerate() {
+        let simulated = run.responses.exports.get(i).and_then(Option::as_ref);
         let rendered = export_of(&setup.problem, spec)
-            .and_then(|e| trajectory::trajectory_csv(setup, d, e.rate_hz));
+            .and_then(|e| trajectory::trajectory_csv(setup, d, e.rate_hz, simulated));
         if let Some(text) = rendered {
             files.push((trajectory_file(name, &d.label), text?));
         }
@@ -351,7 +362,9 @@ fn monte_carlo_table(s: &mut String, r: &ProblemResult) {
 
 /// One line of SUMMARY.md.
 pub enum SummaryRow {
+    /// A problem file and its result.
     Done(String, Box<ProblemResult>),
+    /// A problem file and why it has no result.
     Failed(String, String),
 }
 

@@ -5,7 +5,7 @@
 //! Rows at t_k = k / rate_hz, k = 0..=⌊T·rate_hz⌋, and a last row exactly at T when T is not on
 //! the grid (T·rate_hz within 1e-9 of an integer counts as on it: that row is printed at k /
 //! rate_hz and evaluated at T). u, u̇ and ü come from the exact integrals of the Legendre basis
-//! ([`Command::kinematics_at`]), so the file ends at rest at the distance; the response is the
+//! (`Command::kinematics_at`), so the file ends at rest at the distance; the response is the
 //! simulation plant's (nonlinear Eq. 18 for tanks), integrated with its output samples on the
 //! same grid. Numbers as in [`super::csv`]: Rust's shortest round-trip form.
 
@@ -13,7 +13,8 @@ use crate::command::Command;
 use crate::plant::Plant;
 use crate::reference::Setup;
 use crate::result::DesignResult;
-use crate::sim::{self, SimOptions};
+use crate::run::ExportPoints;
+use crate::sim::SimError;
 
 /// The header of a trajectory file on a plant with `coordinates` coordinates: θ and Σ q_i for
 /// tanks, else the first coordinate and the sum of the others.
@@ -46,35 +47,42 @@ pub(crate) fn sample_times(duration: f64, rate_hz: f64) -> (Vec<f64>, Vec<f64>) 
     (printed, eval)
 }
 
-/// The trajectory file of a design with a solution (None without one).
+/// The trajectory file of a design with a solution (None without one), its response from
+/// the run ([`crate::run::Responses::exports`]).
 pub(crate) fn trajectory_csv(
     setup: &Setup,
     design: &DesignResult,
     rate_hz: f64,
+    simulated: Option<&Result<ExportPoints, SimError>>,
 ) -> Option<Result<String, String>> {
     let c = design.basis_coefficients.as_ref()?;
     let cmd = Command::psc(c, design.tau?, design.cruise_time?);
-    Some(render(setup, &design.label, &cmd, rate_hz))
+    let label = &design.label;
+    Some(match simulated {
+        Some(Ok(traj)) => render(setup, label, &cmd, rate_hz, traj),
+        Some(Err(e)) => Err(format!("trajectory of {label}: {e}")),
+        None => Err(format!("trajectory of {label}: not simulated")),
+    })
 }
 
-fn render(setup: &Setup, label: &str, cmd: &Command, rate_hz: f64) -> Result<String, String> {
+fn render(
+    setup: &Setup,
+    label: &str,
+    cmd: &Command,
+    rate_hz: f64,
+    traj: &ExportPoints,
+) -> Result<String, String> {
     let (printed, eval) = sample_times(cmd.duration(), rate_hz);
     let kin = cmd.kinematics_at(&eval);
-    let opts = SimOptions {
-        dt: 1.0 / rate_hz,
-        ..setup.opts
-    };
-    let traj = sim::simulate(&setup.sim_plant, &setup.sim_ss, cmd, true, opts)
-        .map_err(|e| format!("trajectory of {label}: {e}"))?;
     let n = setup.sim_plant.coordinates();
     let last = printed.len() - 1;
     let mut out = trajectory_header(&setup.sim_plant);
     out.push('\n');
     for (k, (t, q)) in printed.iter().zip(&kin).enumerate() {
         let x = if k == last {
-            &traj.final_state
+            &traj.at_end
         } else {
-            traj.states
+            traj.samples
                 .get(k)
                 .ok_or_else(|| format!("trajectory of {label}: no simulated sample {k}"))?
         };
@@ -84,7 +92,7 @@ fn render(setup: &Setup, label: &str, cmd: &Command, rate_hz: f64) -> Result<Str
             .collect::<Vec<_>>();
         cells.push(format!("{}", x[0]));
         if n > 1 {
-            cells.push(format!("{}", x[1..n].iter().sum::<f64>()));
+            cells.push(format!("{}", x[1]));
         }
         out.push_str(&cells.join(","));
         out.push('\n');

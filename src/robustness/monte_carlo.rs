@@ -33,8 +33,11 @@ pub const TRUNCATION_SD: f64 = 3.0;
 /// damping ratio (None: the simulation plant's own).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
+    /// Depth = nominal × (1 + depth_factor).
     pub depth_factor: f64,
+    /// Cable length = nominal × (1 + cable_factor).
     pub cable_factor: f64,
+    /// The liquid's (tank) or every mode's (modal) damping ratio; None: the plant's own.
     pub damping_ratio: Option<f64>,
 }
 
@@ -144,16 +147,21 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
 /// The Monte Carlo report of one command.
 #[derive(Debug, Clone, Serialize)]
 pub struct MonteCarloOut {
+    /// Number of random plants.
     pub samples: usize,
+    /// The seed every sample's random numbers derive from (with its index).
     pub seed: u64,
     /// Fraction of samples with Vib% ≤ tolerance_pct.
     pub within_tolerance: f64,
     /// Wilson score 95 % interval of `within_tolerance`.
     pub within_tolerance_ci95: [f64; 2],
-    /// Mean, median, 95th percentile (type 7) and maximum of Vib% of TORB.
+    /// Mean of Vib% of TORB.
     pub mean: f64,
+    /// Median (type 7).
     pub p50: f64,
+    /// 95th percentile (type 7).
     pub p95: f64,
+    /// Maximum.
     pub max: f64,
     /// Samples whose Vib% is relative to the step amplitude (TORB leaves no residual there).
     #[serde(skip_serializing_if = "is_zero")]
