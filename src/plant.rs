@@ -207,7 +207,25 @@ pub struct TankPlant {
     pub m_l: f64,
     /// I_eq − Σ m_i l_i²: the pivot of the arrowhead mass matrix of Eq. 18 at q = 0.
     arrow_pivot: f64,
+    /// The per-mode constants of Eq. 18, in mode order.
+    mode_terms: Vec<ModeTerms>,
     linear: LinearModel,
+}
+
+/// The constant products of mode i in Eq. 18b, formed once per plant (each the same
+/// floating-point product the right-hand side formed per evaluation before).
+#[derive(Debug, Clone, Copy)]
+struct ModeTerms {
+    /// m_i
+    mass: f64,
+    /// ω_i²
+    omega2: f64,
+    /// 2 ζ ω_i
+    zeta2_omega: f64,
+    /// l_i m_i
+    lever_mass: f64,
+    /// l_i
+    lever: f64,
 }
 
 impl TankPlant {
@@ -281,6 +299,16 @@ impl TankPlant {
             bb[i + 1] = -mi;
         }
         let arrow_pivot = i_eq - masses.iter().zip(&li).map(|(m, l)| m * l * l).sum::<f64>();
+        let zeta2 = 2.0 * p.damping_ratio;
+        let mode_terms = (0..n)
+            .map(|i| ModeTerms {
+                mass: masses[i],
+                omega2: lateral[i] * lateral[i],
+                zeta2_omega: zeta2 * lateral[i],
+                lever_mass: li[i] * masses[i],
+                lever: li[i],
+            })
+            .collect();
         TankPlant {
             params: p,
             liquid_mass: mf,
@@ -297,6 +325,7 @@ impl TankPlant {
             i_eq,
             m_l,
             arrow_pivot,
+            mode_terms,
             linear: LinearModel {
                 m: mm,
                 c: cc,
@@ -508,6 +537,7 @@ impl Plant {
     }
 
     /// Nonlinear right-hand side ẋ = f(x, ü): Eq. 18a/18b for a tank, Eq. 1 otherwise.
+    #[inline]
     pub(crate) fn nonlinear_rhs(&self, ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
         match self {
             Plant::Tank(t) => tank_rhs(t, x, acc, dx),
@@ -534,32 +564,40 @@ pub(crate) fn linear_rhs(ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
 fn tank_rhs(t: &TankPlant, x: &[f64], acc: f64, dx: &mut [f64]) {
     let n = t.params.modes;
     let g = t.params.gravity;
-    let zeta2 = 2.0 * t.params.damping_ratio;
-    let th = x[0];
-    let dth = x[n + 1];
+    let (pos, vel) = x.split_at(n + 1);
+    let (dpos, dvel) = dx.split_at_mut(n + 1);
+    let (q, dq) = (&pos[1..], &vel[1..]);
+    let th = pos[0];
+    let dth = vel[0];
+    let dth2 = dth * dth;
     let (s, c) = th.sin_cos();
     let (mut sum_mq, mut sum_mqq, mut sum_mqdq, mut sum_lmr) = (0.0, 0.0, 0.0, 0.0);
     let common = g * s - acc * c;
-    for i in 0..n {
-        let (m, w) = (t.masses[i], t.lateral_frequencies[i]);
-        let (q, dq) = (x[1 + i], x[n + 2 + i]);
-        sum_mq += m * q;
-        sum_mqq += m * q * q;
-        sum_mqdq += m * q * dq;
+    let ddq = &mut dvel[1..];
+    for (((m, &q), &dq), ddq) in t.mode_terms.iter().zip(q).zip(dq).zip(ddq.iter_mut()) {
+        let mq = m.mass * q;
+        sum_mq += mq;
+        sum_mqq += mq * q;
+        sum_mqdq += mq * dq;
         // ρ_i = r_i / m_i of Eq. 18b, so that q̈_i = ρ_i + l_i θ̈
-        let rho = common - zeta2 * w * dq - (w * w - dth * dth) * q;
-        sum_lmr += t.li[i] * m * rho;
-        dx[n + 2 + i] = rho; // completed below once θ̈ is known
+        let rho = common - m.zeta2_omega * dq - (m.omega2 - dth2) * q;
+        sum_lmr += m.lever_mass * rho;
+        *ddq = rho; // completed below once θ̈ is known
     }
     let r_th =
         t.m_l * acc * c - 2.0 * sum_mqdq * dth - (t.m_l * g - acc * sum_mq) * s + sum_mq * g * c;
     // (I_eq + Σ m q² − Σ m l²) θ̈ = r_θ + Σ l_i r_i
     let ddth = (r_th + sum_lmr) / (t.arrow_pivot + sum_mqq);
-    dx[0] = dth;
-    dx[n + 1] = ddth;
-    for i in 0..n {
-        dx[1 + i] = x[n + 2 + i];
-        dx[n + 2 + i] += t.li[i] * ddth;
+    dpos[0] = dth;
+    dvel[0] = ddth;
+    for (((dq_out, &dq), ddq), m) in dpos[1..]
+        .iter_mut()
+        .zip(dq)
+        .zip(dvel[1..].iter_mut())
+        .zip(&t.mode_terms)
+    {
+        *dq_out = dq;
+        *ddq += m.lever * ddth;
     }
 }
 
