@@ -262,9 +262,35 @@ const E3: [f64; 13] = [
     0.,
 ];
 
-/// A right-hand side ẋ = f(t, x).
+/// The nonzero entries of each row of [`A`] (column indices, ascending) and their count: the
+/// stage sums visit only these, in the order of the row.
+const STAGE_TERMS: ([[usize; 12]; 13], [usize; 13]) = {
+    let mut cols = [[0usize; 12]; 13];
+    let mut count = [0usize; 13];
+    let mut s = 0;
+    while s < 13 {
+        let mut j = 0;
+        while j < 12 {
+            if A[s][j] != 0.0 {
+                cols[s][count[s]] = j;
+                count[s] += 1;
+            }
+            j += 1;
+        }
+        s += 1;
+    }
+    (cols, count)
+};
+
+/// The evaluations that enter the error estimates (every other weight of [`E5`] and [`E3`] is 0).
+const ERROR_TERMS: [usize; 8] = [0, 5, 6, 7, 8, 9, 10, 11];
+
+/// A right-hand side ẋ = f(u(t), x): a state equation driven by one forcing u(t).
 pub(crate) trait Rhs {
-    fn eval(&self, t: f64, x: &[f64], dx: &mut [f64]);
+    /// u(t) at each of the times (all inside one smooth piece of the forcing).
+    fn forcing<const N: usize>(&self, times: &[f64; N]) -> [f64; N];
+    /// ẋ at the state x under the forcing value u.
+    fn eval(&self, u: f64, x: &[f64], dx: &mut [f64]);
 }
 
 struct PlantRhs<'a> {
@@ -291,23 +317,99 @@ impl<'a> PlantRhs<'a> {
 }
 
 impl Rhs for PlantRhs<'_> {
-    fn eval(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        let acc = self.piece.map_or(0.0, |p| p.acceleration(t));
-        if self.nonlinear {
-            self.plant.nonlinear_rhs(self.ss, x, acc, dx);
-        } else {
-            crate::plant::linear_rhs(self.ss, x, acc, dx);
+    /// ü at the times: [`Piece::acceleration`]'s arithmetic, the polynomial's Clenshaw
+    /// recurrences of all the times run side by side.
+    #[inline]
+    fn forcing<const N: usize>(&self, times: &[f64; N]) -> [f64; N] {
+        use crate::command::{Shape, basis};
+        match self.piece.map(|p| (p, &p.shape)) {
+            None => [0.0; N],
+            Some((_, Shape::Constant(v))) => [*v; N],
+            Some((
+                p,
+                Shape::Polynomial {
+                    coefficients,
+                    tau,
+                    sign,
+                },
+            )) => {
+                let s = times.map(|t| (t - p.t0) / tau);
+                basis::eval_many(coefficients, &s).map(|v| sign * v)
+            }
         }
+    }
+
+    #[inline]
+    fn eval(&self, u: f64, x: &[f64], dx: &mut [f64]) {
+        if self.nonlinear {
+            self.plant.nonlinear_rhs(self.ss, x, u, dx);
+        } else {
+            crate::plant::linear_rhs(self.ss, x, u, dx);
+        }
+    }
+}
+
+/// Stage S of a step: out = y + h Σ_j a_Sj k_j over the nonzero a_Sj in their order, element
+/// by element (the same arithmetic as one axpy loop per term), four elements at a time in
+/// registers; the terms are constants of S, so the loop over them unrolls.
+#[inline(always)]
+fn stage_sum<const S: usize>(y: &[f64], k: &[f64], h: f64, out: &mut [f64]) {
+    const { assert!(S >= 1 && S < 13) };
+    let dim = y.len();
+    let terms = STAGE_TERMS.1[S];
+    let cols = &STAGE_TERMS.0[S];
+    let mut ha = [0.0; 12];
+    let mut rows: [&[f64]; 12] = [&[]; 12];
+    for idx in 0..terms {
+        ha[idx] = h * A[S][cols[idx]];
+        rows[idx] = &k[cols[idx] * dim..][..dim];
+    }
+    let (ha, rows) = (&ha[..terms], &rows[..terms]);
+    let out = &mut out[..dim];
+    let mut i = 0;
+    while i + 4 <= dim {
+        let mut acc = [y[i], y[i + 1], y[i + 2], y[i + 3]];
+        for (row, &a) in rows.iter().zip(ha) {
+            let kj = &row[i..i + 4];
+            for l in 0..4 {
+                acc[l] += a * kj[l];
+            }
+        }
+        out[i..i + 4].copy_from_slice(&acc);
+        i += 4;
+    }
+    for i in i..dim {
+        let mut acc = y[i];
+        for (row, &a) in rows.iter().zip(ha) {
+            acc += a * row[i];
+        }
+        out[i] = acc;
+    }
+}
+
+/// Below this error estimate DOP853's step factor 0.9 err^(-1/8) exceeds 1 (0.9⁸, less a
+/// margin of 1e-6 relative that covers the rounding of the power).
+const GROWS_BELOW: f64 = 0.430_467_21 * (1.0 - 1e-6);
+/// Below this one it exceeds 10, the largest factor ((0.9/10)⁸, the same margin).
+const MAX_FACTOR_BELOW: f64 = 4.304_672_1e-9 * (1.0 - 1e-6);
+
+/// The factor of the next step after an accepted one: 0.9 err^(-1/8) clamped to [0.2, 10]
+/// (10 for err = 0); the power is taken only where the clamp does not decide.
+#[inline]
+fn accept_factor(err: f64) -> f64 {
+    if err < MAX_FACTOR_BELOW {
+        10.0
+    } else {
+        (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 10.0)
     }
 }
 
 /// Reusable work space of the integrator (no allocation per step).
 pub(crate) struct Integrator {
-    k: [Vec<f64>; 13],
+    /// The 13 stage derivatives, stage s at [s·dim, (s+1)·dim).
+    k: Vec<f64>,
     y_new: Vec<f64>,
     tmp: Vec<f64>,
-    err5: Vec<f64>,
-    err3: Vec<f64>,
     h: f64,
     /// Longest step (∞ unless set).
     pub h_max: f64,
@@ -319,11 +421,9 @@ pub(crate) struct Integrator {
 impl Integrator {
     pub fn new(dim: usize, opts: SimOptions) -> Integrator {
         Integrator {
-            k: std::array::from_fn(|_| vec![0.0; dim]),
+            k: vec![0.0; 13 * dim],
             y_new: vec![0.0; dim],
             tmp: vec![0.0; dim],
-            err5: vec![0.0; dim],
-            err3: vec![0.0; dim],
             h: 0.0,
             h_max: f64::INFINITY,
             steps: 0,
@@ -335,10 +435,10 @@ impl Integrator {
     /// Advances y from t0 to t1 (f smooth on [t0, t1]); the step size carries over between calls.
     /// Error control as in DOP853: the fifth-order estimate, damped by the third-order one.
     /// Fails (instead of running on) when the steps of one simulation exceed [`MAX_STEPS`] or
-    /// the state or the step size stops being finite.
-    pub(crate) fn advance(
+    /// the state or the step size stopped being finite.
+    pub(crate) fn advance<F: Rhs>(
         &mut self,
-        f: &dyn Rhs,
+        f: &F,
         t0: f64,
         t1: f64,
         y: &mut [f64],
@@ -352,7 +452,7 @@ impl Integrator {
             self.h = (1e-3f64).min(span);
         }
         let mut t = t0;
-        f.eval(t, y, &mut self.k[0]);
+        f.eval(f.forcing(&[t])[0], y, &mut self.k[..n]);
         loop {
             if self.steps + self.rejected >= MAX_STEPS {
                 return Err(SimError::TooManySteps { t });
@@ -364,40 +464,47 @@ impl Integrator {
             let remaining = t1 - t;
             let last = self.h >= remaining * (1.0 - 1e-12);
             let h = if last { remaining } else { self.h };
-            for s in 1..13 {
-                // tmp = y + h Σ_j a_sj k_j, one column of stages at a time (axpy loops).
-                self.tmp.copy_from_slice(y);
-                for (j, &a) in A[s][..s].iter().enumerate() {
-                    if a != 0.0 {
-                        let ha = h * a;
-                        for (t, kj) in self.tmp.iter_mut().zip(&self.k[j]) {
-                            *t += ha * kj;
-                        }
-                    }
-                }
-                if s == 12 {
-                    self.y_new.copy_from_slice(&self.tmp);
-                }
-                let (_, tail) = self.k.split_at_mut(s);
-                let ts = if s == 12 { t + h } else { t + C[s] * h };
-                f.eval(ts, &self.tmp, &mut tail[0]);
+            // The forcing at the 12 stage times t + c_s h (the last at t + h exactly).
+            let times: [f64; 12] =
+                std::array::from_fn(|i| if i == 11 { t + h } else { t + C[i + 1] * h });
+            let u = f.forcing(&times);
+            // Stage s: y + h Σ_j a_sj k_j, then k_s = f(u_s, ·); the last row (the eighth-order
+            // weights) is y_new.
+            macro_rules! stage {
+                ($s:literal) => {{
+                    let (done, rest) = self.k.split_at_mut($s * n);
+                    let out = if $s == 12 {
+                        &mut self.y_new
+                    } else {
+                        &mut self.tmp
+                    };
+                    stage_sum::<$s>(y, done, h, out);
+                    f.eval(u[$s - 1], out, &mut rest[..n]);
+                }};
             }
-            self.err5.fill(0.0);
-            self.err3.fill(0.0);
-            for s in 0..13 {
-                let (w5, w3) = (E5[s], E3[s]);
-                if w5 != 0.0 || w3 != 0.0 {
-                    for i in 0..n {
-                        self.err5[i] += w5 * self.k[s][i];
-                        self.err3[i] += w3 * self.k[s][i];
-                    }
-                }
-            }
+            stage!(1);
+            stage!(2);
+            stage!(3);
+            stage!(4);
+            stage!(5);
+            stage!(6);
+            stage!(7);
+            stage!(8);
+            stage!(9);
+            stage!(10);
+            stage!(11);
+            stage!(12);
             let (mut e5, mut e3) = (0.0, 0.0);
             for i in 0..n {
+                let (mut err5, mut err3) = (0.0, 0.0);
+                for &s in &ERROR_TERMS {
+                    let ks = self.k[s * n + i];
+                    err5 += E5[s] * ks;
+                    err3 += E3[s] * ks;
+                }
                 let sc = self.opts.atol + self.opts.rtol * y[i].abs().max(self.y_new[i].abs());
-                e5 += (self.err5[i] / sc).powi(2);
-                e3 += (self.err3[i] / sc).powi(2);
+                e5 += (err5 / sc).powi(2);
+                e3 += (err3 / sc).powi(2);
             }
             let err = if e5 == 0.0 && e3 == 0.0 {
                 0.0
@@ -408,15 +515,15 @@ impl Integrator {
                 self.steps += 1;
                 t = if last { t1 } else { t + h };
                 y.copy_from_slice(&self.y_new);
-                let (first, rest) = self.k.split_at_mut(1);
-                first[0].copy_from_slice(&rest[11]); // FSAL: k[12] = f(t + h, y_new)
-                let fac = if err == 0.0 {
-                    10.0
+                self.k.copy_within(12 * n..13 * n, 0); // FSAL: k[12] = f(t + h, y_new)
+                if !last && h >= self.h_max && err <= GROWS_BELOW {
+                    // Capped: h·fac ≥ h = h_max, which the next step cuts back to h_max.
+                    self.h = h;
                 } else {
-                    (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 10.0)
-                };
-                if !last || fac < 1.0 {
-                    self.h = h * fac;
+                    let fac = accept_factor(err);
+                    if !last || fac < 1.0 {
+                        self.h = h * fac;
+                    }
                 }
                 if last {
                     return Ok(());
@@ -769,10 +876,45 @@ mod tests {
 
     struct Oscillator(f64);
     impl Rhs for Oscillator {
-        fn eval(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        fn forcing<const N: usize>(&self, _times: &[f64; N]) -> [f64; N] {
+            [0.0; N]
+        }
+        fn eval(&self, _u: f64, x: &[f64], dx: &mut [f64]) {
             dx[0] = x[1];
             dx[1] = -self.0 * self.0 * x[0];
         }
+    }
+
+    /// The shortcuts of the step factor give what the power gives: 10 below
+    /// `MAX_FACTOR_BELOW`, more than 1 below `GROWS_BELOW`.
+    #[test]
+    fn step_factor_shortcuts_match_the_power() {
+        let full = |err: f64| (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 10.0);
+        let mut err = 1e-300;
+        while err < 10.0 {
+            for e in [err, err * (1.0 + 1e-9), err * 1.37] {
+                let f = accept_factor(e);
+                assert_eq!(f, full(e), "{e:e}");
+                if e < MAX_FACTOR_BELOW {
+                    assert_eq!(full(e), 10.0);
+                }
+                if e <= GROWS_BELOW {
+                    assert!(full(e) >= 1.0, "{e:e}");
+                }
+            }
+            err *= 1.01;
+        }
+        for e in [MAX_FACTOR_BELOW, GROWS_BELOW] {
+            let mut x = e;
+            for _ in 0..1000 {
+                x = x.next_down();
+            }
+            while x <= e {
+                assert!(full(x) >= if e == GROWS_BELOW { 1.0 } else { 10.0 });
+                x = x.next_up();
+            }
+        }
+        assert_eq!(accept_factor(0.0), 10.0);
     }
 
     #[test]

@@ -139,6 +139,25 @@ pub(crate) fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
     out.copy_from_slice(&b1);
 }
 
+/// p(s_g) = Σ c_j P̃_j(s_g) at N points held on the stack: the arithmetic of [`eval`] point by
+/// point, the points in the inner loop so that the N recurrences run side by side (the
+/// integrator's stage accelerations; N is the number of stages).
+#[inline]
+pub(crate) fn eval_many<const N: usize>(c: &[f64], s: &[f64; N]) -> [f64; N] {
+    let x: [f64; N] = std::array::from_fn(|k| 2.0 * s[k] - 1.0);
+    let (mut b1, mut b2) = ([0.0; N], [0.0; N]);
+    for j in (0..c.len()).rev() {
+        let (alpha, beta) = clenshaw_coefficients(j);
+        let cj = c[j];
+        for k in 0..N {
+            let b0 = cj + alpha * x[k] * b1[k] - beta * b2[k];
+            b2[k] = b1[k];
+            b1[k] = b0;
+        }
+    }
+    b1
+}
+
 /// Legendre coefficients of d/ds Σ c_j P̃_j.
 pub(crate) fn derivative_coefficients(c: &[f64]) -> Vec<f64> {
     let n = c.len();
@@ -426,6 +445,15 @@ mod tests {
         eval_at(&c, &points, &mut out);
         for (o, &s) in out.iter().zip(&points) {
             assert_eq!(*o, eval(&c, s));
+        }
+        // The stack version the integrator's stages use, bit for bit too (beyond the table).
+        let long: Vec<f64> = (0..140).map(|j| 1.0 / (1.0 + j as f64)).collect();
+        let s12: [f64; 12] = std::array::from_fn(|k| points[k * 2]);
+        for c in [&c[..], &long[..], &[]] {
+            let many = eval_many(c, &s12);
+            for (o, &s) in many.iter().zip(&s12) {
+                assert_eq!(o.to_bits(), eval(c, s).to_bits());
+            }
         }
     }
 
