@@ -601,6 +601,105 @@ fn tank_rhs(t: &TankPlant, x: &[f64], acc: f64, dx: &mut [f64]) {
     }
 }
 
+/// L tanks of the same mode count side by side: Eq. 18 of each, lane l the arithmetic of
+/// [`tank_rhs`] on tank l operation for operation (so each lane is bit for bit the scalar
+/// result), laid out [coordinate][lane] so that the lanes' independent chains interleave.
+pub(crate) struct TankLanes<const L: usize> {
+    modes: usize,
+    gravity: [f64; L],
+    m_l: [f64; L],
+    arrow_pivot: [f64; L],
+    /// Per mode: m, ω², 2ζω, l·m, l of every lane.
+    terms: Vec<[[f64; L]; 5]>,
+}
+
+impl<const L: usize> TankLanes<L> {
+    /// None unless every plant is a tank with the same number of modes.
+    pub(crate) fn new(plants: [&Plant; L]) -> Option<TankLanes<L>> {
+        let mut tanks = Vec::with_capacity(L);
+        for p in plants {
+            match p {
+                Plant::Tank(t) => tanks.push(t),
+                _ => return None,
+            }
+        }
+        let modes = tanks[0].params.modes;
+        if tanks.iter().any(|t| t.params.modes != modes) {
+            return None;
+        }
+        let lanes =
+            |f: &dyn Fn(&TankPlant) -> f64| -> [f64; L] { std::array::from_fn(|l| f(tanks[l])) };
+        let terms = (0..modes)
+            .map(|i| {
+                [
+                    lanes(&|t| t.mode_terms[i].mass),
+                    lanes(&|t| t.mode_terms[i].omega2),
+                    lanes(&|t| t.mode_terms[i].zeta2_omega),
+                    lanes(&|t| t.mode_terms[i].lever_mass),
+                    lanes(&|t| t.mode_terms[i].lever),
+                ]
+            })
+            .collect();
+        Some(TankLanes {
+            modes,
+            gravity: lanes(&|t| t.params.gravity),
+            m_l: lanes(&|t| t.m_l),
+            arrow_pivot: lanes(&|t| t.arrow_pivot),
+            terms,
+        })
+    }
+
+    /// ẋ of every lane: `x[k][l]` is coordinate k of lane l's state, `acc[l]` its ü.
+    #[inline]
+    pub(crate) fn rhs(&self, x: &[[f64; L]], acc: &[f64; L], dx: &mut [[f64; L]]) {
+        let n = self.modes;
+        let g = &self.gravity;
+        let (pos, vel) = x.split_at(n + 1);
+        let (dpos, dvel) = dx.split_at_mut(n + 1);
+        let (th, dth) = (&pos[0], &vel[0]);
+        let dth2: [f64; L] = std::array::from_fn(|l| dth[l] * dth[l]);
+        let mut s = [0.0; L];
+        let mut c = [0.0; L];
+        for l in 0..L {
+            (s[l], c[l]) = th[l].sin_cos();
+        }
+        let (mut sum_mq, mut sum_mqq, mut sum_mqdq, mut sum_lmr) =
+            ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+        let common: [f64; L] = std::array::from_fn(|l| g[l] * s[l] - acc[l] * c[l]);
+        for (i, [mass, omega2, zeta2_omega, lever_mass, _]) in self.terms.iter().enumerate() {
+            let (q, dq) = (&pos[1 + i], &vel[1 + i]);
+            let ddq = &mut dvel[1 + i];
+            for l in 0..L {
+                let mq = mass[l] * q[l];
+                sum_mq[l] += mq;
+                sum_mqq[l] += mq * q[l];
+                sum_mqdq[l] += mq * dq[l];
+                let rho = common[l] - zeta2_omega[l] * dq[l] - (omega2[l] - dth2[l]) * q[l];
+                sum_lmr[l] += lever_mass[l] * rho;
+                ddq[l] = rho;
+            }
+        }
+        let mut ddth = [0.0; L];
+        for l in 0..L {
+            let (m_l, acc) = (self.m_l[l], acc[l]);
+            let r_th = m_l * acc * c[l]
+                - 2.0 * sum_mqdq[l] * dth[l]
+                - (m_l * g[l] - acc * sum_mq[l]) * s[l]
+                + sum_mq[l] * g[l] * c[l];
+            ddth[l] = (r_th + sum_lmr[l]) / (self.arrow_pivot[l] + sum_mqq[l]);
+        }
+        dpos[0] = *dth;
+        dvel[0] = ddth;
+        for (i, t) in self.terms.iter().enumerate() {
+            let lever = &t[4];
+            dpos[1 + i] = vel[1 + i];
+            for l in 0..L {
+                dvel[1 + i][l] += lever[l] * ddth[l];
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

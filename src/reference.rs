@@ -262,23 +262,24 @@ impl Setup {
         sim::simulate(&self.sim_plant, &self.sim_ss, cmd, true, self.opts)
     }
 
-    /// The reference a perturbed plant's Vib% divides by: TORB simulated on it, or its step
-    /// amplitude.
-    pub(crate) fn reference_on(
+    /// The reference each perturbed plant's Vib% divides by (`(plant, state space, nonlinear)`):
+    /// TORB simulated on it by [`sim::simulate_final_many`] (nonlinear tanks side by side, the
+    /// same numbers as one by one), or its step amplitude.
+    pub(crate) fn references_on(
         &self,
-        plant: &Plant,
-        ss: &StateSpace,
-        nonlinear: bool,
-    ) -> Result<Reference, SimError> {
-        torb_reference(
-            plant,
-            ss,
-            &self.torb_cmd,
-            nonlinear,
-            self.opts,
-            self.amplitude,
-            self.problem.limits.max_acceleration,
-        )
+        points: &[(&Plant, &StateSpace, bool)],
+    ) -> Vec<Result<Reference, SimError>> {
+        let a_max = self.problem.limits.max_acceleration;
+        sim::simulate_final_many(points, &self.torb_cmd, self.opts)
+            .into_iter()
+            .zip(points)
+            .map(|(x, (plant, _, _))| {
+                Ok(Reference::choose(
+                    self.amplitude.measure(plant, &x?),
+                    step_amplitude(plant, a_max, self.amplitude),
+                ))
+            })
+            .collect()
     }
 }
 

@@ -178,6 +178,16 @@ pub struct SweepPlan {
     amplitude: sim::Amplitude,
 }
 
+/// The units in parallel groups of up to `sim::LANES` (simulated side by side), smaller when
+/// there are too few units to keep every thread busy (a grown band asks for two at a time).
+fn lane_chunks(units: &[usize]) -> rayon::slice::Chunks<'_, usize> {
+    let size = units
+        .len()
+        .div_ceil(rayon::current_num_threads().max(1))
+        .clamp(1, sim::LANES);
+    units.par_chunks(size)
+}
+
 /// `points` factors evenly spaced over `range`, with 0 (nominal) snapped exactly when it is on the grid.
 pub fn factors(range: [f64; 2], points: usize) -> Vec<f64> {
     (0..points)
@@ -245,23 +255,38 @@ impl SweepPlan {
     pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, InputError> {
         let shape = SweepShape::new(spec);
         let jobs = shape.unit_plants(&setup.sim_plant);
-        let points = jobs
+        let built: Vec<(Plant, StateSpace, bool)> = jobs
             .into_par_iter()
             .map(
                 |UnitPlant {
                      plant, nonlinear, ..
                  }| {
                     let ss = plant.linear().state_space();
-                    let reference = setup.reference_on(&plant, &ss, nonlinear)?;
-                    Ok(SweepPoint {
-                        plant,
-                        ss,
-                        nonlinear,
-                        reference,
-                    })
+                    (plant, ss, nonlinear)
                 },
             )
-            .collect::<Result<Vec<_>, SimError>>()?;
+            .collect();
+        // TORB on every plant, the nonlinear ones `sim::LANES` at a time side by side.
+        let all: Vec<usize> = (0..built.len()).collect();
+        let torb = lane_chunks(&all)
+            .map(|idx| {
+                let pts: Vec<_> = idx
+                    .iter()
+                    .map(|&i| (&built[i].0, &built[i].1, built[i].2))
+                    .collect();
+                setup.references_on(&pts)
+            })
+            .collect::<Vec<_>>();
+        let mut points = Vec::with_capacity(built.len());
+        for ((plant, ss, nonlinear), reference) in built.into_iter().zip(torb.into_iter().flatten())
+        {
+            points.push(SweepPoint {
+                plant,
+                ss,
+                nonlinear,
+                reference: reference?,
+            });
+        }
         Ok(SweepPlan {
             shape,
             points,
@@ -276,20 +301,28 @@ impl SweepPlan {
         cmd: &Command,
         select: &(dyn Fn(usize) -> bool + Sync),
     ) -> Result<Vec<Option<UnitValue>>, SimError> {
-        (0..self.points.len())
-            .into_par_iter()
-            .map(|i| {
-                if !select(i) {
-                    return Ok(None);
-                }
-                let p = &self.points[i];
-                let x = sim::simulate_final(&p.plant, &p.ss, cmd, p.nonlinear, self.opts)?;
-                Ok(Some(UnitValue {
-                    vib_pct: p.reference.pct(self.amplitude.measure(&p.plant, &x)),
-                    step: p.reference.kind == ReferenceKind::Step,
-                }))
+        let selected: Vec<usize> = (0..self.points.len()).filter(|&i| select(i)).collect();
+        let values = lane_chunks(&selected)
+            .map(|idx| {
+                let pts: Vec<_> = idx
+                    .iter()
+                    .map(|&i| {
+                        let p = &self.points[i];
+                        (&p.plant, &p.ss, p.nonlinear)
+                    })
+                    .collect();
+                sim::simulate_final_many(&pts, cmd, self.opts)
             })
-            .collect()
+            .collect::<Vec<_>>();
+        let mut out = vec![None; self.points.len()];
+        for (&i, x) in selected.iter().zip(values.into_iter().flatten()) {
+            let p = &self.points[i];
+            out[i] = Some(UnitValue {
+                vib_pct: p.reference.pct(self.amplitude.measure(&p.plant, &x?)),
+                step: p.reference.kind == ReferenceKind::Step,
+            });
+        }
+        Ok(out)
     }
 
     /// The band of sweep `sweep` for one command, exactly as [`band_width`] reads it off the

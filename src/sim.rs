@@ -317,26 +317,10 @@ impl<'a> PlantRhs<'a> {
 }
 
 impl Rhs for PlantRhs<'_> {
-    /// ü at the times: [`Piece::acceleration`]'s arithmetic, the polynomial's Clenshaw
-    /// recurrences of all the times run side by side.
+    /// ü at the times: [`piece_forcing`].
     #[inline]
     fn forcing<const N: usize>(&self, times: &[f64; N]) -> [f64; N] {
-        use crate::command::{Shape, basis};
-        match self.piece.map(|p| (p, &p.shape)) {
-            None => [0.0; N],
-            Some((_, Shape::Constant(v))) => [*v; N],
-            Some((
-                p,
-                Shape::Polynomial {
-                    coefficients,
-                    tau,
-                    sign,
-                },
-            )) => {
-                let s = times.map(|t| (t - p.t0) / tau);
-                basis::eval_many(coefficients, &s).map(|v| sign * v)
-            }
-        }
+        piece_forcing(self.piece, times)
     }
 
     #[inline]
@@ -345,6 +329,28 @@ impl Rhs for PlantRhs<'_> {
             self.plant.nonlinear_rhs(self.ss, x, u, dx);
         } else {
             crate::plant::linear_rhs(self.ss, x, u, dx);
+        }
+    }
+}
+
+/// ü of one piece (0 outside every piece) at the times: [`Piece::acceleration`]'s arithmetic,
+/// the polynomial's Clenshaw recurrences of all the times run side by side.
+#[inline]
+fn piece_forcing<const N: usize>(piece: Option<&Piece>, times: &[f64; N]) -> [f64; N] {
+    use crate::command::{Shape, basis};
+    match piece.map(|p| (p, &p.shape)) {
+        None => [0.0; N],
+        Some((_, Shape::Constant(v))) => [*v; N],
+        Some((
+            p,
+            Shape::Polynomial {
+                coefficients,
+                tau,
+                sign,
+            },
+        )) => {
+            let s = times.map(|t| (t - p.t0) / tau);
+            basis::eval_many(coefficients, &s).map(|v| sign * v)
         }
     }
 }
@@ -643,6 +649,271 @@ pub(crate) fn integrate_final(
         t = t.max(p.t1);
     }
     Ok(y)
+}
+
+/// Simulations run side by side by [`integrate_final_many`].
+pub(crate) const LANES: usize = 4;
+
+/// Stage S of a step of every lane: [`stage_sum`] with each lane's own step size, laid out
+/// [coordinate][lane].
+#[inline(always)]
+fn stage_sum_lanes<const S: usize, const L: usize>(
+    y: &[[f64; L]],
+    k: &[[f64; L]],
+    h: &[f64; L],
+    out: &mut [[f64; L]],
+) {
+    const { assert!(S >= 1 && S < 13) };
+    let dim = y.len();
+    let terms = STAGE_TERMS.1[S];
+    let cols = &STAGE_TERMS.0[S];
+    let mut ha = [[0.0; L]; 12];
+    let mut rows: [&[[f64; L]]; 12] = [&[]; 12];
+    for idx in 0..terms {
+        ha[idx] = std::array::from_fn(|l| h[l] * A[S][cols[idx]]);
+        rows[idx] = &k[cols[idx] * dim..][..dim];
+    }
+    let (ha, rows) = (&ha[..terms], &rows[..terms]);
+    for (i, (o, yi)) in out[..dim].iter_mut().zip(y).enumerate() {
+        let mut acc = *yi;
+        for (row, a) in rows.iter().zip(ha) {
+            let kj = &row[i];
+            for l in 0..L {
+                acc[l] += a[l] * kj[l];
+            }
+        }
+        *o = acc;
+    }
+}
+
+/// L copies of the [`Integrator`] over one tank each, stepping in rounds: every round makes
+/// one step attempt (accepted or rejected) of every lane still inside the span, with that
+/// lane's own step size and error control — lane by lane the scalar integrator's arithmetic,
+/// so each lane's end state is bit for bit the scalar one. The lanes' independent dependency
+/// chains (stage sums, sin/cos, the pivot division) overlap in the core.
+struct LaneIntegrator<const L: usize> {
+    k: Vec<[f64; L]>,
+    y_new: Vec<[f64; L]>,
+    tmp: Vec<[f64; L]>,
+    h: [f64; L],
+    h_max: f64,
+    attempts: [usize; L],
+    opts: SimOptions,
+}
+
+impl<const L: usize> LaneIntegrator<L> {
+    fn new(dim: usize, opts: SimOptions) -> Self {
+        LaneIntegrator {
+            k: vec![[0.0; L]; 13 * dim],
+            y_new: vec![[0.0; L]; dim],
+            tmp: vec![[0.0; L]; dim],
+            h: [0.0; L],
+            h_max: opts.dt,
+            attempts: [0; L],
+            opts,
+        }
+    }
+
+    /// [`Integrator::advance`] of every lane over [t0, t1] under one piece of the command.
+    fn advance(
+        &mut self,
+        f: &crate::plant::TankLanes<L>,
+        piece: &PlantRhsForcing,
+        t0: f64,
+        t1: f64,
+        y: &mut [[f64; L]],
+    ) -> Result<(), SimError> {
+        let n = y.len();
+        let span = t1 - t0;
+        if span <= 0.0 {
+            return Ok(());
+        }
+        for h in &mut self.h {
+            if *h <= 0.0 {
+                *h = (1e-3f64).min(span);
+            }
+        }
+        let mut t = [t0; L];
+        let u0 = piece.forcing(&[t0])[0];
+        f.rhs(y, &[u0; L], &mut self.k[..n]);
+        let mut active = [true; L];
+        let mut last = [false; L];
+        let mut hs = [0.0; L];
+        while active.iter().any(|a| *a) {
+            for l in 0..L {
+                if !active[l] {
+                    hs[l] = 0.0;
+                    continue;
+                }
+                if self.attempts[l] >= MAX_STEPS {
+                    return Err(SimError::TooManySteps { t: t[l] });
+                }
+                if !(self.h[l].is_finite() && self.h[l] > 0.0)
+                    || y.iter().any(|v| !v[l].is_finite())
+                {
+                    return Err(SimError::NonFinite { t: t[l] });
+                }
+                self.h[l] = self.h[l].min(self.h_max);
+                let remaining = t1 - t[l];
+                last[l] = self.h[l] >= remaining * (1.0 - 1e-12);
+                hs[l] = if last[l] { remaining } else { self.h[l] };
+            }
+            let mut u = [[0.0; L]; 12];
+            for l in 0..L {
+                let times: [f64; 12] = std::array::from_fn(|i| {
+                    if i == 11 {
+                        t[l] + hs[l]
+                    } else {
+                        t[l] + C[i + 1] * hs[l]
+                    }
+                });
+                for (us, v) in u.iter_mut().zip(piece.forcing(&times)) {
+                    us[l] = v;
+                }
+            }
+            macro_rules! stage {
+                ($s:literal) => {{
+                    let (done, rest) = self.k.split_at_mut($s * n);
+                    let out = if $s == 12 {
+                        &mut self.y_new
+                    } else {
+                        &mut self.tmp
+                    };
+                    stage_sum_lanes::<$s, L>(y, done, &hs, out);
+                    f.rhs(out, &u[$s - 1], &mut rest[..n]);
+                }};
+            }
+            stage!(1);
+            stage!(2);
+            stage!(3);
+            stage!(4);
+            stage!(5);
+            stage!(6);
+            stage!(7);
+            stage!(8);
+            stage!(9);
+            stage!(10);
+            stage!(11);
+            stage!(12);
+            let (mut e5, mut e3) = ([0.0; L], [0.0; L]);
+            for i in 0..n {
+                let (mut err5, mut err3) = ([0.0; L], [0.0; L]);
+                for &s in &ERROR_TERMS {
+                    let ks = &self.k[s * n + i];
+                    for l in 0..L {
+                        err5[l] += E5[s] * ks[l];
+                        err3[l] += E3[s] * ks[l];
+                    }
+                }
+                for l in 0..L {
+                    let sc =
+                        self.opts.atol + self.opts.rtol * y[i][l].abs().max(self.y_new[i][l].abs());
+                    e5[l] += (err5[l] / sc).powi(2);
+                    e3[l] += (err3[l] / sc).powi(2);
+                }
+            }
+            for l in 0..L {
+                if !active[l] {
+                    continue;
+                }
+                self.attempts[l] += 1;
+                let (h, e5, e3) = (hs[l], e5[l], e3[l]);
+                let err = if e5 == 0.0 && e3 == 0.0 {
+                    0.0
+                } else {
+                    h * e5 / (((e5 + 0.01 * e3) * n as f64).sqrt())
+                };
+                if err <= 1.0 {
+                    t[l] = if last[l] { t1 } else { t[l] + h };
+                    for i in 0..n {
+                        y[i][l] = self.y_new[i][l];
+                        self.k[i][l] = self.k[12 * n + i][l];
+                    }
+                    if !last[l] && h >= self.h_max && err <= GROWS_BELOW {
+                        self.h[l] = h;
+                    } else {
+                        let fac = accept_factor(err);
+                        if !last[l] || fac < 1.0 {
+                            self.h[l] = h * fac;
+                        }
+                    }
+                    if last[l] {
+                        active[l] = false;
+                    }
+                } else {
+                    self.h[l] = if err.is_finite() {
+                        h * (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 1.0)
+                    } else {
+                        f64::NAN
+                    };
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The forcing of one piece of a command (or none): [`PlantRhs::forcing`] without a plant.
+struct PlantRhsForcing<'a>(Option<&'a Piece>);
+
+impl PlantRhsForcing<'_> {
+    #[inline]
+    fn forcing<const N: usize>(&self, times: &[f64; N]) -> [f64; N] {
+        piece_forcing(self.0, times)
+    }
+}
+
+/// The end states of one command on L tanks of equal mode count by [`LaneIntegrator`]: each
+/// bit for bit [`integrate_final`]'s (nonlinear). None where the plants cannot share lanes or
+/// a lane fails (the caller then runs [`integrate_final`] per plant, which reports the failure).
+fn integrate_final_lanes<const L: usize>(
+    plants: [&Plant; L],
+    cmd: &Command,
+    opts: SimOptions,
+) -> Option<[Vec<f64>; L]> {
+    let f = crate::plant::TankLanes::new(plants)?;
+    let dim = 2 * plants[0].coordinates();
+    let mut y = vec![[0.0; L]; dim];
+    let mut integ = LaneIntegrator::<L>::new(dim, opts);
+    let mut t = 0.0f64;
+    for p in &cmd.pieces {
+        for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
+            integ
+                .advance(&f, &PlantRhsForcing(piece), t0, t1, &mut y)
+                .ok()?;
+        }
+        t = t.max(p.t1);
+    }
+    Some(std::array::from_fn(|l| y.iter().map(|v| v[l]).collect()))
+}
+
+/// [`simulate_final`] of one command on many plants: nonlinear tank points [`LANES`] at a time
+/// side by side (bit for bit the one-by-one results), every other point one by one. A short
+/// last group is padded with copies of its last plant.
+pub(crate) fn simulate_final_many(
+    points: &[(&Plant, &StateSpace, bool)],
+    cmd: &Command,
+    opts: SimOptions,
+) -> Vec<Result<Vec<f64>, SimError>> {
+    let one = |&(plant, ss, nonlinear): &(&Plant, &StateSpace, bool)| {
+        simulate_final(plant, ss, cmd, nonlinear, opts)
+    };
+    let lanes_ok = points.len() > 1
+        && points
+            .iter()
+            .all(|(p, _, nonlinear)| *nonlinear && p.has_nonlinear_model());
+    if !lanes_ok {
+        return points.iter().map(one).collect();
+    }
+    let mut out = Vec::with_capacity(points.len());
+    for group in points.chunks(LANES) {
+        let plants: [&Plant; LANES] = std::array::from_fn(|l| group[l.min(group.len() - 1)].0);
+        match integrate_final_lanes(plants, cmd, opts) {
+            Some(states) => out.extend(states.into_iter().take(group.len()).map(Ok)),
+            None => out.extend(group.iter().map(one)),
+        }
+    }
+    out
 }
 
 /// The exact end state of the linear model ẋ = A x + b ü (Eq. 19) from rest, piece by piece:
@@ -1031,6 +1302,53 @@ mod tests {
         let scale = sampled.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for (a, b) in sampled.iter().zip(&free) {
             assert!((a - b).abs() < 1e-8 * scale, "{a} vs {b}");
+        }
+    }
+
+    /// Side by side, each lane is bit for bit the one-by-one simulation: tanks of different
+    /// depths and cable lengths (so the lanes take different step sequences), damped and
+    /// undamped, a PSC and TORB, groups of 2 to 9 (padded last groups); mixed or linear points
+    /// go one by one.
+    #[test]
+    fn lanes_match_one_by_one() {
+        use crate::plant::perturbed_tank;
+        let base = TankPlant::new(TankParams {
+            damping_ratio: 0.01,
+            ..TankParams::paper(3)
+        });
+        let plants: Vec<Plant> = (0..9)
+            .map(|i| perturbed_tank(&base, 0.07 * i as f64 - 0.3, 0.3 - 0.11 * i as f64))
+            .chain([Plant::Tank(TankPlant::new(TankParams::paper(3)))])
+            .collect();
+        let ss: Vec<StateSpace> = plants.iter().map(|p| p.linear().state_space()).collect();
+        let lim = crate::problem::Limits {
+            distance: 0.6,
+            max_velocity: 0.3,
+            max_acceleration: 0.9,
+        };
+        let cmds = [
+            Command::psc(&[0.4, -0.3, 0.2, 0.1, -0.05, 0.02], 1.3, 0.7),
+            crate::command::torb(&lim),
+        ];
+        let opts = SimOptions::default();
+        for cmd in &cmds {
+            // The side-by-side route itself runs (it is not the one-by-one fallback).
+            assert!(
+                integrate_final_lanes::<LANES>(std::array::from_fn(|l| &plants[l]), cmd, opts)
+                    .is_some()
+            );
+            for count in [2, 3, 4, 5, 9, 10] {
+                let pts: Vec<_> = (0..count).map(|i| (&plants[i], &ss[i], true)).collect();
+                let many = simulate_final_many(&pts, cmd, opts);
+                for ((p, s, _), x) in pts.iter().zip(&many) {
+                    let one = simulate_final(p, s, cmd, true, opts).unwrap();
+                    assert_eq!(x.as_ref().unwrap(), &one);
+                }
+            }
+            let linear: Vec<_> = (0..3).map(|i| (&plants[i], &ss[i], i != 1)).collect();
+            for ((p, s, nl), x) in linear.iter().zip(simulate_final_many(&linear, cmd, opts)) {
+                assert_eq!(x.unwrap(), simulate_final(p, s, cmd, *nl, opts).unwrap());
+            }
         }
     }
 
