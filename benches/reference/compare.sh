@@ -16,6 +16,14 @@
 # "agree-objective" when both are feasible and ∫ü² agrees to 1e-7 relative (|ΔT| ≤ 1e-6);
 # PSC_COMPARE_STRICT=1 counts that as a failure. Exit status 1 on any disagreement.
 #
+# Sweep mode (PSC_COMPARE_SWEEP=1, default problem problems/figure11-hw01.json): the job keeps
+# the minimal and energy designs and the `robustness` sweeps (depth and cable length; the grid
+# too with PSC_COMPARE_GRID=1), drops `baselines`, `scan` and `width_target`: both programs
+# rebuild every perturbed tank, re-simulate TORB on it and simulate every design (nonlinear
+# Eq. 18, the same rtol/atol). Every Vib% point must agree to 1e-4 relative (sweeps are
+# compared point by point, by factor) before the times are reported. PSC_COMPARE_PY_REPS
+# defaults to 1 there (the reference needs ~1.5 min for the 2 × 61-point job).
+#
 # Environment: PSC_REFERENCE_VENV (default /tmp/psc-reference-venv, created with
 # numpy scipy cvxpy clarabel if missing), PSC_COMPARE_REPS (psc runs, default 5),
 # PSC_COMPARE_PY_REPS (reference runs, default 3). Timings are medians.
@@ -23,11 +31,18 @@ set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(cd "$here/../.." && pwd)
-problem=${1:-$root/problems/paper-table3.json}
+sweep=${PSC_COMPARE_SWEEP:-0}
+if [[ $sweep == 1 ]]; then
+    problem=${1:-$root/problems/figure11-hw01.json}
+    py_reps_default=1
+else
+    problem=${1:-$root/problems/paper-table3.json}
+    py_reps_default=3
+fi
 venv=${PSC_REFERENCE_VENV:-/tmp/psc-reference-venv}
 extra=${PSC_ENERGY_EXTRA:-4}
 reps=${PSC_COMPARE_REPS:-5}
-py_reps=${PSC_COMPARE_PY_REPS:-3}
+py_reps=${PSC_COMPARE_PY_REPS:-$py_reps_default}
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 
 if [[ ! -x "$venv/bin/python" ]] || ! "$venv/bin/python" -c 'import numpy, scipy, cvxpy, clarabel' 2>/dev/null; then
@@ -45,9 +60,10 @@ psc="$root/target/release/psc"
 work=$(mktemp -d /tmp/psc-compare.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 job="$work/job.json"
-"$py" - "$problem" "$job" "$extra" "${PSC_COMPARE_AS_IS:-0}" <<'EOF'
+"$py" - "$problem" "$job" "$extra" "${PSC_COMPARE_AS_IS:-0}" "$sweep" "${PSC_COMPARE_GRID:-0}" <<'EOF'
 import json, sys
 src, dst, extra, as_is = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
+sweep, grid = sys.argv[5] == "1", sys.argv[6] == "1"
 p = json.load(open(src))
 def is_energy(d):
     o = d.get("objective")
@@ -63,7 +79,7 @@ if not as_is:
             designs.append(d)
         else:
             skipped.append(d["label"])
-    if not any(is_energy(d) for d in designs):
+    if not sweep and not any(is_energy(d) for d in designs):
         for d in list(designs):
             e = {k: v for k, v in d.items() if k in ("smoothness", "tau", "tau_grid")}
             e.update(label=d["label"] + "-energy", extra_degrees=extra,
@@ -74,7 +90,14 @@ if not as_is:
               + ", ".join(skipped), file=sys.stderr)
     p["designs"] = designs
     p["name"] = p["name"] + "-compare"
-    p.pop("robustness", None)
+    if sweep:
+        r = p["robustness"]
+        r.pop("frequency", None)
+        r.pop("minimax", None)
+        if not grid:
+            r.pop("grid", None)
+    else:
+        p.pop("robustness", None)
     p.pop("baselines", None)
 json.dump(p, open(dst, "w"), indent=1)
 EOF
@@ -165,6 +188,38 @@ for label, r in rs.items():
     ok &= good
     print(f"{label:22s} {rstat:>12s} {r['tau']:6.2f} {r['manoeuvre_time']:14.10f} {dT:9.1e} {dc:15.2e} "
           f"{v_r:12.6e} {v_p:12.6e} {dv:9.1e}  {verdict}")
+if "sweeps" in pyj:
+    worst, count = 0.0, 0
+    for label, r in rs.items():
+        ps = pyj["sweeps"].get(label)
+        rob = r.get("robustness") or {}
+        if ps is None:
+            continue
+        for key in ("depth", "cable_length"):
+            if key not in ps:
+                continue
+            mine = {f: v for f, v in rob[key]["points"]}
+            for f, v in ps[key]:
+                if f not in mine:
+                    ok = False
+                    print(f"{label} {key} {f}: no psc point  DISAGREE")
+                    continue
+                rel = abs(mine[f] - v) / abs(v)
+                worst, count = max(worst, rel), count + 1
+                if rel > 1e-4:
+                    ok = False
+                    print(f"{label} {key} {f}: Vib% psc {mine[f]:.9g} reference {v:.9g} rel {rel:.1e}  DISAGREE")
+        if "grid" in ps:
+            g = rob["grid"]
+            for fd, fc, v in ps["grid"]:
+                mine = g["vib_pct"][g["cable_factors"].index(fc)][g["depth_factors"].index(fd)]
+                rel = abs(mine - v) / abs(v)
+                worst, count = max(worst, rel), count + 1
+                if rel > 1e-4:
+                    ok = False
+                    print(f"{label} grid {fd},{fc}: Vib% psc {mine:.9g} reference {v:.9g} rel {rel:.1e}  DISAGREE")
+    print(f"sweeps: {count} Vib% points ({pyj['sweep_simulations']} reference simulations, TORB "
+          f"re-simulated per plant), largest relative difference {worst:.1e} (bound 1e-4)")
 for n in notes:
     print("note:", n)
 psc1_t = float(sys.argv[7])

@@ -17,7 +17,14 @@ listed design and prints one JSON document on stdout:
     scipy.integrate.solve_ivp (DOP853, rtol 1e-10, atol 1e-12 unless the problem says otherwise)
     on the nonlinear Eq. 18 (full mass matrix solved at every evaluation), and Vib.Amp (Eq. 25).
 
-Usage: reference.py PROBLEM.json [--no-sim]
+  * robustness sweeps (when the problem has `robustness`): every depth / cable-length factor
+    (and grid cell, `robustness.grid`) rebuilds the perturbed simulation tank, re-simulates TORB
+    (bang–coast–bang, one solve_ivp per constant piece) and every design on it with the same
+    solve_ivp settings, and reports Vib% = 100 · Vib.Amp(design) / Vib.Amp(TORB) per point (the
+    step amplitude of K⁻¹ B a_max instead where TORB leaves less than 1e-3 of it, as psc);
+    --no-sweep leaves them out.
+
+Usage: reference.py PROBLEM.json [--no-sim] [--no-sweep]
 """
 
 import os
@@ -365,6 +372,83 @@ def simulate(tank, c, tau, cruise, rtol, atol):
     return x, nfev
 
 
+def torb_pieces(lim):
+    """TORB's constant pieces (t0, t1, ü): +a, coast, −a (psc's command::torb_steps)."""
+    a, v, d = lim["max_acceleration"], lim["max_velocity"], lim["distance"]
+    t1, tc = (v / a, d / v - v / a) if d >= v * v / a else (math.sqrt(d / a), 0.0)
+    pieces = [(0.0, t1, a)]
+    if tc > 0:
+        pieces.append((t1, t1 + tc, 0.0))
+    pieces.append((t1 + tc, 2 * t1 + tc, -a))
+    return pieces
+
+
+def simulate_torb(tank, lim, rtol, atol):
+    x = np.zeros(2 * (tank.n + 1))
+    for t0, t1, a in torb_pieces(lim):
+        r = solve_ivp(lambda t, y, a=a: tank.rhs_nonlinear(y, a), (t0, t1), x,
+                      method="DOP853", rtol=rtol, atol=atol)
+        assert r.success, r.message
+        x = r.y[:, -1]
+    return x
+
+
+def step_amplitude(tank, a_max):
+    """Eq. 25 of the static deflection K⁻¹ B a_max at rest (psc's reference::step_amplitude)."""
+    theta = np.linalg.solve(tank.K, tank.B * a_max)
+    return tank.vib_amp(np.concatenate([theta, np.zeros_like(theta)]))
+
+
+def factors(rng, points):
+    """psc's robustness::factors: evenly spaced, nominal snapped to 0, rounded to 1e-12."""
+    out = []
+    for i in range(points):
+        f = rng[0] + (rng[1] - rng[0]) * i / (points - 1)
+        out.append(0.0 if abs(f) < 1e-12 else round(f * 1e12) / 1e12)
+    return out
+
+
+def perturbed_tank(plant_spec, simspec, depth_factor, cable_factor):
+    """The simulation tank with depth h(1 + depth_factor) and cable length l(1 + cable_factor)."""
+    p = json.loads(json.dumps(plant_spec))
+    p["liquid"]["depth"] *= 1.0 + depth_factor
+    p["cable_length"] *= 1.0 + cable_factor
+    return tank_from_spec(p, simspec.get("modes"), simspec.get("damping_ratio"))
+
+
+def sweeps(prob, designs, rtol, atol):
+    """Vib% of every ok design on every perturbed plant of `robustness`, TORB re-simulated on
+    each plant; returns {label: {"depth": [[f, pct]...], "cable_length": [...], "grid": [[..]]}}."""
+    rob = prob["robustness"]
+    lim, simspec = prob["limits"], prob.get("simulation", {})
+    ok = [d for d in designs if d["status"] == "ok"]
+    units = []  # (key, depth factor, cable factor)
+    for key in ("depth", "cable_length"):
+        if key in rob:
+            for f in factors(rob[key]["range"], rob[key]["points"]):
+                units.append((key, f, 0.0) if key == "depth" else (key, 0.0, f))
+    grid = rob.get("grid")
+    if grid:
+        dfs = factors(rob["depth"]["range"], grid["depth_points"])
+        cfs = factors(rob["cable_length"]["range"], grid["cable_points"])
+        units += [("grid", fd, fc) for fc in cfs for fd in dfs]
+    out = {d["label"]: {} for d in ok}
+    nsim = 0
+    for key, fd, fc in units:
+        tank = perturbed_tank(prob["plant"], simspec, fd, fc)
+        torb = tank.vib_amp(simulate_torb(tank, lim, rtol, atol))
+        step = step_amplitude(tank, lim["max_acceleration"])
+        ref = torb if torb >= 1e-3 * step else step
+        nsim += 1
+        for d in ok:
+            xT, _ = simulate(tank, np.array(d["coefficients"]), d["tau"], d["cruise_time"], rtol, atol)
+            nsim += 1
+            pct = 100.0 * tank.vib_amp(xT) / ref
+            point = [fd if key == "depth" else fc, pct] if key != "grid" else [fd, fc, pct]
+            out[d["label"]].setdefault(key, []).append(point)
+    return out, nsim
+
+
 def main(argv):
     t0 = time.perf_counter()
     path = argv[1]
@@ -391,10 +475,16 @@ def main(argv):
                 d["sim_nfev"] = nfev
         t_sim += time.perf_counter() - tb
         out["designs"].append(d)
+    t_sweep = 0.0
+    if "robustness" in prob and "--no-sim" not in argv and "--no-sweep" not in argv:
+        ta = time.perf_counter()
+        out["sweeps"], out["sweep_simulations"] = sweeps(prob, out["designs"], rtol, atol)
+        t_sweep = time.perf_counter() - ta
     out["timing_s"] = {
         "imports": T_IMPORTED - T_START,
         "design": t_design,
         "simulation": t_sim,
+        "sweeps": t_sweep,
         "compute": time.perf_counter() - t0,
     }
     json.dump(out, sys.stdout, indent=1)
