@@ -71,6 +71,17 @@ impl Widths {
     }
 }
 
+impl ParetoOut {
+    /// The Pareto set of one parameter, where it was swept.
+    pub fn get(&self, p: Parameter) -> Option<&Vec<ParetoPoint>> {
+        match p {
+            Parameter::Depth => self.depth.as_ref(),
+            Parameter::CableLength => self.cable_length.as_ref(),
+            Parameter::Frequency => self.frequency.as_ref(),
+        }
+    }
+}
+
 impl FrontierPoint {
     /// The command of a point with a solution.
     pub fn command(&self) -> Option<Command> {
@@ -126,11 +137,11 @@ pub(crate) fn complete(f: &mut FrontierOut, widths: Vec<Widths>, baselines: &[Ba
             continue;
         }
         let set = Some(pareto_set(&candidates));
-        match p {
-            Parameter::Depth => pareto.depth = set,
-            Parameter::CableLength => pareto.cable_length = set,
-            Parameter::Frequency => pareto.frequency = set,
-        }
+        *match p {
+            Parameter::Depth => &mut pareto.depth,
+            Parameter::CableLength => &mut pareto.cable_length,
+            Parameter::Frequency => &mut pareto.frequency,
+        } = set;
     }
     f.pareto = pareto;
 }

@@ -166,12 +166,7 @@ fn pareto_sets_are_the_undominated_points() {
     let result = psc::run::run_problem(&problem).unwrap();
     let f = frontier(&result);
     for p in PARAMETERS {
-        let set = match p {
-            psc::reference::Parameter::Depth => f.pareto.depth.as_ref(),
-            psc::reference::Parameter::CableLength => f.pareto.cable_length.as_ref(),
-            psc::reference::Parameter::Frequency => f.pareto.frequency.as_ref(),
-        };
-        let Some(set) = set else {
+        let Some(set) = f.pareto.get(p) else {
             assert_eq!(p, psc::reference::Parameter::Frequency);
             continue;
         };

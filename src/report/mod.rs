@@ -273,12 +273,9 @@ fn frontier_markdown(s: &mut String, f: &crate::result::FrontierOut) {
         f.tolerance_pct
     );
     for p in PARAMETERS {
-        let front = match p {
-            crate::reference::Parameter::Depth => f.pareto.depth.as_ref(),
-            crate::reference::Parameter::CableLength => f.pareto.cable_length.as_ref(),
-            crate::reference::Parameter::Frequency => f.pareto.frequency.as_ref(),
+        let Some(front) = f.pareto.get(p) else {
+            continue;
         };
-        let Some(front) = front else { continue };
         let head: Vec<String> = REPORTED_WIDTHS.iter().map(|w| format!("w ≥ {w}")).collect();
         let _ = writeln!(
             s,

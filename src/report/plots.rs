@@ -301,12 +301,9 @@ pub(crate) fn frontier_figure(result: &ProblemResult) -> Option<String> {
     let f = result.frontier.as_ref()?;
     let mut panels = Vec::new();
     for p in PARAMETERS {
-        let front = match p {
-            crate::reference::Parameter::Depth => f.pareto.depth.as_ref(),
-            crate::reference::Parameter::CableLength => f.pareto.cable_length.as_ref(),
-            crate::reference::Parameter::Frequency => f.pareto.frequency.as_ref(),
+        let Some(front) = f.pareto.get(p) else {
+            continue;
         };
-        let Some(front) = front else { continue };
         let mut series: Vec<Series> = f
             .families
             .iter()
