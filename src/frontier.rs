@@ -6,7 +6,7 @@
 //! points that no other point beats in both manoeuvre time and width.
 //!
 //! Plain data and pure functions over [`crate::result::FrontierOut`]: the work units of the
-//! widths are the first [`crate::robustness::SweepShape::sweep_unit_count`] units of each
+//! widths are the first `SweepShape::sweep_unit_count` units of each
 //! point's command, after the robustness block's units (see [`crate::shard::Selection`]).
 
 use crate::command::Command;
