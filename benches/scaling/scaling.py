@@ -23,7 +23,7 @@ BIN = ROOT / "target" / "release" / "psc"
 BASE = json.loads((ROOT / "problems" / "robust-vs-minimal-hw01.json").read_text())
 
 
-def problem(modes=5, extra=0, objective=None, sweep=61, grid=None, monte_carlo=None):
+def problem(modes=5, extra=0, objective=None, sweep=61, grid=None, monte_carlo=None, frontier=None):
     p = copy.deepcopy(BASE)
     p["name"] = "scaling"
     p.pop("description", None)
@@ -45,6 +45,8 @@ def problem(modes=5, extra=0, objective=None, sweep=61, grid=None, monte_carlo=N
                               "cable_length": {"uniform": 0.20},
                               "damping_ratio": {"uniform": [0.0, 0.02]}}
     p["robustness"] = rob
+    if frontier:
+        p["frontier"] = {"tau": {"range": [1.3, 2.0], "points": frontier}}
     return p
 
 
@@ -84,6 +86,8 @@ STUDIES = [
                        objective={"kind": "minimax", "depth": 0.15, "cable_length": 0.2, "points": b})),
     ("Monte Carlo samples (issue 12 distributions, no sweep)", [1000, 10000],
      lambda m: problem(sweep=0, monte_carlo=m)),
+    ("frontier τ points (one family, 61-point depth sweep)", [5, 15, 45],
+     lambda k: problem(frontier=k)),
 ]
 
 
