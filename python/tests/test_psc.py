@@ -59,7 +59,7 @@ def test_robust_vs_minimal_hw01(robust_hw01_text):
     assert minimax == pytest.approx(0.218, abs=5e-4)
 
 
-@pytest.mark.parametrize("name", ["paper-table3", "paper-table4-n3"])
+@pytest.mark.parametrize("name", ["paper-table3", "paper-table4-n3", "frontier-hw02", "monte-carlo-hw01"])
 def test_run_json_is_the_committed_cli_output(name):
     # results/<name>.json was written by the psc command line (`psc batch problems --out results`).
     text = psc.run_json(ROOT / "problems" / f"{name}.json")
