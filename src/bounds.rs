@@ -77,42 +77,34 @@ fn plant_path(p: &Problem) -> &'static str {
 }
 
 fn check_stiffness(p: &Problem, plant: &Plant) -> Result<(), InputError> {
-    let lin = plant.linear();
-    let finite = |m: &nalgebra::DMatrix<f64>| m.iter().all(|x| x.is_finite());
-    if !(finite(&lin.m) && finite(&lin.k) && finite(&lin.c) && lin.b.iter().all(|x| x.is_finite()))
-    {
-        return Err(fail(
+    use crate::plant::StiffnessFault;
+    match plant.stiffness_fault() {
+        None => Ok(()),
+        Some(StiffnessFault::NonFinite) => Err(fail(
             plant_path(p),
             "",
             "gives a linear model with non-finite entries (the scales overflow f64)".into(),
-        ));
-    }
-    if lin.k.clone().cholesky().is_none() || lin.m.clone().cholesky().is_none() {
-        let allowed = match &p.plant {
-            PlantSpec::SuspendedTank {
-                container,
-                cable_length,
-                ..
-            } => format!(
-                "the linearised tank on this cable has no positive stiffness (K of Eq. 19 is not positive definite: the liquid's restoring moment outweighs the pendulum's). A container of width {} m is too wide for cable length {} m with this fill; narrow the container, lengthen the cable or change the depth",
-                container.width, cable_length
-            ),
-            _ => "must give a positive definite stiffness".into(),
-        };
-        return Err(fail(plant_path(p), "", allowed));
-    }
-    let w = plant.vib_frequencies();
-    if let Some(k) = w.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
-        return Err(fail(
+        )),
+        Some(StiffnessFault::NotPositiveDefinite) => {
+            let allowed = match &p.plant {
+                PlantSpec::SuspendedTank {
+                    container,
+                    cable_length,
+                    ..
+                } => format!(
+                    "the linearised tank on this cable has no positive stiffness (K of Eq. 19 is not positive definite: the liquid's restoring moment outweighs the pendulum's). A container of width {} m is too wide for cable length {} m with this fill; narrow the container, lengthen the cable or change the depth",
+                    container.width, cable_length
+                ),
+                _ => "must give a positive definite stiffness".into(),
+            };
+            Err(fail(plant_path(p), "", allowed))
+        }
+        Some(StiffnessFault::Frequency(k, w)) => Err(fail(
             plant_path(p),
             "",
-            format!(
-                "natural frequency {k} is {}: every frequency must be finite and > 0",
-                w[k]
-            ),
-        ));
+            format!("natural frequency {k} is {w}: every frequency must be finite and > 0"),
+        )),
     }
-    Ok(())
 }
 
 /// The perturbed tanks of robust objectives (the minimax band's corners; the derivative's

@@ -427,6 +427,17 @@ pub enum Plant {
     },
 }
 
+/// Why a linear model has no positive stiffness ([`Plant::stiffness_fault`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum StiffnessFault {
+    /// An entry of M, C, K or B is not finite (the scales overflow f64).
+    NonFinite,
+    /// M or K is not positive definite.
+    NotPositiveDefinite,
+    /// Natural frequency k is not finite and > 0.
+    Frequency(usize, f64),
+}
+
 impl Plant {
     /// Builds the design plant from a validated spec.
     ///
@@ -546,16 +557,28 @@ impl Plant {
         }
     }
 
-    /// Whether the linear model has positive stiffness: M and K positive definite and every
-    /// natural frequency finite and > 0 (what a rest-to-rest design and Eq. 25 need).
+    /// Whether the linear model has positive stiffness: finite entries, M and K positive
+    /// definite and every natural frequency finite and > 0 (what a rest-to-rest design and
+    /// Eq. 25 need).
     pub(crate) fn has_positive_stiffness(&self) -> bool {
+        self.stiffness_fault().is_none()
+    }
+
+    /// What keeps the linear model from positive stiffness, if anything (the one diagnosis
+    /// behind [`Plant::has_positive_stiffness`] and the input bounds' messages).
+    pub(crate) fn stiffness_fault(&self) -> Option<StiffnessFault> {
         let l = self.linear();
-        l.m.clone().cholesky().is_some()
-            && l.k.clone().cholesky().is_some()
-            && self
-                .vib_frequencies()
-                .iter()
-                .all(|w| w.is_finite() && *w > 0.0)
+        let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
+        if !(finite(&l.m) && finite(&l.k) && finite(&l.c) && l.b.iter().all(|x| x.is_finite())) {
+            return Some(StiffnessFault::NonFinite);
+        }
+        if l.k.clone().cholesky().is_none() || l.m.clone().cholesky().is_none() {
+            return Some(StiffnessFault::NotPositiveDefinite);
+        }
+        let w = self.vib_frequencies();
+        w.iter()
+            .position(|x| !(x.is_finite() && *x > 0.0))
+            .map(|k| StiffnessFault::Frequency(k, w[k]))
     }
 
     /// Damping ratio of each coordinate for the envelope amplitude: a modal plant's own; a
