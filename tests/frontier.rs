@@ -282,11 +282,9 @@ fn frontier_files_are_the_same_for_any_thread_count_and_sharding() {
     let svg = std::fs::read_to_string(one.join("frontier-check-frontier.svg")).unwrap();
     assert!(svg.contains("(a) depth") && svg.contains("(b) cable length"));
     assert!(svg.contains("Pareto front") && svg.contains("zvd (shaper)"));
-    assert_eq!(
-        svg.matches(r#"r="3.50""#).count(),
-        2 * (2 + 2),
-        "markers + legend samples"
-    );
+    // ZV a circle, ZVD a square: in each panel and in its legend.
+    assert_eq!(svg.matches(r#"r="3.50""#).count(), 2 * 2, "circles");
+    assert_eq!(svg.matches("<polygon").count(), 2 * 2, "squares");
     let mut shards = Vec::new();
     for k in 1..=3 {
         let d = tmp(&format!("shard{k}"));

@@ -325,9 +325,17 @@ pub(crate) fn frontier_figure(result: &ProblemResult) -> Option<String> {
             })
             .collect();
         // After the families (black with the paper's six), before the baselines' markers.
+        // A staircase: up to the next Pareto point's T, the widest width reachable is this one's.
+        let mut stairs = Vec::new();
+        for (i, q) in front.iter().enumerate() {
+            if i > 0 {
+                stairs.push((q.manoeuvre_time, front[i - 1].width));
+            }
+            stairs.push((q.manoeuvre_time, q.width));
+        }
         series.push(Series {
-            label: "Pareto front".into(),
-            points: front.iter().map(|q| (q.manoeuvre_time, q.width)).collect(),
+            label: "Pareto front (widest width reachable by T)".into(),
+            points: stairs,
             dashed: true,
             markers: false,
         });

@@ -19,7 +19,8 @@ struct PanelLayout {
     yt: Ticks,
 }
 
-/// x: the exact data extent; y: `y_range`, or the data extent (and band) padded by 4 %;
+/// x: the exact data extent (padded by 3 % where a series has markers, so that markers at
+/// the ends are drawn whole); y: `y_range`, or the data extent (and band) padded by 4 %;
 /// ticks inside.
 fn layout_panel(p: &Panel) -> PanelLayout {
     let pts = || {
@@ -28,7 +29,11 @@ fn layout_panel(p: &Panel) -> PanelLayout {
             .flat_map(|s| s.points.iter())
             .filter(|q| q.0.is_finite() && q.1.is_finite())
     };
-    let (x0, x1) = finite_extent(pts().map(|q| q.0)).unwrap_or((0.0, 1.0));
+    let (mut x0, mut x1) = finite_extent(pts().map(|q| q.0)).unwrap_or((0.0, 1.0));
+    if p.series.iter().any(|s| s.markers) {
+        let pad = 0.03 * (x1 - x0);
+        (x0, x1) = (x0 - pad, x1 + pad);
+    }
     let xt = ticks(x0, x1, false);
     let yt = match p.y_range {
         Some((a, b)) if a.is_finite() && b.is_finite() && a != b => ticks(a, b, false),
@@ -318,6 +323,52 @@ fn band_rect(out: &mut String, (ba, bb): (f64, f64), my: Map, a: Area) {
 /// Radius of a point marker (px), as written.
 const MARKER_R: &str = "3.50";
 
+/// Which marker shape series `i` draws: its rank among the series with markers.
+fn marker_rank(series: &[Series], i: usize) -> usize {
+    series[..i].iter().filter(|s| s.markers).count()
+}
+
+/// One point marker at `(x, y)` (px): circle, square, triangle, diamond by `shape` (cycling),
+/// filled with `colour` and outlined dark so that light colours stay visible.
+fn marker(out: &mut String, shape: usize, (x, y): (f64, f64), colour: &str) {
+    let style = format!(r##"fill="{colour}" stroke="#222222" stroke-width="0.70""##);
+    let r = 3.5;
+    let poly = |pts: &[(f64, f64)]| {
+        pts.iter()
+            .map(|&(dx, dy)| format!("{},{}", n(x + dx), n(y + dy)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = match shape % 4 {
+        0 => writeln!(
+            out,
+            r#"<circle cx="{}" cy="{}" r="{MARKER_R}" {style}/>"#,
+            n(x),
+            n(y)
+        ),
+        1 => writeln!(
+            out,
+            r#"<polygon points="{}" {style}/>"#,
+            poly(&[(-r, -r), (r, -r), (r, r), (-r, r)])
+        ),
+        2 => writeln!(
+            out,
+            r#"<polygon points="{}" {style}/>"#,
+            poly(&[(0.0, -1.2 * r), (1.1 * r, 0.8 * r), (-1.1 * r, 0.8 * r)])
+        ),
+        _ => writeln!(
+            out,
+            r#"<polygon points="{}" {style}/>"#,
+            poly(&[
+                (0.0, -1.3 * r),
+                (1.1 * r, 0.0),
+                (0.0, 1.3 * r),
+                (-1.1 * r, 0.0)
+            ])
+        ),
+    };
+}
+
 /// ` stroke-dasharray` attribute of a dashed series (empty for a solid one).
 fn dash(s: &Series) -> &'static str {
     if s.dashed {
@@ -333,15 +384,11 @@ fn series_lines(out: &mut String, series: &[Series], mx: Map, my: Map) -> Vec<Ve
     for (si, s) in series.iter().enumerate() {
         let colour = PALETTE[si % PALETTE.len()];
         let dash = dash(s);
+        let shape = marker_rank(series, si);
         for run in pixel_runs(s, mx, my) {
             if s.markers {
                 for &(x, y) in &run {
-                    let _ = writeln!(
-                        out,
-                        r##"<circle cx="{}" cy="{}" r="{MARKER_R}" fill="{colour}" stroke="#ffffff" stroke-width="0.80"/>"##,
-                        n(x),
-                        n(y)
-                    );
+                    marker(out, shape, (x, y), colour);
                 }
             } else if run.len() == 1 {
                 let _ = writeln!(
@@ -386,12 +433,7 @@ fn legend(
         let colour = PALETTE[i % PALETTE.len()];
         let dash = dash(s);
         if s.markers {
-            let _ = writeln!(
-                out,
-                r##"<circle cx="{}" cy="{}" r="{MARKER_R}" fill="{colour}" stroke="#ffffff" stroke-width="0.80"/>"##,
-                n(x + 19.0),
-                n(yy)
-            );
+            marker(out, marker_rank(series, i), (x + 19.0, yy), colour);
         } else {
             let _ = writeln!(
                 out,
