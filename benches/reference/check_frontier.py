@@ -41,21 +41,12 @@ import reference as ref  # noqa: E402
 WIDTH_BOUND = 0.02
 
 
-def factors(rng, points):
-    out = []
-    for i in range(points):
-        f = rng[0] + (rng[1] - rng[0]) * i / (points - 1)
-        out.append(0.0 if abs(f) < 1e-12 else round(f * 1e12) / 1e12)
-    return out
+factors = ref.factors
 
 
 def tank(problem, depth=0.0, cable=0.0, zeta=None):
     """The simulation tank with depth and cable length × (1 + factor), liquid damping `zeta`."""
-    p = json.loads(json.dumps(problem["plant"]))
-    sim = problem.get("simulation", {})
-    p["liquid"]["depth"] *= 1.0 + depth
-    p["cable_length"] *= 1.0 + cable
-    return ref.tank_from_spec(p, sim.get("modes"), sim.get("damping_ratio") if zeta is None else zeta)
+    return ref.perturbed_tank(problem["plant"], problem.get("simulation", {}), depth, cable, zeta)
 
 
 def simulate_steps(t, steps, rtol, atol):

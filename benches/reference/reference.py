@@ -408,12 +408,13 @@ def factors(rng, points):
     return out
 
 
-def perturbed_tank(plant_spec, simspec, depth_factor, cable_factor):
-    """The simulation tank with depth h(1 + depth_factor) and cable length l(1 + cable_factor)."""
+def perturbed_tank(plant_spec, simspec, depth_factor, cable_factor, zeta=None):
+    """The simulation tank with depth h(1 + depth_factor), cable length l(1 + cable_factor) and
+    liquid damping `zeta` (None: the simulation's)."""
     p = json.loads(json.dumps(plant_spec))
     p["liquid"]["depth"] *= 1.0 + depth_factor
     p["cable_length"] *= 1.0 + cable_factor
-    return tank_from_spec(p, simspec.get("modes"), simspec.get("damping_ratio"))
+    return tank_from_spec(p, simspec.get("modes"), simspec.get("damping_ratio") if zeta is None else zeta)
 
 
 def sweeps(prob, designs, rtol, atol):
