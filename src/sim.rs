@@ -425,6 +425,38 @@ fn accept_factor(err: f64) -> f64 {
     }
 }
 
+/// DOP853's error norm of a step of size h from the squared sums of the fifth- and third-order
+/// estimates over n components (0 where both vanish).
+#[inline]
+fn error_norm(h: f64, e5: f64, e3: f64, n: usize) -> f64 {
+    if e5 == 0.0 && e3 == 0.0 {
+        0.0
+    } else {
+        h * e5 / (((e5 + 0.01 * e3) * n as f64).sqrt())
+    }
+}
+
+/// The step size after an attempt of size `h` with error norm `err` (accepted where ≤ 1; `last`:
+/// it ended the span; `current`: the step size before it, kept where a last step would grow it;
+/// a capped step stays at h_max). A NaN error estimate (non-finite stages) gives NaN, which the
+/// integrators' guard stops.
+#[inline]
+fn next_step(h: f64, err: f64, last: bool, h_max: f64, current: f64) -> f64 {
+    if err <= 1.0 {
+        if !last && h >= h_max && err <= GROWS_BELOW {
+            // Capped: h·fac ≥ h = h_max, which the next step cuts back to h_max.
+            h
+        } else {
+            let fac = accept_factor(err);
+            if !last || fac < 1.0 { h * fac } else { current }
+        }
+    } else if err.is_finite() {
+        h * (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 1.0)
+    } else {
+        f64::NAN
+    }
+}
+
 /// Reusable work space of the integrator (no allocation per step).
 pub(crate) struct Integrator {
     /// The 13 stage derivatives, stage s at [s·dim, (s+1)·dim).
@@ -527,36 +559,18 @@ impl Integrator {
                 e5 += (err5 / sc).powi(2);
                 e3 += (err3 / sc).powi(2);
             }
-            let err = if e5 == 0.0 && e3 == 0.0 {
-                0.0
-            } else {
-                h * e5 / (((e5 + 0.01 * e3) * n as f64).sqrt())
-            };
+            let err = error_norm(h, e5, e3, n);
+            self.h = next_step(h, err, last, self.h_max, self.h);
             if err <= 1.0 {
                 self.steps += 1;
                 t = if last { t1 } else { t + h };
                 y.copy_from_slice(&self.y_new);
                 self.k.copy_within(12 * n..13 * n, 0); // FSAL: k[12] = f(t + h, y_new)
-                if !last && h >= self.h_max && err <= GROWS_BELOW {
-                    // Capped: h·fac ≥ h = h_max, which the next step cuts back to h_max.
-                    self.h = h;
-                } else {
-                    let fac = accept_factor(err);
-                    if !last || fac < 1.0 {
-                        self.h = h * fac;
-                    }
-                }
                 if last {
                     return Ok(());
                 }
             } else {
                 self.rejected += 1;
-                // A NaN error estimate (non-finite stages) shrinks nothing: the guard above stops it.
-                self.h = if err.is_finite() {
-                    h * (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 1.0)
-                } else {
-                    f64::NAN
-                };
             }
         }
     }
@@ -1023,35 +1037,18 @@ impl<const L: usize> LaneIntegrator<L> {
                     continue;
                 }
                 self.attempts[l] += 1;
-                let (h, e5, e3) = (hs[l], e5[l], e3[l]);
-                let err = if e5 == 0.0 && e3 == 0.0 {
-                    0.0
-                } else {
-                    h * e5 / (((e5 + 0.01 * e3) * n as f64).sqrt())
-                };
+                let h = hs[l];
+                let err = error_norm(h, e5[l], e3[l], n);
+                self.h[l] = next_step(h, err, last[l], self.h_max, self.h[l]);
                 if err <= 1.0 {
                     t[l] = if last[l] { t1 } else { t[l] + h };
                     for i in 0..n {
                         y[i][l] = self.y_new[i][l];
                         self.k[i][l] = self.k[12 * n + i][l];
                     }
-                    if !last[l] && h >= self.h_max && err <= GROWS_BELOW {
-                        self.h[l] = h;
-                    } else {
-                        let fac = accept_factor(err);
-                        if !last[l] || fac < 1.0 {
-                            self.h[l] = h * fac;
-                        }
-                    }
                     if last[l] {
                         active[l] = false;
                     }
-                } else {
-                    self.h[l] = if err.is_finite() {
-                        h * (0.9 * err.powf(-1.0 / 8.0)).clamp(0.2, 1.0)
-                    } else {
-                        f64::NAN
-                    };
                 }
             }
         }
