@@ -8,12 +8,8 @@ use psc::sim::{self, SimOptions};
 use serde_json::{Value, json};
 use std::path::PathBuf;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("psc-export-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::tmp;
 
 fn table3(edit: impl FnOnce(&mut Value)) -> psc::problem::Problem {
     let text = std::fs::read_to_string(format!(

@@ -7,9 +7,9 @@
 use psc::frontier::PARAMETERS;
 use psc::result::{DesignStatus, FrontierOut, ParetoPoint};
 use std::path::PathBuf;
-use std::process::Command as Process;
 
-const BIN: &str = env!("CARGO_BIN_EXE_psc");
+mod common;
+use common::{files, run_ok, tmp};
 
 /// The paper plant (h/W = 0.1, l/H = 0.6) with 3 modes, a minimal and an energy family, ZV,
 /// two 21-point sweeps and 6 τ: small enough to re-check every point.
@@ -207,38 +207,6 @@ fn pareto_sets_are_the_undominated_points() {
     }
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("psc-frontier-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().to_string(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
-}
-
-fn psc(args: &[&std::ffi::OsStr]) {
-    let r = Process::new(BIN).args(args).output().unwrap();
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
-}
-
 #[test]
 fn frontier_files_are_the_same_for_any_thread_count_and_sharding() {
     let input = tmp("in");
@@ -252,7 +220,7 @@ fn frontier_files_are_the_same_for_any_thread_count_and_sharding() {
             "--quiet".as_ref(),
         ];
         args.extend(extra.iter().map(std::ffi::OsStr::new));
-        psc(&args);
+        run_ok(&args);
     };
     let one = tmp("threads1");
     run(&one, &["--threads", "1"]);
@@ -295,7 +263,7 @@ fn frontier_files_are_the_same_for_any_thread_count_and_sharding() {
     let mut args: Vec<&std::ffi::OsStr> = vec!["merge".as_ref()];
     args.extend(shards.iter().map(|s| s.as_os_str()));
     args.extend(["--out".as_ref(), merged.as_os_str(), "--quiet".as_ref()]);
-    psc(&args);
+    run_ok(&args);
     assert_eq!(files(&one), files(&merged));
 }
 

@@ -7,10 +7,9 @@ use psc::plant::StateSpace;
 use psc::plant::{Plant, TankPlant, perturbed_tank};
 use psc::robustness::monte_carlo::{samples, wilson};
 use psc::sim::{Amplitude, SimOptions, simulate};
-use std::path::{Path, PathBuf};
-use std::process::Command as Process;
 
-const BIN: &str = env!("CARGO_BIN_EXE_psc");
+mod common;
+use common::{files, run_ok, tmp};
 
 /// The paper plant (n = 5, h/W = 0.1, l/H = 0.6), the minimal smooth PSC at τ = 1.6 s and a ZV
 /// shaper, with the example distributions.
@@ -173,37 +172,6 @@ fn within_tolerance_agrees_with_an_independent_estimate() {
     }
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("psc-mc-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.is_file())
-        .map(|p| {
-            let name = p.file_name().unwrap().to_string_lossy().to_string();
-            (name, std::fs::read(&p).unwrap())
-        })
-        .collect();
-    v.sort();
-    v
-}
-
-fn run(args: &[&std::ffi::OsStr]) {
-    let r = Process::new(BIN).args(args).output().unwrap();
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
-}
-
 /// `--threads 1` and `--threads 2` (separate processes) write byte-identical files, and
 /// `--shard 1/3`, `2/3`, `3/3` merged give the unsharded files byte for byte: the samples are
 /// work units like sweep points.
@@ -230,7 +198,7 @@ fn monte_carlo_output_is_deterministic_and_shards_merge() {
     let mut outs = Vec::new();
     for threads in ["1", "2"] {
         let out = tmp(&format!("threads-{threads}"));
-        run(&[
+        run_ok(&[
             &os("batch"),
             input.as_os_str(),
             &os("--out"),
@@ -267,7 +235,7 @@ fn monte_carlo_output_is_deterministic_and_shards_merge() {
     let mut shards = Vec::new();
     for k in 1..=3 {
         let d = tmp(&format!("shard-{k}"));
-        run(&[
+        run_ok(&[
             &os("batch"),
             input.as_os_str(),
             &os("--out"),
@@ -282,7 +250,7 @@ fn monte_carlo_output_is_deterministic_and_shards_merge() {
     let mut args = vec![os("merge")];
     args.extend(shards.iter().map(|d| d.clone().into_os_string()));
     args.extend([os("--out"), merged.clone().into_os_string(), os("--quiet")]);
-    run(&args.iter().map(|a| a.as_os_str()).collect::<Vec<_>>());
+    run_ok(&args.iter().map(|a| a.as_os_str()).collect::<Vec<_>>());
     assert_eq!(
         files(&merged),
         outs[1],

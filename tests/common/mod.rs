@@ -1,0 +1,55 @@
+//! Helpers shared by the integration tests that run the binary or write files
+//! (`mod common;` in each test file; not every test uses every helper).
+#![allow(dead_code)]
+
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `psc` binary cargo built for these tests.
+pub const BIN: &str = env!("CARGO_BIN_EXE_psc");
+
+/// A fresh, empty folder `psc-<test binary>-<pid>-<name>` in the temp folder.
+pub fn tmp(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().ok();
+    let binary = exe
+        .as_ref()
+        .and_then(|p| p.file_stem())
+        .map_or("test".into(), |s| s.to_string_lossy());
+    let d = std::env::temp_dir().join(format!("psc-{binary}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every regular file of `dir` with its bytes, sorted by name.
+pub fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            (name, std::fs::read(&p).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// Asserts exit status 0, showing stderr otherwise.
+pub fn assert_ok(r: &Output) {
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+}
+
+/// Runs the binary with `args` and asserts that it exits 0.
+pub fn run_ok<S: AsRef<OsStr>>(args: &[S]) -> Output {
+    let r = Command::new(BIN).args(args).output().unwrap();
+    assert_ok(&r);
+    r
+}
