@@ -155,25 +155,26 @@ def check_point(job):
         out["fail"].append(f"max |ü| = {peak} > a_max")
     if abs(tau * c[0] - lim["max_velocity"]) > 1e-9:
         out["fail"].append(f"v(τ) = {tau * c[0]}")
-    for param in params:
-        w_ref, sims = band(problem, ("psc", c, tau, tc), param, tol, rtol, atol)
-        w = p["widths"][param]
-        out[param] = (w, w_ref, sims)
-        if abs(w - w_ref) > WIDTH_BOUND:
-            out["fail"].append(f"{param} width {w:.4f} vs reference {w_ref:.4f}")
+    check_widths(out, problem, ("psc", c, tau, tc), p["widths"], params, tol, rtol, atol)
     return out
 
 
 def check_baseline(job):
     problem, b, steps, params, tol, rtol, atol = job
     out = {"label": b["label"], "tau": None, "fail": []}
+    cmd = ("steps", [tuple(s) for s in steps])
+    check_widths(out, problem, cmd, b["widths"], params, tol, rtol, atol)
+    return out
+
+
+def check_widths(out, problem, cmd, widths, params, tol, rtol, atol):
+    """The reference's width of each parameter beside psc's, into `out` (failures beyond the bound)."""
     for param in params:
-        w_ref, sims = band(problem, ("steps", [tuple(s) for s in steps]), param, tol, rtol, atol)
-        w = b["widths"][param]
+        w_ref, sims = band(problem, cmd, param, tol, rtol, atol)
+        w = widths[param]
         out[param] = (w, w_ref, sims)
         if abs(w - w_ref) > WIDTH_BOUND:
             out["fail"].append(f"{param} width {w:.4f} vs reference {w_ref:.4f}")
-    return out
 
 
 def pareto_failures(f):
@@ -225,7 +226,8 @@ def main():
     with Pool(a.jobs) as pool:
         rows = pool.map(check_point, jobs) + pool.map(check_baseline, bjobs)
     worst = 0.0
-    failures = pareto_failures(f)
+    pareto = pareto_failures(f)
+    failures = list(pareto)
     print(f"{'command':<16} {'tau':>6} " + " ".join(f"{p + ' psc/ref':>24}" for p in params))
     for r in rows:
         cells = []
@@ -239,7 +241,7 @@ def main():
     lin = [r["linear_rel"] for r in rows if "linear_rel" in r]
     print(f"\n{len(rows)} commands re-simulated; largest |Δwidth| = {worst:.2e} (bound {WIDTH_BOUND}); "
           f"largest linear residual / TORB's = {max(lin):.2e}; Pareto sets recomputed: "
-          f"{'consistent' if not pareto_failures(f) else 'INCONSISTENT'}")
+          f"{'consistent' if not pareto else 'INCONSISTENT'}")
     for m in failures:
         print("FAIL", m)
     sys.exit(1 if failures else 0)
