@@ -338,9 +338,11 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(Vec<Loaded>, Vec<Outcome>), String> 
             .frontier
             .as_ref()
             .map_or(0, |f| frontier_commands(f).len());
-        let per: Vec<usize> = std::iter::repeat_n(shape.unit_count(), main)
-            .chain(std::iter::repeat_n(shape.sweep_unit_count(), frontier))
-            .collect();
+        let per: Vec<usize> =
+            shard::unit_layout(main, shape.unit_count(), frontier, shape.sweep_unit_count())
+                .into_iter()
+                .map(|(_, count)| count)
+                .collect();
         let values = shard::gather_units(&shards, i, &per)
             .map_err(|e| format!("{}: {e}", loaded[i].label))?;
         let (main_values, frontier_values) = values.split_at(main);

@@ -318,11 +318,20 @@ pub fn run_problem_with(
         && selection != Selection::Nothing
     {
         let plan = SweepPlan::new(&setup, spec)?;
-        let per = plan.shape.unit_count();
         let cmds = sweep_commands(&result);
+        let frontier_cmds = result
+            .frontier
+            .as_ref()
+            .map_or(Vec::new(), frontier_commands);
+        let layout = crate::shard::unit_layout(
+            cmds.len(),
+            plan.shape.unit_count(),
+            frontier_cmds.len(),
+            plan.shape.sweep_unit_count(),
+        );
         let mut reports = Vec::new();
         for (ci, cmd) in cmds.iter().enumerate() {
-            let takes = |u: usize| selection.takes(index, ci * per + u);
+            let takes = |u: usize| selection.takes(index, layout[ci].0 + u);
             let values = plan.unit_values(cmd, &takes)?;
             match selection {
                 Selection::All => reports.push(
@@ -340,20 +349,17 @@ pub fn run_problem_with(
         if selection == Selection::All {
             attach_robustness(&mut result, reports);
         }
-        if let Some(f) = &result.frontier {
-            let cmds = frontier_commands(f);
+        if result.frontier.is_some() {
             match selection {
                 Selection::All => {
-                    let widths = frontier_widths(&plan, &cmds)?;
+                    let widths = frontier_widths(&plan, &frontier_cmds)?;
                     attach_frontier(&mut result, widths);
                 }
                 _ => {
-                    let per_sweeps = plan.shape.sweep_unit_count();
-                    let base = sweep_commands(&result).len();
-                    for (fi, cmd) in cmds.iter().enumerate() {
-                        let ci = base + fi;
-                        let offset = base * per + fi * per_sweeps;
-                        let takes = |u: usize| u < per_sweeps && selection.takes(index, offset + u);
+                    for (fi, cmd) in frontier_cmds.iter().enumerate() {
+                        let ci = cmds.len() + fi;
+                        let (first, count) = layout[ci];
+                        let takes = |u: usize| u < count && selection.takes(index, first + u);
                         let values = plan.unit_values(cmd, &takes)?;
                         units.extend(
                             values
