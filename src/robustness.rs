@@ -163,20 +163,38 @@ impl SweepShape {
             self.sweep_unit_count(),
             "one value per sweep unit"
         );
-        let mut k = 0;
-        self.sweeps
-            .iter()
-            .map(|(param, fs)| {
-                let points: Vec<[f64; 2]> = fs
-                    .iter()
-                    .zip(&values[k..k + fs.len()])
-                    .map(|(f, v)| [*f, v.vib_pct])
-                    .collect();
-                k += fs.len();
-                let (width, _, open) = band_width(&points, self.tolerance_pct);
-                (*param, width, open)
-            })
+        self.sweep_outs(values)
+            .map(|(param, s)| (param, s.width, s.open))
             .collect()
+    }
+
+    /// Each 1-D sweep's report, in layout order, from the values of (at least) the first
+    /// [`Self::sweep_unit_count`] units.
+    fn sweep_outs<'a>(
+        &'a self,
+        values: &'a [UnitValue],
+    ) -> impl Iterator<Item = (Parameter, SweepOut)> + 'a {
+        let mut k = 0;
+        self.sweeps.iter().map(move |(param, fs)| {
+            let vals = &values[k..k + fs.len()];
+            k += fs.len();
+            let points: Vec<[f64; 2]> = fs.iter().zip(vals).map(|(f, v)| [*f, v.vib_pct]).collect();
+            let step_reference_factors = fs
+                .iter()
+                .zip(vals)
+                .filter(|(_, v)| v.step)
+                .map(|(f, _)| *f)
+                .collect();
+            let (width, band, open) = band_width(&points, self.tolerance_pct);
+            let s = SweepOut {
+                points,
+                width,
+                band,
+                open,
+                step_reference_factors,
+            };
+            (*param, s)
+        })
     }
 
     /// Builds the report of one command from the values of all its units.
@@ -190,31 +208,15 @@ impl SweepShape {
             grid: None,
             monte_carlo: None,
         };
-        let mut k = 0;
-        for (param, fs) in &self.sweeps {
-            let vals = &values[k..k + fs.len()];
-            let points: Vec<[f64; 2]> = fs.iter().zip(vals).map(|(f, v)| [*f, v.vib_pct]).collect();
-            let step_reference_factors = fs
-                .iter()
-                .zip(vals)
-                .filter(|(_, v)| v.step)
-                .map(|(f, _)| *f)
-                .collect();
-            k += fs.len();
-            let (width, band, open) = band_width(&points, self.tolerance_pct);
-            let s = Some(SweepOut {
-                points,
-                width,
-                band,
-                open,
-                step_reference_factors,
-            });
+        for (param, s) in self.sweep_outs(values) {
+            let s = Some(s);
             match param {
                 Parameter::Depth => out.depth = s,
                 Parameter::CableLength => out.cable_length = s,
                 Parameter::Frequency => out.frequency = s,
             }
         }
+        let mut k = self.sweep_unit_count();
         if let Some((df, cf)) = &self.grid {
             let cell = |ic: usize, id: usize| values[k + ic * df.len() + id];
             let z = (0..cf.len())
