@@ -682,22 +682,31 @@ fn tank_rhs(t: &TankPlant, x: &[f64], acc: f64, dx: &mut [f64]) {
     }
 }
 
-/// L tanks of the same mode count side by side: Eq. 18 of each, lane l the arithmetic of
-/// [`tank_rhs`] on tank l operation for operation (so each lane is bit for bit the scalar
-/// result), laid out [coordinate][lane] so that the lanes' independent chains interleave.
-pub(crate) struct TankLanes<const L: usize> {
+/// How many tanks [`TankLanes`] (and the side-by-side integrator of `sim`) carry at once.
+pub(crate) const LANES: usize = 4;
+
+/// One value per lane: an explicit 4-wide vector (two SSE2 registers on plain x86-64), whose
+/// +, −, ×, ÷ are lane by lane the IEEE operations of `f64` (no fused multiply-add), so a lane
+/// is bit for bit the scalar arithmetic. Explicit because LLVM vectorised `[f64; 4]` loops
+/// across coordinates instead of lanes (gathers in the stage sums).
+pub(crate) type Lanes = wide::f64x4;
+
+/// [`LANES`] tanks of the same mode count side by side: Eq. 18 of each, lane l the arithmetic
+/// of [`tank_rhs`] on tank l operation for operation (so each lane is bit for bit the scalar
+/// result), laid out [coordinate] of [`Lanes`] so that the lanes' chains run in one register.
+pub(crate) struct TankLanes {
     modes: usize,
-    gravity: [f64; L],
-    m_l: [f64; L],
-    arrow_pivot: [f64; L],
+    gravity: Lanes,
+    m_l: Lanes,
+    arrow_pivot: Lanes,
     /// Per mode: m, ω², 2ζω, l·m, l of every lane.
-    terms: Vec<[[f64; L]; 5]>,
+    terms: Vec<[Lanes; 5]>,
 }
 
-impl<const L: usize> TankLanes<L> {
+impl TankLanes {
     /// None unless every plant is a tank with the same number of modes.
-    pub(crate) fn new(plants: [&Plant; L]) -> Option<TankLanes<L>> {
-        let mut tanks = Vec::with_capacity(L);
+    pub(crate) fn new(plants: [&Plant; LANES]) -> Option<TankLanes> {
+        let mut tanks = Vec::with_capacity(LANES);
         for p in plants {
             match p {
                 Plant::Tank(t) => tanks.push(t),
@@ -709,7 +718,7 @@ impl<const L: usize> TankLanes<L> {
             return None;
         }
         let lanes =
-            |f: &dyn Fn(&TankPlant) -> f64| -> [f64; L] { std::array::from_fn(|l| f(tanks[l])) };
+            |f: &dyn Fn(&TankPlant) -> f64| Lanes::new(std::array::from_fn(|l| f(tanks[l])));
         let terms = (0..modes)
             .map(|i| {
                 [
@@ -730,53 +739,40 @@ impl<const L: usize> TankLanes<L> {
         })
     }
 
-    /// ẋ of every lane: `x[k][l]` is coordinate k of lane l's state, `acc[l]` its ü.
+    /// ẋ of every lane: `x[k]` holds coordinate k of every lane's state, `acc` their ü.
     #[inline]
-    pub(crate) fn rhs(&self, x: &[[f64; L]], acc: &[f64; L], dx: &mut [[f64; L]]) {
+    pub(crate) fn rhs(&self, x: &[Lanes], acc: Lanes, dx: &mut [Lanes]) {
         let n = self.modes;
-        let g = &self.gravity;
+        let g = self.gravity;
         let (pos, vel) = x.split_at(n + 1);
         let (dpos, dvel) = dx.split_at_mut(n + 1);
-        let (th, dth) = (&pos[0], &vel[0]);
-        let dth2: [f64; L] = std::array::from_fn(|l| dth[l] * dth[l]);
-        let mut s = [0.0; L];
-        let mut c = [0.0; L];
-        for l in 0..L {
-            (s[l], c[l]) = th[l].sin_cos();
+        let (th, dth) = (pos[0], vel[0]);
+        let dth2 = dth * dth;
+        let sc = th.to_array().map(f64::sin_cos);
+        let (s, c) = (Lanes::new(sc.map(|v| v.0)), Lanes::new(sc.map(|v| v.1)));
+        let zero = Lanes::ZERO;
+        let (mut sum_mq, mut sum_mqq, mut sum_mqdq, mut sum_lmr) = (zero, zero, zero, zero);
+        let common = g * s - acc * c;
+        for (i, &[mass, omega2, zeta2_omega, lever_mass, _]) in self.terms.iter().enumerate() {
+            let (q, dq) = (pos[1 + i], vel[1 + i]);
+            let mq = mass * q;
+            sum_mq += mq;
+            sum_mqq += mq * q;
+            sum_mqdq += mq * dq;
+            let rho = common - zeta2_omega * dq - (omega2 - dth2) * q;
+            sum_lmr += lever_mass * rho;
+            dvel[1 + i] = rho;
         }
-        let (mut sum_mq, mut sum_mqq, mut sum_mqdq, mut sum_lmr) =
-            ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
-        let common: [f64; L] = std::array::from_fn(|l| g[l] * s[l] - acc[l] * c[l]);
-        for (i, [mass, omega2, zeta2_omega, lever_mass, _]) in self.terms.iter().enumerate() {
-            let (q, dq) = (&pos[1 + i], &vel[1 + i]);
-            let ddq = &mut dvel[1 + i];
-            for l in 0..L {
-                let mq = mass[l] * q[l];
-                sum_mq[l] += mq;
-                sum_mqq[l] += mq * q[l];
-                sum_mqdq[l] += mq * dq[l];
-                let rho = common[l] - zeta2_omega[l] * dq[l] - (omega2[l] - dth2[l]) * q[l];
-                sum_lmr[l] += lever_mass[l] * rho;
-                ddq[l] = rho;
-            }
-        }
-        let mut ddth = [0.0; L];
-        for l in 0..L {
-            let (m_l, acc) = (self.m_l[l], acc[l]);
-            let r_th = m_l * acc * c[l]
-                - 2.0 * sum_mqdq[l] * dth[l]
-                - (m_l * g[l] - acc * sum_mq[l]) * s[l]
-                + sum_mq[l] * g[l] * c[l];
-            ddth[l] = (r_th + sum_lmr[l]) / (self.arrow_pivot[l] + sum_mqq[l]);
-        }
-        dpos[0] = *dth;
+        let m_l = self.m_l;
+        let r_th =
+            m_l * acc * c - Lanes::splat(2.0) * sum_mqdq * dth - (m_l * g - acc * sum_mq) * s
+                + sum_mq * g * c;
+        let ddth = (r_th + sum_lmr) / (self.arrow_pivot + sum_mqq);
+        dpos[0] = dth;
         dvel[0] = ddth;
         for (i, t) in self.terms.iter().enumerate() {
-            let lever = &t[4];
             dpos[1 + i] = vel[1 + i];
-            for l in 0..L {
-                dvel[1 + i][l] += lever[l] * ddth[l];
-            }
+            dvel[1 + i] += t[4] * ddth;
         }
     }
 }

@@ -871,65 +871,57 @@ pub fn integrate_final(
     Ok(y)
 }
 
-/// Simulations run side by side by [`integrate_final_many`].
-pub(crate) const LANES: usize = 4;
+/// Simulations run side by side by [`simulate_final_many`].
+pub(crate) use crate::plant::LANES;
+use crate::plant::{Lanes, TankLanes};
 
-/// Stage S of a step of every lane: [`stage_sum`] with each lane's own step size, laid out
-/// [coordinate][lane].
+/// Stage S of a step of every lane: [`stage_sum`] with each lane's own step size, one
+/// [`Lanes`] per coordinate.
 #[inline(always)]
-fn stage_sum_lanes<const S: usize, const L: usize>(
-    y: &[[f64; L]],
-    k: &[[f64; L]],
-    h: &[f64; L],
-    out: &mut [[f64; L]],
-) {
+fn stage_sum_lanes<const S: usize>(y: &[Lanes], k: &[Lanes], h: Lanes, out: &mut [Lanes]) {
     const { assert!(S >= 1 && S < 13) };
     let dim = y.len();
     let terms = STAGE_TERMS.1[S];
     let cols = &STAGE_TERMS.0[S];
-    let mut ha = [[0.0; L]; 12];
-    let mut rows: [&[[f64; L]]; 12] = [&[]; 12];
+    let mut ha = [Lanes::ZERO; 12];
+    let mut rows: [&[Lanes]; 12] = [&[]; 12];
     for idx in 0..terms {
-        ha[idx] = std::array::from_fn(|l| h[l] * A[S][cols[idx]]);
+        ha[idx] = h * Lanes::splat(A[S][cols[idx]]);
         rows[idx] = &k[cols[idx] * dim..][..dim];
     }
     let (ha, rows) = (&ha[..terms], &rows[..terms]);
     for (i, (o, yi)) in out[..dim].iter_mut().zip(y).enumerate() {
         let mut acc = *yi;
-        for (row, a) in rows.iter().zip(ha) {
-            let kj = &row[i];
-            for l in 0..L {
-                acc[l] += a[l] * kj[l];
-            }
+        for (row, &a) in rows.iter().zip(ha) {
+            acc += a * row[i];
         }
         *o = acc;
     }
 }
 
-/// L copies of the [`Integrator`] over one tank each, stepping in rounds: every round makes
-/// one step attempt (accepted or rejected) of every lane still inside the span, with that
-/// lane's own step size and error control — lane by lane the scalar integrator's arithmetic,
-/// so each lane's end state is bit for bit the scalar one. The lanes' independent dependency
-/// chains (stage sums, sin/cos, the pivot division) overlap in the core.
-struct LaneIntegrator<const L: usize> {
-    k: Vec<[f64; L]>,
-    y_new: Vec<[f64; L]>,
-    tmp: Vec<[f64; L]>,
-    h: [f64; L],
+/// [`LANES`] copies of the [`Integrator`] over one tank each, stepping in rounds: every round
+/// makes one step attempt (accepted or rejected) of every lane still inside the span, with
+/// that lane's own step size and error control — lane by lane the scalar integrator's
+/// arithmetic, so each lane's end state is bit for bit the scalar one.
+struct LaneIntegrator {
+    k: Vec<Lanes>,
+    y_new: Vec<Lanes>,
+    tmp: Vec<Lanes>,
+    h: [f64; LANES],
     h_max: f64,
-    attempts: [usize; L],
+    attempts: [usize; LANES],
     opts: SimOptions,
 }
 
-impl<const L: usize> LaneIntegrator<L> {
+impl LaneIntegrator {
     fn new(dim: usize, opts: SimOptions) -> Self {
         LaneIntegrator {
-            k: vec![[0.0; L]; 13 * dim],
-            y_new: vec![[0.0; L]; dim],
-            tmp: vec![[0.0; L]; dim],
-            h: [0.0; L],
+            k: vec![Lanes::ZERO; 13 * dim],
+            y_new: vec![Lanes::ZERO; dim],
+            tmp: vec![Lanes::ZERO; dim],
+            h: [0.0; LANES],
             h_max: opts.dt,
-            attempts: [0; L],
+            attempts: [0; LANES],
             opts,
         }
     }
@@ -937,12 +929,13 @@ impl<const L: usize> LaneIntegrator<L> {
     /// [`Integrator::advance`] of every lane over [t0, t1] under one piece of the command.
     fn advance(
         &mut self,
-        f: &crate::plant::TankLanes<L>,
-        piece: &PlantRhsForcing,
+        f: &TankLanes,
+        piece: Option<&Piece>,
         t0: f64,
         t1: f64,
-        y: &mut [[f64; L]],
+        y: &mut [Lanes],
     ) -> Result<(), SimError> {
+        const L: usize = LANES;
         let n = y.len();
         let span = t1 - t0;
         if span <= 0.0 {
@@ -954,11 +947,12 @@ impl<const L: usize> LaneIntegrator<L> {
             }
         }
         let mut t = [t0; L];
-        let u0 = piece.forcing(&[t0])[0];
-        f.rhs(y, &[u0; L], &mut self.k[..n]);
+        let u0 = piece_forcing(piece, &[t0])[0];
+        f.rhs(y, Lanes::splat(u0), &mut self.k[..n]);
         let mut active = [true; L];
         let mut last = [false; L];
         let mut hs = [0.0; L];
+        let (atol, rtol) = (Lanes::splat(self.opts.atol), Lanes::splat(self.opts.rtol));
         while active.iter().any(|a| *a) {
             for l in 0..L {
                 if !active[l] {
@@ -969,7 +963,7 @@ impl<const L: usize> LaneIntegrator<L> {
                     return Err(SimError::TooManySteps { t: t[l] });
                 }
                 if !(self.h[l].is_finite() && self.h[l] > 0.0)
-                    || y.iter().any(|v| !v[l].is_finite())
+                    || y.iter().any(|v| !v.as_array()[l].is_finite())
                 {
                     return Err(SimError::NonFinite { t: t[l] });
                 }
@@ -978,19 +972,19 @@ impl<const L: usize> LaneIntegrator<L> {
                 last[l] = self.h[l] >= remaining * (1.0 - 1e-12);
                 hs[l] = if last[l] { remaining } else { self.h[l] };
             }
-            let mut u = [[0.0; L]; 12];
-            for l in 0..L {
-                let times: [f64; 12] = std::array::from_fn(|i| {
-                    if i == 11 {
-                        t[l] + hs[l]
-                    } else {
-                        t[l] + C[i + 1] * hs[l]
-                    }
-                });
-                for (us, v) in u.iter_mut().zip(piece.forcing(&times)) {
-                    us[l] = v;
+            // The forcing at the 12 stage times of every lane, one Clenshaw run over all 48.
+            let times: [f64; 12 * L] = std::array::from_fn(|m| {
+                let (l, i) = (m / 12, m % 12);
+                if i == 11 {
+                    t[l] + hs[l]
+                } else {
+                    t[l] + C[i + 1] * hs[l]
                 }
-            }
+            });
+            let forced = piece_forcing(piece, &times);
+            let u: [Lanes; 12] =
+                std::array::from_fn(|i| Lanes::new(std::array::from_fn(|l| forced[l * 12 + i])));
+            let h = Lanes::new(hs);
             macro_rules! stage {
                 ($s:literal) => {{
                     let (done, rest) = self.k.split_at_mut($s * n);
@@ -999,8 +993,8 @@ impl<const L: usize> LaneIntegrator<L> {
                     } else {
                         &mut self.tmp
                     };
-                    stage_sum_lanes::<$s, L>(y, done, &hs, out);
-                    f.rhs(out, &u[$s - 1], &mut rest[..n]);
+                    stage_sum_lanes::<$s>(y, done, h, out);
+                    f.rhs(out, u[$s - 1], &mut rest[..n]);
                 }};
             }
             stage!(1);
@@ -1015,23 +1009,21 @@ impl<const L: usize> LaneIntegrator<L> {
             stage!(10);
             stage!(11);
             stage!(12);
-            let (mut e5, mut e3) = ([0.0; L], [0.0; L]);
+            let (mut e5, mut e3) = (Lanes::ZERO, Lanes::ZERO);
             for i in 0..n {
-                let (mut err5, mut err3) = ([0.0; L], [0.0; L]);
+                let (mut err5, mut err3) = (Lanes::ZERO, Lanes::ZERO);
                 for &s in &ERROR_TERMS {
-                    let ks = &self.k[s * n + i];
-                    for l in 0..L {
-                        err5[l] += E5[s] * ks[l];
-                        err3[l] += E3[s] * ks[l];
-                    }
+                    let ks = self.k[s * n + i];
+                    err5 += Lanes::splat(E5[s]) * ks;
+                    err3 += Lanes::splat(E3[s]) * ks;
                 }
-                for l in 0..L {
-                    let sc =
-                        self.opts.atol + self.opts.rtol * y[i][l].abs().max(self.y_new[i][l].abs());
-                    e5[l] += (err5[l] / sc).powi(2);
-                    e3[l] += (err3[l] / sc).powi(2);
-                }
+                let sc = atol + rtol * y[i].abs().max(self.y_new[i].abs());
+                let (r5, r3) = (err5 / sc, err3 / sc);
+                e5 += r5 * r5;
+                e3 += r3 * r3;
             }
+            let (e5, e3) = (e5.to_array(), e3.to_array());
+            let mut accepted = [false; L];
             for l in 0..L {
                 if !active[l] {
                     continue;
@@ -1041,13 +1033,25 @@ impl<const L: usize> LaneIntegrator<L> {
                 let err = error_norm(h, e5[l], e3[l], n);
                 self.h[l] = next_step(h, err, last[l], self.h_max, self.h[l]);
                 if err <= 1.0 {
+                    accepted[l] = true;
                     t[l] = if last[l] { t1 } else { t[l] + h };
-                    for i in 0..n {
-                        y[i][l] = self.y_new[i][l];
-                        self.k[i][l] = self.k[12 * n + i][l];
-                    }
                     if last[l] {
                         active[l] = false;
+                    }
+                }
+            }
+            // Accepted lanes take y_new and (FSAL) k_0 = k_12.
+            let (k0, k12) = self.k.split_at_mut(12 * n);
+            if accepted == [true; L] {
+                y.copy_from_slice(&self.y_new);
+                k0[..n].copy_from_slice(&k12[..n]);
+            } else if accepted.iter().any(|a| *a) {
+                for i in 0..n {
+                    let (yi, yn) = (y[i].as_mut_array(), self.y_new[i].as_array());
+                    let (ki, kn) = (k0[i].as_mut_array(), k12[i].as_array());
+                    for l in (0..L).filter(|&l| accepted[l]) {
+                        yi[l] = yn[l];
+                        ki[l] = kn[l];
                     }
                 }
             }
@@ -1056,38 +1060,29 @@ impl<const L: usize> LaneIntegrator<L> {
     }
 }
 
-/// The forcing of one piece of a command (or none): [`PlantRhs::forcing`] without a plant.
-struct PlantRhsForcing<'a>(Option<&'a Piece>);
-
-impl PlantRhsForcing<'_> {
-    #[inline]
-    fn forcing<const N: usize>(&self, times: &[f64; N]) -> [f64; N] {
-        piece_forcing(self.0, times)
-    }
-}
-
-/// The end states of one command on L tanks of equal mode count by [`LaneIntegrator`]: each
-/// bit for bit [`integrate_final`]'s (nonlinear). None where the plants cannot share lanes or
-/// a lane fails (the caller then runs [`integrate_final`] per plant, which reports the failure).
-fn integrate_final_lanes<const L: usize>(
-    plants: [&Plant; L],
+/// The end states of one command on [`LANES`] tanks of equal mode count by
+/// [`LaneIntegrator`]: each bit for bit [`integrate_final`]'s (nonlinear). None where the
+/// plants cannot share lanes or a lane fails (the caller then runs [`integrate_final`] per
+/// plant, which reports the failure).
+fn integrate_final_lanes(
+    plants: [&Plant; LANES],
     cmd: &Command,
     opts: SimOptions,
-) -> Option<[Vec<f64>; L]> {
-    let f = crate::plant::TankLanes::new(plants)?;
+) -> Option<[Vec<f64>; LANES]> {
+    let f = TankLanes::new(plants)?;
     let dim = 2 * plants[0].coordinates();
-    let mut y = vec![[0.0; L]; dim];
-    let mut integ = LaneIntegrator::<L>::new(dim, opts);
+    let mut y = vec![Lanes::ZERO; dim];
+    let mut integ = LaneIntegrator::new(dim, opts);
     let mut t = 0.0f64;
     for p in &cmd.pieces {
         for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
-            integ
-                .advance(&f, &PlantRhsForcing(piece), t0, t1, &mut y)
-                .ok()?;
+            integ.advance(&f, piece, t0, t1, &mut y).ok()?;
         }
         t = t.max(p.t1);
     }
-    Some(std::array::from_fn(|l| y.iter().map(|v| v[l]).collect()))
+    Some(std::array::from_fn(|l| {
+        y.iter().map(|v| v.as_array()[l]).collect()
+    }))
 }
 
 /// [`simulate_final`] of one command on many plants: nonlinear tank points [`LANES`] at a time
@@ -1591,8 +1586,7 @@ mod tests {
         for cmd in &cmds {
             // The side-by-side route itself runs (it is not the one-by-one fallback).
             assert!(
-                integrate_final_lanes::<LANES>(std::array::from_fn(|l| &plants[l]), cmd, opts)
-                    .is_some()
+                integrate_final_lanes(std::array::from_fn(|l| &plants[l]), cmd, opts).is_some()
             );
             for count in [2, 3, 4, 5, 9, 10] {
                 let pts: Vec<_> = (0..count).map(|i| (&plants[i], &ss[i], true)).collect();

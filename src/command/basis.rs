@@ -154,12 +154,31 @@ pub(crate) fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
 /// integrator's stage accelerations; N is the number of stages).
 #[inline]
 pub(crate) fn eval_many<const N: usize>(c: &[f64], s: &[f64; N]) -> [f64; N] {
-    let x: [f64; N] = std::array::from_fn(|k| 2.0 * s[k] - 1.0);
-    let (mut b1, mut b2) = ([0.0; N], [0.0; N]);
+    let mut out = [0.0; N];
+    let mut chunks = out.chunks_exact_mut(CHUNK);
+    for (o, s) in (&mut chunks).zip(s.chunks_exact(CHUNK)) {
+        o.copy_from_slice(&eval_chunk::<CHUNK>(c, s.try_into().unwrap()));
+    }
+    let o = chunks.into_remainder();
+    let s = &s[N - o.len()..];
+    for (o, &s) in o.iter_mut().zip(s) {
+        *o = eval_chunk::<1>(c, &[s])[0];
+    }
+    out
+}
+
+/// Points per register block of [`eval_many`]: the block's recurrences stay in registers.
+const CHUNK: usize = 8;
+
+/// [`eval_many`] of one block of M points.
+#[inline(always)]
+fn eval_chunk<const M: usize>(c: &[f64], s: &[f64; M]) -> [f64; M] {
+    let x: [f64; M] = std::array::from_fn(|k| 2.0 * s[k] - 1.0);
+    let (mut b1, mut b2) = ([0.0; M], [0.0; M]);
     for j in (0..c.len()).rev() {
         let (alpha, beta) = clenshaw_coefficients(j);
         let cj = c[j];
-        for k in 0..N {
+        for k in 0..M {
             let b0 = cj + alpha * x[k] * b1[k] - beta * b2[k];
             b2[k] = b1[k];
             b1[k] = b0;
