@@ -651,7 +651,7 @@ fn tank_rhs(t: &TankPlant, x: &[f64], acc: f64, dx: &mut [f64]) {
     let th = pos[0];
     let dth = vel[0];
     let dth2 = dth * dth;
-    let (s, c) = th.sin_cos();
+    let (s, c) = crate::numeric::sin_cos(th);
     let (mut sum_mq, mut sum_mqq, mut sum_mqdq, mut sum_lmr) = (0.0, 0.0, 0.0, 0.0);
     let common = g * s - acc * c;
     let ddq = &mut dvel[1..];
@@ -703,6 +703,19 @@ pub(crate) struct TankLanes {
     terms: Vec<[Lanes; 5]>,
 }
 
+/// [`crate::numeric::sin_cos`] of every lane: the kernel on all four at once where every
+/// |θ| ≤ π/4, lane by lane otherwise.
+#[inline]
+fn lanes_sin_cos(th: Lanes) -> (Lanes, Lanes) {
+    let a = th.to_array();
+    if a.iter().all(|x| x.abs() <= std::f64::consts::FRAC_PI_4) {
+        crate::numeric::sin_cos_kernel(th)
+    } else {
+        let sc = a.map(crate::numeric::sin_cos);
+        (Lanes::new(sc.map(|v| v.0)), Lanes::new(sc.map(|v| v.1)))
+    }
+}
+
 impl TankLanes {
     /// None unless every plant is a tank with the same number of modes.
     pub(crate) fn new(plants: [&Plant; LANES]) -> Option<TankLanes> {
@@ -748,8 +761,7 @@ impl TankLanes {
         let (dpos, dvel) = dx.split_at_mut(n + 1);
         let (th, dth) = (pos[0], vel[0]);
         let dth2 = dth * dth;
-        let sc = th.to_array().map(f64::sin_cos);
-        let (s, c) = (Lanes::new(sc.map(|v| v.0)), Lanes::new(sc.map(|v| v.1)));
+        let (s, c) = lanes_sin_cos(th);
         let zero = Lanes::ZERO;
         let (mut sum_mq, mut sum_mqq, mut sum_mqdq, mut sum_lmr) = (zero, zero, zero, zero);
         let common = g * s - acc * c;

@@ -5,12 +5,12 @@
 //! on every output sample, so no interpolant is involved at all.
 //!
 //! Runs that need only the end state (sweep, grid and reference points) take free steps
-//! capped at dt (`integrate_final`), or the closed form where the model is linear
-//! (`linear_final`); `simulate_final_many` runs the nonlinear ones of one command four
-//! tanks at a time side by side, each lane bit for bit its one-by-one result. The hot loop
-//! (stage sums, stage accelerations, the tank's right-hand side) keeps every floating-point
-//! operation and its order from the straightforward form, so speed work here must not move a
-//! digit of `results/`.
+//! capped at dt (`integrate_final`), or the closed form where the model is linear (`linear_final`);
+//! `simulate_final_many` runs the nonlinear ones of one command four tanks at a time side by
+//! side, each lane bit for bit its one-by-one result. The hot loop (stage sums, stage
+//! accelerations, the tank's right-hand side) keeps every floating-point operation and its
+//! order from the straightforward form (lanes are IEEE +, −, ×, ÷ without fusion; sin θ, cos θ
+//! come from `numeric::sin_cos`), so speed work here must not move a digit of `results/`.
 
 use crate::command::{Command, Piece};
 use crate::plant::{Plant, StateSpace};
