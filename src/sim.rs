@@ -5,7 +5,8 @@
 //! on every output sample, so no interpolant is involved at all.
 //!
 //! Runs that need only the end state (sweep, grid and reference points) take free steps
-//! capped at dt (`integrate_final`), or the closed form where the model is linear (`linear_final`);
+//! (`integrate_final`: only the command's piece boundaries stop them, as in the Python
+//! reference's `solve_ivp`), or the closed form where the model is linear (`linear_final`);
 //! `simulate_final_many` runs the nonlinear ones of one command four tanks at a time side by
 //! side, each lane bit for bit its one-by-one result. The hot loop (stage sums, stage
 //! accelerations, the tank's right-hand side) keeps every floating-point operation and its
@@ -847,9 +848,11 @@ pub(crate) fn simulate_final(
 /// command's piece boundaries (hard breakpoints), never at output samples, and nothing is
 /// stored on the way. Also the independent route of the linear checks (`nonlinear = false`).
 ///
-/// Steps are capped at dt, the resolution of the sampled path: DOP853's error estimate at
-/// rtol = 1e-10 lets longer steps put a near-zero residual (Vib% ~0.005 on a slow tank) off by
-/// up to 1e-5 relative, where the cap keeps it within ~1e-9 of the sample-landing integration.
+/// Nonlinear runs take the steps DOP853's error control allows at rtol/atol, as the Python
+/// reference's `solve_ivp` does: a near-zero residual (Vib% ~0.005) is then good to ~1e-5 of
+/// itself (~1e-7 absolute in Vib%), where capping the steps at dt bought ~1e-9 at a third more
+/// steps. The linear route (the independent check of the residual rows, one run per design)
+/// keeps the cap at dt: its job is to resolve residuals of ~1e-11 of TORB's.
 pub fn integrate_final(
     plant: &Plant,
     ss: &StateSpace,
@@ -860,7 +863,7 @@ pub fn integrate_final(
     let dim = 2 * plant.coordinates();
     let mut y = vec![0.0; dim];
     let mut integ = Integrator::new(dim, opts);
-    integ.h_max = opts.dt;
+    integ.h_max = if nonlinear { f64::INFINITY } else { opts.dt };
     let mut t = 0.0f64;
     for p in &cmd.pieces {
         for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
@@ -920,7 +923,7 @@ impl LaneIntegrator {
             y_new: vec![Lanes::ZERO; dim],
             tmp: vec![Lanes::ZERO; dim],
             h: [0.0; LANES],
-            h_max: opts.dt,
+            h_max: f64::INFINITY,
             attempts: [0; LANES],
             opts,
         }
