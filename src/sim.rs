@@ -1517,6 +1517,74 @@ mod tests {
         }
     }
 
+    /// Free steps resolve near-zero residuals: an exact n = 5 smooth PSC (Vib% ≪ 1 on its own
+    /// tank by design: 0.010 %, what Eq. 18 adds) on its tank and on tanks 10 % and 30 % off;
+    /// the end-state Vib% at the default rtol 1e-10 against the same free-step integration at
+    /// rtol 1e-13 (steps far below dt), and against the sample-landing path: within 2e-5 of
+    /// itself and 1e-6 absolute.
+    #[test]
+    fn free_steps_resolve_near_zero_residuals() {
+        use crate::design::{DesignContext, DesignOutcome, objective_from_spec, solve_at};
+        use crate::plant::perturbed_tank;
+        let base = TankPlant::new(TankParams::paper(5));
+        let plant = Plant::Tank(base.clone());
+        let ss = plant.linear().state_space();
+        let limits = crate::problem::Limits {
+            distance: 0.6,
+            max_velocity: 0.3,
+            max_acceleration: 0.9,
+        };
+        let ctx = DesignContext {
+            plant: &plant,
+            ss: &ss,
+            tau: 2.0,
+            degree: 16,
+            smoothness: crate::problem::Smoothness::Smooth,
+            limits: &limits,
+        };
+        let DesignOutcome::Ok(sol) = solve_at(&ctx, objective_from_spec(None).as_ref()) else {
+            panic!("no design")
+        };
+        let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+        let torb = crate::command::torb(&limits);
+        let opts = SimOptions::default();
+        let tight = SimOptions {
+            rtol: 1e-13,
+            atol: 1e-15,
+            ..opts
+        };
+        let mut smallest = f64::INFINITY;
+        for (fd, fc) in [(0.0, 0.0), (0.1, -0.1), (-0.3, 0.3)] {
+            let p = perturbed_tank(&base, fd, fc);
+            let s = p.linear().state_space();
+            let pct = |x: &[f64], reference: f64| 100.0 * vib_amp(&p, x) / reference;
+            let reference = vib_amp(&p, &integrate_final(&p, &s, &torb, true, tight).unwrap());
+            let free = pct(
+                &simulate_final(&p, &s, &cmd, true, opts).unwrap(),
+                reference,
+            );
+            let exact = pct(
+                &integrate_final(&p, &s, &cmd, true, tight).unwrap(),
+                reference,
+            );
+            let sampled = pct(
+                &simulate(&p, &s, &cmd, true, opts).unwrap().final_state,
+                reference,
+            );
+            for v in [free, sampled] {
+                assert!(
+                    (v - exact).abs() <= (2e-5 * exact).max(1e-12) && (v - exact).abs() < 1e-6,
+                    "({fd}, {fc}): {v} vs {exact}"
+                );
+            }
+            smallest = smallest.min(exact);
+        }
+        assert!(
+            smallest < 0.02,
+            "the nominal residual is near zero: {smallest}"
+        );
+    }
+
     /// One integration continued at rest gives bit for bit the two it replaces: the command's
     /// own simulation (the metrics) and the simulation of the command followed by rest (the
     /// figures), on and off the dt grid, and the manoeuvre even where the rest cannot be sampled.

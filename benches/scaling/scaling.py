@@ -4,6 +4,7 @@ fixed at the paper's values (n = 5 sloshing modes, h/W = 0.1, smooth design at t
 clock, process start included; peak resident memory by /usr/bin/time).
 
     cargo build --release && python3 benches/scaling/scaling.py > benches/scaling/scaling.md
+    PSC_BIN=/other/target/release/psc python3 benches/scaling/scaling.py    # another build
     python3 benches/scaling/scaling.py "Monte Carlo"    # only the studies whose name contains it
 
 Prints a Markdown table and, per size, the fitted growth exponent (log-log slope).
@@ -12,6 +13,7 @@ Prints a Markdown table and, per size, the fitted growth exponent (log-log slope
 import copy
 import json
 import math
+import os
 import pathlib
 import subprocess
 import sys
@@ -19,7 +21,8 @@ import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-BIN = ROOT / "target" / "release" / "psc"
+# PSC_BIN=path times another build of psc (e.g. an older commit's, side by side).
+BIN = pathlib.Path(os.environ.get("PSC_BIN", ROOT / "target" / "release" / "psc"))
 BASE = json.loads((ROOT / "problems" / "robust-vs-minimal-hw01.json").read_text())
 
 
