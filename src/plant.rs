@@ -712,7 +712,7 @@ fn lanes_sin_cos(th: Lanes) -> (Lanes, Lanes) {
         crate::numeric::sin_cos_kernel(th)
     } else {
         let sc = a.map(crate::numeric::sin_cos);
-        (Lanes::new(sc.map(|v| v.0)), Lanes::new(sc.map(|v| v.1)))
+        (Lanes::from(sc.map(|v| v.0)), Lanes::from(sc.map(|v| v.1)))
     }
 }
 
@@ -731,7 +731,7 @@ impl TankLanes {
             return None;
         }
         let lanes =
-            |f: &dyn Fn(&TankPlant) -> f64| Lanes::new(std::array::from_fn(|l| f(tanks[l])));
+            |f: &dyn Fn(&TankPlant) -> f64| Lanes::from(std::array::from_fn(|l| f(tanks[l])));
         let terms = (0..modes)
             .map(|i| {
                 [

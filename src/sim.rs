@@ -986,8 +986,8 @@ impl LaneIntegrator {
             });
             let forced = piece_forcing(piece, &times);
             let u: [Lanes; 12] =
-                std::array::from_fn(|i| Lanes::new(std::array::from_fn(|l| forced[l * 12 + i])));
-            let h = Lanes::new(hs);
+                std::array::from_fn(|i| Lanes::from(std::array::from_fn(|l| forced[l * 12 + i])));
+            let h = Lanes::from(hs);
             macro_rules! stage {
                 ($s:literal) => {{
                     let (done, rest) = self.k.split_at_mut($s * n);
