@@ -38,11 +38,17 @@ const COS_KERNEL: [f64; 6] = [
 /// [`sin_cos_kernel`], so a simulation's digits do not depend on the platform's libm for the
 /// angles a crane swings through.
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() <= std::f64::consts::FRAC_PI_4 {
+    if in_kernel_range(x) {
         sin_cos_kernel(x)
     } else {
         x.sin_cos()
     }
+}
+
+/// Whether [`sin_cos_kernel`] gives sin x, cos x: |x| ≤ π/4 (false for NaN).
+#[inline]
+pub(crate) fn in_kernel_range(x: f64) -> bool {
+    x.abs() <= std::f64::consts::FRAC_PI_4
 }
 
 /// fdlibm's kernels of sin and cos (their `y = 0` forms) on |x| ≤ π/4, in any type with the
@@ -82,8 +88,8 @@ mod tests {
 
     /// The fdlibm constants are the published ones (words and decimals agree), and the kernel
     /// agrees with the platform's sin/cos to 1 ulp on 10⁶ points of [−π/4, π/4] (both are
-    /// within 1 ulp of the true values), exactly on over 90 % of them (94.5 % here), and is odd/even; beyond π/4 it is the
-    /// platform's.
+    /// within 1 ulp of the true values), exactly on over 90 % of them (94.5 % here), and is
+    /// odd/even; beyond π/4 it is the platform's.
     #[test]
     fn sin_cos_kernel_is_fdlibm_and_within_one_ulp() {
         // The published decimal values round to the words.

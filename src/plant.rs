@@ -708,7 +708,7 @@ pub(crate) struct TankLanes {
 #[inline]
 fn lanes_sin_cos(th: Lanes) -> (Lanes, Lanes) {
     let a = th.to_array();
-    if a.iter().all(|x| x.abs() <= std::f64::consts::FRAC_PI_4) {
+    if a.iter().all(|&x| crate::numeric::in_kernel_range(x)) {
         crate::numeric::sin_cos_kernel(th)
     } else {
         let sc = a.map(crate::numeric::sin_cos);

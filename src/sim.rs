@@ -863,7 +863,9 @@ pub fn integrate_final(
     let dim = 2 * plant.coordinates();
     let mut y = vec![0.0; dim];
     let mut integ = Integrator::new(dim, opts);
-    integ.h_max = if nonlinear { f64::INFINITY } else { opts.dt };
+    if !nonlinear {
+        integ.h_max = opts.dt;
+    }
     let mut t = 0.0f64;
     for p in &cmd.pieces {
         for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
@@ -905,13 +907,12 @@ fn stage_sum_lanes<const S: usize>(y: &[Lanes], k: &[Lanes], h: Lanes, out: &mut
 /// [`LANES`] copies of the [`Integrator`] over one tank each, stepping in rounds: every round
 /// makes one step attempt (accepted or rejected) of every lane still inside the span, with
 /// that lane's own step size and error control — lane by lane the scalar integrator's
-/// arithmetic, so each lane's end state is bit for bit the scalar one.
+/// arithmetic (free steps, no cap), so each lane's end state is bit for bit the scalar one.
 struct LaneIntegrator {
     k: Vec<Lanes>,
     y_new: Vec<Lanes>,
     tmp: Vec<Lanes>,
     h: [f64; LANES],
-    h_max: f64,
     attempts: [usize; LANES],
     opts: SimOptions,
 }
@@ -923,7 +924,6 @@ impl LaneIntegrator {
             y_new: vec![Lanes::ZERO; dim],
             tmp: vec![Lanes::ZERO; dim],
             h: [0.0; LANES],
-            h_max: f64::INFINITY,
             attempts: [0; LANES],
             opts,
         }
@@ -970,7 +970,6 @@ impl LaneIntegrator {
                 {
                     return Err(SimError::NonFinite { t: t[l] });
                 }
-                self.h[l] = self.h[l].min(self.h_max);
                 let remaining = t1 - t[l];
                 last[l] = self.h[l] >= remaining * (1.0 - 1e-12);
                 hs[l] = if last[l] { remaining } else { self.h[l] };
@@ -1034,7 +1033,7 @@ impl LaneIntegrator {
                 self.attempts[l] += 1;
                 let h = hs[l];
                 let err = error_norm(h, e5[l], e3[l], n);
-                self.h[l] = next_step(h, err, last[l], self.h_max, self.h[l]);
+                self.h[l] = next_step(h, err, last[l], f64::INFINITY, self.h[l]);
                 if err <= 1.0 {
                     accepted[l] = true;
                     t[l] = if last[l] { t1 } else { t[l] + h };
