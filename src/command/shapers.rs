@@ -2,7 +2,7 @@
 //!
 //! Implements the zero-vibration family (ZV, ZVD, ZVDD, after Singer & Seering), the
 //! modified ZV shaper (MZV, Singhose) and the extra-insensitive family (EI, two-hump EI,
-//! three-hump EI, after Singhose, Seering & Singer), plus the residual-vibration ratio
+//! three-hump EI, after Singhose, Seering & Singer; exact on damped modes, `exact_ei`), plus the residual-vibration ratio
 //! `V(ω, ζ)`, sequence convolution for multi-mode shaping, shaping of step-sum signals and a
 //! numerical insensitivity-band search.
 //!
@@ -11,6 +11,8 @@
 //! period.
 
 use std::f64::consts::PI;
+
+mod exact_ei;
 
 /// Two impulses closer than this (s) are merged into one.
 const MERGE_EPS: f64 = 1e-12;
@@ -83,6 +85,24 @@ impl ShaperKind {
         }
     }
 
+    /// Largest damping ratio at which the shaper exists (for `v_tol` = 5 %, the tolerance
+    /// psc's baselines use); `None`: every ζ in [0, 1).
+    ///
+    /// The EI family is continued in ζ from its undamped closed form. Criterion: its upper
+    /// outer zero (the exact zero above the design frequency that bounds the insensitive
+    /// band) stays within 10·ω_m. That zero runs off to infinity, and the branch ends, at
+    /// ζ ≈ 0.69 (EI), 0.45 (two-hump) and 0.32 (three-hump); it crosses 10·ω_m between
+    /// 0.65 and 0.66, 0.42 and 0.43, 0.30 and 0.31. (Klipper caps the curve fits at 0.4,
+    /// 0.3 and 0.2.)
+    pub fn max_damping_ratio(self) -> Option<f64> {
+        match self {
+            ShaperKind::Ei => Some(0.65),
+            ShaperKind::TwoHumpEi => Some(0.42),
+            ShaperKind::ThreeHumpEi => Some(0.30),
+            _ => None,
+        }
+    }
+
     /// Whether the design uses the vibration tolerance `v_tol` (the EI family).
     pub(crate) fn uses_v_tol(self) -> bool {
         matches!(
@@ -102,19 +122,18 @@ impl Shaper {
     ///
     /// * ZV, MZV, ZVD, ZVDD: this is the exact damped design, `V(ω, ζ) = 0` at the design mode
     ///   (and for ZVD/ZVDD also its ω-derivatives).
-    /// * EI, two-hump EI, three-hump EI: the amplitudes are the undamped closed forms
-    ///   (Singhose 1994/1997), so for ζ = 0 they are exact (`V(ω) = v_tol` at the EI hump,
-    ///   hump heights `v_tol`). For ζ > 0 the `K`-weighting and the damped-period time scaling
-    ///   are an approximation (the same one as the undamped-to-damped mapping of ZVD): the
-    ///   vibration at the design mode and the hump heights are then only close to `v_tol`
-    ///   (the vibration at the design mode becomes `v_tol·K^N/Σ_j a_j K^j` with undamped
-    ///   amplitudes `a_j`: e.g. EI, v_tol = 0.05, ζ = 0.1: V(ω_design) ≈ 0.036, 5 % band
-    ///   0.787–1.222). Use a numerically optimised design where the exact damped EI
-    ///   constraints matter.
+    /// * EI, two-hump EI, three-hump EI: at ζ = 0 the undamped closed forms (Singhose
+    ///   1994/1997). At ζ > 0 the exact damped shaper, solved from its defining conditions by
+    ///   Newton's method continued in ζ from the closed form (module `exact_ei`): EI has
+    ///   impulses at 0, t₂ and T_d with `V(ω) = v_tol` and exact zeros on either side; the
+    ///   hump shapers have every time free, humps of height `v_tol` with zero slope and exact
+    ///   zeros between and outside them. They exist up to
+    ///   [`ShaperKind::max_damping_ratio`] (for `v_tol` = 5 %).
     ///
     /// # Panics
-    /// If `omega` is not finite and positive, `zeta` not in `[0, 1)`, or (EI family)
-    /// `v_tol` not in `[0, 1)`.
+    /// If `omega` is not finite and positive, `zeta` not in `[0, 1)`, (EI family) `v_tol`
+    /// not in `[0, 1)`, or the EI-family shaper does not exist at `zeta` (see
+    /// [`Shaper::try_design`]).
     ///
     /// ```
     /// use psc::command::shapers::{Shaper, ShaperKind, insensitivity_band};
@@ -130,6 +149,18 @@ impl Shaper {
     /// assert!((lo - (1.0 - half)).abs() < 1e-6 && (hi - (1.0 + half)).abs() < 1e-6);
     /// ```
     pub fn design(kind: ShaperKind, omega: f64, zeta: f64, v_tol: f64) -> Shaper {
+        Self::try_design(kind, omega, zeta, v_tol).unwrap_or_else(|e| panic!("shaper design: {e}"))
+    }
+
+    /// As [`Shaper::design`], with an `Err` (why) where an EI-family shaper does not exist at
+    /// `zeta` (beyond [`ShaperKind::max_damping_ratio`] for `v_tol` = 5 %). Panics on the
+    /// same out-of-domain arguments as [`Shaper::design`].
+    pub fn try_design(
+        kind: ShaperKind,
+        omega: f64,
+        zeta: f64,
+        v_tol: f64,
+    ) -> Result<Shaper, String> {
         assert!(
             omega.is_finite() && omega > 0.0,
             "shaper design: omega must be finite and > 0, got {omega}"
@@ -143,6 +174,19 @@ impl Shaper {
                 (0.0..1.0).contains(&v_tol),
                 "shaper design: v_tol must be in [0, 1), got {v_tol}"
             );
+        }
+        if kind.uses_v_tol() && zeta > 0.0 {
+            return exact_ei::design(kind, zeta, v_tol)
+                .map(|(amplitudes, times)| Shaper {
+                    amplitudes,
+                    times: times.iter().map(|t| t / omega).collect(),
+                })
+                .ok_or_else(|| {
+                    format!(
+                        "{} does not exist at damping ratio {zeta} (V_tol = {v_tol}): the continuation from ζ = 0 loses its upper outer zero",
+                        kind.name()
+                    )
+                });
         }
         let df = (1.0 - zeta * zeta).sqrt();
         let t_d = 2.0 * PI / (omega * df);
@@ -162,21 +206,11 @@ impl Shaper {
                 (vec![(1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0], 0.5)
             }
             ShaperKind::TwoHumpEi => {
-                let v2 = v_tol * v_tol;
-                let x = (v2 * ((1.0 - v2).sqrt() + 1.0)).cbrt();
-                let a1 = if x > 0.0 {
-                    (3.0 * x * x + 2.0 * x + 3.0 * v2) / (16.0 * x)
-                } else {
-                    0.0 // v_tol = 0: limit is [0, 1/2, 1/2, 0] — a ZV in disguise
-                };
-                let a2 = 0.5 - a1;
+                let (a1, a2) = exact_ei::two_hump_amplitudes(v_tol);
                 (vec![a1, a2, a2, a1], 0.5)
             }
             ShaperKind::ThreeHumpEi => {
-                let v = v_tol;
-                let a1 = (1.0 + 3.0 * v + 2.0 * (2.0 * v * (v + 1.0)).sqrt()) / 16.0;
-                let a2 = (1.0 - v) / 4.0;
-                let a3 = 1.0 - 2.0 * (a1 + a2);
+                let (a1, a2, a3) = exact_ei::three_hump_amplitudes(v_tol);
                 (vec![a1, a2, a3, a2, a1], 0.5)
             }
         };
@@ -197,7 +231,7 @@ impl Shaper {
         // re-anchor at t = 0.
         let mut s = Shaper { amplitudes, times };
         s.drop_zero_impulses();
-        s
+        Ok(s)
     }
 
     /// Builds a sequence from raw impulses: sorted by time, equal times (|Δt| < 1e-12)
@@ -472,15 +506,35 @@ mod tests {
             .map(|i| s.residual(W * (0.7 + 0.6 * i as f64 / 4000.0), 0.0))
             .fold(0.0, f64::max);
         assert!((vmax - VT).abs() < 1e-6, "hump {vmax}");
-        // Damped EI (approximate design): close to v_tol.
+        // Damped EI family (exact design): V(ω_m) = v_tol on the damped mode, where the old
+        // K-weighted amplitudes left 3.55 % (EI) and 2.49 % (three-hump) at ζ = 0.1.
+        for kind in [ShaperKind::Ei, ShaperKind::ThreeHumpEi] {
+            let s = Shaper::design(kind, W, 0.1, VT);
+            let v = s.residual(W, 0.1);
+            assert!((v - VT).abs() < 1e-12, "{kind:?} damped V={v}");
+            assert!((sum(&s) - 1.0).abs() < 1e-14);
+        }
+        // The EI of the notes: A ≈ (0.3547, 0.4534, 0.1919), t₂ ≈ 0.5047 T_d, at ζ = 0.1.
         let s = Shaper::design(ShaperKind::Ei, W, 0.1, VT);
-        let v = s.residual(W, 0.1);
-        let k = (-0.1 * PI / (1.0f64 - 0.01).sqrt()).exp();
-        let expect = VT * k * k / (0.25 * (1.0 + VT) * (1.0 + k * k) + 0.5 * (1.0 - VT) * k);
-        assert!((v - expect).abs() < 1e-12, "damped EI V={v}");
+        let t_d = 2.0 * PI / (W * (1.0f64 - 0.01).sqrt());
+        for (a, e) in s.amplitudes.iter().zip([0.3547, 0.4534, 0.1919]) {
+            assert!((a - e).abs() < 1e-4, "{:?}", s.amplitudes);
+        }
+        assert!((s.times[1] / t_d - 0.5047).abs() < 1e-4 && (s.times[2] - t_d).abs() < 1e-12);
+        let s = Shaper::design(ShaperKind::TwoHumpEi, W, 0.1, VT);
+        assert!(s.residual(W, 0.1) < 1e-12);
         let (lo, hi) = insensitivity_band_damped(&s, W, 0.1, VT);
-        eprintln!("damped EI ζ=0.1: V(design) = {v:.4}, band {lo:.4}–{hi:.4}");
-        assert!(lo < 0.85 && hi > 1.15, "damped EI band {lo}–{hi}");
+        assert!(lo < 0.7 && hi > 1.3, "damped 2-hump band {lo}–{hi}");
+        // Beyond the range: refused, not approximated.
+        for kind in [
+            ShaperKind::Ei,
+            ShaperKind::TwoHumpEi,
+            ShaperKind::ThreeHumpEi,
+        ] {
+            let top = kind.max_damping_ratio().unwrap();
+            assert!(Shaper::try_design(kind, W, top, VT).is_ok());
+        }
+        assert!(Shaper::try_design(ShaperKind::ThreeHumpEi, W, 0.4, VT).is_err());
     }
 
     #[test]
