@@ -208,7 +208,20 @@ pub struct Setup {
     /// is below the fraction of it.
     pub torb_linear: Reference,
     /// The problem's baselines, typed (`run::prepare` parses them).
-    pub baselines: Vec<ShaperKind>,
+    pub baselines: Vec<Baseline>,
+}
+
+/// One baseline, typed: a shaper designed on chosen coupled modes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Baseline {
+    /// The shaper.
+    pub kind: ShaperKind,
+    /// Its label in the results.
+    pub label: String,
+    /// The coupled modes (0-based) it is designed on, ascending as given.
+    pub modes: Vec<usize>,
+    /// Whether `modes` is every coupled mode (the result then omits them).
+    pub all_modes: bool,
 }
 
 /// A simulated TORB amplitude with its step-amplitude fallback on `plant`.
@@ -235,7 +248,7 @@ impl Setup {
         problem: &Problem,
         plant: Plant,
         sim_plant: Plant,
-        baselines: Vec<ShaperKind>,
+        baselines: Vec<Baseline>,
     ) -> Result<Setup, SimError> {
         let ss = plant.linear().state_space();
         let sim_ss = sim_plant.linear().state_space();

@@ -126,8 +126,11 @@ pub struct MetricsOut {
 /// TORB or a classical shaper applied to it.
 #[derive(Debug, Clone, Serialize)]
 pub struct BaselineResult {
-    /// `torb` or the shaper's name.
+    /// `torb`, the shaper's name or the baseline's `label`.
     pub label: String,
+    /// The coupled modes (0-based) the shaper was designed on, where not every mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes: Option<Vec<usize>>,
     /// Manoeuvre time T (s).
     pub manoeuvre_time: f64,
     /// Largest |ü| (m/s²).

@@ -3,13 +3,13 @@
 //! units. Orchestration only: the result contract is [`crate::result`], the references
 //! [`crate::reference`], the τ policy [`crate::search`], the work-unit slicing [`crate::shard`].
 
-use crate::command::shapers::{Shaper, ShaperKind};
+use crate::command::shapers::{self, Shaper, ShaperKind};
 use crate::command::{self, Command, basis};
 use crate::design::{self, DesignOutcome, DesignSolution, objective_from_spec};
 use crate::error::InputError;
 use crate::plant::Plant;
 use crate::problem::Problem;
-use crate::reference::{Reference, ReferenceKind, Setup, max_abs};
+use crate::reference::{Baseline, Reference, ReferenceKind, Setup, max_abs};
 pub use crate::result::*;
 use crate::robustness::{SweepPlan, UnitValue};
 use crate::search::{design_degree, solve_spec};
@@ -65,21 +65,65 @@ pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
         )
     })?;
     crate::bounds::check_perturbations(problem, &plant, &sim_plant)?;
+    let n = plant.vib_frequencies().len();
     let baselines = problem
         .baselines
         .iter()
         .enumerate()
-        .map(|(i, name)| {
-            ShaperKind::parse(name).ok_or_else(|| {
-                InputError::new(
-                    format!("baselines[{i}]"),
-                    format!("{name:?}"),
-                    "is not a shaper",
-                )
-            })
-        })
+        .map(|(i, b)| baseline_plan(problem, i, b, n))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Setup::new(problem, plant, sim_plant, baselines)?)
+}
+
+/// Types `baselines[i]` on a plant of `n` coupled modes: the shaper exists at every chosen
+/// mode's damping ratio, and its impulses Π k_i stay within [`shapers::MAX_IMPULSES`].
+fn baseline_plan(
+    problem: &Problem,
+    i: usize,
+    b: &crate::problem::BaselineSpec,
+    n: usize,
+) -> Result<Baseline, InputError> {
+    let at = format!("baselines[{i}]");
+    let kind_path = match b {
+        crate::problem::BaselineSpec::Name(_) => at.clone(),
+        crate::problem::BaselineSpec::Chosen(_) => format!("{at}.kind"),
+    };
+    let name = b.kind();
+    let kind = ShaperKind::parse(name)
+        .ok_or_else(|| InputError::new(&kind_path, format!("{name:?}"), "is not a shaper"))?;
+    let modes: Vec<usize> = b
+        .modes()
+        .map_or_else(|| (0..n).collect(), <[usize]>::to_vec);
+    if let Some(top) = kind.max_damping_ratio() {
+        for &m in &modes {
+            if let Some((z, field)) = problem.plant.shaper_damping(m)
+                && z > top
+            {
+                let allowed = format!(
+                    "{name} exists for damping ratios up to {top} (beyond, its upper outer zero leaves 10·ω: see the README), but {field} = {z} gives mode {m} ζ = {z}: choose \"modes\" without mode {m}, or another shaper"
+                );
+                return Err(InputError::new(&kind_path, format!("{name:?}"), allowed));
+            }
+        }
+    }
+    let count = shapers::impulse_product(modes.iter().map(|_| kind.impulse_count()));
+    if count.is_none_or(|c| c > shapers::MAX_IMPULSES) {
+        let count = count.map_or_else(|| "more than 2^64".to_string(), |c| c.to_string());
+        let allowed = format!(
+            "{name} on {} modes has {}^{} = {count} impulses, more than {} (the cap of a convolved shaper): design it on fewer modes, e.g. {{\"kind\": \"{name}\", \"modes\": [0, 1]}}",
+            modes.len(),
+            kind.impulse_count(),
+            modes.len(),
+            shapers::MAX_IMPULSES
+        );
+        return Err(InputError::new(&at, format!("{:?}", b.label()), allowed));
+    }
+    Ok(Baseline {
+        kind,
+        label: b.label().to_string(),
+        all_modes: modes.len() == n && modes.iter().enumerate().all(|(k, &m)| k == m),
+        modes,
+    })
 }
 
 /// Runs one validated problem: every design, its checks, the baselines and the robustness
@@ -290,7 +334,7 @@ pub fn run_problem_with(
     let baselines: Vec<BaselineResult> = setup
         .baselines
         .iter()
-        .map(|&kind| run_baseline(&setup, kind))
+        .map(|b| run_baseline(&setup, b))
         .collect::<Result<_, _>>()?;
     let (torb_metrics, torb_response) = metrics_and_response(&setup, &setup.torb_cmd, horizon)?;
     let mut result = problem_result(&setup, torb_metrics, designs, baselines);
@@ -412,6 +456,7 @@ fn problem_result(
         },
         torb: BaselineResult {
             label: "torb".into(),
+            modes: None,
             manoeuvre_time: setup.torb_cmd.duration(),
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
             metrics: torb_metrics,
@@ -433,29 +478,23 @@ pub(crate) const SHAPER_V_TOL: f64 = 0.05;
 /// A classical shaper designed on every natural frequency of the design plant (multi-mode by
 /// convolution), applied to TORB. Damping ratios: a modal plant's own; a tank's liquid damping
 /// for its sloshing-dominated modes (all but the first); zero otherwise.
-pub(crate) fn run_baseline(setup: &Setup, kind: ShaperKind) -> Result<BaselineResult, SimError> {
-    let freqs = setup.plant.vib_frequencies();
-    let zeta = |k: usize| -> f64 {
-        match &setup.problem.plant {
-            crate::problem::PlantSpec::Modal {
-                damping_ratios: Some(z),
-                ..
-            } => z[k],
-            crate::problem::PlantSpec::SuspendedTank { liquid, .. } if k > 0 => {
-                liquid.damping_ratio
-            }
-            _ => 0.0,
-        }
-    };
-    let mut shaper = Shaper::design(kind, freqs[0], zeta(0), SHAPER_V_TOL);
-    for (k, &w) in freqs.iter().enumerate().skip(1) {
-        shaper = shaper.convolve(&Shaper::design(kind, w, zeta(k), SHAPER_V_TOL));
-    }
+pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<BaselineResult, SimError> {
+    let all = setup.plant.vib_frequencies();
+    let freqs: Vec<f64> = b.modes.iter().map(|&m| all[m]).collect();
+    let zeta = |m: usize| setup.problem.plant.shaper_damping(m).map_or(0.0, |z| z.0);
+    let parts: Vec<Shaper> = b
+        .modes
+        .iter()
+        .map(|&m| Shaper::design(b.kind, all[m], zeta(m), SHAPER_V_TOL))
+        .collect();
+    let shaper = Shaper::convolve_all(&parts)
+        .expect("run::prepare caps the impulses (shapers::MAX_IMPULSES)");
     let steps = shaper.shape_steps(&command::torb_steps(&setup.problem.limits));
     let cmd = Command::from_steps(&steps);
     let lin = crate::sim::simulate_final(&setup.plant, &setup.ss, &cmd, false, setup.opts)?;
     Ok(BaselineResult {
-        label: kind.name().to_string(),
+        label: b.label.clone(),
+        modes: (!b.all_modes).then(|| b.modes.clone()),
         manoeuvre_time: cmd.duration(),
         max_abs_acceleration: cmd.max_abs_acceleration(),
         metrics: metrics(setup, &cmd)?,

@@ -17,6 +17,16 @@ mod exact_ei;
 /// Two impulses closer than this (s) are merged into one.
 const MERGE_EPS: f64 = 1e-12;
 
+/// Most impulses of a multi-mode shaper, counted before convolving as Π k_i (k_i the
+/// impulses of mode i's shaper, before merging coincident ones): a multi-mode shaper grows
+/// as k^modes, and its simulation costs about linearly in its impulses.
+pub const MAX_IMPULSES: u64 = 32_768;
+
+/// Π of `counts`, or `None` on u64 overflow.
+pub fn impulse_product(counts: impl IntoIterator<Item = u64>) -> Option<u64> {
+    counts.into_iter().try_fold(1u64, |p, k| p.checked_mul(k))
+}
+
 /// An impulse sequence: amplitudes sum to 1, times ascending from 0 (s).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Shaper {
@@ -100,6 +110,16 @@ impl ShaperKind {
             ShaperKind::TwoHumpEi => Some(0.42),
             ShaperKind::ThreeHumpEi => Some(0.30),
             _ => None,
+        }
+    }
+
+    /// Number of impulses of the single-mode shaper (for `v_tol` > 0).
+    pub fn impulse_count(self) -> u64 {
+        match self {
+            ShaperKind::Zv => 2,
+            ShaperKind::Mzv | ShaperKind::Zvd | ShaperKind::Ei => 3,
+            ShaperKind::Zvdd | ShaperKind::TwoHumpEi => 4,
+            ShaperKind::ThreeHumpEi => 5,
         }
     }
 
@@ -272,6 +292,24 @@ impl Shaper {
             times: merged.iter().map(|p| p.0).collect(),
             amplitudes: merged.iter().map(|p| p.1).collect(),
         }
+    }
+
+    /// The convolution of every part (multi-mode shaping), merging coincident impulses after
+    /// each step; `Err(count)` without convolving when Π of the parts' impulse counts exceeds
+    /// [`MAX_IMPULSES`] (`u64::MAX` on overflow).
+    pub(crate) fn convolve_all(parts: &[Shaper]) -> Result<Shaper, u64> {
+        let count = impulse_product(parts.iter().map(|s| s.times.len() as u64));
+        match count {
+            Some(c) if c <= MAX_IMPULSES => {}
+            c => return Err(c.unwrap_or(u64::MAX)),
+        }
+        let first = parts.first().cloned().unwrap_or(Shaper {
+            amplitudes: vec![1.0],
+            times: vec![0.0],
+        });
+        Ok(parts[1.min(parts.len())..]
+            .iter()
+            .fold(first, |acc, s| acc.convolve(s)))
     }
 
     /// Time of the last impulse (s); 0 for an empty sequence.

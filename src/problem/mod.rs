@@ -137,9 +137,11 @@ pub struct Problem {
     /// Sweeps of Vib% of TORB against parameter changes.
     #[serde(default)]
     pub robustness: Option<RobustnessSpec>,
-    /// Classical shapers applied to the bang–coast–bang command: "zv", "zvd", "ei", "2hump_ei", "3hump_ei", "mzv".
+    /// Classical shapers applied to the bang–coast–bang command: a name ("zv", "mzv", "zvd",
+    /// "zvdd", "ei", "2hump_ei", "3hump_ei") designed on every coupled mode, or
+    /// `{"kind": "zvd", "modes": [0], "label": "zvd-swing"}` on chosen modes.
     #[serde(default)]
-    pub baselines: Vec<String>,
+    pub baselines: Vec<BaselineSpec>,
     /// What "checked" means for a design.
     #[serde(default)]
     pub check: CheckSpec,
@@ -154,6 +156,101 @@ pub struct Problem {
     /// of the `robustness` sweeps at each point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frontier: Option<FrontierSpec>,
+}
+
+/// One `baselines` entry: `"zvd"` (the shaper on every coupled mode, labelled `zvd`) or
+/// `{"kind": "zvd", "modes": [0], "label": "zvd-swing"}`.
+#[derive(Debug, Clone, PartialEq, Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum BaselineSpec {
+    /// A shaper name: convolved over every coupled mode, labelled by its name.
+    Name(String),
+    /// A shaper on chosen modes, with its own label.
+    Chosen(BaselineChoice),
+}
+
+/// `{"kind": "zvd", "modes": [0], "label": "zvd-swing"}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BaselineChoice {
+    /// The shaper: "zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei".
+    pub kind: String,
+    /// The modes it is designed on (0-based over the coupled modes, as `fictitious.modes`
+    /// counts them: ascending frequency for tanks and matrices, listing order for modal
+    /// plants); default every mode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modes: Option<Vec<usize>>,
+    /// Its label in the results (default: the kind).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+}
+
+impl<'de> Deserialize<'de> for BaselineSpec {
+    /// A string or an object; an object's own error (an unknown field, a wrong type) is
+    /// kept rather than serde's "did not match any variant".
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        match serde_json::Value::deserialize(d)? {
+            serde_json::Value::String(s) => Ok(BaselineSpec::Name(s)),
+            v @ serde_json::Value::Object(_) => serde_json::from_value(v)
+                .map(BaselineSpec::Chosen)
+                .map_err(D::Error::custom),
+            _ => Err(D::Error::custom(
+                "must be a shaper name or {\"kind\": ..., \"modes\": [...], \"label\": ...}",
+            )),
+        }
+    }
+}
+
+impl From<&str> for BaselineSpec {
+    fn from(name: &str) -> Self {
+        BaselineSpec::Name(name.into())
+    }
+}
+
+impl BaselineSpec {
+    /// The shaper's name.
+    pub fn kind(&self) -> &str {
+        match self {
+            BaselineSpec::Name(s) => s,
+            BaselineSpec::Chosen(c) => &c.kind,
+        }
+    }
+
+    /// The chosen modes; `None`: every mode.
+    pub fn modes(&self) -> Option<&[usize]> {
+        match self {
+            BaselineSpec::Name(_) => None,
+            BaselineSpec::Chosen(c) => c.modes.as_deref(),
+        }
+    }
+
+    /// The label in the results: the given one, or the kind.
+    pub fn label(&self) -> &str {
+        match self {
+            BaselineSpec::Chosen(BaselineChoice { label: Some(l), .. }) => l,
+            _ => self.kind(),
+        }
+    }
+}
+
+impl PlantSpec {
+    /// The damping ratio that the baselines' shapers are designed for on coupled mode `k`,
+    /// with the field that gives it: a modal plant's `damping_ratios[k]`, a tank's
+    /// `liquid.damping_ratio` on its sloshing modes (k ≥ 1; the pendulum mode k = 0 is
+    /// undamped); `None` (ζ = 0) otherwise.
+    pub(crate) fn shaper_damping(&self, k: usize) -> Option<(f64, String)> {
+        match self {
+            PlantSpec::Modal {
+                damping_ratios: Some(z),
+                ..
+            } => Some((z[k], format!("plant.damping_ratios[{k}]"))),
+            PlantSpec::SuspendedTank { liquid, .. } if k > 0 => {
+                Some((liquid.damping_ratio, "plant.liquid.damping_ratio".into()))
+            }
+            _ => None,
+        }
+    }
 }
 
 /// Most τ points of a frontier.

@@ -3,10 +3,10 @@
 //! what is allowed. Parsing (with JSON-path recovery) is in `parse`.
 
 use super::{
-    DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, FrontierSpec, MAX_COORDINATES, MAX_DESIGNS,
-    MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES, MAX_FRONTIER_POINTS, MAX_MODES, ObjectiveSpec,
-    PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword, TauSpec,
-    label_file_part,
+    BaselineSpec, DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, FrontierSpec, MAX_COORDINATES,
+    MAX_DESIGNS, MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES, MAX_FRONTIER_POINTS, MAX_MODES,
+    ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword,
+    TauSpec, label_file_part,
 };
 use super::{
     MAX_MONTE_CARLO_DAMPING, MAX_MONTE_CARLO_SAMPLES, MAX_NORMAL_SD, MAX_UNIFORM_HALF_WIDTH,
@@ -72,7 +72,7 @@ pub fn validate_problem(p: &Problem) -> Check {
     if let Some(f) = &p.frontier {
         validate_frontier(p, f, dt)?;
     }
-    validate_baselines(&p.baselines)
+    validate_baselines(&p.baselines, plant.coordinates)
 }
 
 /// `frontier`: needs designs (the families) and a 1-D robustness sweep (the widths); τ range
@@ -812,16 +812,50 @@ fn depth_fits(path: &str, [a, b]: [f64; 2], plant: &PlantInfo, note: &str) -> Ch
     fail(path, format!("[{}, {}]", num(a), num(b)), allowed)
 }
 
-fn validate_baselines(baselines: &[String]) -> Check {
+/// `baselines`: a known shaper, modes in range and distinct, labels distinct and short (the
+/// damping range of the EI family and the impulse cap need the shapers: `run::prepare`).
+fn validate_baselines(baselines: &[BaselineSpec], n: usize) -> Check {
     for (i, b) in baselines.iter().enumerate() {
-        one_of(&format!("baselines[{i}]"), b, BASELINES)?;
+        let at = format!("baselines[{i}]");
+        let kind_path = match b {
+            BaselineSpec::Name(_) => at.clone(),
+            BaselineSpec::Chosen(_) => format!("{at}.kind"),
+        };
+        one_of(&kind_path, b.kind(), BASELINES)?;
+        if let BaselineSpec::Chosen(c) = b
+            && let Some(l) = &c.label
+        {
+            let path = format!("{at}.label");
+            if l.is_empty() {
+                return fail(path, "\"\"", "must not be empty (or be omitted)");
+            }
+            if l.chars().count() > MAX_LABEL_LEN {
+                let allowed = format!("must be at most {MAX_LABEL_LEN} characters");
+                return fail(path, json(l), allowed);
+            }
+        }
+        if let Some(ms) = b.modes() {
+            let path = format!("{at}.modes");
+            non_empty(&path, ms, "mode index")?;
+            for (k, &m) in ms.iter().enumerate() {
+                if m >= n {
+                    let allowed =
+                        format!("must be < N = {n} (0-based over the plant's {n} coupled modes)");
+                    return fail(format!("{path}[{k}]"), m.to_string(), allowed);
+                }
+                if let Some(first) = ms[..k].iter().position(|&x| x == m) {
+                    let allowed = format!("duplicates {path}[{first}]");
+                    return fail(format!("{path}[{k}]"), m.to_string(), allowed);
+                }
+            }
+        }
     }
-    no_duplicates(
-        baselines
-            .iter()
-            .enumerate()
-            .map(|(i, b)| (format!("baselines[{i}]"), b.as_str())),
-    )
+    no_duplicates(baselines.iter().enumerate().map(|(i, b)| match b {
+        BaselineSpec::Chosen(c) if c.label.is_some() => {
+            (format!("baselines[{i}].label"), b.label())
+        }
+        _ => (format!("baselines[{i}]"), b.label()),
+    }))
 }
 
 #[cfg(test)]
