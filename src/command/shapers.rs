@@ -19,7 +19,8 @@ const MERGE_EPS: f64 = 1e-12;
 
 /// Most impulses of a multi-mode shaper, counted before convolving as Π k_i (k_i the
 /// impulses of mode i's shaper, before merging coincident ones): a multi-mode shaper grows
-/// as k^modes, and its simulation costs about linearly in its impulses.
+/// as k^modes, and its simulation costs about linearly in its impulses (ZV on 15 modes,
+/// 2^15 impulses: about 3 s per simulation; see the README's input bounds).
 pub const MAX_IMPULSES: u64 = 32_768;
 
 /// Π of `counts`, or `None` on u64 overflow.
