@@ -173,9 +173,11 @@ impl Shaper {
         Self::try_design(kind, omega, zeta, v_tol).unwrap_or_else(|e| panic!("shaper design: {e}"))
     }
 
-    /// As [`Shaper::design`], with an `Err` (why) where an EI-family shaper does not exist at
-    /// `zeta` (beyond [`ShaperKind::max_damping_ratio`] for `v_tol` = 5 %). Panics on the
-    /// same out-of-domain arguments as [`Shaper::design`].
+    /// As [`Shaper::design`], with an `Err` (why) where the continuation of an EI-family
+    /// shaper from ζ = 0 fails to reach `zeta` (its branch has ended: for `v_tol` = 5 % at
+    /// ζ ≈ 0.69, 0.45, 0.32; psc's baselines stop earlier, at
+    /// [`ShaperKind::max_damping_ratio`]). Panics on the same out-of-domain arguments as
+    /// [`Shaper::design`].
     pub fn try_design(
         kind: ShaperKind,
         omega: f64,
