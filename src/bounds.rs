@@ -7,8 +7,8 @@
 //! | coupled natural frequencies | real and > 0 | a rest-to-rest design needs positive stiffness |
 //! | modal participation Φᵀ B | not all zero | otherwise no mode is excited |
 //! | TORB samples T/dt | ≤ `MAX_TORB_SAMPLES` | memory of the sampled path |
-//! | fixed-τ samples (2τ + d/v_f)/dt | ≤ 4 × `MAX_TORB_SAMPLES` | the same |
-//! | τ candidates (1.5 d/v_f − v_f/a_max)/tau_grid | ≤ `MAX_TAU_CANDIDATES` | time of the τ search |
+//! | fixed-τ samples (τ + d/v_f)/dt | ≤ 4 × `MAX_TORB_SAMPLES` | the same |
+//! | τ candidates (d/v_f − v_f/a_max)/tau_grid | ≤ `MAX_TAU_CANDIDATES` | time of the τ search |
 //! | ρ̄·T (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, times the longest T) | ≤ `MAX_STIFFNESS_NUMBER` | integrator steps and quadrature panels |
 //! | v_f/a_max | ≥ `MIN_RAMP_FRACTION` · T_TORB | shorter ramps are impulses the integrator cannot resolve |
 //! | ω_min·T_TORB | ≥ `MIN_SLOWNESS_NUMBER` | a slower mode is a rigid-body motion to the command; ψ̇/ω overflows |
@@ -189,8 +189,8 @@ fn check_excitation(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     Ok(())
 }
 
-/// The longest manoeuvre any design can have: TORB's, and 2τ + d/v_f for the fixed τ's and the
-/// end of the τ search.
+/// The longest manoeuvre any design can have: TORB's, and T = τ + d/v_f for the fixed τ's and
+/// the end of the τ search (τ = d/v_f, T = 2 d/v_f).
 fn longest_time(p: &Problem) -> f64 {
     let d_v = p.limits.distance / p.limits.max_velocity;
     let tau_max = p
@@ -198,11 +198,11 @@ fn longest_time(p: &Problem) -> f64 {
         .iter()
         .map(|d| match d.tau {
             TauSpec::Seconds(t) => t,
-            TauSpec::Keyword(_) => 1.5 * d_v,
+            TauSpec::Keyword(_) => d_v,
         })
         .chain(p.frontier.as_ref().map(|f| f.tau.range[1]))
         .fold(0.0f64, f64::max);
-    torb_time(p).max(2.0 * tau_max + d_v)
+    torb_time(p).max(tau_max + d_v)
 }
 
 fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
@@ -245,13 +245,13 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     let longest = longest_time(p);
     if let Some(f) = &p.frontier {
         let tau = f.tau.range[1];
-        let s = (2.0 * tau + p.limits.distance / p.limits.max_velocity) / dt;
+        let s = (tau + p.limits.distance / p.limits.max_velocity) / dt;
         if s > 4.0 * MAX_TORB_SAMPLES {
             return Err(fail(
                 "frontier.tau.range",
                 num(tau),
                 format!(
-                    "the longest manoeuvre 2τ + d/v_f needs {s:.3e} samples at dt = {dt} s; at most {:e}",
+                    "the longest manoeuvre τ + d/v_f needs {s:.3e} samples at dt = {dt} s; at most {:e}",
                     4.0 * MAX_TORB_SAMPLES
                 ),
             ));
@@ -259,13 +259,13 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     }
     for (i, d) in p.designs.iter().enumerate() {
         if let TauSpec::Seconds(tau) = d.tau {
-            let s = (2.0 * tau + p.limits.distance / p.limits.max_velocity) / dt;
+            let s = (tau + p.limits.distance / p.limits.max_velocity) / dt;
             if s > 4.0 * MAX_TORB_SAMPLES {
                 return Err(fail(
                     format!("designs[{i}].tau"),
                     num(tau),
                     format!(
-                        "the manoeuvre 2τ + d/v_f needs {s:.3e} samples at dt = {dt} s; at most {:e}",
+                        "the manoeuvre τ + d/v_f needs {s:.3e} samples at dt = {dt} s; at most {:e}",
                         4.0 * MAX_TORB_SAMPLES
                     ),
                 ));
@@ -273,7 +273,7 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
         }
         let searches = matches!(d.tau, TauSpec::Keyword(_)) || d.scan;
         let grid = d.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
-        let span = 1.5 * p.limits.distance / p.limits.max_velocity
+        let span = p.limits.distance / p.limits.max_velocity
             - p.limits.max_velocity / p.limits.max_acceleration;
         let candidates = span / grid;
         if searches && (candidates.is_nan() || candidates > MAX_TAU_CANDIDATES) {
@@ -281,7 +281,7 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
                 format!("designs[{i}].tau_grid"),
                 num(grid),
                 format!(
-                    "the τ search from v_f/a_max to 1.5 d/v_f would try {candidates:.3e} grid points; at most {MAX_TAU_CANDIDATES:e} (use a coarser tau_grid, at least {:.3e} s)",
+                    "the τ search from v_f/a_max to d/v_f would try {candidates:.3e} grid points; at most {MAX_TAU_CANDIDATES:e} (use a coarser tau_grid, at least {:.3e} s)",
                     span / MAX_TAU_CANDIDATES
                 ),
             ));

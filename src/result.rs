@@ -136,6 +136,8 @@ pub struct BaselineResult {
     pub metrics: MetricsOut,
     /// Largest |state| at T of the linear model (Eq. 19) on the design plant.
     pub linear_residual: f64,
+    /// Where the command ends (quadrature): `distance_error_m`, `end_velocity`.
+    pub check: EndCheck,
     /// Shaper impulses (amplitude, time in s) convolved with TORB; empty for TORB itself.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub impulses: Vec<[f64; 2]>,
@@ -164,9 +166,22 @@ pub struct SolverOut {
     pub solve_time_s: Option<f64>,
 }
 
+/// Where a command ends, by Gauss–Legendre quadrature of ü over its pieces
+/// ([`crate::command::Command::end_state`]), independent of the route that built it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EndCheck {
+    /// u(T) − d (m), signed: a design with |error| > 1e-9·d is `check_failed`.
+    pub distance_error_m: f64,
+    /// u̇(T) (m/s): zero for a rest-to-rest command.
+    pub end_velocity: f64,
+}
+
 /// The simulated check of a design.
 #[derive(Debug, Clone, Serialize)]
 pub struct CheckOut {
+    /// Where the command ends: `distance_error_m` and `end_velocity`.
+    #[serde(flatten)]
+    pub end: EndCheck,
     /// Linear residual at T (design plant, simulated) relative to TORB's.
     pub linear_residual_rel: f64,
     /// Nonlinear Vib% of TORB on the design plant.
@@ -175,7 +190,7 @@ pub struct CheckOut {
     pub max_vib_pct: f64,
     /// The relative linear residual allowed.
     pub max_linear_residual: f64,
-    /// Both within what is allowed.
+    /// Both within what is allowed, and the distance within 1e-9·d.
     pub passed: bool,
     /// `"step"` where the check's references are the step amplitude and deflection (TORB
     /// leaves almost no residual on the design plant).
@@ -233,10 +248,10 @@ pub struct DesignResult {
     /// For an infeasible fixed τ: the smallest feasible τ on the grid.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub smallest_feasible_tau: Option<f64>,
-    /// Manoeuvre time T = 2τ + t_c (s).
+    /// Manoeuvre time T = 2τ + t_c = τ + d/v_f (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub manoeuvre_time: Option<f64>,
-    /// Cruise time t_c (s).
+    /// Cruise time t_c = d/v_f − τ (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cruise_time: Option<f64>,
     /// Distance covered while accelerating (m).
@@ -334,7 +349,7 @@ pub struct FrontierPoint {
     /// Why the point is infeasible or failed its check.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
-    /// T = 2τ + t_c (s).
+    /// T = 2τ + t_c = τ + d/v_f (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub manoeuvre_time: Option<f64>,
     /// Cruise time t_c (s): with τ and the coefficients it rebuilds the command.
@@ -351,6 +366,9 @@ pub struct FrontierPoint {
     /// Nonlinear Vib% of TORB on the nominal simulation plant.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vib_pct_of_torb: Option<f64>,
+    /// Where the command ends (points with a command): `distance_error_m`, `end_velocity`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub check: Option<EndCheck>,
     /// Widths of the `robustness` sweeps (points with a command).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub widths: Option<Widths>,

@@ -416,6 +416,7 @@ fn problem_result(
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
             metrics: torb_metrics,
             linear_residual: setup.torb_linear_residual,
+            check: end_check(&setup.torb_cmd, &problem.limits),
             impulses: Vec::new(),
             design_frequencies: Vec::new(),
             steps: command::torb_steps(&problem.limits),
@@ -460,6 +461,7 @@ pub(crate) fn run_baseline(setup: &Setup, kind: ShaperKind) -> Result<BaselineRe
         max_abs_acceleration: cmd.max_abs_acceleration(),
         metrics: metrics(setup, &cmd)?,
         linear_residual: max_abs(&lin),
+        check: end_check(&cmd, &setup.problem.limits),
         impulses: shaper
             .amplitudes
             .iter()
@@ -532,8 +534,21 @@ fn empty_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> DesignResul
     }
 }
 
+/// Where a command ends, by quadrature ([`Command::end_state`]): u(T) − d and u̇(T).
+pub(crate) fn end_check(cmd: &Command, limits: &crate::problem::Limits) -> EndCheck {
+    let (u, v) = cmd.end_state();
+    EndCheck {
+        distance_error_m: u - limits.distance,
+        end_velocity: v,
+    }
+}
+
+/// Largest |u(T) − d| a design may leave, relative to d.
+pub(crate) const DISTANCE_RTOL: f64 = 1e-9;
+
 /// The simulated check of a solved design: its linear residual on the design plant relative
-/// to TORB's, and its nonlinear Vib% there (the metrics' own when the plants agree).
+/// to TORB's, its nonlinear Vib% there (the metrics' own when the plants agree), and where it
+/// ends (quadrature).
 fn check_design(
     setup: &Setup,
     cmd: &Command,
@@ -563,13 +578,16 @@ fn check_design(
     let nl_pct = setup.torb_vib_design.pct(nl_design);
     let step = setup.torb_linear.kind == ReferenceKind::Step
         || setup.torb_vib_design.kind == ReferenceKind::Step;
+    let end = end_check(cmd, &setup.problem.limits);
+    let distance_ok = end.distance_error_m.abs() <= DISTANCE_RTOL * setup.problem.limits.distance;
     Ok((
         CheckOut {
+            end,
             linear_residual_rel: lin_rel,
             nonlinear_vib_pct_design_plant: nl_pct,
             max_vib_pct: max_vib,
             max_linear_residual: max_lin,
-            passed: lin_rel <= max_lin && nl_pct <= max_vib,
+            passed: lin_rel <= max_lin && nl_pct <= max_vib && distance_ok,
             reference: step.then_some(ReferenceKind::Step),
         },
         lin_res,
@@ -634,9 +652,20 @@ fn finish_design(
     };
     let (check, lin_res) = check_design(setup, &cmd, &metrics)?;
     if !check.passed {
+        let d = setup.problem.limits.distance;
+        let distance = if check.end.distance_error_m.abs() > DISTANCE_RTOL * d {
+            format!(
+                ", and it ends at u(T) = {:.12} m, {:+.3e} m from d = {d} m (allowed {DISTANCE_RTOL:.0e}·d), u̇(T) = {:.3e} m/s",
+                d + check.end.distance_error_m,
+                check.end.distance_error_m,
+                check.end.end_velocity
+            )
+        } else {
+            String::new()
+        };
         r.status = DesignStatus::CheckFailed;
         r.reason = Some(format!(
-            "simulated check failed: linear residual {:.3e} of TORB's (allowed {:.1e}), nonlinear Vib% {:.3} on the design plant (allowed {})",
+            "simulated check failed: linear residual {:.3e} of TORB's (allowed {:.1e}), nonlinear Vib% {:.3} on the design plant (allowed {}){distance}",
             check.linear_residual_rel,
             check.max_linear_residual,
             check.nonlinear_vib_pct_design_plant,
@@ -690,6 +719,7 @@ fn run_frontier(
                 basis_coefficients: r.basis_coefficients,
                 max_abs_acceleration: r.max_abs_acceleration,
                 vib_pct_of_torb: r.metrics.map(|m| m.vib_pct_of_torb),
+                check: r.check.map(|c| c.end),
                 widths: None,
             })
         })

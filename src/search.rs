@@ -284,9 +284,8 @@ where
     let a_max = limits.max_acceleration;
     let active_constraint = if best.max_abs_acceleration >= a_max * (1.0 - ACTIVE_ACCEL_RTOL) {
         "max_acceleration".to_string()
-    } else if best.cruise_distance.abs() <= ACTIVE_ACCEL_RTOL * limits.distance {
-        "cruise".to_string()
     } else {
+        // Not the cruise: τ ≤ d/v_f bounds τ from above, never a smallest τ.
         match lo_reason {
             None => "velocity (tau >= v_f/a_max)".to_string(),
             Some((kind, _)) => kind.name().to_string(),

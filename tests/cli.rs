@@ -208,15 +208,17 @@ fn infeasible_objectives_are_results() {
     assert_eq!(d[1]["smallest_feasible_tau"], 1.29);
 }
 
-/// A τ search that finds nothing says why along the grid: too short needs more than a_max, too
-/// long leaves no room for a cruise (long cable, short move).
+/// A τ search that finds nothing says why along the grid, up to its end d/v_f (long cable,
+/// short move: d = 0.3 m at v_f = 0.3 m/s leaves τ ≤ 1 s, well under the 2.5 s pendulum period),
+/// and a fixed τ beyond d/v_f is refused for the cruise before any solve: the two stages alone
+/// cover v_f τ = 0.36 m > d.
 #[test]
 fn failed_tau_search_explains_both_ends() {
     let p = psc::problem::load_problem(
         r#"{"name":"long-cable","plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
             "liquid":{"depth":0.04,"density":1000.0,"damping_ratio":0.05},"cable_length":1.5,"modes":6},
-            "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
-            "designs":[{"label":"s","smoothness":"smooth","tau":"min"}]}"#,
+            "limits":{"distance":0.3,"max_velocity":0.3,"max_acceleration":0.9},
+            "designs":[{"label":"s","smoothness":"smooth","tau":"min"},{"label":"c","smoothness":"smooth","tau":1.2}]}"#,
     )
     .unwrap();
     let r = psc::run::run_problem(&p).unwrap();
@@ -224,7 +226,16 @@ fn failed_tau_search_explains_both_ends() {
     assert_eq!(d.status, "infeasible");
     let reason = d.reason.as_deref().unwrap();
     assert!(
-        reason.contains("exceeds a_max") && reason.contains("more than half the distance"),
+        reason.contains("exceeds a_max") && reason.contains("grid up to 1 s"),
         "{reason}"
     );
+    let c = &r.designs[1];
+    assert_eq!(c.status, "infeasible");
+    let reason = c.reason.as_deref().unwrap();
+    assert!(
+        reason.starts_with("tau = 1.2 s exceeds d/v_f = 1 s")
+            && reason.contains("v_f·tau = 0.360000 m"),
+        "{reason}"
+    );
+    assert!(c.solver.is_none(), "refused before any solve");
 }

@@ -87,11 +87,16 @@ fn trajectories_are_sampled_exactly_and_end_at_rest() {
         // the basis, evaluated independently: ü directly, u̇ by Gauss quadrature
         let c = design.basis_coefficients.as_ref().unwrap();
         let cmd = Command::psc(c, design.tau.unwrap(), design.cruise_time.unwrap());
-        let times: Vec<f64> = rows[..grid_rows].iter().map(|r| r[0]).collect();
+        // (the last grid row is evaluated at T when T is on the grid: T = τ + d/v_f may lie an
+        // ulp past k/rate, where an unsmooth ü is still −ü(τ) ≠ 0)
+        let mut times: Vec<f64> = rows[..grid_rows].iter().map(|r| r[0]).collect();
+        if on_grid {
+            times[grid_rows - 1] = t_end;
+        }
         let v = cmd.velocity_at(&times);
         for (i, r) in rows[..grid_rows].iter().enumerate() {
             assert!(
-                (r[3] - cmd.acceleration(r[0])).abs() <= 1e-12,
+                (r[3] - cmd.acceleration(times[i])).abs() <= 1e-12,
                 "{file}: ü row {i}"
             );
             assert!((r[2] - v[i]).abs() <= 1e-12, "{file}: u̇ row {i}");

@@ -110,17 +110,25 @@ fn every_frontier_point_meets_its_rows_bound_distance_and_widths() {
                 "{} τ {tau}: {peak}",
                 fam.label
             );
-            // ∫ü = v_f over the stage and the travel 2 s_a + v_f t_c = d.
+            // ∫ü = v_f over the stage and the travel s_a + v_f t_c + s_d = d, where the
+            // deceleration stage −ü, entered at v_f, covers s_d = ∫₀^τ (v_f − ∫₀^t ü) dt =
+            // τ² ∫₀¹ s ü ds (s_a = s_d only for a symmetric ü).
             let v = tau * gauss(|s| legendre(c, s), 64);
             assert!((v - v_f).abs() < 1e-10, "{} τ {tau}: v = {v}", fam.label);
             let s_a = tau * tau * gauss(|s| (1.0 - s) * legendre(c, s), 64);
+            let s_d = tau * tau * gauss(|s| s * legendre(c, s), 64);
             let t = p.manoeuvre_time.unwrap();
             let t_c = t - 2.0 * tau;
+            let travel = s_a + v_f * t_c + s_d;
             assert!(
-                ((2.0 * s_a + v_f * t_c) - d).abs() < 1e-9 * d,
-                "{} τ {tau}",
+                (travel - d).abs() < 1e-9 * d,
+                "{} τ {tau}: {travel}",
                 fam.label
             );
+            // The point's own check (psc's quadrature) says the same.
+            let end = p.check.unwrap();
+            assert!((end.distance_error_m - (travel - d)).abs() < 1e-9 * d);
+            assert!(end.end_velocity.abs() < 1e-12, "{} τ {tau}", fam.label);
             // The rows: the integrated linear model at rest at T (relative to TORB's residual).
             let cmd = p.command().unwrap();
             let x = psc::sim::integrate_final(

@@ -1,6 +1,7 @@
 //! Property tests: random tank plants (τ in periods of the slowest mode; at least 80 % of the
 //! cases reach a design) and modal plants with random τ. Every returned design meets its exact
-//! rows to 1e-8 and |ü| ≤ a_max (1 + 1e-9), or is a typed infeasible with a reason.
+//! rows to 1e-8 and |ü| ≤ a_max (1 + 1e-9), or is a typed infeasible with a reason. Every
+//! command, run through the export path, moves exactly d and ends at rest.
 //! Default 48 cases per property; `PROPTEST_CASES=10000 cargo test --release --test properties`
 //! runs ten thousand.
 
@@ -12,7 +13,10 @@ use psc::design::{DesignContext, DesignOutcome, rows, solve_at};
 use psc::plant::{Plant, TankParams, TankPlant};
 use psc::problem::{Limits, Smoothness};
 use psc::sim::{self, SimOptions};
+use serde_json::{Value, json};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+mod common;
 
 fn smoothness(k: u8) -> Smoothness {
     [
@@ -227,5 +231,213 @@ proptest! {
             prop_assert!(robust <= reference * (1.0 + 1e-6) + 1e-14,
                 "{}: robust {robust:e} > minimal {reference:e}", obj.name());
         }
+    }
+}
+
+/// A one-design problem on a tank as `psc run` reads it, with `export` at `rate_hz`.
+fn export_problem(tank: Value, design: Value, rate_hz: f64) -> psc::problem::Problem {
+    let v = json!({
+        "name": "distance",
+        "plant": tank,
+        "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+        "simulation": {"dt": 0.01},
+        "designs": [design],
+        "export": {"rate_hz": rate_hz},
+    });
+    psc::problem::load_problem(&v.to_string()).unwrap()
+}
+
+/// The plant block of a tank 0.25 m wide (as [`random_tank`]).
+fn tank_json(modes: usize, depth_ratio: f64, cable: f64, zeta: f64) -> Value {
+    let width = 0.25;
+    json!({
+        "kind": "suspended_tank",
+        "container": {"width": width, "height": width * depth_ratio * 1.5 + 0.05, "mass": 10.0, "inertia": 0.01},
+        "liquid": {"depth": width * depth_ratio, "density": 1000.0, "damping_ratio": zeta},
+        "cable_length": cable, "gravity": 9.81, "modes": modes,
+    })
+}
+
+/// The objectives a design may spend its extra degrees on (None: the minimal design).
+fn objective_json(k: u8) -> Option<Value> {
+    match k % 6 {
+        0 => None,
+        1 => Some(json!({"kind": "energy"})),
+        2 => Some(
+            json!({"kind": "derivative", "parameters": ["frequencies", "depth", "cable_length"]}),
+        ),
+        3 => Some(json!({"kind": "fictitious", "delta": 0.1, "v_tol": 0.2})),
+        4 => Some(json!({"kind": "peak_elevation"})),
+        _ => Some(json!({"kind": "minimax", "depth": 0.15, "cable_length": 0.2, "points": 5})),
+    }
+}
+
+/// Runs the problem through the export path (the trajectory files `psc run` writes) and checks
+/// every design with a command: it lasts T = τ + d/v_f, its exported trajectory ends at
+/// u(T) = d to 1e-9·d and u̇(T) = 0 to 1e-12, and so does the quadrature of ü (the design's
+/// `check` and [`Command::end_state`]). Returns how many designs had a command.
+fn ends_at_the_distance(
+    problem: &psc::problem::Problem,
+    tag: &str,
+) -> Result<usize, TestCaseError> {
+    let run = psc::run::run_problem_with(problem, 0, psc::shard::Selection::All).unwrap();
+    let dir = common::tmp(tag);
+    psc::report::write_all(&dir, &run, false).unwrap();
+    let (d, v_f) = (problem.limits.distance, problem.limits.max_velocity);
+    let mut with_command = 0;
+    for design in &run.result.designs {
+        let (Some(c), Some(tau), Some(tc)) =
+            (&design.basis_coefficients, design.tau, design.cruise_time)
+        else {
+            continue;
+        };
+        with_command += 1;
+        let label = &design.label;
+        let t_end = design.manoeuvre_time.unwrap();
+        prop_assert!(
+            (t_end - (tau + d / v_f)).abs() <= 1e-12,
+            "{label}: T = {t_end} at tau = {tau}"
+        );
+        prop_assert!(
+            tc >= 0.0 && (tc - (d / v_f - tau)).abs() <= 1e-12,
+            "{label}: t_c = {tc}"
+        );
+        // The exported samples (Command::kinematics_at, the Legendre antiderivatives).
+        let text =
+            std::fs::read_to_string(dir.join(format!("distance-{label}-trajectory.csv"))).unwrap();
+        let last: Vec<f64> = text
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        prop_assert!(
+            (last[0] - t_end).abs() <= 1e-9,
+            "{label}: last row at {} not T = {t_end}",
+            last[0]
+        );
+        prop_assert!(
+            (last[1] - d).abs() <= 1e-9 * d,
+            "{label}: exported u(T) = {} (tau {tau})",
+            last[1]
+        );
+        prop_assert!(
+            last[2].abs() <= 1e-12,
+            "{label}: exported u̇(T) = {}",
+            last[2]
+        );
+        // The quadrature of ü over the three stages, as the result reports it and recomputed.
+        let check = design.check.as_ref().unwrap();
+        let (u, v) = Command::psc(c, tau, tc).end_state();
+        prop_assert_eq!(check.end.distance_error_m, u - d);
+        prop_assert_eq!(check.end.end_velocity, v);
+        prop_assert!(
+            (u - d).abs() <= 1e-9 * d,
+            "{label}: quadrature u(T) − d = {:e}",
+            u - d
+        );
+        prop_assert!(v.abs() <= 1e-12, "{label}: quadrature u̇(T) = {v:e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(with_command)
+}
+
+/// Every command moves exactly d and ends at rest, whatever its objective, plant damping,
+/// smoothness and τ ≤ d/v_f (the deceleration stage −ü covers v_f τ − s_a, not s_a, so the
+/// cruise is d/v_f − τ for every design, not (d − 2 s_a)/v_f). At least half of the draws must
+/// reach a command (the rest are infeasible at their τ, typed, with a reason).
+#[test]
+fn every_command_moves_exactly_d_and_ends_at_rest() {
+    let mut config = proptest::test_runner::contextualize_config(ProptestConfig::with_cases(24));
+    config.source_file = Some(file!());
+    let mut runner = proptest::test_runner::TestRunner::new(config);
+    let (drawn, commanded) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let strategy = (
+        (1usize..=4, 0.05f64..0.4, 0.2f64..1.0),
+        prop_oneof![Just(0.0f64), 0.0f64..0.05],
+        (0u8..3, 0u8..6, 2usize..7),
+        prop_oneof![Just(1.0f64), 0.6f64..1.0],
+        prop_oneof![Just(100.0f64), 37.0f64..400.0],
+    );
+    let run = runner.run(
+        &strategy,
+        |((modes, depth_ratio, cable), zeta, (sm, objective, extra), tau_frac, rate_hz)| {
+            let d_v = 0.6 / 0.3;
+            let objective = objective_json(objective);
+            let mut design = json!({
+                "label": "d", "smoothness": smoothness(sm).name(), "tau": tau_frac * d_v,
+                "extra_degrees": if objective.is_some() { extra } else { 0 },
+            });
+            if let Some(o) = objective {
+                design["objective"] = o;
+            }
+            let tank = tank_json(modes, depth_ratio, cable, zeta);
+            let problem = export_problem(tank, design, rate_hz);
+            drawn.fetch_add(1, Ordering::Relaxed);
+            let n = ends_at_the_distance(&problem, "distance-prop")?;
+            commanded.fetch_add(n, Ordering::Relaxed);
+            Ok(())
+        },
+    );
+    if let Err(e) = run {
+        panic!("{e}\n{runner}");
+    }
+    let (n, ok) = (drawn.into_inner(), commanded.into_inner());
+    if n >= 20 {
+        assert!(
+            2 * ok >= n,
+            "only {ok} of {n} random problems reached a command"
+        );
+    }
+    println!("{ok} of {n} random problems reached a command");
+}
+
+/// The example (paper tank n = 5, h/W = 0.1, smooth, τ = 1.6 s, d = 0.6 m): the
+/// derivative design (+8 degrees) and the minimax design on depth ±15 % and cable ±20 % (+8)
+/// ended at u(T) = 0.59976 m (T = 3.5992 s) and 0.60220 m (T = 3.6073 s) while the cruise was
+/// (d − 2 s_a)/v_f; they now end at 0.6 m with T = τ + d/v_f = 3.6 s, as the minimal design does.
+#[test]
+fn robust_designs_of_the_paper_tank_move_exactly_d() {
+    let tank = json!({
+        "kind": "suspended_tank",
+        "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+        "liquid": {"depth": 0.025, "density": 1000.0, "damping_ratio": 0.0},
+        "cable_length": 0.3, "gravity": 9.81, "modes": 5,
+    });
+    let designs = [
+        json!({"label": "minimal", "smoothness": "smooth", "tau": 1.6}),
+        json!({"label": "derivative", "smoothness": "smooth", "tau": 1.6, "extra_degrees": 8,
+               "objective": {"kind": "derivative", "parameters": ["frequencies", "depth", "cable_length"]}}),
+        json!({"label": "minimax", "smoothness": "smooth", "tau": 1.6, "extra_degrees": 8,
+               "objective": {"kind": "minimax", "depth": 0.15, "cable_length": 0.2, "points": 7}}),
+    ];
+    for design in designs {
+        let label = design["label"].as_str().unwrap().to_string();
+        let problem = export_problem(tank.clone(), design, 1000.0);
+        let run = psc::run::run_problem(&problem).unwrap();
+        let r = &run.designs[0];
+        assert_eq!(
+            r.status,
+            psc::result::DesignStatus::Ok,
+            "{label}: {:?}",
+            r.reason
+        );
+        assert!(
+            (r.manoeuvre_time.unwrap() - 3.6).abs() <= 1e-12,
+            "{label}: T = {:?}",
+            r.manoeuvre_time
+        );
+        // s_a: the robust designs are not symmetric (s_a ≠ v_f τ/2 = 0.24 m), so the paper's
+        // d − 2 s_a would not be the cruise.
+        if label != "minimal" {
+            assert!(
+                (r.accel_distance.unwrap() - 0.24).abs() > 1e-5,
+                "{label}: s_a = {:?}",
+                r.accel_distance
+            );
+        }
+        let n = ends_at_the_distance(&problem, "distance-paper").unwrap();
+        assert_eq!(n, 1, "{label}");
     }
 }

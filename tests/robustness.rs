@@ -238,7 +238,7 @@ fn unreachable_width_target_says_so() {
     let reason = r.designs[0].reason.clone().unwrap();
     assert!(
         reason.starts_with(
-            "no tau up to 3 s reaches width_target = 0.9; the widest 5% depth band is "
+            "no tau up to 2 s reaches width_target = 0.9; the widest 5% depth band is "
         ),
         "{reason}"
     );

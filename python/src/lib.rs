@@ -550,7 +550,7 @@ impl Design {
         self.command.is_some()
     }
 
-    /// Manoeuvre time T = 2 τ + t_c (s), or None without a command.
+    /// Manoeuvre time T = 2 τ + t_c = τ + d/v_f (s), or None without a command.
     #[getter]
     fn manoeuvre_time(&self) -> Option<f64> {
         self.command.as_ref().map(Command::duration)

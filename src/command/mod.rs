@@ -67,8 +67,9 @@ impl Command {
             .map_or(0.0, |p| p.acceleration(t))
     }
 
-    /// Rest-to-rest PSC manoeuvre (Eq. 24): acceleration stage ü on [0, τ], cruise of
-    /// t_c = s_c / v_f, deceleration stage −ü on [τ + t_c, 2τ + t_c].
+    /// Rest-to-rest PSC manoeuvre: acceleration stage ü on [0, τ], cruise of t_c, deceleration
+    /// stage −ü on [τ + t_c, 2τ + t_c]. The two stages cover v_f τ together (s_a and
+    /// v_f τ − s_a), so a move of d has t_c = d/v_f − τ and T = τ + d/v_f for any ü.
     ///
     /// ```
     /// use psc::command::Command;
@@ -177,6 +178,38 @@ impl Command {
             .collect()
     }
 
+    /// The end state (u(T), u̇(T)) from rest at u = 0, by Gauss–Legendre quadrature of ü over
+    /// each piece: u(T) = ∫₀^T (T − t) ü(t) dt and u̇(T) = ∫₀^T ü dt, with ⌈m/2⌉ + 1 nodes
+    /// on a piece of degree m (exact for the degree-(m + 1) integrand). A route independent of
+    /// [`Command::kinematics_at`] (the Legendre antiderivatives) and of the cruise formula: the
+    /// check that a command moves exactly d and ends at rest.
+    ///
+    /// ```
+    /// use psc::command::Command;
+    /// // ü = 0.6 on [0, 0.5] s, cruise 1.5 s, −0.6 on [2, 2.5] s: d = 0.3 · (0.5 + 1.5) = 0.6 m.
+    /// let (u, v) = Command::psc(&[0.6], 0.5, 1.5).end_state();
+    /// assert!((u - 0.6).abs() < 1e-15 && v.abs() < 1e-15);
+    /// ```
+    pub fn end_state(&self) -> (f64, f64) {
+        let t_end = self.duration();
+        let (mut u, mut v) = (0.0, 0.0);
+        for p in &self.pieces {
+            let degree = match &p.shape {
+                Shape::Constant(_) => 0,
+                Shape::Polynomial { coefficients, .. } => coefficients.len().saturating_sub(1),
+            };
+            let (x, w) = basis::gauss_legendre01(degree.div_ceil(2) + 1);
+            let h = p.t1 - p.t0;
+            for (xi, wi) in x.iter().zip(&w) {
+                let t = p.t0 + xi * h;
+                let a = wi * h * p.acceleration(t);
+                u += (t_end - t) * a;
+                v += a;
+            }
+        }
+        (u, v)
+    }
+
     /// Position u(t) at the sample times (from u(0) = 0), exact: `Command::kinematics_at`.
     /// After the last piece the jib stays where the command leaves it (at rest).
     pub fn position_at(&self, times: &[f64]) -> Vec<f64> {
@@ -251,6 +284,7 @@ impl Command {
 /// pieces) or the constant.
 struct PieceIntegral {
     t0: f64,
+    t1: f64,
     shape: IntegralShape,
 }
 
@@ -288,7 +322,11 @@ impl PieceIntegral {
                 }
             }
         };
-        PieceIntegral { t0: p.t0, shape }
+        PieceIntegral {
+            t0: p.t0,
+            t1: p.t1,
+            shape,
+        }
     }
 
     /// (∫∫ü, ∫ü) from the piece's start t0 to t: the position change beyond u̇(t0)(t − t0),
@@ -304,7 +342,9 @@ impl PieceIntegral {
                 tau,
                 sign,
             } => {
-                let s = h / tau;
+                // A stage ends at s = 1 exactly: (t1 − t0)/τ can be 1 ± 1 ulp once t0 = τ + t_c
+                // is rounded, and the deceleration stage must undo the acceleration's ∫ü exactly.
+                let s = if t >= self.t1 { 1.0 } else { h / tau };
                 (
                     sign * tau * tau * (basis::eval(position, s) - at_zero.0),
                     sign * tau * (basis::eval(velocity, s) - at_zero.1),
@@ -387,6 +427,22 @@ mod tests {
             .map(|i| h / 3.0 * (vs[2 * i] + 4.0 * vs[2 * i + 1] + vs[2 * i + 2]))
             .sum();
         assert!((simpson - at[0].position).abs() < 1e-12);
+    }
+
+    #[test]
+    fn end_state_by_quadrature_is_exact_for_asymmetric_stages() {
+        // Degree 0..=30 stages, odd coefficients included (s_a ≠ v τ/2): u(T) = v (τ + t_c)
+        // with v = τ c_0, whatever the shape, and u̇(T) = 0; the fewest nodes still exact.
+        for m in 0..=30usize {
+            let c: Vec<f64> = (0..=m)
+                .map(|j| 0.3 / (1.0 + j as f64) * (-0.7f64).powi(j as i32))
+                .collect();
+            let (tau, tc) = (1.1, 0.35);
+            let (u, v) = Command::psc(&c, tau, tc).end_state();
+            let d = tau * c[0] * (tau + tc);
+            assert!((u - d).abs() < 1e-14, "m = {m}: {u} vs {d}");
+            assert!(v.abs() < 1e-15, "m = {m}: {v}");
+        }
     }
 }
 pub mod shapers;

@@ -52,9 +52,11 @@ pub struct DesignSolution {
     pub row_residual: f64,
     /// Residual state x(τ) = R(τ) c of the acceleration stage (design plant, from the rows).
     pub stage_residual: Vec<f64>,
-    /// Distance covered while accelerating, s_a (Eq. 24), and the cruise s_c = d − 2 s_a.
+    /// Distance covered while accelerating, s_a (m). The deceleration stage −ü covers
+    /// v_f τ − s_a, so s_a + s_d = v_f τ whatever the coefficients.
     pub accel_distance: f64,
-    /// Distance covered at v_f (m).
+    /// Distance covered at v_f, s_c = d − v_f τ (m): the paper's d − 2 s_a (Eq. 24) only where
+    /// s_a = v_f τ/2 (symmetric, undamped designs).
     pub cruise_distance: f64,
     /// Coefficients beyond those the exact rows fix (the objective's freedom).
     pub free_coefficients: usize,
@@ -71,7 +73,7 @@ impl DesignSolution {
     pub fn cruise_time(&self, v_f: f64) -> f64 {
         self.cruise_distance / v_f
     }
-    /// T = 2τ + t_c.
+    /// T = 2τ + t_c = τ + d/v_f.
     pub fn manoeuvre_time(&self, v_f: f64) -> f64 {
         2.0 * self.tau + self.cruise_time(v_f)
     }
@@ -100,7 +102,7 @@ pub enum InfeasibleKind {
     Rows,
     /// The command the rows fix, or the best the program finds, exceeds a_max.
     MaxAcceleration,
-    /// The acceleration stage covers more than half the distance: no room for the cruise.
+    /// τ > d/v_f: the two stages alone cover v_f τ > d, no room for the cruise.
     Cruise,
     /// The convex program (rows, |ü| ≤ a_max, the objective's rows and cones) is infeasible.
     Program,
@@ -155,6 +157,20 @@ pub fn solve_at_with(
     objective: &dyn Objective,
     options: &SolveOptions,
 ) -> DesignOutcome {
+    let Some(cruise) = cruise_distance(ctx.tau, ctx.limits) else {
+        let lim = ctx.limits;
+        return DesignOutcome::Infeasible {
+            kind: InfeasibleKind::Cruise,
+            reason: format!(
+                "tau = {} s exceeds d/v_f = {} s: the acceleration and deceleration stages alone cover v_f·tau = {:.6} m, more than the distance d = {} m (no room for the cruise)",
+                fmt_s(ctx.tau),
+                fmt_s(lim.distance / lim.max_velocity),
+                lim.max_velocity * ctx.tau,
+                lim.distance
+            ),
+            solver: None,
+        };
+    };
     let rows = rows::exact_rows(
         ctx.ss,
         ctx.tau,
@@ -197,7 +213,36 @@ pub fn solve_at_with(
             }
         }
     };
-    checked_solution(ctx, objective, &rows, c, report, assurance, z.ncols())
+    let candidate = Candidate {
+        c,
+        report,
+        assurance,
+        free: z.ncols(),
+        cruise,
+    };
+    checked_solution(ctx, objective, &rows, candidate)
+}
+
+/// The cruise s_c = d − v_f τ (m) for any design: the stages cover s_a and v_f τ − s_a. None
+/// where it is negative (τ > d/v_f); 0 where it is negative only by rounding.
+pub(crate) fn cruise_distance(tau: f64, limits: &Limits) -> Option<f64> {
+    let cruise = limits.distance - limits.max_velocity * tau;
+    if cruise >= 0.0 {
+        Some(cruise)
+    } else if cruise > -1e-12 * limits.distance {
+        Some(0.0) // s_c = 0 up to rounding: the deceleration starts as the acceleration ends
+    } else {
+        None
+    }
+}
+
+/// A command the program (or the square system) gives, before its final exact checks.
+struct Candidate {
+    c: Vec<f64>,
+    report: Option<SolverReport>,
+    assurance: String,
+    free: usize,
+    cruise: f64,
 }
 
 /// The exact rows with the objective's own equality rows appended, where it has any.
@@ -244,7 +289,7 @@ fn exchange(
     let a_max = ctx.limits.max_acceleration;
     let bound = a_max * (1.0 - ACCEL_MARGIN);
     let mut grid = initial_grid(m);
-    let (mut prog, cruise_row) = exchange_program(ctx, objective, cp, z, &grid, bound)
+    let mut prog = exchange_program(ctx, objective, cp, z, &grid, bound)
         .map_err(|reason| (InfeasibleKind::Program, reason, None))?;
     let mut rounds = 0;
     let mut warm_rounds = 0;
@@ -260,7 +305,7 @@ fn exchange(
         let (x, report, active) = match solved {
             Solved::Optimal { x, report, active } => (x, report, active),
             Solved::Infeasible { report } => {
-                let reason = infeasible_program(ctx, objective, cruise_row, &report);
+                let reason = infeasible_program(ctx, objective, &report);
                 return Err((InfeasibleKind::Program, reason, Some(report)));
             }
             Solved::Trouble { report } => {
@@ -296,8 +341,8 @@ fn initial_grid(m: usize) -> Vec<f64> {
 }
 
 /// The first round's program, reduced to c = c_p + Z y: the objective's rows and cones (they
-/// do not change between rounds, so they are built and reduced once), s_a ≤ d/2 where it
-/// bounds the free coefficients (and whether it does), and |ü| ≤ `bound` on `grid`. The
+/// do not change between rounds, so they are built and reduced once) and |ü| ≤ `bound` on
+/// `grid`. No distance row: the cruise d − v_f τ does not depend on the coefficients. The
 /// objective's reason where it cannot build its rows.
 fn exchange_program(
     ctx: &DesignContext,
@@ -306,28 +351,13 @@ fn exchange_program(
     z: &DMatrix<f64>,
     grid: &[f64],
     bound: f64,
-) -> Result<(program::Reduced, bool), String> {
+) -> Result<program::Reduced, String> {
     let m = ctx.degree;
     let mut base = Program::new(m + 1);
     objective.build(ctx, &mut base)?;
     let mut prog = base.reduce(cp, z);
-    // s_a ≤ d/2 (Eq. 24, a cruise s_c ≥ 0): constant on the exact rows of an undamped
-    // plant (s_a = v_f τ/2), but a real constraint on the free coefficients of a damped one.
-    let distance: Vec<(usize, f64)> = basis::distance_row(m)
-        .iter()
-        .enumerate()
-        .map(|(j, a)| (j, a * ctx.tau * ctx.tau))
-        .collect();
-    let along_free = distance
-        .iter()
-        .map(|&(j, a)| z.row(j) * a)
-        .fold(nalgebra::RowDVector::zeros(z.ncols()), |acc, r| acc + r);
-    let cruise_row = along_free.amax() > 1e-9 * ctx.tau * ctx.tau;
-    if cruise_row {
-        prog.push_block(Cone::Nonneg, &[(distance, 0.5 * ctx.limits.distance)]);
-    }
     prog.push_block(Cone::Nonneg, &acceleration_rows(grid, m, bound));
-    Ok((prog, cruise_row))
+    Ok(prog)
 }
 
 /// One round's solve: by active-set steps from the last round's optimum where there is one
@@ -387,20 +417,14 @@ fn assurance(points: usize, rounds: usize, warm_rounds: usize) -> String {
 fn infeasible_program(
     ctx: &DesignContext,
     objective: &dyn Objective,
-    cruise_row: bool,
     report: &SolverReport,
 ) -> String {
     let lim = ctx.limits;
-    let cruise = if cruise_row {
-        format!(" and s_a ≤ d/2 = {} m", 0.5 * lim.distance)
-    } else {
-        String::new()
-    };
     hinted(
         ctx,
         objective,
         format!(
-            "no command meets the exact rows with |ü| ≤ a_max = {}{cruise} at tau = {} s (clarabel: {})",
+            "no command meets the exact rows with |ü| ≤ a_max = {} at tau = {} s (clarabel: {})",
             lim.max_acceleration,
             fmt_s(ctx.tau),
             report.status
@@ -408,18 +432,21 @@ fn infeasible_program(
     )
 }
 
-/// The design of coefficients c, once its exact max |ü| is within a_max and its cruise
-/// s_c = d − 2 s_a is not negative: residuals, distances and the objective's measure (for
-/// `free` > 0).
+/// The design of a candidate, once its exact max |ü| is within a_max: residuals, distances
+/// and the objective's measure (for `free` > 0).
 fn checked_solution(
     ctx: &DesignContext,
     objective: &dyn Objective,
     rows: &rows::ExactRows,
-    c: Vec<f64>,
-    report: Option<SolverReport>,
-    assurance: String,
-    free: usize,
+    candidate: Candidate,
 ) -> DesignOutcome {
+    let Candidate {
+        c,
+        report,
+        assurance,
+        free,
+        cruise,
+    } = candidate;
     let m = ctx.degree;
     let lim = ctx.limits;
     let a_max = lim.max_acceleration;
@@ -449,20 +476,6 @@ fn checked_solution(
             .zip(&c)
             .map(|(a, b)| a * b)
             .sum::<f64>();
-    let mut cruise = lim.distance - 2.0 * accel_distance;
-    if cruise < 0.0 && cruise > -1e-12 * lim.distance {
-        cruise = 0.0; // s_c = 0 up to rounding: the deceleration starts as the acceleration ends
-    }
-    if cruise < 0.0 {
-        return DesignOutcome::Infeasible {
-            kind: InfeasibleKind::Cruise,
-            reason: format!(
-                "the acceleration stage covers s_a = {accel_distance:.6} m, more than half the distance d = {} m (s_c = {cruise:.6} m < 0)",
-                lim.distance
-            ),
-            solver: report,
-        };
-    }
     let objective_value = if free == 0 {
         None
     } else {
@@ -535,7 +548,7 @@ pub struct TauSearch {
     /// minimum).
     pub last_reason: Option<(InfeasibleKind, String)>,
     /// Where the kind of failure changed along the grid (τ, kind, reason), at most four
-    /// entries: e.g. max_acceleration for short τ, then cruise for long τ.
+    /// entries: e.g. rows, then max_acceleration for short τ.
     pub reason_changes: Vec<(f64, InfeasibleKind, String)>,
     /// Grid points tried.
     pub candidates: usize,
@@ -543,10 +556,10 @@ pub struct TauSearch {
     pub below_best: Option<f64>,
 }
 
-/// Upper end of the τ search: beyond d/v_f an undamped PSC has s_a = v_f τ/2 > d/2; damped
-/// plants shift s_a slightly, so the search runs to 1.5 d/v_f.
+/// Upper end of the τ search: beyond d/v_f the two stages alone cover v_f τ > d (any design,
+/// damped or not: s_a + s_d = v_f τ).
 pub(crate) fn tau_upper(limits: &Limits) -> f64 {
-    1.5 * limits.distance / limits.max_velocity
+    limits.distance / limits.max_velocity
 }
 
 /// Smallest feasible τ on the grid; with `scan`, every feasible grid point.

@@ -24,7 +24,7 @@ pub(crate) const MAX_FILE_BYTES: u64 = 4 << 20;
 pub(crate) const MAX_DESIGNS: usize = 200;
 /// Most output samples T/dt of TORB (the longest design and shaper stay within a few times it).
 pub(crate) const MAX_TORB_SAMPLES: f64 = 200_000.0;
-/// Most candidates of a τ search, (1.5 d/v_f − v_f/a_max) / tau_grid.
+/// Most candidates of a τ search, (d/v_f − v_f/a_max) / tau_grid.
 pub(crate) const MAX_TAU_CANDIDATES: f64 = 20_000.0;
 /// Largest ρ̄·T: the fastest rate of the plant (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, rad/s) times TORB's
 /// manoeuvre time. It bounds the integrator's steps (a few per radian) and the quadrature panels.

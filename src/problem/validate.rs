@@ -36,8 +36,8 @@ const DERIVATIVE_PARAMETERS: &[&str] = &["frequencies", "depth", "cable_length"]
 /// let problem = psc::problem::load_problem(&text).unwrap();
 /// let mut p = problem.clone();
 /// assert!(psc::problem::validate_problem(&p).is_ok());
-/// // A PSC cruises at v_f: v_f²/a_max = 0.3²/0.9 = 0.1 m must fit 1.5 times the move.
-/// p.limits.distance = 0.06;
+/// // A PSC cruises at v_f: v_f²/a_max = 0.3²/0.9 = 0.1 m must fit in the move.
+/// p.limits.distance = 0.09;
 /// let e = psc::problem::validate_problem(&p).unwrap_err();
 /// assert_eq!((e.path.as_str(), e.value.as_str()), ("limits.max_velocity", "0.3"));
 /// ```
@@ -49,11 +49,11 @@ pub fn validate_problem(p: &Problem) -> Check {
     positive("limits.max_acceleration", p.limits.max_acceleration)?;
     let l = &p.limits;
     let reach = l.max_velocity * l.max_velocity / l.max_acceleration;
-    if !(reach.is_finite() && reach <= 1.5 * l.distance) {
+    if !(reach.is_finite() && reach <= l.distance) {
         let allowed = format!(
-            "v_f²/a_max = {} m exceeds 1.5·limits.distance = {} m: no acceleration stage reaches v_f within the move (a PSC cruises at v_f; the τ search runs from v_f/a_max to 1.5 d/v_f)",
+            "v_f²/a_max = {} m exceeds limits.distance = {} m: no acceleration stage reaches v_f within the move (a PSC cruises at v_f, so τ ≥ v_f/a_max, and the two stages cover v_f τ ≤ d, so τ ≤ d/v_f)",
             num(reach),
-            num(1.5 * l.distance)
+            num(l.distance)
         );
         return fail("limits.max_velocity", num(l.max_velocity), allowed);
     }
@@ -517,8 +517,8 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
 }
 
 /// `export.rate_hz` (problem and designs) in [`EXPORT_RATE_HZ`], and each exported design's
-/// rows T·rate_hz at most [`MAX_EXPORT_SAMPLES`] over its longest manoeuvre: 2τ + d/v_f for a
-/// fixed τ, 4 d/v_f (τ up to 1.5 d/v_f) for a search.
+/// rows T·rate_hz at most [`MAX_EXPORT_SAMPLES`] over its longest manoeuvre: τ + d/v_f for a
+/// fixed τ, 2 d/v_f (τ up to d/v_f) for a search.
 fn validate_exports(p: &Problem) -> Check {
     let rate = interval(EXPORT_RATE_HZ[0], true, EXPORT_RATE_HZ[1], true);
     if let Some(e) = &p.export {
@@ -533,8 +533,8 @@ fn validate_exports(p: &Problem) -> Check {
         };
         check_in(&path, e.rate_hz, rate)?;
         let (longest, how) = match d.tau {
-            TauSpec::Seconds(tau) => (2.0 * tau + d_v, "2τ + d/v_f"),
-            TauSpec::Keyword(_) => (4.0 * d_v, "4 d/v_f, the longest manoeuvre of the τ search"),
+            TauSpec::Seconds(tau) => (tau + d_v, "τ + d/v_f"),
+            TauSpec::Keyword(_) => (2.0 * d_v, "2 d/v_f, the longest manoeuvre of the τ search"),
         };
         let rows = longest * e.rate_hz;
         if rows > MAX_EXPORT_SAMPLES {
