@@ -10,7 +10,7 @@ e^{A(τ−t)} b P̃_j) and nonlinear simulator (scipy DOP853 on Eq. 18):
 
   * rows: the linear residual at T (accelerate, cruise by expm, decelerate) relative to TORB's
     linear residual on the design tank must be ≤ 1e-6; v(τ) = v_f; max |ü| ≤ a_max (1 + 1e-9)
-    from the exact extrema of the polynomial;
+    from the exact extrema of the polynomial; the travel s_a + v_f t_c + s_d = d to 1e-9·d;
   * widths: Vib% of TORB (TORB re-simulated on every perturbed tank) on the problem's sweep
     factors, the band grown from nominal, its edges by linear interpolation, as psc defines it;
     |width_psc − width_reference| ≤ 0.02 (the issue's bound);
@@ -155,6 +155,12 @@ def check_point(job):
         out["fail"].append(f"max |ü| = {peak} > a_max")
     if abs(tau * c[0] - lim["max_velocity"]) > 1e-9:
         out["fail"].append(f"v(τ) = {tau * c[0]}")
+    # The travel: s_a, the cruise at v_f, and the deceleration stage −ü entered at v_f (s_d,
+    # reference.py's own quadrature of ∫ t ü): u(T) = d to 1e-9·d.
+    travel = ref.accel_distance(c, tau) + lim["max_velocity"] * tc + ref.decel_distance(c, tau)
+    out["distance_error"] = travel - lim["distance"]
+    if abs(travel - lim["distance"]) > 1e-9 * lim["distance"]:
+        out["fail"].append(f"u(T) − d = {travel - lim['distance']:.3e} m")
     check_widths(out, problem, ("psc", c, tau, tc), p["widths"], params, tol, rtol, atol)
     return out
 
@@ -240,7 +246,8 @@ def main():
         failures += [f"{r['label']} τ {r['tau']}: {m}" for m in r["fail"]]
     lin = [r["linear_rel"] for r in rows if "linear_rel" in r]
     print(f"\n{len(rows)} commands re-simulated; largest |Δwidth| = {worst:.2e} (bound {WIDTH_BOUND}); "
-          f"largest linear residual / TORB's = {max(lin):.2e}; Pareto sets recomputed: "
+          f"largest linear residual / TORB's = {max(lin):.2e}; largest |u(T) − d| = "
+          f"{max(abs(r['distance_error']) for r in rows if 'distance_error' in r):.2e} m; Pareto sets recomputed: "
           f"{'consistent' if not pareto else 'INCONSISTENT'}")
     for m in failures:
         print("FAIL", m)

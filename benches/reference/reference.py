@@ -227,10 +227,19 @@ def boundary_rows(smoothness):
 
 
 def accel_distance(c, tau):
-    """s_a = ∫₀^τ (τ − t) ü dt = τ² ∫₀¹ (1 − s) ü(sτ) ds (Eq. 24)."""
+    """s_a = ∫₀^τ (τ − t) ü dt = τ² ∫₀¹ (1 − s) ü(sτ) ds: the distance of the acceleration stage."""
     x, w = npleg.leggauss(len(c) + 2)
     s = (x + 1) / 2
     return tau * tau * float((w / 2 * (1 - s) * npleg.legval(x, c)).sum())
+
+
+def decel_distance(c, tau):
+    """s_d of the deceleration stage −ü(t − t₀), entered at the velocity v = ∫₀^τ ü the stage
+    reached: ∫₀^τ (v − ∫₀^t ü) dt = ∫₀^τ t ü dt = τ² ∫₀¹ s ü(sτ) ds. Not s_a (the paper's
+    Eq. 24 takes s_d = s_a, true only for a symmetric ü); s_a + s_d = v τ for any ü."""
+    x, w = npleg.leggauss(len(c) + 2)
+    s = (x + 1) / 2
+    return tau * tau * float((w / 2 * s * npleg.legval(x, c)).sum())
 
 
 def finish(c, tau, lim, extra):
@@ -238,11 +247,12 @@ def finish(c, tau, lim, extra):
     if not (amax <= lim["max_acceleration"] * (1 + ACCEL_TOL)):
         return None, f"max |u''| = {amax:.6g} > a_max"
     sa = accel_distance(c, tau)
-    sc = lim["distance"] - 2 * sa
+    sd = decel_distance(c, tau)
+    sc = lim["distance"] - sa - sd
     if -1e-12 * lim["distance"] < sc < 0:
         sc = 0.0
     if sc < 0:
-        return None, f"s_a = {sa:.6g} > d/2"
+        return None, f"s_a + s_d = {sa + sd:.6g} > d"
     out = {
         "tau": tau,
         "coefficients": [float(v) for v in c],
@@ -337,7 +347,7 @@ def design(tank, spec, lim):
         grid = spec.get("tau_grid") or 0.01
         last = None
         for t in tau_grid(grid, lim["max_velocity"] / lim["max_acceleration"],
-                          1.5 * lim["distance"] / lim["max_velocity"]):
+                          lim["distance"] / lim["max_velocity"]):
             sol, why = solve(t)
             if sol is not None:
                 break
