@@ -216,7 +216,8 @@ pub struct TauSearchOut {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bracket: Option<[f64; 2]>,
     /// With `"tau": "exact_min"`: the constraint active at the boundary (`max_acceleration`,
-    /// `cruise`, or the kind of the reason the infeasible end failed).
+    /// or the kind of the reason the infeasible end failed; never `cruise`, which bounds τ
+    /// from above).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub active_constraint: Option<String>,
     /// With `"tau": "exact_min"`: the bisection steps (one design solve each).
