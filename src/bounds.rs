@@ -24,9 +24,9 @@ use crate::problem::{
 use crate::reference::{max_abs, step_state};
 use crate::robustness::SweepShape;
 
-/// A number as JSON writes it (1e300, not 300 digits).
+/// A number in a message: [`crate::error::message_number`] (6 significant digits).
 fn num(x: f64) -> String {
-    serde_json::to_string(&x).unwrap_or_else(|_| format!("{x}"))
+    crate::error::message_number(x)
 }
 
 fn fail(path: impl Into<String>, value: impl Into<String>, allowed: String) -> InputError {

@@ -124,7 +124,25 @@ pub fn main_with_args(args: &[String]) -> i32 {
     let cli = match Cli::try_parse_from(argv) {
         Ok(c) => c,
         Err(e) => {
-            let _ = e.print();
+            // Through print!/eprint! (not clap's own writer) so that a test harness captures
+            // it: the CLI fuzz test's hundreds of usage errors stay out of CI's log.
+            use std::io::IsTerminal;
+            let text = e.render();
+            let (to_err, styled) = if e.use_stderr() {
+                (true, std::io::stderr().is_terminal())
+            } else {
+                (false, std::io::stdout().is_terminal())
+            };
+            let text = if styled {
+                text.ansi().to_string()
+            } else {
+                text.to_string()
+            };
+            if to_err {
+                eprint!("{text}");
+            } else {
+                print!("{text}");
+            }
             return if e.use_stderr() {
                 Exit::BadInput
             } else {

@@ -46,3 +46,27 @@ impl fmt::Display for InputError {
 }
 
 impl std::error::Error for InputError {}
+
+/// A number as every message prints it: 6 significant digits, trailing zeros dropped, in
+/// exponent form outside [1e-4, 1e6) (non-finite values as Rust spells them).
+///
+/// ```
+/// use psc::error::message_number as n;
+/// assert_eq!(n(1.7999999999999998), "1.8");
+/// assert_eq!(n(0.000123456789), "0.000123457");
+/// assert_eq!(n(-2.5e-9), "-2.5e-9");
+/// assert_eq!(n(123456789.0), "1.23457e8");
+/// assert_eq!(n(3.0), "3");
+/// assert_eq!(n(f64::NAN), "NaN");
+/// ```
+pub fn message_number(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let r: f64 = format!("{x:.5e}").parse().unwrap_or(x);
+    if r == 0.0 || (1e-4..1e6).contains(&r.abs()) {
+        format!("{r}")
+    } else {
+        format!("{r:e}")
+    }
+}

@@ -3,7 +3,30 @@
 
 use crate::reference::ReferenceKind;
 use crate::robustness::RobustnessOut;
-use serde::Serialize;
+use serde::{Serialize, Serializer};
+
+/// A time (s) as the outputs write it: within 1e-14 (relative) of a whole number of
+/// nanoseconds, that multiple (the binary noise of a sum such as 2τ + t_c removed, so 3.12
+/// rather than 3.119999999999999); any other time unchanged. Idempotent.
+pub fn time_out(t: f64) -> f64 {
+    let r = (t * 1e9).round() / 1e9;
+    if (r - t).abs() <= 1e-14 * t.abs() {
+        r
+    } else {
+        t
+    }
+}
+
+fn ser_time<S: Serializer>(t: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64(time_out(*t))
+}
+
+fn ser_opt_time<S: Serializer>(t: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    match t {
+        Some(t) => s.serialize_some(&time_out(*t)),
+        None => s.serialize_none(),
+    }
+}
 
 /// What became of a design.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -129,6 +152,7 @@ pub struct BaselineResult {
     /// `torb` or the shaper's name.
     pub label: String,
     /// Manoeuvre time T (s).
+    #[serde(serialize_with = "ser_time")]
     pub manoeuvre_time: f64,
     /// Largest |ü| (m/s²).
     pub max_abs_acceleration: f64,
@@ -234,9 +258,11 @@ pub struct DesignResult {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub smallest_feasible_tau: Option<f64>,
     /// Manoeuvre time T = 2τ + t_c (s).
+    #[serde(serialize_with = "ser_opt_time")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub manoeuvre_time: Option<f64>,
     /// Cruise time t_c (s).
+    #[serde(serialize_with = "ser_opt_time")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cruise_time: Option<f64>,
     /// Distance covered while accelerating (m).
@@ -335,6 +361,7 @@ pub struct FrontierPoint {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
     /// T = 2τ + t_c (s).
+    #[serde(serialize_with = "ser_opt_time")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub manoeuvre_time: Option<f64>,
     /// Cruise time t_c (s): with τ and the coefficients it rebuilds the command.
@@ -379,6 +406,7 @@ pub struct FrontierBaseline {
     /// The shaper (`zv`, `zvd`, …).
     pub label: String,
     /// Its T (s).
+    #[serde(serialize_with = "ser_time")]
     pub manoeuvre_time: f64,
     /// Its widths.
     pub widths: Widths,
@@ -407,6 +435,7 @@ pub struct ParetoPoint {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tau: Option<f64>,
     /// T (s).
+    #[serde(serialize_with = "ser_time")]
     pub manoeuvre_time: f64,
     /// The width of this set's parameter.
     pub width: f64,

@@ -414,7 +414,15 @@ fn problem_result(
             label: "torb".into(),
             manoeuvre_time: setup.torb_cmd.duration(),
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
-            metrics: torb_metrics,
+            metrics: MetricsOut {
+                // 100 by definition where TORB is the reference (its re-simulation to the
+                // response horizon agrees with the reference's only to ~1e-11)
+                vib_pct_of_torb: match setup.torb_vib_sim.kind {
+                    ReferenceKind::Torb => 100.0,
+                    ReferenceKind::Step => torb_metrics.vib_pct_of_torb,
+                },
+                ..torb_metrics
+            },
             linear_residual: setup.torb_linear_residual,
             impulses: Vec::new(),
             design_frequencies: Vec::new(),

@@ -195,6 +195,24 @@ fn solve_with(
     objective: &dyn design::objectives::Objective,
     tau: f64,
 ) -> DesignOutcome {
+    // ∫ü dt = v_f over [0, τ] with |ü| ≤ a_max needs the mean v_f/τ ≤ a_max: say so in those
+    // words before the rows fail on it (the τ search starts at v_f/a_max; a fixed τ may not)
+    let l = &setup.problem.limits;
+    if l.max_velocity / tau > l.max_acceleration * (1.0 + 1e-9) {
+        use crate::error::message_number as n;
+        return DesignOutcome::Infeasible {
+            kind: design::InfeasibleKind::MaxAcceleration,
+            reason: format!(
+                "τ = {} s is too short: reaching v_f = {} m/s in τ needs a mean |ü| = v_f/τ = {} m/s², above a_max = {} m/s² (τ must be ≥ v_f/a_max = {} s)",
+                n(tau),
+                n(l.max_velocity),
+                n(l.max_velocity / tau),
+                n(l.max_acceleration),
+                n(l.max_velocity / l.max_acceleration)
+            ),
+            solver: None,
+        };
+    }
     let ctx = DesignContext {
         plant: &setup.plant,
         ss: &setup.ss,

@@ -92,3 +92,62 @@ fn shipped_problems_load() {
         }
     }
 }
+
+/// Counts written as integral floats (as generated JSON often writes them) load as the same
+/// problem; a position inside a field named by its path is never printed.
+#[test]
+fn integral_floats_are_counts_and_type_errors_have_no_position() {
+    let text = fs::read_to_string(repo_dir("problems/paper-table3.json")).unwrap();
+    let canonical = |t: &str| {
+        let p = psc::problem::load_problem(t).unwrap_or_else(|e| panic!("{e}"));
+        serde_json::to_value(&p).unwrap()
+    };
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["plant"]["modes"] = serde_json::json!(1.0);
+    v["simulation"]["modes"] = serde_json::json!(1.0);
+    v["designs"][1]["extra_degrees"] = serde_json::json!(0.0);
+    let floats = serde_json::to_string(&v).unwrap();
+    assert!(floats.contains("\"modes\":1.0"));
+    assert_eq!(canonical(&floats), canonical(&text));
+    v["plant"]["modes"] = serde_json::json!(1.5);
+    let e = psc::problem::load_problem(&serde_json::to_string(&v).unwrap()).unwrap_err();
+    assert_eq!((e.path.as_str(), e.value.as_str()), ("plant.modes", "1.5"));
+    assert!(e.allowed.contains("a whole number"), "{e}");
+    assert!(!e.to_string().contains(" at line "), "{e}");
+    assert!(!e.to_string().contains("usize"), "{e}");
+}
+
+/// The schema enumerates exactly the shaper names `baselines` accepts.
+#[test]
+fn schema_enumerates_the_baselines() {
+    let names: Vec<&str> = psc::command::shapers::ShaperKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .collect();
+    let mut listed = psc::problem::BASELINE_NAMES.to_vec();
+    let mut parsed = names.clone();
+    listed.sort();
+    parsed.sort();
+    assert_eq!(listed, parsed);
+    for n in psc::problem::BASELINE_NAMES {
+        assert!(psc::command::shapers::ShaperKind::parse(n).is_some(), "{n}");
+    }
+}
+
+/// The README's quick-start problem ("Your own study") loads, and it is the study it
+/// describes: depth = (h/W)·W with h/W = 0.15, a 0.35 m cable.
+#[test]
+fn readme_quick_start_problem_loads() {
+    let readme = fs::read_to_string(repo_dir("README.md")).unwrap();
+    let section = &readme[readme.find("## Your own study").expect("the quick start")..];
+    let start = section.find("```json\n").unwrap() + 8;
+    let text = &section[start..start + section[start..].find("```").unwrap()];
+    let p = psc::problem::load_problem(text).unwrap_or_else(|e| panic!("{e}"));
+    let v = serde_json::to_value(&p).unwrap();
+    let (depth, width) = (
+        v["plant"]["liquid"]["depth"].as_f64().unwrap(),
+        v["plant"]["container"]["width"].as_f64().unwrap(),
+    );
+    assert!((depth / width - 0.15).abs() < 1e-12);
+    assert_eq!(v["plant"]["cable_length"], 0.35);
+}

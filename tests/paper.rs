@@ -46,6 +46,12 @@ fn table3_coefficients_and_times() {
         "TORB {}",
         r.torb.manoeuvre_time
     );
+    // TORB's own Vib% is 100 by definition, and its re-simulated Vib.Amp agrees with the
+    // reference every design's Vib% divides by (recovered from a design's two numbers)
+    let m = design(&r, "unsmooth").metrics.as_ref().unwrap();
+    let reference = 100.0 * m.vib_amp / m.vib_pct_of_torb;
+    assert_eq!(r.torb.metrics.vib_pct_of_torb, 100.0);
+    assert!((r.torb.metrics.vib_amp / reference - 1.0).abs() < 1e-8);
     for (label, t, coeffs) in TABLE3 {
         let d = design(&r, label);
         assert_eq!(d.status, "ok", "{label}: {:?}", d.reason);

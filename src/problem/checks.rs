@@ -19,12 +19,9 @@ pub(super) fn json<T: Serialize + ?Sized>(x: &T) -> String {
     serde_json::to_string(x).unwrap_or_default()
 }
 
+/// A number in a message: [`crate::error::message_number`] (6 significant digits).
 pub(super) fn num(x: f64) -> String {
-    if x.is_finite() {
-        json(&x)
-    } else {
-        format!("{x}")
-    }
+    crate::error::message_number(x)
 }
 
 /// An interval of allowed reals; an infinite `hi` means unbounded above.
@@ -69,7 +66,7 @@ pub(super) const MASS_RATIO: Interval = interval(1e-6, true, 1e6, true);
 pub(super) const HALF_WIDTH: Interval = interval(0.0, false, 0.9, false);
 
 impl Interval {
-    fn contains(self, x: f64) -> bool {
+    pub(super) fn contains(self, x: f64) -> bool {
         let above = if self.lo_closed {
             x >= self.lo
         } else {

@@ -139,6 +139,7 @@ pub struct Problem {
     pub robustness: Option<RobustnessSpec>,
     /// Classical shapers applied to the bang–coast–bang command: "zv", "zvd", "ei", "2hump_ei", "3hump_ei", "mzv".
     #[serde(default)]
+    #[schemars(schema_with = "baselines_schema")]
     pub baselines: Vec<String>,
     /// What "checked" means for a design.
     #[serde(default)]
@@ -154,6 +155,18 @@ pub struct Problem {
     /// of the `robustness` sweeps at each point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frontier: Option<FrontierSpec>,
+}
+
+/// The shaper names `baselines` accepts (the schema's enumeration; `command::shapers` parses
+/// exactly these).
+pub const BASELINE_NAMES: [&str; 7] = ["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"];
+
+fn baselines_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({
+        "type": "array",
+        "items": {"type": "string", "enum": BASELINE_NAMES},
+        "default": []
+    })
 }
 
 /// Most τ points of a frontier.
@@ -178,6 +191,7 @@ pub struct FrontierTauSpec {
     pub range: [f64; 2],
     /// Number of τ values, in [2, 201].
     #[schemars(range(min = 2, max = MAX_FRONTIER_POINTS))]
+    #[serde(deserialize_with = "count::count")]
     pub points: usize,
 }
 
@@ -229,7 +243,7 @@ pub enum PlantSpec {
         #[serde(default = "default_gravity")]
         gravity: f64,
         /// Retained sloshing modes n (N = n + 1 coordinates).
-        #[serde(default = "default_modes")]
+        #[serde(default = "default_modes", deserialize_with = "count::count")]
         #[schemars(range(min = 1, max = MAX_MODES))]
         modes: usize,
     },
@@ -305,7 +319,7 @@ pub struct Limits {
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
     /// Sloshing modes of the simulated tank (default: the design plant's).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "count::option")]
     #[schemars(range(min = 1, max = MAX_MODES))]
     pub modes: Option<usize>,
     /// Output sample step (s), default 0.01.
@@ -403,7 +417,7 @@ pub struct DesignSpec {
     #[serde(default)]
     pub scan: bool,
     /// Polynomial degrees beyond the minimal 2N+1 / 2N+3 / 2N+5 coefficients.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "count::count")]
     pub extra_degrees: usize,
     /// What the free coefficients minimise (default ∫ü² where there are any).
     #[serde(default)]
@@ -442,7 +456,7 @@ pub enum ObjectiveSpec {
         #[serde(default = "default_delta")]
         delta: f64,
         /// The modes that get targets (0-based), default all.
-        #[serde(default)]
+        #[serde(default, deserialize_with = "count::option_list")]
         modes: Option<Vec<usize>>,
         /// Residual allowed at each target (0: equality rows).
         #[serde(default)]
@@ -463,7 +477,7 @@ pub enum ObjectiveSpec {
         #[serde(default)]
         cable_length: Option<f64>,
         /// Samples per band.
-        #[serde(default = "default_points")]
+        #[serde(default = "default_points", deserialize_with = "count::count")]
         points: usize,
     },
 }
@@ -509,8 +523,10 @@ pub(crate) const MAX_MONTE_CARLO_DAMPING: f64 = 0.5;
 #[serde(deny_unknown_fields)]
 pub struct MonteCarloSpec {
     /// Number of random plants, 1 to 100000.
+    #[serde(deserialize_with = "count::count")]
     pub samples: usize,
     /// Seed of the generator (ChaCha8, one stream per sample).
+    #[serde(deserialize_with = "count::count")]
     pub seed: u64,
     /// Relative spread of the liquid depth: nominal × (1 + factor).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -548,6 +564,7 @@ pub struct SweepSpec {
     /// Smallest and largest relative factor.
     pub range: [f64; 2],
     /// Evenly spaced factors over the range.
+    #[serde(deserialize_with = "count::count")]
     pub points: usize,
 }
 
@@ -556,8 +573,10 @@ pub struct SweepSpec {
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
     /// Depth factors.
+    #[serde(deserialize_with = "count::count")]
     pub depth_points: usize,
     /// Cable-length factors.
+    #[serde(deserialize_with = "count::count")]
     pub cable_points: usize,
     /// Relative depth range, default the depth sweep's or [-0.3, 0.3].
     #[serde(default)]
@@ -584,6 +603,7 @@ fn default_tolerance_pct() -> f64 {
 }
 
 mod checks;
+mod count;
 mod parse;
 mod validate;
 pub use parse::load_problem;

@@ -25,7 +25,7 @@ const ROOT: &str = "(root)";
 ///   "designs": [{"label": "a", "smoothness": "smooth", "tau": "min"}]}"#;
 /// let e = psc::problem::load_problem(bad).unwrap_err();
 /// assert_eq!(e.path, "plant.frequencies[1]");
-/// assert_eq!(e.value, "-9.0");
+/// assert_eq!(e.value, "-9");
 /// ```
 pub fn load_problem(text: &str) -> Result<Problem, InputError> {
     let mut de = serde_json::Deserializer::from_str(text);
@@ -41,7 +41,9 @@ pub fn load_problem(text: &str) -> Result<Problem, InputError> {
     }
     let problem = match parsed {
         Ok(p) => p,
-        Err(e) => return Err(parse_error(&e, tree.as_ref())),
+        Err(e) => {
+            return Err(non_finite(text, &e).unwrap_or_else(|| parse_error(&e, tree.as_ref())));
+        }
     };
     de.end()
         .map_err(|e| InputError::new(ROOT, "", e.to_string()))?;
@@ -103,18 +105,37 @@ fn check_shapes(input: &Value, canonical: &Value, path: &str) -> Check {
     }
 }
 
-fn parse_error(
+/// `NaN`, `Infinity` or `-Infinity` where JSON expects a value (Python's `json.dumps` writes
+/// them): named at its path, with what is allowed, instead of "expected value at line …".
+fn non_finite(text: &str, e: &serde_path_to_error::Error<serde_json::Error>) -> Option<InputError> {
+    let inner = e.inner();
+    if inner.classify() != serde_json::error::Category::Syntax {
+        return None;
+    }
+    let line = text
+        .split_inclusive('\n')
+        .nth(inner.line().checked_sub(1)?)?;
+    let at = line.get(inner.column().saturating_sub(2)..)?;
+    let at = at.trim_start_matches([',', ':', ' ', '[']);
+    let word = ["NaN", "-Infinity", "Infinity", "-NaN"]
+        .into_iter()
+        .find(|w| at.starts_with(w))?;
+    let (path, _) = located(e, None);
+    Some(InputError::new(
+        or_root(path),
+        word,
+        "must be a finite number (JSON has no NaN or Infinity)",
+    ))
+}
+
+/// The JSON path of a serde error, and the node there in the untyped parse.
+fn located<'a>(
     e: &serde_path_to_error::Error<serde_json::Error>,
-    tree: Option<&Value>,
-) -> InputError {
-    let segments: Vec<&Segment> = e
-        .path()
-        .iter()
-        .filter(|s| !matches!(s, Segment::Unknown))
-        .collect();
+    tree: Option<&'a Value>,
+) -> (String, Option<&'a Value>) {
     let mut path = String::new();
     let mut node = tree;
-    for s in &segments {
+    for s in e.path().iter() {
         match s {
             Segment::Seq { index } => {
                 path.push_str(&format!("[{index}]"));
@@ -127,15 +148,21 @@ fn parse_error(
             Segment::Unknown => {}
         }
     }
+    (path, node)
+}
+
+fn parse_error(
+    e: &serde_path_to_error::Error<serde_json::Error>,
+    tree: Option<&Value>,
+) -> InputError {
+    let (mut path, node) = located(e, tree);
     let inner = e.inner();
-    let message = inner.to_string();
+    let message = plain_message(inner);
     if let Some(v) = node {
         if message.starts_with("data did not match any variant of untagged enum TauSpec") {
-            let allowed = format!(
-                "must be a number of seconds or \"min\" at line {} column {}",
-                inner.line(),
-                inner.column()
-            );
+            let allowed = "must be a number of seconds (a fixed τ), \"min\" (the smallest τ on \
+                           the tau_grid, or the smallest reaching a width_target) or \"exact_min\" \
+                           (the smallest τ to 1e-9 s)";
             return InputError::new(or_root(path), json(v), allowed);
         }
         if v.is_array() && message.contains("expected struct ") {
@@ -159,10 +186,52 @@ fn parse_error(
         // Inside internally tagged enums serde buffers the object and loses the path:
         // find the offending field in the subtree.
         if let Some(sub) = locate(v, &message) {
+            // the offending value, except for an unknown field (its name is the fault)
+            let value = at_path(v, &sub).filter(|x| {
+                !x.is_object() && !x.is_array() && !message.starts_with("unknown field")
+            });
             path.push_str(&sub);
+            return InputError::new(or_root(path), value.map_or(String::new(), json), message);
+        }
+        if !v.is_object() && !v.is_array() && message.starts_with("invalid ") {
+            return InputError::new(or_root(path), json(v), message);
         }
     }
     InputError::new(or_root(path), "", message)
+}
+
+/// serde's message in the problem format's words: "a whole number" and "a number" for Rust's
+/// integer and float types, and no line and column except for malformed JSON (a type error
+/// is named by its JSON path, and the JSON may be generated, e.g. by the Python binding).
+fn plain_message(e: &serde_json::Error) -> String {
+    let mut m = e.to_string();
+    if !matches!(
+        e.classify(),
+        serde_json::error::Category::Syntax | serde_json::error::Category::Eof
+    ) && let Some(stem) = m.strip_suffix(&format!(" at line {} column {}", e.line(), e.column()))
+    {
+        m = stem.to_string();
+    }
+    for int in ["usize", "u64", "u32", "u16", "u8", "i64", "i32"] {
+        m = m.replace(&format!("expected {int}"), "expected a whole number");
+    }
+    m.replace("expected f64", "expected a number")
+}
+
+/// The node at a relative path (".a.b", "[2]") inside `v`, as [`children`] spells it.
+fn at_path<'a>(v: &'a Value, sub: &str) -> Option<&'a Value> {
+    if sub.is_empty() {
+        return Some(v);
+    }
+    children(v, "")
+        .into_iter()
+        .find(|(p, _)| {
+            sub.starts_with(p.as_str()) && {
+                let rest = &sub[p.len()..];
+                rest.is_empty() || rest.starts_with(['.', '['])
+            }
+        })
+        .and_then(|(p, c)| at_path(c, &sub[p.len()..]))
 }
 
 /// The relative path (".a.b", "[2]") inside `v` that a serde message most likely refers to.

@@ -25,7 +25,7 @@ const SYMMETRY_RTOL: f64 = 1e-9;
 /// A Cholesky pivot at or below this, times the largest absolute entry, counts as singular.
 const PIVOT_RTOL: f64 = 1e-12;
 
-const BASELINES: &[&str] = &["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"];
+const BASELINES: &[&str] = &super::BASELINE_NAMES;
 const ENERGY_MEASURES: &[&str] = &["acceleration", "jerk"];
 const DERIVATIVE_PARAMETERS: &[&str] = &["frequencies", "depth", "cable_length"];
 
@@ -172,6 +172,27 @@ fn validate_name(name: &str) -> Check {
     Ok(())
 }
 
+/// A tank length over the width W: [`ratio`], with a hint where the two look like metres and
+/// millimetres (the ratio ~1000× out of range, back in it ×1000 or ÷1000).
+fn length_ratio(path: &str, x: f64, w: f64, range: Interval) -> Check {
+    ratio(path, x, w, "W = plant.container.width", range).map_err(|mut e| {
+        let r = x / w;
+        if range.contains(r * 1e3) || range.contains(r / 1e3) {
+            let (mm, v) = if x > w {
+                (path, x)
+            } else {
+                ("plant.container.width", w)
+            };
+            e.allowed.push_str(&format!(
+                "; lengths are in metres: is {mm} = {} in millimetres ({} m)?",
+                num(v),
+                num(v / 1e3)
+            ));
+        }
+        e
+    })
+}
+
 fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
     match plant {
         PlantSpec::SuspendedTank {
@@ -196,27 +217,9 @@ fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
             positive("plant.gravity", *gravity)?;
             count_in("plant.modes", *modes, 1, MAX_MODES)?;
             let w = container.width;
-            ratio(
-                "plant.container.height",
-                container.height,
-                w,
-                "W = plant.container.width",
-                LENGTH_RATIO,
-            )?;
-            ratio(
-                "plant.liquid.depth",
-                depth,
-                w,
-                "W = plant.container.width",
-                DEPTH_RATIO,
-            )?;
-            ratio(
-                "plant.cable_length",
-                *cable_length,
-                w,
-                "W = plant.container.width",
-                LENGTH_RATIO,
-            )?;
+            length_ratio("plant.container.height", container.height, w, LENGTH_RATIO)?;
+            length_ratio("plant.liquid.depth", depth, w, DEPTH_RATIO)?;
+            length_ratio("plant.cable_length", *cable_length, w, LENGTH_RATIO)?;
             // Liquid mass per unit depth ρ W h (kg/m, the model's m_f).
             let mf = liquid.density * w * depth;
             ratio(
@@ -973,7 +976,7 @@ mod tests {
             k: spd,
             b: vec![1.0, 0.0],
         };
-        assert!(error_of(&p).starts_with("plant.M[0][1] = 0.5: must equal plant.M[1][0] (0.0)"));
+        assert!(error_of(&p).starts_with("plant.M[0][1] = 0.5: must equal plant.M[1][0] (0)"));
     }
 
     #[test]
@@ -991,14 +994,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("plant.liquid.depth: invalid type: string \"deep\", expected f64"),
+            e.starts_with(
+                "plant.liquid.depth = \"deep\": invalid type: string \"deep\", expected a number"
+            ),
             "{e}"
         );
         let e = load_problem(&PAPER.replace("\"tau\": 1.23", "\"tau\": \"max\""))
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("designs[1].tau = \"max\": must be a number of seconds or \"min\""),
+            e.starts_with(
+                "designs[1].tau = \"max\": must be a number of seconds (a fixed τ), \"min\""
+            ) && e.contains("\"exact_min\"")
+                && e.contains("width_target"),
             "{e}"
         );
         let e = load_problem("{\"name\": ").unwrap_err().to_string();

@@ -1,8 +1,11 @@
 //! CSV tables of one problem: a row per command (TORB, designs, baselines) and the sweep
 //! points in long format.
 //!
-//! Numbers are written with `{}` (Rust's shortest round-trip form), so a reader gets the
-//! exact doubles back and the output is deterministic; missing values are empty cells.
+//! Numbers are written in their shortest round-trip form ([`number`]), so a reader gets the
+//! exact doubles back and the output is deterministic: plain decimals, but exponent notation
+//! (`9.992007221626409e-16`, `1e21`) where |x| < 1e-5 or |x| ≥ 1e21 (JavaScript's
+//! `Number.prototype.toString` thresholds, with Rust's 1e-5 below); manoeuvre times with
+//! their binary noise removed ([`crate::result::time_out`]); missing values are empty cells.
 //! Fields holding a comma, quote or line break are quoted as in RFC 4180 (quotes doubled);
 //! lines end with `\n`.
 
@@ -25,8 +28,24 @@ fn text(s: &str) -> String {
     }
 }
 
+/// One number in its shortest round-trip form: exponent notation where 0 < |x| < 1e-5 or
+/// |x| ≥ 1e21 (mantissa digits as `{:e}` gives them), plain decimals otherwise.
+pub(crate) fn number(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-5..1e21).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 fn num(v: Option<f64>) -> String {
-    v.map_or(String::new(), |x| format!("{x}"))
+    v.map_or(String::new(), number)
+}
+
+/// A time cell (s): [`num`] of [`crate::result::time_out`].
+fn time(v: Option<f64>) -> String {
+    num(v.map(crate::result::time_out))
 }
 
 fn push_row(out: &mut String, cells: &[String]) {
@@ -58,7 +77,7 @@ fn baseline_row(out: &mut String, kind: &str, b: &BaselineResult) {
         String::new(),
         String::new(),
         String::new(),
-        num(Some(b.manoeuvre_time)),
+        time(Some(b.manoeuvre_time)),
         num(Some(b.max_abs_acceleration)),
     ];
     cells.extend(metric_cells(Some(&b.metrics)));
@@ -80,7 +99,7 @@ pub(crate) fn designs_csv(result: &ProblemResult) -> String {
             text(&d.smoothness),
             text(&d.objective),
             num(d.tau),
-            num(d.manoeuvre_time),
+            time(d.manoeuvre_time),
             num(d.max_abs_acceleration),
         ];
         cells.extend(metric_cells(d.metrics.as_ref()));
@@ -178,7 +197,7 @@ pub(crate) fn frontier_csv(result: &ProblemResult) -> Option<String> {
                 "family".to_string(),
                 text(&fam.label),
                 num(Some(p.tau)),
-                num(p.manoeuvre_time),
+                time(p.manoeuvre_time),
                 text(p.status.name()),
                 num(p.max_abs_acceleration),
                 num(p.vib_pct_of_torb),
@@ -194,7 +213,7 @@ pub(crate) fn frontier_csv(result: &ProblemResult) -> Option<String> {
             "baseline".to_string(),
             text(&b.label),
             String::new(),
-            num(Some(b.manoeuvre_time)),
+            time(Some(b.manoeuvre_time)),
             "ok".to_string(),
             num(metrics.map(|m| m.max_abs_acceleration)),
             num(metrics.map(|m| m.metrics.vib_pct_of_torb)),
@@ -286,6 +305,35 @@ mod tests {
     }
 
     #[test]
+    fn exponent_form_outside_1e_minus_5_to_1e21() {
+        let eps = f64::EPSILON * 4.5; // 9.992007221626409e-16
+        for (x, s) in [
+            (eps, "9.992007221626409e-16"),
+            (-eps, "-9.992007221626409e-16"),
+            (1e-5, "0.00001"),
+            (9.999999999999999e-6, "9.999999999999999e-6"),
+            (1e21, "1e21"),
+            (1.5e22, "1.5e22"),
+            (999999999999999900000.0, "999999999999999900000"),
+            (0.0, "0"),
+            (1.25, "1.25"),
+        ] {
+            assert_eq!(number(x), s);
+        }
+        // round trip, in either form
+        for x in [
+            eps,
+            3.0e-300,
+            1e-5 * (1.0 - f64::EPSILON),
+            7.0e25,
+            123.456,
+            f64::MAX,
+        ] {
+            assert_eq!(number(x).parse::<f64>().unwrap(), x);
+        }
+    }
+
+    #[test]
     fn designs_rows_plain() {
         let (_, r) = table3();
         let s = designs_csv(r);
@@ -299,7 +347,10 @@ mod tests {
         }
         let torb = fields(lines[1]);
         assert_eq!(torb[0], "torb");
-        assert_eq!(torb[6].parse::<f64>().unwrap(), r.torb.manoeuvre_time);
+        assert_eq!(
+            torb[6].parse::<f64>().unwrap(),
+            crate::result::time_out(r.torb.manoeuvre_time)
+        );
         assert_eq!(
             torb[12].parse::<f64>().unwrap(),
             r.torb.metrics.vib_pct_of_torb
@@ -310,7 +361,10 @@ mod tests {
             assert_eq!(f[4], d.objective);
             // exact round trip
             assert_eq!(f[5].parse::<f64>().ok(), d.tau);
-            assert_eq!(f[6].parse::<f64>().ok(), d.manoeuvre_time);
+            assert_eq!(
+                f[6].parse::<f64>().ok(),
+                d.manoeuvre_time.map(crate::result::time_out)
+            );
             assert_eq!(
                 f[8].parse::<f64>().ok(),
                 d.metrics.as_ref().and_then(|m| m.q_rms_mm)

@@ -7,7 +7,8 @@
 //! rate_hz and evaluated at T). u, u̇ and ü come from the exact integrals of the Legendre basis
 //! (`Command::kinematics_at`), so the file ends at rest at the distance; the response is the
 //! simulation plant's (nonlinear Eq. 18 for tanks), integrated with its output samples on the
-//! same grid. Numbers as in [`super::csv`]: Rust's shortest round-trip form.
+//! same grid. Numbers as in [`super::csv`]: shortest round-trip form, exponent notation outside
+//! [1e-5, 1e21).
 
 use crate::command::Command;
 use crate::plant::Plant;
@@ -88,11 +89,11 @@ fn render(
         };
         let mut cells = vec![t, &q.position, &q.velocity, &q.acceleration]
             .into_iter()
-            .map(|v| format!("{v}"))
+            .map(|&v| super::csv::number(v))
             .collect::<Vec<_>>();
-        cells.push(format!("{}", x[0]));
+        cells.push(super::csv::number(x[0]));
         if n > 1 {
-            cells.push(format!("{}", x[1]));
+            cells.push(super::csv::number(x[1]));
         }
         out.push_str(&cells.join(","));
         out.push('\n');
