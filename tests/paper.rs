@@ -295,3 +295,28 @@ fn scan_with_a_fixed_tau_reports_the_range() {
     assert_eq!(short.feasible_range, Some([3.27, 4.0]));
     assert_eq!(short.smallest_feasible_tau, Some(1.27));
 }
+
+/// A fixed τ below v_f/a_max is infeasible for the necessary condition, said in its words:
+/// ∫₀^τ ü = v_f with |ü| ≤ a_max needs v_f/τ ≤ a_max (here 0.3/0.3 = 1 > 0.9).
+#[test]
+fn too_short_tau_names_the_mean_acceleration() {
+    let text = std::fs::read_to_string(format!(
+        "{}/problems/paper-table3.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["designs"] = serde_json::json!([{"label": "short", "smoothness": "smooth", "tau": 0.3}]);
+    let r = run_problem(&load_problem(&v.to_string()).unwrap()).unwrap();
+    let d = design(&r, "short");
+    assert_eq!(d.status, "infeasible");
+    let reason = d.reason.as_deref().unwrap();
+    let (v_f, a_max, tau) = (0.3, 0.9, 0.3);
+    for part in [
+        format!("mean |ü| = v_f/τ = {} m/s²", v_f / tau),
+        format!("above a_max = {a_max} m/s²"),
+        format!("τ must be ≥ v_f/a_max = {:.6} s", v_f / a_max),
+    ] {
+        assert!(reason.contains(&part), "{reason} lacks {part}");
+    }
+}
