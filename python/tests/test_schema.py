@@ -62,3 +62,16 @@ def test_hand_made_structural_errors_fail(schema, problems):
     for doc in (unknown, wrong_type, missing, bad_kind):
         assert list(schema.iter_errors(doc))
     assert not list(schema.iter_errors(good))
+
+
+def test_counts_are_integers_and_baselines_are_enumerated(schema, problems):
+    good = json.loads((problems / "paper-table3.json").read_text())
+    whole_float = json.loads(json.dumps(good))
+    whole_float["plant"]["modes"] = 1.0  # JSON Schema's integer holds 1.0; psc reads it as 1
+    assert not list(schema.iter_errors(whole_float))
+    half = json.loads(json.dumps(good))
+    half["plant"]["modes"] = 1.5
+    assert list(schema.iter_errors(half))
+    for names, ok in ((["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"], True), (["zw"], False)):
+        doc = dict(good, baselines=names)
+        assert (not list(schema.iter_errors(doc))) == ok, names
