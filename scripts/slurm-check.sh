@@ -77,7 +77,8 @@ mkdir -p "$tmp/state" "$tmp/spool" "$tmp/out"
 head -c 1024 /dev/urandom >"$tmp/munge.key"
 chmod 400 "$tmp/munge.key"
 munged --foreground --force --key-file="$tmp/munge.key" --socket="$tmp/munge.sock" \
-  --pid-file="$tmp/munged.pid" --log-file="$tmp/munged.log" --seed-file="$tmp/munge.seed" &
+  --pid-file="$tmp/munged.pid" --log-file="$tmp/munged.log" --seed-file="$tmp/munge.seed" \
+  >"$tmp/munged.stdout.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do [ -S "$tmp/munge.sock" ] && break; sleep 0.1; done
 [ -S "$tmp/munge.sock" ] || { say "munged did not start" >&2; exit 1; }
