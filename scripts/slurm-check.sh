@@ -2,7 +2,8 @@
 # The README's Slurm array script, run for real on a one-node cluster started here:
 #   1. installs slurm-wlm and munge with apt-get when they are missing (needs root);
 #   2. starts munged, slurmctld and slurmd (as root) in a temporary folder, with a slurm.conf
-#      naming this host with its CPUs and memory (`slurmd -C`), on ports of their own;
+#      naming this host with its CPUs and memory (`slurmd -C`), at 127.0.0.1 (no name lookup),
+#      on ports of their own;
 #   3. extracts the README's script (the ```sh block after "A Slurm job array:") so the two
 #      cannot drift, and submits it as an array of N tasks (N = min(4, CPUs), at least 2),
 #      CPUs per task = CPUs / N;
@@ -86,7 +87,7 @@ for _ in $(seq 100); do [ -S "$tmp/munge.sock" ] && break; sleep 0.1; done
 port=$((20000 + RANDOM % 20000))
 cat >"$tmp/slurm.conf" <<EOF
 ClusterName=psccheck
-SlurmctldHost=$host
+SlurmctldHost=$host(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 SlurmctldPort=$port
@@ -111,7 +112,7 @@ JobAcctGatherType=jobacct_gather/none
 AccountingStorageType=accounting_storage/none
 SlurmctldTimeout=30
 SlurmdTimeout=30
-$node State=UNKNOWN
+$node NodeAddr=127.0.0.1 State=UNKNOWN
 PartitionName=check Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
 export SLURM_CONF=$tmp/slurm.conf
