@@ -459,7 +459,15 @@ fn problem_result(
             modes: None,
             manoeuvre_time: setup.torb_cmd.duration(),
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
-            metrics: torb_metrics,
+            metrics: MetricsOut {
+                // 100 by definition where TORB is the reference (its re-simulation to the
+                // response horizon agrees with the reference's only to ~1e-11)
+                vib_pct_of_torb: match setup.torb_vib_sim.kind {
+                    ReferenceKind::Torb => 100.0,
+                    ReferenceKind::Step => torb_metrics.vib_pct_of_torb,
+                },
+                ..torb_metrics
+            },
             linear_residual: setup.torb_linear_residual,
             check: end_check(&setup.torb_cmd, &problem.limits),
             impulses: Vec::new(),

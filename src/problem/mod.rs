@@ -141,6 +141,7 @@ pub struct Problem {
     /// "zvdd", "ei", "2hump_ei", "3hump_ei") designed on every coupled mode, or
     /// `{"kind": "zvd", "modes": [0], "label": "zvd-swing"}` on chosen modes.
     #[serde(default)]
+    #[schemars(schema_with = "baselines_schema")]
     pub baselines: Vec<BaselineSpec>,
     /// What "checked" means for a design.
     #[serde(default)]
@@ -253,6 +254,28 @@ impl PlantSpec {
     }
 }
 
+/// The shaper names `baselines` accepts (the schema's enumeration; `command::shapers` parses
+/// exactly these).
+pub const BASELINE_NAMES: [&str; 7] = ["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"];
+
+fn baselines_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({
+        "type": "array",
+        "items": {"oneOf": [
+            {"type": "string", "enum": BASELINE_NAMES},
+            {"type": "object",
+             "properties": {
+                 "kind": {"type": "string", "enum": BASELINE_NAMES},
+                 "modes": {"type": "array", "items": {"type": "integer", "minimum": 0}},
+                 "label": {"type": "string"}
+             },
+             "required": ["kind"],
+             "additionalProperties": false}
+        ]},
+        "default": []
+    })
+}
+
 /// Most τ points of a frontier.
 pub(crate) const MAX_FRONTIER_POINTS: usize = 201;
 
@@ -275,6 +298,7 @@ pub struct FrontierTauSpec {
     pub range: [f64; 2],
     /// Number of τ values, in [2, 201].
     #[schemars(range(min = 2, max = MAX_FRONTIER_POINTS))]
+    #[serde(deserialize_with = "count::count")]
     pub points: usize,
 }
 
@@ -326,7 +350,7 @@ pub enum PlantSpec {
         #[serde(default = "default_gravity")]
         gravity: f64,
         /// Retained sloshing modes n (N = n + 1 coordinates).
-        #[serde(default = "default_modes")]
+        #[serde(default = "default_modes", deserialize_with = "count::count")]
         #[schemars(range(min = 1, max = MAX_MODES))]
         modes: usize,
     },
@@ -402,7 +426,7 @@ pub struct Limits {
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
     /// Sloshing modes of the simulated tank (default: the design plant's).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "count::option")]
     #[schemars(range(min = 1, max = MAX_MODES))]
     pub modes: Option<usize>,
     /// Output sample step (s), default 0.01.
@@ -500,7 +524,7 @@ pub struct DesignSpec {
     #[serde(default)]
     pub scan: bool,
     /// Polynomial degrees beyond the minimal 2N+1 / 2N+3 / 2N+5 coefficients.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "count::count")]
     pub extra_degrees: usize,
     /// What the free coefficients minimise (default ∫ü² where there are any).
     #[serde(default)]
@@ -539,7 +563,7 @@ pub enum ObjectiveSpec {
         #[serde(default = "default_delta")]
         delta: f64,
         /// The modes that get targets (0-based), default all.
-        #[serde(default)]
+        #[serde(default, deserialize_with = "count::option_list")]
         modes: Option<Vec<usize>>,
         /// Residual allowed at each target (0: equality rows).
         #[serde(default)]
@@ -560,7 +584,7 @@ pub enum ObjectiveSpec {
         #[serde(default)]
         cable_length: Option<f64>,
         /// Samples per band.
-        #[serde(default = "default_points")]
+        #[serde(default = "default_points", deserialize_with = "count::count")]
         points: usize,
     },
 }
@@ -606,8 +630,10 @@ pub(crate) const MAX_MONTE_CARLO_DAMPING: f64 = 0.5;
 #[serde(deny_unknown_fields)]
 pub struct MonteCarloSpec {
     /// Number of random plants, 1 to 100000.
+    #[serde(deserialize_with = "count::count")]
     pub samples: usize,
     /// Seed of the generator (ChaCha8, one stream per sample).
+    #[serde(deserialize_with = "count::count")]
     pub seed: u64,
     /// Relative spread of the liquid depth: nominal × (1 + factor).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -645,6 +671,7 @@ pub struct SweepSpec {
     /// Smallest and largest relative factor.
     pub range: [f64; 2],
     /// Evenly spaced factors over the range.
+    #[serde(deserialize_with = "count::count")]
     pub points: usize,
 }
 
@@ -653,8 +680,10 @@ pub struct SweepSpec {
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
     /// Depth factors.
+    #[serde(deserialize_with = "count::count")]
     pub depth_points: usize,
     /// Cable-length factors.
+    #[serde(deserialize_with = "count::count")]
     pub cable_points: usize,
     /// Relative depth range, default the depth sweep's or [-0.3, 0.3].
     #[serde(default)]
@@ -681,6 +710,7 @@ fn default_tolerance_pct() -> f64 {
 }
 
 mod checks;
+mod count;
 mod parse;
 mod validate;
 pub use parse::load_problem;
