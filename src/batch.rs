@@ -144,6 +144,9 @@ pub fn check_collisions(loaded: &[Loaded]) -> Result<(), String> {
 
 /// The message of a panic payload.
 fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    if payload.is::<crate::interrupt::Cancelled>() {
+        return "cancelled".into();
+    }
     payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())

@@ -7,6 +7,7 @@
 //!
 //! | module | holds |
 //! |---|---|
+//! | [`interrupt`] | the process-wide cancel flag (Ctrl-C from Python) and progress counters |
 //! | [`numeric`] | small shared helpers (`max_abs`) |
 //! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
 //! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
@@ -64,6 +65,7 @@ pub mod design;
 pub mod error;
 pub mod files;
 pub mod frontier;
+pub mod interrupt;
 pub mod numeric;
 pub mod plant;
 pub mod problem;

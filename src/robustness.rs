@@ -323,6 +323,7 @@ impl SweepShape {
             }
         }
         for (i, s) in self.monte_carlo.iter().flat_map(|m| m.1.iter().enumerate()) {
+            crate::interrupt::check();
             let plant = monte_carlo::sample_plant(base, s);
             let zeta = s
                 .damping_ratio
@@ -353,6 +354,7 @@ impl SweepPlan {
                 |UnitPlant {
                      plant, nonlinear, ..
                  }| {
+                    crate::interrupt::check();
                     let ss = plant.linear().state_space();
                     (plant, ss, nonlinear)
                 },

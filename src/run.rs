@@ -269,10 +269,15 @@ pub fn run_problem_with(
 ) -> Result<ProblemRun, InputError> {
     use rayon::prelude::*;
     let setup = prepare(problem)?;
+    crate::interrupt::plan(problem.designs.len());
     let solved: Vec<Solved> = problem
         .designs
         .par_iter()
-        .map(|d| solve_design(&setup, d))
+        .map(|d| {
+            let s = solve_design(&setup, d);
+            crate::interrupt::done(1);
+            s
+        })
         .collect::<Result<_, _>>()?;
     // The responses are simulated to one horizon after the longest command (TORB included).
     let horizon = setup.response_horizon(
@@ -330,9 +335,11 @@ pub fn run_problem_with(
             plan.shape.sweep_unit_count(),
         );
         let mut reports = Vec::new();
+        crate::interrupt::plan(cmds.len() + frontier_cmds.len());
         for (ci, cmd) in cmds.iter().enumerate() {
             let takes = |u: usize| selection.takes(index, layout[ci].0 + u);
             let values = plan.unit_values(cmd, &takes)?;
+            crate::interrupt::done(1);
             match selection {
                 Selection::All => reports.push(
                     plan.shape
@@ -353,6 +360,7 @@ pub fn run_problem_with(
             match selection {
                 Selection::All => {
                     let widths = frontier_widths(&plan, &frontier_cmds)?;
+                    crate::interrupt::done(frontier_cmds.len());
                     attach_frontier(&mut result, widths);
                 }
                 _ => {
@@ -361,6 +369,7 @@ pub fn run_problem_with(
                         let (first, count) = layout[ci];
                         let takes = |u: usize| u < count && selection.takes(index, first + u);
                         let values = plan.unit_values(cmd, &takes)?;
+                        crate::interrupt::done(1);
                         units.extend(
                             values
                                 .into_iter()

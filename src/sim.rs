@@ -508,6 +508,7 @@ impl Integrator {
         let mut t = t0;
         f.eval(f.forcing(&[t])[0], y, &mut self.k[..n]);
         loop {
+            crate::interrupt::check();
             if self.steps + self.rejected >= MAX_STEPS {
                 return Err(SimError::TooManySteps { t });
             }
@@ -957,6 +958,7 @@ impl LaneIntegrator {
         let mut hs = [0.0; L];
         let (atol, rtol) = (Lanes::splat(self.opts.atol), Lanes::splat(self.opts.rtol));
         while active.iter().any(|a| *a) {
+            crate::interrupt::check();
             for l in 0..L {
                 if !active[l] {
                     hs[l] = 0.0;

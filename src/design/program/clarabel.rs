@@ -102,7 +102,10 @@ impl Reduced {
                 .build()
                 .expect("static clarabel settings are valid");
             let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, settings)?;
+            // Stops between interior-point iterations when the run is cancelled.
+            solver.set_termination_callback(|_: &_| crate::interrupt::requested());
             solver.solve();
+            crate::interrupt::check();
             Ok::<_, clarabel::solver::SolverError>(solver)
         };
         let solver = match attempt(false) {
