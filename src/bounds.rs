@@ -143,7 +143,29 @@ fn check_units(p: &Problem, sim_plant: &Plant) -> Result<(), InputError> {
     let Some(r) = &p.robustness else {
         return Ok(());
     };
-    let units = SweepShape::new(r).unit_plants(sim_plant);
+    stiff_units(&SweepShape::new(r), sim_plant)
+}
+
+/// Relative factors of one parameter evaluated outside a problem file (the Python binding's
+/// `Design.sweep`), already within a sweep's bounds ([`crate::problem::validate_factors`]):
+/// every perturbed plant must keep positive stiffness, as [`check_perturbations`] asks of a
+/// problem file's sweeps.
+pub fn check_factor_plants(
+    sim_plant: &Plant,
+    parameter: crate::reference::Parameter,
+    factors: &[f64],
+) -> Result<(), InputError> {
+    let shape = SweepShape {
+        tolerance_pct: 0.0,
+        sweeps: vec![(parameter, factors.to_vec())],
+        grid: None,
+        monte_carlo: None,
+    };
+    stiff_units(&shape, sim_plant)
+}
+
+fn stiff_units(shape: &SweepShape, sim_plant: &Plant) -> Result<(), InputError> {
+    let units = shape.unit_plants(sim_plant);
     match units.iter().find(|u| !u.plant.has_positive_stiffness()) {
         Some(u) => Err(fail(
             u.field.clone(),

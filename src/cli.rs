@@ -188,6 +188,20 @@ fn run_cmd(file: PathBuf, out: Option<PathBuf>, timings: bool) -> Result<Exit, F
     };
     match out {
         None => {
+            let exports: Vec<&str> = run
+                .result
+                .designs
+                .iter()
+                .zip(&problem.designs)
+                .filter(|(_, spec)| crate::problem::export_of(&problem, spec).is_some())
+                .map(|(d, _)| d.label.as_str())
+                .collect();
+            if !exports.is_empty() {
+                eprintln!(
+                    "psc: note: `export` of {} is written only with --out DIR (the trajectory CSV is a file, not part of the printed JSON)",
+                    exports.join(", ")
+                );
+            }
             print!(
                 "{}",
                 report::to_json(&run.result, timings).map_err(internal)?

@@ -587,4 +587,4 @@ mod checks;
 mod parse;
 mod validate;
 pub use parse::load_problem;
-pub use validate::validate_problem;
+pub use validate::{validate_factors, validate_problem};

@@ -28,6 +28,17 @@ const ROOT: &str = "(root)";
 /// assert_eq!(e.value, "-9.0");
 /// ```
 pub fn load_problem(text: &str) -> Result<Problem, InputError> {
+    // The file cap, for text that never was a file (the Python binding's dicts and strings).
+    if text.len() as u64 > super::MAX_FILE_BYTES {
+        return fail(
+            "(problem)",
+            format!("{} bytes", text.len()),
+            format!(
+                "a problem is at most {} bytes (4 MiB) of JSON, as a problem file",
+                super::MAX_FILE_BYTES
+            ),
+        );
+    }
     let mut de = serde_json::Deserializer::from_str(text);
     let parsed: Result<Problem, _> = serde_path_to_error::deserialize(&mut de);
     // A second, untyped parse: used to check the document's shape and to pin down paths

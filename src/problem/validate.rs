@@ -778,11 +778,16 @@ fn sweep(at: &str, s: &SweepSpec) -> Check {
     count_in(&format!("{at}.points"), s.points, 3, 2001)
 }
 
+/// The smallest (exclusive) and largest relative factor of a sweep: the parameter stays
+/// above 5 % of nominal and at most 4 × nominal.
+const RELATIVE_FACTORS: (f64, f64) = (-0.95, 3.0);
+
 /// Relative factors [a, b] around the nominal 0.
 fn relative_range(path: &str, [a, b]: [f64; 2]) -> Check {
     finite(&format!("{path}[0]"), a)?;
     finite(&format!("{path}[1]"), b)?;
-    if -0.95 < a && a < 0.0 && 0.0 < b && b <= 3.0 {
+    let (lo, hi) = RELATIVE_FACTORS;
+    if lo < a && a < 0.0 && 0.0 < b && b <= hi {
         return Ok(());
     }
     let value = format!("[{}, {}]", num(a), num(b));
@@ -791,6 +796,47 @@ fn relative_range(path: &str, [a, b]: [f64; 2]) -> Check {
         value,
         "must be [a, b] with -0.95 < a < 0 < b ≤ 3 (relative factors; the nominal 0 must lie inside)",
     )
+}
+
+/// Relative factors evaluated one by one outside a problem file (the Python binding's
+/// `Design.sweep`), under a problem file's sweep bounds: `parameter` (`depth`, `cable_length`
+/// or `frequency`) is one the plant has, every factor is finite in (−0.95, 3] and the deepest
+/// depth stays below the container's height. Errors name `factors[i]`.
+///
+/// ```
+/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
+/// let p = psc::problem::load_problem(&text).unwrap();
+/// assert!(psc::problem::validate_factors(&p, "depth", &[-0.5, 0.0, 3.0]).is_ok());
+/// let e = psc::problem::validate_factors(&p, "frequency", &[0.1, 1e8]).unwrap_err();
+/// assert_eq!(e.path, "factors[1]");
+/// assert_eq!(e.value.parse::<f64>().unwrap(), 1e8);
+/// assert!(psc::problem::validate_factors(&p, "depth", &[f64::NAN]).is_err());
+/// ```
+pub fn validate_factors(p: &Problem, parameter: &str, factors: &[f64]) -> Check {
+    let plant = validate_plant(&p.plant)?;
+    if parameter != "frequency" {
+        let hint = format!("; a `{}` plant may only sweep `frequency`", plant.kind);
+        plant.tank_only("parameter", format!("{parameter:?}"), &hint)?;
+    }
+    let (lo, hi) = RELATIVE_FACTORS;
+    for (i, &f) in factors.iter().enumerate() {
+        let path = format!("factors[{i}]");
+        finite(&path, f)?;
+        if !(lo < f && f <= hi) {
+            let allowed = format!(
+                "a relative factor must be in ({}, {}], as a problem file's sweep range",
+                num(lo),
+                num(hi)
+            );
+            return fail(path, num(f), allowed);
+        }
+    }
+    if parameter == "depth"
+        && let Some((i, &deepest)) = factors.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))
+    {
+        depth_fits(&format!("factors[{i}]"), [deepest, deepest], &plant, "")?;
+    }
+    Ok(())
 }
 
 /// The deepest swept depth must stay inside the container.

@@ -68,7 +68,7 @@ fn baseline_row(out: &mut String, kind: &str, b: &BaselineResult) {
 
 /// A row for TORB (`kind` torb), each design (design) and each baseline (baseline), under
 /// [`DESIGNS_HEADER`].
-pub(crate) fn designs_csv(result: &ProblemResult) -> String {
+pub fn designs_csv(result: &ProblemResult) -> String {
     let mut out = String::from(DESIGNS_HEADER);
     out.push('\n');
     baseline_row(&mut out, "torb", &result.torb);
@@ -97,7 +97,7 @@ pub(crate) fn designs_csv(result: &ProblemResult) -> String {
 /// format under [`SWEEP_HEADER`]: owner (torb, design or baseline), label, parameter
 /// (depth, cable_length or frequency), relative factor (nominal × (1 + factor)), Vib% of
 /// TORB. `None` when nothing was swept.
-pub(crate) fn sweep_csv(result: &ProblemResult) -> Option<String> {
+pub fn sweep_csv(result: &ProblemResult) -> Option<String> {
     let mut owners: Vec<(&str, &str, Option<&RobustnessOut>)> =
         vec![("torb", &result.torb.label, result.torb.robustness.as_ref())];
     owners.extend(
@@ -142,7 +142,7 @@ pub(crate) const FRONTIER_HEADER: &str = "kind,label,tau_s,manoeuvre_time_s,stat
 /// The frontier: a row per (family, τ) point (`kind` family) and per baseline (baseline),
 /// under [`FRONTIER_HEADER`]; `open` lists the parameters whose band reaches the sweep's end
 /// (`;`-separated), `pareto` those whose Pareto set holds the point.
-pub(crate) fn frontier_csv(result: &ProblemResult) -> Option<String> {
+pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
     use crate::frontier::PARAMETERS;
     use crate::result::{ParetoPoint, Widths};
     let f = result.frontier.as_ref()?;
@@ -209,10 +209,7 @@ pub(crate) fn frontier_csv(result: &ProblemResult) -> Option<String> {
 /// One row per Monte Carlo sample: its index, the drawn factors (damping_ratio empty where it
 /// is not drawn) and the Vib% of TORB of every command with a Monte Carlo report (designs by
 /// label, then baselines as `<label> (shaper)`). `None` without `robustness.monte_carlo`.
-pub(crate) fn monte_carlo_csv(
-    setup: &crate::reference::Setup,
-    result: &ProblemResult,
-) -> Option<String> {
+pub fn monte_carlo_csv(setup: &crate::reference::Setup, result: &ProblemResult) -> Option<String> {
     let spec = setup.problem.robustness.as_ref()?;
     let (_, samples) = crate::robustness::SweepShape::new(spec).monte_carlo?;
     let cols: Vec<(String, &[f64])> = super::plots::owners(result)

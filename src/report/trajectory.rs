@@ -13,12 +13,12 @@ use crate::command::Command;
 use crate::plant::Plant;
 use crate::reference::Setup;
 use crate::result::DesignResult;
-use crate::run::ExportPoints;
+use crate::run::{ExportPoints, ProblemRun};
 use crate::sim::SimError;
 
 /// The header of a trajectory file on a plant with `coordinates` coordinates: θ and Σ q_i for
 /// tanks, else the first coordinate and the sum of the others.
-pub(crate) fn trajectory_header(plant: &Plant) -> String {
+pub fn trajectory_header(plant: &Plant) -> String {
     let n = plant.coordinates();
     let response = match plant {
         Plant::Tank(_) => "theta_rad,sum_q_m".to_string(),
@@ -65,6 +65,26 @@ pub(crate) fn trajectory_csv(
     })
 }
 
+/// The rows of a design's trajectory file as numbers (columns as [`trajectory_header`]), from
+/// the run's export simulation: what the file prints, for callers that want arrays (the Python
+/// binding). `None` where the design has no command or no `export`.
+pub fn trajectory_rows(run: &ProblemRun, design: usize) -> Option<Result<Vec<Vec<f64>>, String>> {
+    let setup = &run.setup;
+    let d = run.result.designs.get(design)?;
+    let spec = setup.problem.designs.get(design)?;
+    let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
+    let c = d.basis_coefficients.as_ref()?;
+    let cmd = Command::psc(c, d.tau?, d.cruise_time?);
+    let label = &d.label;
+    Some(
+        match run.responses.exports.get(design).and_then(Option::as_ref) {
+            Some(Ok(traj)) => rows(setup, label, &cmd, rate_hz, traj),
+            Some(Err(e)) => Err(format!("trajectory of {label}: {e}")),
+            None => Err(format!("trajectory of {label}: not simulated")),
+        },
+    )
+}
+
 fn render(
     setup: &Setup,
     label: &str,
@@ -72,12 +92,29 @@ fn render(
     rate_hz: f64,
     traj: &ExportPoints,
 ) -> Result<String, String> {
+    let mut out = trajectory_header(&setup.sim_plant);
+    out.push('\n');
+    for row in rows(setup, label, cmd, rate_hz, traj)? {
+        let cells: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// t, u, u̇, ü and the response columns at each sample (the last exactly at T).
+fn rows(
+    setup: &Setup,
+    label: &str,
+    cmd: &Command,
+    rate_hz: f64,
+    traj: &ExportPoints,
+) -> Result<Vec<Vec<f64>>, String> {
     let (printed, eval) = sample_times(cmd.duration(), rate_hz);
     let kin = cmd.kinematics_at(&eval);
     let n = setup.sim_plant.coordinates();
     let last = printed.len() - 1;
-    let mut out = trajectory_header(&setup.sim_plant);
-    out.push('\n');
+    let mut out = Vec::with_capacity(printed.len());
     for (k, (t, q)) in printed.iter().zip(&kin).enumerate() {
         let x = if k == last {
             &traj.at_end
@@ -86,16 +123,11 @@ fn render(
                 .get(k)
                 .ok_or_else(|| format!("trajectory of {label}: no simulated sample {k}"))?
         };
-        let mut cells = vec![t, &q.position, &q.velocity, &q.acceleration]
-            .into_iter()
-            .map(|v| format!("{v}"))
-            .collect::<Vec<_>>();
-        cells.push(format!("{}", x[0]));
+        let mut row = vec![*t, q.position, q.velocity, q.acceleration, x[0]];
         if n > 1 {
-            cells.push(format!("{}", x[1]));
+            row.push(x[1]);
         }
-        out.push_str(&cells.join(","));
-        out.push('\n');
+        out.push(row);
     }
     Ok(out)
 }
