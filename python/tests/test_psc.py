@@ -205,8 +205,9 @@ def test_simulate(unsmooth, table3):
     assert n == int(3.32 / 0.01 + 1e-9) + 1
     for k in ("t", "theta", "q_sum"):
         assert s[k].shape == (n,) and s[k].dtype == np.float64
-    assert s["q"].shape == (1, n) and s["x"].shape == (n, 4)
-    assert np.array_equal(s["q_sum"], s["q"].sum(axis=0))
+    assert s["q"].shape == (n, 1) and s["x"].shape == (n, 4)  # time first
+    assert np.array_equal(s["q_sum"], s["q"].sum(axis=1))
+    assert np.array_equal(s["q"], s["x"][:, 1:2]) and np.array_equal(s["theta"], s["x"][:, 0])
     # The result's peak surface elevation and Q come from this very simulation.
     m = by_label(table3, "unsmooth")["metrics"]
     assert np.max(np.abs(s["q_sum"])) * 1e3 == pytest.approx(m["peak_surface_mm"], rel=1e-12)
