@@ -356,19 +356,6 @@ fn run_problem(
     })
 }
 
-/// The result JSON text of one problem, exactly as `psc run FILE` prints it.
-fn run_text(
-    py: Python<'_>,
-    problem: &Bound<'_, PyAny>,
-    threads: Option<usize>,
-    timings: bool,
-    out: Option<PathBuf>,
-    progress: Option<&Bound<'_, PyAny>>,
-) -> PyResult<String> {
-    let run = run_problem(py, problem, threads, timings, out, progress)?;
-    psc_core::report::to_json(&run.result, timings).map_err(InternalError::new_err)
-}
-
 /// run(problem, *, threads=None, timings=False, out=None, progress=None) -> dict
 ///
 /// Designs, simulates and checks every design of one problem: the result contract of
@@ -401,8 +388,7 @@ fn run<'py>(
     out: Option<PathBuf>,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let text = run_text(py, problem, threads, timings, out, progress)?;
-    json_loads(py, &text)
+    solve(py, problem, threads, timings, out, progress)?.to_dict(py)
 }
 
 /// run_json(problem, *, threads=None, timings=False, out=None, progress=None) -> str
@@ -419,7 +405,7 @@ fn run_json(
     out: Option<PathBuf>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<String> {
-    run_text(py, problem, threads, timings, out, progress)
+    Ok(solve(py, problem, threads, timings, out, progress)?.json)
 }
 
 /// solve(problem, *, threads=None, timings=False, out=None, progress=None) -> psc.Result

@@ -89,7 +89,7 @@ impl SolveResult {
     }
 
     /// The result contract as a dict: exactly psc.run(problem).
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    pub(crate) fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         json_loads(py, &self.json)
     }
 
