@@ -26,6 +26,21 @@ def heavy_problem():
     return p
 
 
+def minimax_problem():
+    """One design of about a minute, nearly all of it inside clarabel: minimax over a 41 × 41
+    depth × cable-length band on a ten-mode tank with 16 extra degrees."""
+    p = json.loads(ROBUST_HW01.read_text())
+    p["name"] = "heavy-minimax"
+    del p["robustness"]
+    p["baselines"] = []
+    p["plant"]["modes"] = 10
+    objective = {"kind": "minimax", "depth": 0.15, "cable_length": 0.3, "points": 41}
+    p["designs"] = [
+        {"label": "minimax", "smoothness": "smooth", "tau": 1.6, "extra_degrees": 16, "objective": objective}
+    ]
+    return p
+
+
 # The child prints READY once psc is running, then blocks in psc.run.
 CHILD = """
 import json, sys, threading, time, psc
@@ -41,7 +56,10 @@ except KeyboardInterrupt:
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child process")
-def test_ctrl_c_stops_a_long_run():
+@pytest.mark.parametrize("problem, wait", [(heavy_problem, 1.0), (minimax_problem, 4.0)])
+def test_ctrl_c_stops_a_long_run(problem, wait):
+    # Monte Carlo: stops inside the integrator's loop (or while the sample plants are built);
+    # minimax: inside one design's clarabel solve (its termination callback).
     child = subprocess.Popen(
         [sys.executable, "-c", CHILD],
         stdin=subprocess.PIPE,
@@ -49,11 +67,11 @@ def test_ctrl_c_stops_a_long_run():
         stderr=subprocess.PIPE,
         text=True,
     )
-    child.stdin.write(json.dumps(heavy_problem()))
+    child.stdin.write(json.dumps(problem()))
     child.stdin.close()
     try:
         assert child.stdout.readline().strip() == "READY"
-        time.sleep(1.0)  # well inside the Monte Carlo units
+        time.sleep(wait)  # well inside the long unit
         sent = time.monotonic()
         child.send_signal(signal.SIGINT)
         line = child.stdout.readline().split()
