@@ -55,14 +55,17 @@ pub(crate) fn trajectory_csv(
     rate_hz: f64,
     simulated: Option<&Result<ExportPoints, SimError>>,
 ) -> Option<Result<String, String>> {
-    let c = design.basis_coefficients.as_ref()?;
-    let cmd = Command::psc(c, design.tau?, design.cruise_time?);
-    let label = &design.label;
-    Some(match simulated {
-        Some(Ok(traj)) => render(setup, label, &cmd, rate_hz, traj),
-        Some(Err(e)) => Err(format!("trajectory of {label}: {e}")),
-        None => Err(format!("trajectory of {label}: not simulated")),
-    })
+    let rows = design_rows(setup, design, rate_hz, simulated)?;
+    Some(rows.map(|rows| {
+        let mut out = trajectory_header(&setup.sim_plant);
+        out.push('\n');
+        for row in rows {
+            let cells: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
+            out.push_str(&cells.join(","));
+            out.push('\n');
+        }
+        out
+    }))
 }
 
 /// The rows of a design's trajectory file as numbers (columns as [`trajectory_header`]), from
@@ -70,36 +73,27 @@ pub(crate) fn trajectory_csv(
 /// binding). `None` where the design has no command or no `export`.
 pub fn trajectory_rows(run: &ProblemRun, design: usize) -> Option<Result<Vec<Vec<f64>>, String>> {
     let setup = &run.setup;
-    let d = run.result.designs.get(design)?;
     let spec = setup.problem.designs.get(design)?;
     let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
-    let c = d.basis_coefficients.as_ref()?;
-    let cmd = Command::psc(c, d.tau?, d.cruise_time?);
-    let label = &d.label;
-    Some(
-        match run.responses.exports.get(design).and_then(Option::as_ref) {
-            Some(Ok(traj)) => rows(setup, label, &cmd, rate_hz, traj),
-            Some(Err(e)) => Err(format!("trajectory of {label}: {e}")),
-            None => Err(format!("trajectory of {label}: not simulated")),
-        },
-    )
+    let simulated = run.responses.exports.get(design).and_then(Option::as_ref);
+    design_rows(setup, run.result.designs.get(design)?, rate_hz, simulated)
 }
 
-fn render(
+/// The rows of a design with a solution (None without one).
+fn design_rows(
     setup: &Setup,
-    label: &str,
-    cmd: &Command,
+    design: &DesignResult,
     rate_hz: f64,
-    traj: &ExportPoints,
-) -> Result<String, String> {
-    let mut out = trajectory_header(&setup.sim_plant);
-    out.push('\n');
-    for row in rows(setup, label, cmd, rate_hz, traj)? {
-        let cells: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
-        out.push_str(&cells.join(","));
-        out.push('\n');
-    }
-    Ok(out)
+    simulated: Option<&Result<ExportPoints, SimError>>,
+) -> Option<Result<Vec<Vec<f64>>, String>> {
+    let c = design.basis_coefficients.as_ref()?;
+    let cmd = Command::psc(c, design.tau?, design.cruise_time?);
+    let label = &design.label;
+    Some(match simulated {
+        Some(Ok(traj)) => rows(setup, label, &cmd, rate_hz, traj),
+        Some(Err(e)) => Err(format!("trajectory of {label}: {e}")),
+        None => Err(format!("trajectory of {label}: not simulated")),
+    })
 }
 
 /// t, u, u̇, ü and the response columns at each sample (the last exactly at T).
