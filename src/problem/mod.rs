@@ -714,4 +714,4 @@ mod count;
 mod parse;
 mod validate;
 pub use parse::load_problem;
-pub use validate::validate_problem;
+pub use validate::{validate_factors, validate_problem};
