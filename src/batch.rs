@@ -75,7 +75,26 @@ pub fn collect_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     if found.is_empty() {
         return Err("no problem files found".into());
     }
-    Ok(found)
+    Ok(once_each(found))
+}
+
+/// The files in order, each once: a file named twice (`p.json p.json`, or a file and its
+/// folder) runs once, at its first place. Files are compared by what they are (the same file
+/// under two spellings is one file).
+fn once_each(found: Vec<PathBuf>) -> Vec<PathBuf> {
+    let mut seen = std::collections::HashSet::new();
+    let named = found.len();
+    let once: Vec<PathBuf> = found
+        .into_iter()
+        .filter(|p| seen.insert(p.canonicalize().unwrap_or_else(|_| p.clone())))
+        .collect();
+    if once.len() < named {
+        eprintln!(
+            "psc: {} of the {named} problem files named are the same file named again: each file runs once",
+            named - once.len()
+        );
+    }
+    once
 }
 
 /// A file's name without its folder.
@@ -217,20 +236,42 @@ pub(crate) struct Tally {
     pub internal: usize,
 }
 
-/// Writes every finished problem's files, then SUMMARY.md and MANIFEST.txt. A problem whose
-/// files cannot be rendered or written becomes an internal failure in the summary; the others
-/// are written all the same.
+/// Every file a batch of these problems may write into its folder: each problem's
+/// [`output_files`], SUMMARY.md and MANIFEST.txt.
+pub fn planned_outputs(loaded: &[Loaded]) -> Vec<String> {
+    loaded
+        .iter()
+        .filter_map(|l| l.problem.as_ref().ok())
+        .flat_map(output_files)
+        .chain(["SUMMARY.md".to_string(), MANIFEST.to_string()])
+        .collect()
+}
+
+/// Refuses, before anything runs, a batch whose outputs in `out` would replace or remove one
+/// of its own input files (`psc batch DIR --out DIR`).
+pub fn check_out(out: &Path, outputs: &[String], inputs: &[PathBuf]) -> Result<(), String> {
+    files::inputs_in_the_way(out, outputs, inputs)
+}
+
+/// Writes every finished problem's files, then SUMMARY.md and MANIFEST.txt, under the
+/// folder's lock ([`files::lock_folder`]: a second writer waits). A problem whose files cannot
+/// be rendered becomes an internal failure in the summary; the others are written all the
+/// same. An `Err` is the file system's (the path and the OS error: a full disk, a read-only
+/// folder, an `--out` that is a file); the manifest written first still lists every file the
+/// batch may have written, so the next batch into the folder cleans them up.
 pub fn write_outputs(
     out: &Path,
     loaded: &[Loaded],
     outcomes: &mut [Outcome],
     timings: bool,
 ) -> Result<Vec<String>, String> {
+    let _lock = files::lock_folder(out)?;
+    files::begin_manifest(out, &planned_outputs(loaded))?;
     let mut written = Vec::new();
     for o in outcomes.iter_mut() {
         if let Outcome::Done(run) = o {
-            match report::write_all(out, run, timings) {
-                Ok(names) => written.extend(names),
+            match report::render_all(run, timings) {
+                Ok(rendered) => written.extend(report::write_rendered(out, rendered)?),
                 Err(e) => *o = Outcome::Failed(Failure::Internal(e)),
             }
         }
@@ -299,6 +340,7 @@ pub fn write_shard(
         .collect();
     let file = ShardFile::new(k, n, &sources, units);
     let text = serde_json::to_string(&file).map_err(|e| e.to_string())?;
+    let _lock = files::lock_folder(out)?;
     write_atomic(&out.join(ShardFile::file_name(k, n)), &text)
 }
 

@@ -1,12 +1,15 @@
 //! The `psc` command line: parses arguments (clap) and dispatches to `run`, `batch` (optionally
 //! one shard of it) and `merge`. Exit codes: 0 success, 2 bad input or usage (clap's own code
-//! for usage errors), 1 an internal failure of psc. Messages go to stderr, one line per
+//! for usage errors; also the environment's faults: an output folder that cannot be written,
+//! with the path and the OS error), 1 an internal failure of psc. Messages go to stderr, one line per
 //! problem, then detail.
 
 use crate::batch::{self, Failure, Loaded, Outcome, Tally};
 use crate::report;
 use crate::shard::Selection;
+use clap::builder::TypedValueParser;
 use clap::{Args, Parser, Subcommand};
+use std::ffi::OsStr;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -18,9 +21,10 @@ pub const MAX_THREADS: usize = 256;
 pub enum Exit {
     /// Every problem done.
     Ok = 0,
-    /// psc is at fault (a panic, an output that cannot be written).
+    /// psc is at fault (a panic, a file it cannot render).
     Internal = 1,
-    /// The input is at fault (usage, a bad problem file).
+    /// The input or the environment is at fault (usage, a bad problem file, an output folder
+    /// that cannot be written).
     BadInput = 2,
 }
 
@@ -45,11 +49,13 @@ enum Cmd {
         /// The problem file (JSON).
         problem: PathBuf,
         /// Write DIR/<name>.json, .md, .csv and the SVG figures instead of printing.
-        #[arg(long, value_name = "DIR", value_parser = non_empty_path)]
+        #[arg(long, value_name = "DIR", value_parser = non_empty_path())]
         out: Option<PathBuf>,
         /// Add clarabel's wall-clock solve times (makes runs differ).
         #[arg(long)]
         timings: bool,
+        #[command(flatten)]
+        threads: Threads,
     },
     /// Run every problem file (a folder means its *.json) in parallel.
     Batch {
@@ -58,9 +64,8 @@ enum Cmd {
         inputs: Vec<PathBuf>,
         #[command(flatten)]
         common: Common,
-        /// Worker threads (default: one per core).
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS as i64))]
-        threads: Option<u32>,
+        #[command(flatten)]
+        threads: Threads,
         /// Only the K-th of N parts of the work, written to DIR/SHARD-K-of-N.json for `psc merge`.
         #[arg(long, value_name = "K/N", value_parser = parse_shard)]
         shard: Option<(usize, usize)>,
@@ -78,9 +83,16 @@ enum Cmd {
 }
 
 #[derive(Args, Debug)]
+struct Threads {
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS as i64))]
+    threads: Option<u32>,
+}
+
+#[derive(Args, Debug)]
 struct Common {
     /// The output folder.
-    #[arg(long, value_name = "DIR", required = true, value_parser = non_empty_path)]
+    #[arg(long, value_name = "DIR", required = true, value_parser = non_empty_path())]
     out: PathBuf,
     /// No per-problem lines and no progress bar.
     #[arg(long, short)]
@@ -90,12 +102,15 @@ struct Common {
     timings: bool,
 }
 
-fn non_empty_path(s: &str) -> Result<PathBuf, String> {
-    if s.trim().is_empty() {
-        Err("must name a folder (an empty path is not the current folder)".into())
-    } else {
-        Ok(PathBuf::from(s))
-    }
+/// A path that is not empty or blank; any bytes otherwise (non-UTF-8 names included).
+fn non_empty_path() -> impl TypedValueParser<Value = PathBuf> {
+    clap::builder::OsStringValueParser::new().try_map(|s| {
+        if s.to_string_lossy().trim().is_empty() {
+            Err("must name a folder (an empty path is not the current folder)")
+        } else {
+            Ok(PathBuf::from(s))
+        }
+    })
 }
 
 fn parse_shard(v: &str) -> Result<(usize, usize), String> {
@@ -115,12 +130,14 @@ fn parse_shard(v: &str) -> Result<(usize, usize), String> {
 ///
 /// ```
 /// use psc::cli::{Exit, main_with_args};
-/// assert_eq!(main_with_args(&["schema".into()]), Exit::Ok as i32);
-/// assert_eq!(main_with_args(&["run".into(), "no-such-file.json".into()]), Exit::BadInput as i32);
-/// assert_eq!(main_with_args(&["frobnicate".into()]), Exit::BadInput as i32);
+/// assert_eq!(main_with_args(&["schema"]), Exit::Ok as i32);
+/// assert_eq!(main_with_args(&["run", "no-such-file.json"]), Exit::BadInput as i32);
+/// assert_eq!(main_with_args(&["frobnicate"]), Exit::BadInput as i32);
 /// ```
-pub fn main_with_args(args: &[String]) -> i32 {
-    let argv = std::iter::once("psc".to_string()).chain(args.iter().cloned());
+///
+/// Arguments are OS strings: a path that is not UTF-8 is a path like any other.
+pub fn main_with_args<S: AsRef<OsStr>>(args: &[S]) -> i32 {
+    let argv = std::iter::once(OsStr::new("psc")).chain(args.iter().map(AsRef::as_ref));
     let cli = match Cli::try_parse_from(argv) {
         Ok(c) => c,
         Err(e) => {
@@ -137,13 +154,14 @@ pub fn main_with_args(args: &[String]) -> i32 {
             problem,
             out,
             timings,
-        } => run_cmd(problem, out, timings),
+            threads,
+        } => run_cmd(problem, out, timings, threads.threads),
         Cmd::Batch {
             inputs,
             common,
             threads,
             shard,
-        } => batch_cmd(&inputs, &common, threads, shard),
+        } => batch_cmd(&inputs, &common, threads.threads, shard),
         Cmd::Merge { inputs, common } => merge_cmd(&inputs, &common),
         Cmd::Schema => {
             println!("{}", crate::problem::json_schema());
@@ -167,14 +185,31 @@ fn bad(m: impl std::fmt::Display) -> Failed {
     (Exit::BadInput, format!("psc: {m}"))
 }
 
-fn run_cmd(file: PathBuf, out: Option<PathBuf>, timings: bool) -> Result<Exit, Failed> {
+/// A pool of `threads` workers (default: one per core).
+fn pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failed> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.map_or(0, |t| t as usize))
+        .build()
+        .map_err(|e| internal(format!("cannot start threads: {e}")))
+}
+
+fn run_cmd(
+    file: PathBuf,
+    out: Option<PathBuf>,
+    timings: bool,
+    threads: Option<u32>,
+) -> Result<Exit, Failed> {
     let problem = batch::load_file(&file).map_err(|e| {
         (
             Exit::BadInput,
             format!("{}: bad input\n  {e}", file.display()),
         )
     })?;
-    let run = match batch::run_isolated(&problem, 0, Selection::All) {
+    if let Some(dir) = &out {
+        let outputs = crate::problem::output_files(&problem);
+        batch::check_out(dir, &outputs, std::slice::from_ref(&file)).map_err(bad)?;
+    }
+    let run = match pool(threads)?.install(|| batch::run_isolated(&problem, 0, Selection::All)) {
         Outcome::Done(run) => run,
         Outcome::Failed(Failure::BadInput(e)) => {
             return Err((
@@ -195,7 +230,9 @@ fn run_cmd(file: PathBuf, out: Option<PathBuf>, timings: bool) -> Result<Exit, F
             Ok(Exit::Ok)
         }
         Some(dir) => {
-            report::write_all(&dir, &run, timings).map_err(internal)?;
+            let rendered = report::render_all(&run, timings).map_err(internal)?;
+            let _lock = crate::files::lock_folder(&dir).map_err(bad)?;
+            report::write_rendered(&dir, rendered).map_err(bad)?;
             eprintln!(
                 "{}: ok ({} designs) → {}",
                 file.display(),
@@ -229,10 +266,13 @@ fn batch_cmd(
 ) -> Result<Exit, Failed> {
     let loaded = batch::load_all(inputs).map_err(bad)?;
     batch::check_collisions(&loaded).map_err(bad)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.map_or(0, |t| t as usize))
-        .build()
-        .map_err(|e| internal(format!("cannot start threads: {e}")))?;
+    let outputs = match shard {
+        None => batch::planned_outputs(&loaded),
+        Some((k, n)) => vec![crate::shard::ShardFile::file_name(k, n)],
+    };
+    let paths: Vec<PathBuf> = loaded.iter().map(|l| l.path.clone()).collect();
+    batch::check_out(&common.out, &outputs, &paths).map_err(bad)?;
+    let pool = pool(threads)?;
     let selection = match shard {
         Some((k, n)) => Selection::Shard { k, n },
         None => Selection::All,
@@ -243,10 +283,10 @@ fn batch_cmd(
     match shard {
         None => {
             batch::write_outputs(&common.out, &loaded, &mut outcomes, common.timings)
-                .map_err(internal)?;
+                .map_err(bad)?;
         }
         Some((k, n)) => {
-            batch::write_shard(&common.out, k, n, &loaded, &outcomes).map_err(internal)?;
+            batch::write_shard(&common.out, k, n, &loaded, &outcomes).map_err(bad)?;
         }
     }
     report_outcomes(&loaded, &outcomes, common.quiet);
@@ -255,7 +295,9 @@ fn batch_cmd(
 
 fn merge_cmd(inputs: &[PathBuf], common: &Common) -> Result<Exit, Failed> {
     let (loaded, mut outcomes) = batch::merge(inputs).map_err(bad)?;
-    batch::write_outputs(&common.out, &loaded, &mut outcomes, common.timings).map_err(internal)?;
+    let shards = crate::shard::shard_paths(inputs).map_err(bad)?;
+    batch::check_out(&common.out, &batch::planned_outputs(&loaded), &shards).map_err(bad)?;
+    batch::write_outputs(&common.out, &loaded, &mut outcomes, common.timings).map_err(bad)?;
     report_outcomes(&loaded, &outcomes, common.quiet);
     finish(batch::tally(&outcomes))
 }

@@ -3,9 +3,13 @@
 //!
 //! - Reads refuse anything that is not a regular file (`/dev/zero`, a pipe) and anything larger
 //!   than its cap, before reading it whole.
-//! - Writes go to a temporary file in the same folder, which is flushed to disk (`fsync`),
-//!   renamed into place, and the folder itself is synced, so a power cut leaves either the old
-//!   or the new file, never an empty one; the temporary file is removed on every error.
+//! - Writes go to a temporary file in the same folder (`O_CREAT | O_EXCL`, an unpredictable
+//!   `.psc-tmp-*` name), which is flushed to disk (`fsync`), renamed into place (replacing a
+//!   symlink at the destination, never writing through it), and the folder itself is synced,
+//!   so a power cut leaves either the old or the new file, never an empty one; the temporary
+//!   file is removed on every error.
+//! - [`lock_folder`]: every writer of an output folder holds an advisory lock on it (a second
+//!   one waits) and, under it, sweeps psc's own stale temporary files.
 //! - `MANIFEST.txt` lists the files a batch wrote into its folder. A later batch into the same
 //!   folder removes the files the old manifest lists and the new run does not write (never any
 //!   other file), so no stale result survives beside a new SUMMARY.md.
@@ -58,7 +62,40 @@ fn sync_dir(dir: &Path) -> std::io::Result<()> {
     }
 }
 
+/// The name prefix of psc's temporary files (`.psc-tmp-` and random characters).
+pub const TEMP_PREFIX: &str = ".psc-tmp-";
+
+/// Whether `name` is one of psc's own temporary files: today's `.psc-tmp-*`, or the
+/// `.NAME.tmp-PID` of psc versions before it.
+fn temporary_name(name: &str) -> bool {
+    if name.starts_with(TEMP_PREFIX) {
+        return true;
+    }
+    name.starts_with('.')
+        && name.rsplit_once(".tmp-").is_some_and(|(head, pid)| {
+            head.len() > 1 && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit())
+        })
+}
+
+/// Creates `dir` (with its parents), naming the folder and the OS error when it cannot.
+fn create_folder(dir: &Path) -> Result<(), String> {
+    if let Ok(meta) = std::fs::metadata(dir)
+        && !meta.is_dir()
+    {
+        return Err(format!(
+            "{}: is not a folder (the output must be a folder)",
+            dir.display()
+        ));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))
+}
+
 /// Writes `text` to `path` atomically and durably.
+///
+/// The temporary file is created beside `path` with `O_CREAT | O_EXCL` and an unpredictable
+/// name (`tempfile`), so no planted file or symlink is ever written through; the rename then
+/// replaces whatever is at `path` — a symlink there is replaced, its target never touched.
 ///
 /// ```
 /// let dir = std::env::temp_dir().join(format!("psc-doc-{}", std::process::id()));
@@ -75,28 +112,75 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    std::fs::create_dir_all(dir)
-        .map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let written = File::create(&tmp)
-        .and_then(|mut f| {
-            f.write_all(text.as_bytes())?;
-            f.sync_all()
-        })
-        .map_err(|e| format!("{}: cannot write: {e}", tmp.display()))
-        .and_then(|_| {
-            std::fs::rename(&tmp, path)
-                .map_err(|e| format!("{}: cannot rename into place: {e}", path.display()))
-        });
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    create_folder(dir)?;
+    // Dropping the temporary file on any error below removes it.
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(TEMP_PREFIX);
+    #[cfg(unix)]
+    {
+        // The mode of a plain `File::create` (0666 less the umask), not tempfile's 0600.
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    written?;
+    let mut tmp = builder
+        .tempfile_in(dir)
+        .map_err(|e| format!("{}: cannot create a file: {e}", dir.display()))?;
+    tmp.write_all(text.as_bytes())
+        .and_then(|_| tmp.as_file().sync_all())
+        .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+    tmp.persist(path)
+        .map_err(|e| format!("{}: cannot rename into place: {}", path.display(), e.error))?;
     sync_dir(dir).map_err(|e| format!("{}: cannot sync folder: {e}", dir.display()))
+}
+
+/// An advisory lock on an output folder (`flock` on the folder itself, so no lock file is
+/// created), held until dropped. Every psc writer of a folder takes it: a second writer waits.
+pub struct FolderLock {
+    _handle: File,
+}
+
+/// Creates `dir` if needed and locks it for writing. When another psc (another process, or
+/// another thread of the Python binding) holds the lock, says so on stderr and waits for it.
+/// Under the lock, removes psc's own stale temporary files left in `dir` by a killed run.
+pub fn lock_folder(dir: &Path) -> Result<FolderLock, String> {
+    create_folder(dir)?;
+    let handle =
+        File::open(dir).map_err(|e| format!("{}: cannot open folder: {e}", dir.display()))?;
+    match handle.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            eprintln!(
+                "psc: {}: another psc is writing into this folder; waiting for it to finish",
+                dir.display()
+            );
+            handle
+                .lock()
+                .map_err(|e| format!("{}: cannot lock folder: {e}", dir.display()))?;
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(format!("{}: cannot lock folder: {e}", dir.display()));
+        }
+    }
+    sweep_temporaries(dir)?;
+    Ok(FolderLock { _handle: handle })
+}
+
+/// Removes psc's own temporary files (or symlinks of that name) from `dir`: only called
+/// under the folder's lock, when no psc is writing there.
+fn sweep_temporaries(dir: &Path) -> Result<(), String> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: cannot list folder: {e}", dir.display()))?;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let is_temp = name.to_str().is_some_and(temporary_name);
+        let plain = e.file_type().is_ok_and(|t| t.is_file() || t.is_symlink());
+        if is_temp && plain {
+            let p = e.path();
+            std::fs::remove_file(&p)
+                .map_err(|e| format!("{}: cannot remove stale temporary file: {e}", p.display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// The files an earlier manifest in `dir` lists (empty if there is none).
@@ -121,6 +205,89 @@ fn plain_name(name: &str) -> bool {
         && Path::new(name).file_name().is_some_and(|n| n == name)
 }
 
+/// The manifest's text: a header line, then the names, sorted and each once.
+fn manifest_text(header: &str, names: &[String]) -> String {
+    let mut names = names.to_vec();
+    names.sort();
+    names.dedup();
+    let mut text = format!("# {header}\n");
+    for n in names {
+        text.push_str(&n);
+        text.push('\n');
+    }
+    text
+}
+
+/// Before a batch writes anything into `dir`: a manifest listing the old manifest's files and
+/// every file the batch may write (`planned`), so that a batch that stops half way (a full
+/// disk, a kill) leaves no file that a later batch would not clean up.
+pub(crate) fn begin_manifest(dir: &Path, planned: &[String]) -> Result<(), String> {
+    let mut names = manifest_entries(dir);
+    names.retain(|n| plain_name(n));
+    names.extend(planned.iter().cloned());
+    let header =
+        "files a psc batch is writing into this folder (it did not finish), and the last batch's";
+    write_atomic(&dir.join(MANIFEST), &manifest_text(header, &names))
+}
+
+/// The files that writing `outputs` into `out` would replace or remove (the outputs, and the
+/// files its old manifest lists) and that are also among `inputs`: refused before anything runs.
+pub(crate) fn inputs_in_the_way(
+    out: &Path,
+    outputs: &[String],
+    inputs: &[PathBuf],
+) -> Result<(), String> {
+    if !out.is_dir() {
+        return Ok(()); // nothing inside it exists yet
+    }
+    let ids: Vec<(FileId, &PathBuf)> = inputs
+        .iter()
+        .filter_map(|p| file_id(p, true).map(|id| (id, p)))
+        .collect();
+    let mut names: Vec<String> = manifest_entries(out);
+    names.retain(|n| plain_name(n));
+    names.extend(outputs.iter().cloned());
+    names.push(MANIFEST.into());
+    for name in names {
+        let target = out.join(&name);
+        let Some(id) = file_id(&target, false) else {
+            continue;
+        };
+        if let Some((_, input)) = ids.iter().find(|(i, _)| *i == id) {
+            return Err(format!(
+                "{}: is an input, and --out {} would replace it with {name}: choose another --out",
+                input.display(),
+                out.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+type FileId = (u64, u64);
+#[cfg(not(unix))]
+type FileId = PathBuf;
+
+/// Which file `p` is (device and inode on Unix); `follow`: of a symlink's target.
+fn file_id(p: &Path, follow: bool) -> Option<FileId> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let m = if follow {
+            std::fs::metadata(p)
+        } else {
+            std::fs::symlink_metadata(p)
+        };
+        m.ok().filter(|m| m.is_file()).map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = follow;
+        p.canonicalize().ok()
+    }
+}
+
 /// Removes the files the old manifest of `dir` lists that are not in `written`, then writes
 /// the new manifest (sorted). Returns the removed files.
 pub(crate) fn replace_manifest(dir: &Path, written: &[String]) -> Result<Vec<PathBuf>, String> {
@@ -135,15 +302,8 @@ pub(crate) fn replace_manifest(dir: &Path, written: &[String]) -> Result<Vec<Pat
             }
         }
     }
-    let mut names = written.to_vec();
-    names.sort();
-    names.dedup();
-    let mut text = String::from("# files written by the last psc batch into this folder\n");
-    for n in names {
-        text.push_str(&n);
-        text.push('\n');
-    }
-    write_atomic(&dir.join(MANIFEST), &text)?;
+    let header = "files written by the last psc batch into this folder";
+    write_atomic(&dir.join(MANIFEST), &manifest_text(header, written))?;
     Ok(removed)
 }
 
@@ -185,11 +345,29 @@ mod tests {
         // A folder where the file should go: the rename fails, the temporary file is removed.
         std::fs::create_dir_all(d.join("y.txt")).unwrap();
         assert!(write_atomic(&d.join("y.txt"), "z").is_err());
-        assert!(
-            !std::fs::read_dir(&d)
-                .unwrap()
-                .any(|e| { e.unwrap().file_name().to_string_lossy().contains(".tmp-") })
-        );
+        assert!(!std::fs::read_dir(&d).unwrap().any(|e| {
+            e.unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(TEMP_PREFIX)
+        }));
+    }
+
+    #[test]
+    fn only_psc_temporary_names_are_swept() {
+        for n in [".psc-tmp-a1B2c3", ".SUMMARY.md.tmp-123", ".p.json.tmp-9"] {
+            assert!(temporary_name(n), "{n}");
+        }
+        for n in [
+            "p.json",
+            ".tmp-1",
+            ".notes.tmp-draft",
+            "x.tmp-12",
+            ".a.tmp-",
+            "psc-tmp-1",
+        ] {
+            assert!(!temporary_name(n), "{n}");
+        }
     }
 
     #[test]

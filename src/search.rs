@@ -167,17 +167,25 @@ pub fn solve_spec(
                 None => DesignOutcome::Infeasible {
                     kind: InfeasibleKind::Policy,
                     reason: short_of_target.unwrap_or_else(|| {
+                        if search.candidates == 0 {
+                            return format!(
+                                "no tau on the {} s grid lies in the search range from v_f/a_max = {} s to {} s: the grid is coarser than the range (choose a smaller tau_grid)",
+                                design::fmt_s(grid),
+                                design::fmt_s(limits.max_velocity / limits.max_acceleration),
+                                design::fmt_s(design::tau_upper(limits))
+                            );
+                        }
                         let along: Vec<String> = search
                             .reason_changes
                             .iter()
                             .map(|(t, _, r)| format!("from tau = {} s: {r}", design::fmt_s(*t)))
+                            .chain(search.last_reason.map(|r| format!("last reason: {}", r.1)))
                             .collect();
                         format!(
-                            "no feasible tau on the {} s grid up to {} s; {}; last reason: {}",
+                            "no feasible tau on the {} s grid up to {} s; {}",
                             design::fmt_s(grid),
                             design::fmt_s(design::tau_upper(limits)),
-                            along.join("; "),
-                            search.last_reason.map(|r| r.1).unwrap_or_default()
+                            along.join("; ")
                         )
                     }),
                     solver: None,

@@ -98,6 +98,10 @@ pub struct ShardFile {
     pub shard: [usize; 2],
     /// FNV-1a 64 of the canonical batch description ([`fingerprint`]), in hex.
     pub fingerprint: String,
+    /// FNV-1a 64 of the shard's payload (every problem's unit values, [`payload_digest`]), in
+    /// hex: against accidents (a hand edit, a damaged copy), not a security boundary — whoever
+    /// can edit a shard can recompute it; merge checks every unit value itself.
+    pub payload_digest: String,
     /// Every problem of the batch, in batch order.
     pub problems: Vec<ShardProblem>,
 }
@@ -134,6 +138,23 @@ pub fn fingerprint(n: usize, sources: &[Source]) -> String {
     format!("{:016x}", fnv1a(&canonical(n, sources)))
 }
 
+/// The digest of a shard's payload: FNV-1a 64 of the JSON of every problem's units, in order.
+pub fn payload_digest<'a>(
+    units: impl Iterator<Item = &'a Vec<(usize, usize, UnitValue)>>,
+) -> String {
+    let text: Vec<String> = units
+        .map(|u| serde_json::to_string(u).unwrap_or_default())
+        .collect();
+    format!("{:016x}", fnv1a(&text.join("\n")))
+}
+
+/// Largest Vib% a shard's unit may hold (a computed Vib% is far below it; the bound keeps the
+/// Monte Carlo statistics of merged values finite).
+pub const MAX_UNIT_VIB_PCT: f64 = 1e12;
+
+/// Most shards in a set: the command line's `--shard K/N` rule (N ≤ 10⁶).
+pub const MAX_SHARDS: usize = 1_000_000;
+
 impl ShardFile {
     /// Shard k of n of the batch `sources`, with each problem's unit values.
     pub fn new(
@@ -146,6 +167,7 @@ impl ShardFile {
             psc_version: env!("CARGO_PKG_VERSION").to_string(),
             shard: [k, n],
             fingerprint: fingerprint(n, sources),
+            payload_digest: payload_digest(units.iter()),
             problems: sources
                 .iter()
                 .zip(units)
@@ -262,14 +284,50 @@ fn difference(a: &ShardFile, b: &ShardFile) -> String {
     "its fingerprint does not match its contents (an edited shard file)".into()
 }
 
-/// Checks that the shards form one complete set: same version, same N, same fingerprint, each
-/// K once, none missing, and each fingerprint matching the shard's own contents. Returns N.
+/// Checks that the shards form one complete set: same version, same N (1 ≤ N ≤
+/// [`MAX_SHARDS`], checked before anything is allocated for it), same fingerprint, each K
+/// once, none missing, each fingerprint and payload digest matching the shard's own contents,
+/// and every unit value finite with 0 ≤ Vib% ≤ [`MAX_UNIT_VIB_PCT`]. Returns N.
 pub(crate) fn check_set(shards: &[ReadShard]) -> Result<usize, String> {
     let first = shards.first().ok_or("no shard files found")?;
     let n = first.file.shard[1];
     let show = |s: &ReadShard| s.path.display().to_string();
     for s in shards {
         let f = &s.file;
+        let [k, nn] = f.shard;
+        if !(1..=MAX_SHARDS).contains(&nn) || !(1..=nn).contains(&k) {
+            return Err(format!(
+                "{}: shard = [{k}, {nn}]: must be [K, N] with whole numbers 1 ≤ K ≤ N ≤ {MAX_SHARDS}",
+                show(s)
+            ));
+        }
+        let digest = payload_digest(f.problems.iter().map(|p| &p.units));
+        if digest != f.payload_digest {
+            return Err(format!(
+                "{}: payload digest {} does not match its unit values ({digest}): an edited or damaged shard file",
+                show(s),
+                f.payload_digest
+            ));
+        }
+        for (i, p) in f.problems.iter().enumerate() {
+            if p.index != i {
+                return Err(format!(
+                    "{}: problems[{i}].index = {}: must be {i} (batch order)",
+                    show(s),
+                    p.index
+                ));
+            }
+            if let Some((c, u, v)) = p.units.iter().find(|(_, _, v)| {
+                !(v.vib_pct.is_finite() && (0.0..=MAX_UNIT_VIB_PCT).contains(&v.vib_pct))
+            }) {
+                return Err(format!(
+                    "{}: problems[{i}] ({}) unit ({c}, {u}): vib_pct = {}: must be finite, 0 ≤ Vib% ≤ {MAX_UNIT_VIB_PCT:e}",
+                    show(s),
+                    p.file,
+                    v.vib_pct
+                ));
+            }
+        }
         if f.psc_version != env!("CARGO_PKG_VERSION") {
             return Err(format!(
                 "{}: written by psc {}, this is psc {}: rerun the shard",
@@ -307,9 +365,6 @@ pub(crate) fn check_set(shards: &[ReadShard]) -> Result<usize, String> {
                 difference(&first.file, &s.file)
             ));
         }
-        if k == 0 || k > n {
-            return Err(format!("{}: shard {k} of {n} is out of range", show(s)));
-        }
         if let Some(other) = seen[k - 1] {
             return Err(format!(
                 "{}: shard {k}/{n} appears twice (also {})",
@@ -337,9 +392,19 @@ pub(crate) fn gather_units(
     per: &[usize],
 ) -> Result<Vec<Vec<UnitValue>>, String> {
     let commands = per.len();
+    let firsts: Vec<usize> = per
+        .iter()
+        .scan(0, |at, &n| {
+            let first = *at;
+            *at += n;
+            Some(first)
+        })
+        .collect();
     let mut values: Vec<Vec<Option<UnitValue>>> = per.iter().map(|&n| vec![None; n]).collect();
     for s in shards {
-        for &(c, u, v) in &s.file.problems[index].units {
+        let [k, n] = s.file.shard;
+        let units = s.file.problems.get(index).map_or(&[][..], |p| &p.units);
+        for &(c, u, v) in units {
             let slot = values
                 .get_mut(c)
                 .and_then(|row| row.get_mut(u))
@@ -349,6 +414,12 @@ pub(crate) fn gather_units(
                         s.path.display()
                     )
                 })?;
+            if !(Selection::Shard { k, n }).takes(index, firsts[c] + u) {
+                return Err(format!(
+                    "{}: unit ({c}, {u}) belongs to another shard than {k} of {n}",
+                    s.path.display()
+                ));
+            }
             if slot.replace(v).is_some() {
                 return Err(format!("{}: unit ({c}, {u}) given twice", s.path.display()));
             }

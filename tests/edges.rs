@@ -6,18 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::{BIN, tmp};
+use common::{BIN, code, stderr, tmp};
 
 fn psc(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().unwrap()
-}
-
-fn code(r: &Output) -> i32 {
-    r.status.code().unwrap_or(-1)
-}
-
-fn stderr(r: &Output) -> String {
-    String::from_utf8_lossy(&r.stderr).to_string()
 }
 
 fn names(dir: &Path) -> Vec<String> {

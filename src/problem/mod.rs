@@ -42,6 +42,10 @@ pub(crate) fn json_schema() -> String {
     serde_json::to_string_pretty(&schema).unwrap_or_default()
 }
 
+/// The Monte Carlo CSV's columns before the commands' (design labels may not take them).
+pub(crate) const MONTE_CARLO_COLUMNS: [&str; 4] =
+    ["sample", "depth_factor", "cable_factor", "damping_ratio"];
+
 /// A design label as part of a file name: characters outside [A-Za-z0-9._-] become '_'.
 pub(crate) fn label_file_part(label: &str) -> String {
     label

@@ -142,13 +142,16 @@ fn parse_error(
             return InputError::new(or_root(path), "", "must be a JSON object, not an array");
         }
         // A fixed-length array with extra entries ("trailing characters" / "invalid length"):
-        // `range`s are pairs, anything else here is a struct written as an array.
+        // `range`s and `uniform` bounds are pairs, anything else here is a struct written as
+        // an array.
         if let Some(items) = v.as_array()
             && (message.starts_with("trailing characters") || message.starts_with("invalid length"))
         {
-            let allowed = if path.ends_with("range") {
+            // The format's fixed-length arrays are pairs: ranges and `damping_ratio.uniform`.
+            let allowed = if path.ends_with("range") || path.ends_with("uniform") {
+                let entries = if items.len() == 1 { "entry" } else { "entries" };
                 format!(
-                    "must be [a, b]: exactly 2 numbers, found {} entries",
+                    "must be [a, b]: exactly 2 numbers, found {} {entries}",
                     items.len()
                 )
             } else {

@@ -4,9 +4,9 @@
 
 use super::{
     DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, FrontierSpec, MAX_COORDINATES, MAX_DESIGNS,
-    MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES, MAX_FRONTIER_POINTS, MAX_MODES, ObjectiveSpec,
-    PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword, TauSpec,
-    label_file_part,
+    MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES, MAX_FRONTIER_POINTS, MAX_MODES, MONTE_CARLO_COLUMNS,
+    ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword,
+    TauSpec, label_file_part,
 };
 use super::{
     MAX_MONTE_CARLO_DAMPING, MAX_MONTE_CARLO_SAMPLES, MAX_NORMAL_SD, MAX_UNIFORM_HALF_WIDTH,
@@ -75,6 +75,10 @@ pub fn validate_problem(p: &Problem) -> Check {
     validate_baselines(&p.baselines)
 }
 
+/// Smallest spacing of a frontier's τ values (s): they are rounded to 1e-9 s, and closer
+/// points would be the same design.
+pub(crate) const MIN_FRONTIER_STEP: f64 = 1e-6;
+
 /// `frontier`: needs designs (the families) and a 1-D robustness sweep (the widths); τ range
 /// 0 < first < last ≤ 1000 s with first ≥ simulation.dt, 2 to [`MAX_FRONTIER_POINTS`] points.
 fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check {
@@ -107,6 +111,17 @@ fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check {
             format!("[{}, {}]", num(a), num(b)),
             "must be [first, last] with first < last (s)",
         );
+    }
+    let step = (b - a) / (f.tau.points - 1) as f64;
+    if step < MIN_FRONTIER_STEP {
+        let allowed = format!(
+            "must be at least (points − 1) × {} s = {:.6} s wide for {} points: its τ values would be {step:.3e} s apart, closer than the frontier's resolution of {} s (they would be one design)",
+            num(MIN_FRONTIER_STEP),
+            MIN_FRONTIER_STEP * (f.tau.points - 1) as f64,
+            f.tau.points,
+            num(MIN_FRONTIER_STEP)
+        );
+        return fail(path, format!("[{}, {}]", num(a), num(b)), allowed);
     }
     if a < dt {
         let allowed = format!(
@@ -464,6 +479,24 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
             label,
             json(&d.label),
             format!("must be at most {MAX_LABEL_LEN} characters"),
+        );
+    }
+    if d.label.chars().any(|c| c == '|' || c.is_control()) {
+        return fail(
+            label,
+            json(&d.label),
+            "must not contain `|`, a newline or another control character (labels are cells of the Markdown tables)",
+        );
+    }
+    let lower = d.label.to_lowercase();
+    if MONTE_CARLO_COLUMNS.contains(&lower.as_str()) || lower.ends_with(" (shaper)") {
+        return fail(
+            label,
+            json(&d.label),
+            format!(
+                "must not be one of the Monte Carlo CSV's own columns ({}) or end in ` (shaper)` (the baselines' columns)",
+                MONTE_CARLO_COLUMNS.join(", ")
+            ),
         );
     }
     let is_min = d.tau == TauSpec::Keyword(TauKeyword::Min);

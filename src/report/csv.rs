@@ -230,7 +230,7 @@ pub(crate) fn monte_carlo_csv(
     if cols.is_empty() {
         return None;
     }
-    let mut out = String::from("sample,depth_factor,cable_factor,damping_ratio");
+    let mut out = crate::problem::MONTE_CARLO_COLUMNS.join(",");
     for (name, _) in &cols {
         out.push(',');
         out.push_str(&text(name));

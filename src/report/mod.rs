@@ -76,6 +76,24 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
 /// Everything is rendered before the first file is written; the figures draw the run's own
 /// simulations ([`crate::run::Responses`]). Returns the names written.
 pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<String>, String> {
+    let files = render_all(run, timings)?;
+    write_rendered(dir, files)
+}
+
+/// Writes rendered files into `dir`; returns their names. An error is the file system's
+/// (the path and the OS error).
+pub(crate) fn write_rendered(
+    dir: &Path,
+    files: Vec<(String, String)>,
+) -> Result<Vec<String>, String> {
+    for (file, text) in &files {
+        write_atomic(&dir.join(file), text)?;
+    }
+    Ok(files.into_iter().map(|f| f.0).collect())
+}
+
+/// Every file of one problem (name, text), as [`write_all`] writes them; an error is psc's.
+pub(crate) fn render_all(run: &ProblemRun, timings: bool) -> Result<Vec<(String, String)>, String> {
     let (setup, result) = (&run.setup, &run.result);
     let name = &result.name;
     let mut files: Vec<(String, String)> = vec![
@@ -119,10 +137,7 @@ pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<Stri
             files.push((trajectory_file(name, &d.label), text?));
         }
     }
-    for (file, text) in &files {
-        write_atomic(&dir.join(file), text)?;
-    }
-    Ok(files.into_iter().map(|f| f.0).collect())
+    Ok(files)
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -390,8 +405,8 @@ pub(crate) fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), Strin
             SummaryRow::Failed(file, e) => {
                 let _ = writeln!(
                     s,
-                    "| {file} | – | bad input: {} | – | – | – | – | – |",
-                    e.replace('|', "\\|")
+                    "| {file} | – | {} | – | – | – | – | – |",
+                    e.replace('|', "\\|").replace('\n', " ")
                 );
             }
         }

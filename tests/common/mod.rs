@@ -37,6 +37,16 @@ pub fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     v
 }
 
+/// The exit status (-1 for a signal).
+pub fn code(r: &Output) -> i32 {
+    r.status.code().unwrap_or(-1)
+}
+
+/// The standard error, as text.
+pub fn stderr(r: &Output) -> String {
+    String::from_utf8_lossy(&r.stderr).to_string()
+}
+
 /// Asserts exit status 0, showing stderr otherwise.
 pub fn assert_ok(r: &Output) {
     assert_eq!(
