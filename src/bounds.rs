@@ -54,17 +54,18 @@ pub(crate) fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError>
     check_time_scales(p, plant)
 }
 
-/// Checks the perturbed plants and the work of the problem once: the minimax bands' corners
-/// on the design plant (the objective perturbs it), every robustness unit on the simulation
-/// plant (the sweeps perturb it), and the robustness work.
+/// Checks the work of the problem and its perturbed plants once: the robustness work first
+/// (counted from the problem alone, before any perturbed plant is built), then the minimax
+/// bands' corners on the design plant (the objective perturbs it) and every robustness unit
+/// on the simulation plant (the sweeps perturb it; one plant at a time).
 pub(crate) fn check_perturbations(
     p: &Problem,
     plant: &Plant,
     sim_plant: &Plant,
 ) -> Result<(), InputError> {
+    check_work(p)?;
     check_bands(p, plant)?;
-    check_units(p, sim_plant)?;
-    check_work(p)
+    check_units(p, sim_plant)
 }
 
 /// The path of the plant field that sets the stiffness, for messages.
@@ -143,8 +144,11 @@ fn check_units(p: &Problem, sim_plant: &Plant) -> Result<(), InputError> {
     let Some(r) = &p.robustness else {
         return Ok(());
     };
-    let units = SweepShape::new(r).unit_plants(sim_plant);
-    match units.iter().find(|u| !u.plant.has_positive_stiffness()) {
+    let shape = SweepShape::new(r);
+    match shape
+        .unit_plants(sim_plant)
+        .find(|u| !u.plant.has_positive_stiffness())
+    {
         Some(u) => Err(fail(
             u.field.clone(),
             "",

@@ -290,54 +290,62 @@ pub(crate) struct UnitPlant {
 }
 
 impl SweepShape {
-    /// Every work unit's perturbed plant of `base` (the simulation plant), in unit order: the
-    /// one construction `SweepPlan` simulates and `bounds` checks.
-    pub(crate) fn unit_plants(&self, base: &Plant) -> Vec<UnitPlant> {
-        let mut units = Vec::with_capacity(self.unit_count());
-        for (param, fs) in &self.sweeps {
-            for &f in fs {
+    /// Every work unit's perturbed plant of `base` (the simulation plant), in unit order, built
+    /// one at a time as the iterator is advanced (a check that stops at the first bad plant
+    /// holds one plant, not all of them): the one construction `SweepPlan` simulates and
+    /// `bounds` checks.
+    pub(crate) fn unit_plants<'a>(
+        &'a self,
+        base: &'a Plant,
+    ) -> impl Iterator<Item = UnitPlant> + 'a {
+        let sweeps = self.sweeps.iter().flat_map(move |(param, fs)| {
+            fs.iter().map(move |&f| {
                 let plant = perturbed(base, *param, f);
-                units.push(UnitPlant {
+                UnitPlant {
                     nonlinear: *param != Parameter::Frequency && plant.has_nonlinear_model(),
                     plant,
                     field: format!("robustness.{}.range", param.name()),
                     at: format!("at factor {f}"),
-                });
-            }
-        }
-        if let Some((df, cf)) = &self.grid {
-            for &fc in cf {
-                for &fd in df {
+                }
+            })
+        });
+        let grid = self.grid.iter().flat_map(move |(df, cf)| {
+            cf.iter().flat_map(move |&fc| {
+                df.iter().map(move |&fd| {
                     let plant = perturbed(
                         &perturbed(base, Parameter::CableLength, fc),
                         Parameter::Depth,
                         fd,
                     );
-                    units.push(UnitPlant {
+                    UnitPlant {
                         nonlinear: plant.has_nonlinear_model(),
                         plant,
                         field: "robustness.grid".into(),
                         at: format!("at depth factor {fd}, cable factor {fc}"),
-                    });
+                    }
+                })
+            })
+        });
+        let samples = self
+            .monte_carlo
+            .iter()
+            .flat_map(|m| m.1.iter().enumerate())
+            .map(move |(i, s)| {
+                let plant = monte_carlo::sample_plant(base, s);
+                let zeta = s
+                    .damping_ratio
+                    .map_or(String::new(), |z| format!(", damping ratio {z}"));
+                UnitPlant {
+                    nonlinear: plant.has_nonlinear_model(),
+                    plant,
+                    field: "robustness.monte_carlo".into(),
+                    at: format!(
+                        "at sample {i} (depth factor {}, cable factor {}{zeta})",
+                        s.depth_factor, s.cable_factor
+                    ),
                 }
-            }
-        }
-        for (i, s) in self.monte_carlo.iter().flat_map(|m| m.1.iter().enumerate()) {
-            let plant = monte_carlo::sample_plant(base, s);
-            let zeta = s
-                .damping_ratio
-                .map_or(String::new(), |z| format!(", damping ratio {z}"));
-            units.push(UnitPlant {
-                nonlinear: plant.has_nonlinear_model(),
-                plant,
-                field: "robustness.monte_carlo".into(),
-                at: format!(
-                    "at sample {i} (depth factor {}, cable factor {}{zeta})",
-                    s.depth_factor, s.cable_factor
-                ),
             });
-        }
-        units
+        sweeps.chain(grid).chain(samples)
     }
 }
 
@@ -346,7 +354,7 @@ impl SweepPlan {
     /// checked by `run::prepare` (`bounds`).
     pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, InputError> {
         let shape = SweepShape::new(spec);
-        let jobs = shape.unit_plants(&setup.sim_plant);
+        let jobs: Vec<UnitPlant> = shape.unit_plants(&setup.sim_plant).collect();
         let built: Vec<(Plant, StateSpace, bool)> = jobs
             .into_par_iter()
             .map(
