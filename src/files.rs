@@ -183,9 +183,14 @@ fn sweep_temporaries(dir: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// The files an earlier manifest in `dir` lists (empty if there is none).
+/// The files an earlier manifest in `dir` lists (empty if there is none, or if MANIFEST.txt is
+/// a symlink: only a manifest psc wrote into the folder names files to remove).
 fn manifest_entries(dir: &Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join(MANIFEST))
+    let path = dir.join(MANIFEST);
+    if std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_symlink()) {
+        return Vec::new();
+    }
+    std::fs::read_to_string(path)
         .map(|t| {
             t.lines()
                 .filter(|l| !l.is_empty() && !l.starts_with('#'))
@@ -383,5 +388,16 @@ mod tests {
         // A manifest that names a path outside the folder removes nothing.
         std::fs::write(d.join(MANIFEST), "../mine.txt\n/etc/passwd\n").unwrap();
         assert!(replace_manifest(&d, &[]).unwrap().is_empty());
+        // Nor does a planted symlink in place of the manifest, whatever its target lists.
+        #[cfg(unix)]
+        {
+            let listing = tmp("manifest-planted").join("list.txt");
+            std::fs::write(&listing, "a.json\n").unwrap();
+            std::fs::remove_file(d.join(MANIFEST)).unwrap();
+            std::os::unix::fs::symlink(&listing, d.join(MANIFEST)).unwrap();
+            assert!(replace_manifest(&d, &[]).unwrap().is_empty());
+            assert!(d.join("a.json").exists());
+            assert_eq!(std::fs::read_to_string(&listing).unwrap(), "a.json\n");
+        }
     }
 }
