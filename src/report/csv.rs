@@ -246,7 +246,7 @@ pub fn monte_carlo_csv(setup: &crate::reference::Setup, result: &ProblemResult) 
     if cols.is_empty() {
         return None;
     }
-    let mut out = String::from("sample,depth_factor,cable_factor,damping_ratio");
+    let mut out = crate::problem::MONTE_CARLO_COLUMNS.join(",");
     for (name, _) in &cols {
         out.push(',');
         out.push_str(&text(name));
