@@ -1,0 +1,196 @@
+//! `psc identify` on synthetic records from psc's own simulator, with known truth: free decays
+//! of a two-mode modal plant (frequencies, damping, amplitudes, coverage of the 95 %
+//! intervals), and the grey-box fit of the paper's tank after a TORB move.
+
+use psc::command::{Command, torb};
+use psc::identify::decay::fit_decay;
+use psc::identify::greybox::identify_grey_box;
+use psc::identify::{DecayOptions, identify_free_decay};
+use psc::plant::Plant;
+use psc::problem::PlantSpec;
+use psc::sim::{self, SimOptions};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::f64::consts::PI;
+
+const F: [f64; 2] = [0.8, 2.9];
+const Z: [f64; 2] = [0.01, 0.04];
+/// Start of the retained free decay (s): after the pulse, off its grid.
+const T0: f64 = 1.03;
+
+/// The modal plant's response to a pulse, sampled at 100 Hz to 20 s: times from T0, the sum
+/// of both modal coordinates, and the truth (a, b) of each mode at T0 from the simulated state.
+fn two_mode_decay() -> (Vec<f64>, Vec<f64>, [(f64, f64); 2]) {
+    let w: Vec<f64> = F.iter().map(|f| 2.0 * PI * f).collect();
+    let plant = Plant::from_spec(&PlantSpec::Modal {
+        frequencies: w.clone(),
+        damping_ratios: Some(Z.to_vec()),
+        participation: Some(vec![1.0, 8.0]),
+    })
+    .unwrap();
+    let ss = plant.linear().state_space();
+    let cmd = Command::from_steps(&[(0.0, 1.0), (0.2, -2.0), (0.4, 1.0)]);
+    let opts = SimOptions {
+        dt: 0.01,
+        ..SimOptions::default()
+    };
+    let c = sim::simulate_continued(&plant, &ss, &cmd, 21.0, false, opts).unwrap();
+    let (mut t, mut y, mut x0) = (Vec::new(), Vec::new(), None);
+    for (ti, x) in c.samples().unwrap() {
+        if ti >= T0 - 1e-9 {
+            x0.get_or_insert_with(|| x.to_vec());
+            t.push(ti);
+            y.push(x[0] + x[1]);
+        }
+    }
+    let x0 = x0.unwrap();
+    let truth = [0, 1].map(|k| {
+        let s = Z[k] * w[k];
+        let wd = w[k] * (1.0 - Z[k] * Z[k]).sqrt();
+        (x0[k], (x0[2 + k] + s * x0[k]) / wd)
+    });
+    (t, y, truth)
+}
+
+fn noisy(y: &[f64], seed: u64) -> Vec<f64> {
+    let peak = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let n = Normal::new(0.0, 0.01 * peak).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    y.iter().map(|v| v + n.sample(&mut rng)).collect()
+}
+
+fn csv(t: &[f64], y: &[f64]) -> String {
+    let mut s = String::from("t_s,x_sum\n");
+    for (a, b) in t.iter().zip(y) {
+        s.push_str(&format!("{a},{b}\n"));
+    }
+    s
+}
+
+#[test]
+fn noise_free_two_modes_give_the_simulated_state() {
+    let (t, y, truth) = two_mode_decay();
+    let f = identify_free_decay(&csv(&t, &y), &DecayOptions::default()).unwrap();
+    let s = &f.signals[0];
+    assert_eq!(s.modes_chosen_by, "bic");
+    assert_eq!(s.fit.modes.len(), 2, "BIC picks two modes");
+    for (k, m) in s.fit.modes.iter().enumerate() {
+        assert!(
+            (m.f_n_hz.value / F[k] - 1.0).abs() < 1e-7,
+            "{k}: {}",
+            m.f_n_hz.value
+        );
+        assert!((m.damping_ratio.value / Z[k] - 1.0).abs() < 1e-5, "{k}");
+        let (a, b) = truth[k];
+        assert!((m.amplitude.value / a.hypot(b) - 1.0).abs() < 1e-5, "{k}");
+        assert!((m.phase_rad.value - (-b).atan2(a)).abs() < 1e-5, "{k}");
+        // ω_d = ω_n √(1 − ζ²) between the reported fields
+        let wd = m.omega_n_rad_per_s.value * (1.0 - m.damping_ratio.value.powi(2)).sqrt();
+        assert!((m.omega_d_rad_per_s.value / wd - 1.0).abs() < 1e-12);
+    }
+    assert!((f.window.t_first_s - T0).abs() < 1e-9);
+    let PlantSpec::Modal { frequencies, .. } = &f.modal_plant else {
+        panic!()
+    };
+    assert!((frequencies[1] / (2.0 * PI * F[1]) - 1.0).abs() < 1e-7);
+}
+
+#[test]
+fn one_percent_noise_frequency_to_0_2_percent_damping_to_10_percent() {
+    let (t, y, _) = two_mode_decay();
+    for seed in 0..5 {
+        let f = identify_free_decay(&csv(&t, &noisy(&y, seed)), &DecayOptions::default()).unwrap();
+        let modes = &f.signals[0].fit.modes;
+        assert_eq!(modes.len(), 2, "seed {seed}: BIC picks two modes");
+        for (k, m) in modes.iter().enumerate() {
+            assert!(
+                (m.f_n_hz.value / F[k] - 1.0).abs() < 2e-3,
+                "seed {seed} mode {k}"
+            );
+            assert!(
+                (m.damping_ratio.value / Z[k] - 1.0).abs() < 0.1,
+                "seed {seed} mode {k}"
+            );
+        }
+    }
+}
+
+/// 200 seeded replicates: each 95 % interval (f_n, ζ of both modes) covers the truth in
+/// 90–99 % of them.
+#[test]
+fn ninety_five_percent_intervals_cover_the_truth() {
+    let (t, y, truth) = two_mode_decay();
+    let mut covered = [0usize; 6];
+    let n = 200;
+    for seed in 0..n {
+        let f = fit_decay(&t, &noisy(&y, 1000 + seed), Some(2)).unwrap();
+        for (k, m) in f.modes.iter().enumerate() {
+            covered[3 * k] += m.f_n_hz.covers(F[k]) as usize;
+            covered[3 * k + 1] += m.damping_ratio.covers(Z[k]) as usize;
+            covered[3 * k + 2] += m.amplitude.covers(truth[k].0.hypot(truth[k].1)) as usize;
+        }
+    }
+    for c in covered {
+        let rate = c as f64 / n as f64;
+        assert!((0.90..=0.99).contains(&rate), "coverage {covered:?}");
+    }
+}
+
+/// The paper's tank (Table 3 problem), truth depth +6 % and cable −4 %: 5 s of θ and Σq after
+/// a TORB move with 1 % noise give both within 1 %, inside their 95 % intervals.
+#[test]
+fn grey_box_recovers_depth_and_cable_length() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
+    let text = std::fs::read_to_string(path).unwrap();
+    let problem = psc::problem::load_problem(&text).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let Plant::Tank(tank) = Plant::from_spec(&problem.plant).unwrap() else {
+        panic!()
+    };
+    let (h, l) = (tank.params.depth * 1.06, tank.params.cable_length * 0.96);
+    let truth = psc::plant::perturbed_tank(&tank, 0.06, -0.04);
+    let ss = truth.linear().state_space();
+    let cmd = torb(&problem.limits);
+    let dt = 0.005;
+    let opts = SimOptions {
+        dt,
+        ..SimOptions::default()
+    };
+    let c = sim::simulate_continued(&truth, &ss, &cmd, 5.0, true, opts).unwrap();
+    let samples = c.samples().unwrap();
+    let n = truth.coordinates();
+    let theta: Vec<f64> = samples.iter().map(|s| s.1[0]).collect();
+    let sq: Vec<f64> = samples.iter().map(|s| s.1[1..n].iter().sum()).collect();
+    let (theta, sq) = (noisy(&theta, 7), noisy(&sq, 8));
+    // ü as an integrating (anti-aliased) acquisition records it: the mean over each sample's
+    // cell [t_k − dt/2, t_k + dt/2) (from 0 for the first), i.e. the jib velocity's change
+    let mut rec = String::from("t_s,u_ddot_m_per_s2,theta_rad,sum_q_m\n");
+    for k in 0..samples.len() {
+        let t = k as f64 * dt;
+        let (a, b) = ((t - 0.5 * dt).max(0.0), t + 0.5 * dt);
+        let v = cmd.velocity_at(&[a, b]);
+        let u = (v[1] - v[0]) / (b - a);
+        rec.push_str(&format!("{t},{u},{},{}\n", theta[k], sq[k]));
+    }
+    let fit = ["depth".to_string(), "cable_length".to_string()];
+    let g = identify_grey_box(&rec, &problem, &json, &fit, None).unwrap();
+    for (p, want) in g.parameters.iter().zip([h, l]) {
+        let e = &p.estimate;
+        assert!(
+            (e.value / want - 1.0).abs() < 0.01,
+            "{}: {} vs {want}",
+            p.parameter,
+            e.value
+        );
+        assert!(e.covers(want), "{p:?} vs {want}");
+    }
+    // the written problem carries the fitted plant and the band, and is a valid problem
+    let out = serde_json::to_string(&g.identified_problem).unwrap();
+    let p2 = psc::problem::load_problem(&out).unwrap();
+    let PlantSpec::SuspendedTank { cable_length, .. } = p2.plant else {
+        panic!()
+    };
+    assert_eq!(cable_length, g.parameters[1].estimate.value);
+    assert!(out.contains("\"minimax\""));
+}
