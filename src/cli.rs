@@ -1,5 +1,5 @@
 //! The `psc` command line: parses arguments (clap) and dispatches to `run`, `batch` (optionally
-//! one shard of it) and `merge`. Exit codes: 0 success, 2 bad input or usage (clap's own code
+//! one shard of it), `merge` and `identify`. Exit codes: 0 success, 2 bad input or usage (clap's own code
 //! for usage errors), 1 an internal failure of psc. Messages go to stderr, one line per
 //! problem, then detail.
 
@@ -67,6 +67,8 @@ enum Cmd {
     },
     /// Print the JSON Schema of problem files (for editors; validation stays stricter).
     Schema,
+    /// Identify modes (free decay) or, with --plant, tank parameters from a measured record.
+    Identify(IdentifyArgs),
     /// Join a complete shard set into the files an unsharded batch writes.
     Merge {
         /// Shard folders or SHARD-K-of-N.json files.
@@ -75,6 +77,33 @@ enum Cmd {
         #[command(flatten)]
         common: Common,
     },
+}
+
+#[derive(Args, Debug)]
+struct IdentifyArgs {
+    /// The record (CSV with t_s and signal columns).
+    record: PathBuf,
+    /// A signal column to fit (repeatable; default every column but t_s and the u columns).
+    #[arg(long = "signal", value_name = "COLUMN")]
+    signals: Vec<String>,
+    /// Keep rows from this time on (s).
+    #[arg(long, value_name = "SECONDS")]
+    from: Option<f64>,
+    /// Keep rows up to this time (s).
+    #[arg(long, value_name = "SECONDS")]
+    to: Option<f64>,
+    /// Number of modes K (default: chosen by BIC).
+    #[arg(long, value_name = "K")]
+    modes: Option<usize>,
+    /// Grey-box: the problem whose suspended_tank plant is fitted.
+    #[arg(long, value_name = "PROBLEM.json", requires = "fit")]
+    plant: Option<PathBuf>,
+    /// Grey-box: the parameters to fit (depth, cable_length, damping_ratio).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', requires = "plant")]
+    fit: Vec<String>,
+    /// Write DIR/<record>-identify.json, .md, .svg (and the identified problem) instead of printing.
+    #[arg(long, value_name = "DIR", value_parser = non_empty_path)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -145,6 +174,7 @@ pub fn main_with_args(args: &[String]) -> i32 {
             shard,
         } => batch_cmd(&inputs, &common, threads, shard),
         Cmd::Merge { inputs, common } => merge_cmd(&inputs, &common),
+        Cmd::Identify(a) => identify_cmd(&a),
         Cmd::Schema => {
             println!("{}", crate::problem::json_schema());
             Ok(Exit::Ok)
@@ -205,6 +235,66 @@ fn run_cmd(file: PathBuf, out: Option<PathBuf>, timings: bool) -> Result<Exit, F
             Ok(Exit::Ok)
         }
     }
+}
+
+fn identify_cmd(a: &IdentifyArgs) -> Result<Exit, Failed> {
+    use crate::identify::{self, Identified};
+    let shown = a.record.display();
+    let input = |e: &dyn std::fmt::Display| (Exit::BadInput, format!("{shown}: bad input\n  {e}"));
+    let text = crate::files::read_capped(&a.record, identify::record::MAX_RECORD_BYTES)
+        .map_err(|e| input(&e))?;
+    let found = match &a.plant {
+        None => {
+            let opts = identify::DecayOptions {
+                signals: a.signals.clone(),
+                from: a.from,
+                to: a.to,
+                modes: a.modes,
+            };
+            Identified::FreeDecay(
+                identify::identify_free_decay(&text, &opts).map_err(|e| input(&e))?,
+            )
+        }
+        Some(p) => {
+            let bad_problem = |e: &dyn std::fmt::Display| {
+                (Exit::BadInput, format!("{}: bad input\n  {e}", p.display()))
+            };
+            let ptext = crate::files::read_capped(p, crate::problem::MAX_FILE_BYTES)
+                .map_err(|e| bad_problem(&e))?;
+            let problem = crate::problem::load_problem(&ptext).map_err(|e| bad_problem(&e))?;
+            let json: serde_json::Value =
+                serde_json::from_str(&ptext).map_err(|e| bad_problem(&e))?;
+            if a.from.is_some() || a.modes.is_some() || !a.signals.is_empty() {
+                return Err(bad(
+                    "--from, --modes and --signal are for free decays; a grey-box record starts at t = 0 and fits theta_rad and sum_q_m",
+                ));
+            }
+            Identified::GreyBox(
+                identify::greybox::identify_grey_box(&text, &problem, &json, &a.fit, a.to)
+                    .map_err(|e| input(&e))?,
+            )
+        }
+    };
+    match &a.out {
+        None => print!(
+            "{}",
+            report::identify::identify_json(&found).map_err(internal)?
+        ),
+        Some(dir) => {
+            let stem = a
+                .record
+                .file_stem()
+                .map_or("record".into(), |s| s.to_string_lossy());
+            let names =
+                report::identify::write_identification(dir, &stem, &found).map_err(internal)?;
+            eprintln!(
+                "{shown}: identified → {} ({})",
+                dir.display(),
+                names.join(", ")
+            );
+        }
+    }
+    Ok(Exit::Ok)
 }
 
 /// An indicatif bar on stderr; hidden with `--quiet` or when stderr is not a terminal.

@@ -90,7 +90,8 @@ fn noise_free_two_modes_give_the_simulated_state() {
         assert!((m.omega_d_rad_per_s.value / wd - 1.0).abs() < 1e-12);
     }
     assert!((f.window.t_first_s - T0).abs() < 1e-9);
-    let PlantSpec::Modal { frequencies, .. } = &f.modal_plant else {
+    let spec: PlantSpec = serde_json::from_value(f.modal_plant.clone()).unwrap();
+    let PlantSpec::Modal { frequencies, .. } = spec else {
         panic!()
     };
     assert!((frequencies[1] / (2.0 * PI * F[1]) - 1.0).abs() < 1e-7);
@@ -137,14 +138,11 @@ fn ninety_five_percent_intervals_cover_the_truth() {
     }
 }
 
-/// The paper's tank (Table 3 problem), truth depth +6 % and cable −4 %: 5 s of θ and Σq after
-/// a TORB move with 1 % noise give both within 1 %, inside their 95 % intervals.
-#[test]
-fn grey_box_recovers_depth_and_cable_length() {
+/// The paper's tank (Table 3 problem) with truth depth +6 % and cable −4 %: 5 s of θ and Σq
+/// at 200 Hz after a TORB move, 1 % noise. Returns the record and the true (h, l).
+fn table3_torb_record() -> (String, f64, f64) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
-    let text = std::fs::read_to_string(path).unwrap();
-    let problem = psc::problem::load_problem(&text).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let problem = psc::problem::load_problem(&std::fs::read_to_string(path).unwrap()).unwrap();
     let Plant::Tank(tank) = Plant::from_spec(&problem.plant).unwrap() else {
         panic!()
     };
@@ -173,6 +171,17 @@ fn grey_box_recovers_depth_and_cable_length() {
         let u = (v[1] - v[0]) / (b - a);
         rec.push_str(&format!("{t},{u},{},{}\n", theta[k], sq[k]));
     }
+    (rec, h, l)
+}
+
+/// Grey-box on the paper's tank: depth and cable length within 1 %, inside their 95 % intervals.
+#[test]
+fn grey_box_recovers_depth_and_cable_length() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
+    let text = std::fs::read_to_string(path).unwrap();
+    let problem = psc::problem::load_problem(&text).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let (rec, h, l) = table3_torb_record();
     let fit = ["depth".to_string(), "cable_length".to_string()];
     let g = identify_grey_box(&rec, &problem, &json, &fit, None).unwrap();
     for (p, want) in g.parameters.iter().zip([h, l]) {
@@ -193,4 +202,140 @@ fn grey_box_recovers_depth_and_cable_length() {
     };
     assert_eq!(cable_length, g.parameters[1].estimate.value);
     assert!(out.contains("\"minimax\""));
+}
+
+/// The committed records of problems/records/ are these generators' output (regenerate with
+/// PSC_WRITE_RECORDS=1 cargo test --release --test identify committed).
+#[test]
+fn committed_records_are_current() {
+    let (t, y, _) = two_mode_decay();
+    let (grey, _, _) = table3_torb_record();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/records");
+    for (name, text) in [
+        ("two-mode-decay.csv", csv(&t, &noisy(&y, 42))),
+        ("table3-torb.csv", grey),
+    ] {
+        let path = dir.join(name);
+        if std::env::var_os("PSC_WRITE_RECORDS").is_some() {
+            std::fs::create_dir_all(&dir).unwrap();
+            std::fs::write(&path, &text).unwrap();
+        }
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text, "{name}");
+    }
+}
+
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("psc-identify-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Bad records exit 2 with the row and column, and write nothing.
+#[test]
+fn bad_records_are_refused_and_nothing_is_written() {
+    let (t, y, _) = two_mode_decay();
+    let good = csv(&t, &y);
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let swap = |mut l: Vec<String>, i: usize, text: &str| {
+        l[i] = text.to_string();
+        l.join("\n") + "\n"
+    };
+    let sparse: String = std::iter::once("t_s,x_sum".to_string())
+        .chain(t.iter().zip(&y).step_by(4).map(|(a, b)| format!("{a},{b}")))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let short: String = good.lines().take(60).collect::<Vec<_>>().join("\n");
+    let constant: String = std::iter::once("t_s,x_sum".to_string())
+        .chain(t.iter().map(|a| format!("{a},0.5")))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let t10 = &t[10];
+    let cases: Vec<(String, Vec<&str>, &str)> = vec![
+        (
+            swap(lines.clone(), 11, &format!("{},1", t[9])),
+            vec![],
+            "row 12, column t_s",
+        ),
+        (
+            swap(lines.clone(), 11, &format!("{},1", t10 + 0.004)),
+            vec![],
+            "uniform",
+        ),
+        (
+            swap(lines.clone(), 5, &format!("{},NaN", t[4])),
+            vec![],
+            "row 6, column x_sum",
+        ),
+        (sparse, vec![], "samples per period"),
+        (short, vec![], "shorter than one period"),
+        (constant, vec![], "constant"),
+        (
+            good.clone(),
+            vec!["--signal", "theta_rad"],
+            "column theta_rad: is missing",
+        ),
+    ];
+    lines.clear();
+    for (k, (text, extra, want)) in cases.into_iter().enumerate() {
+        let dir = temp_dir(&format!("bad{k}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rec = dir.join("rec.csv");
+        std::fs::write(&rec, text).unwrap();
+        let out = dir.join("out");
+        let mut args: Vec<String> = vec!["identify".into(), rec.display().to_string()];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        args.extend(["--out".into(), out.display().to_string()]);
+        assert_eq!(psc::cli::main_with_args(&args), 2, "case {k}");
+        assert!(!out.exists(), "case {k}: nothing written");
+        // the message names the place: run the library for the text
+        let text = std::fs::read_to_string(&rec).unwrap();
+        let signals = extra
+            .get(1)
+            .map(|s| vec![s.to_string()])
+            .unwrap_or_default();
+        let opts = DecayOptions {
+            signals,
+            ..DecayOptions::default()
+        };
+        let e = identify_free_decay(&text, &opts).unwrap_err().to_string();
+        assert!(e.contains(want), "case {k}: {e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    // the size cap is checked before reading
+    assert_eq!(psc::identify::record::MAX_RECORD_BYTES, 256 << 20);
+}
+
+/// A good record through the command line: JSON, Markdown and SVG in --out.
+#[test]
+fn cli_writes_json_markdown_and_the_plot() {
+    let (t, y, _) = two_mode_decay();
+    let dir = temp_dir("good");
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("decay.csv");
+    std::fs::write(&rec, csv(&t, &noisy(&y, 3))).unwrap();
+    let out = dir.join("out");
+    let args: Vec<String> = vec![
+        "identify".into(),
+        rec.display().to_string(),
+        "--modes".into(),
+        "2".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    assert_eq!(psc::cli::main_with_args(&args), 0);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("decay-identify.json")).unwrap())
+            .unwrap();
+    let f = json["signals"][0]["modes"][1]["f_n_hz"]["value"]
+        .as_f64()
+        .unwrap();
+    assert!((f / F[1] - 1.0).abs() < 2e-3);
+    let svg = std::fs::read_to_string(out.join("decay-identify.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("power spectrum"));
+    assert!(
+        std::fs::read_to_string(out.join("decay-identify.md"))
+            .unwrap()
+            .contains("| 2 |")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

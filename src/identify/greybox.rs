@@ -91,7 +91,8 @@ impl Model<'_> {
             match i {
                 0 if p[k] > 0.0 => q.depth = self.base.depth * p[k],
                 1 if p[k] > 0.0 => q.cable_length = self.base.cable_length * p[k],
-                2 if (0.0..100.0).contains(&p[k]) => q.damping_ratio = p[k] * DAMPING_UNIT,
+                // slightly negative ζ is allowed so that differences can straddle ζ = 0
+                2 if (-1.0..100.0).contains(&p[k]) => q.damping_ratio = p[k] * DAMPING_UNIT,
                 _ => return None,
             }
         }
@@ -236,7 +237,10 @@ pub fn identify_grey_box(
         .iter()
         .map(|&c| Ok(r.column(TANK_COLUMNS[c])?[..end].to_vec()))
         .collect::<Result<_, InputError>>()?;
-    let scale: Vec<f64> = data.iter().map(|d| crate::numeric::max_abs(d.iter())).collect();
+    let scale: Vec<f64> = data
+        .iter()
+        .map(|d| crate::numeric::max_abs(d.iter()))
+        .collect();
     for (k, s) in scale.iter().enumerate() {
         if *s <= 0.0 {
             return Err(InputError::new(

@@ -19,7 +19,6 @@ pub mod record;
 pub mod spectrum;
 
 use crate::error::InputError;
-use crate::problem::PlantSpec;
 use decay::{DecayFit, MIN_SAMPLES_PER_PERIOD, fit_decay};
 use record::{Record, TIME_COLUMN, parse_record};
 use serde::Serialize;
@@ -77,13 +76,24 @@ pub struct FreeDecay {
     pub window: Window,
     /// One fit per signal, in the order asked.
     pub signals: Vec<SignalFit>,
-    /// A `modal` plant from the first signal's modes (ω_n, ζ), ready for a problem file.
-    pub modal_plant: PlantSpec,
+    /// A `modal` plant from the first signal's modes (ω_n, ζ), ready for a problem file
+    /// (`participation` left out: see `note`).
+    pub modal_plant: serde_json::Value,
     /// What the fragment lacks.
     pub note: &'static str,
     /// The retained times (for the plot).
     #[serde(skip)]
     pub t: Vec<f64>,
+}
+
+/// What `psc identify` found.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum Identified {
+    /// Modes of a free decay.
+    FreeDecay(FreeDecay),
+    /// Tank parameters by the grey-box fit.
+    GreyBox(greybox::GreyBox),
 }
 
 /// The note on the modal fragment.
@@ -198,11 +208,11 @@ pub fn identify_free_decay(text: &str, opts: &DecayOptions) -> Result<FreeDecay,
             t_first_s: t[0],
             t_last_s: t[t.len() - 1],
         },
-        modal_plant: PlantSpec::Modal {
-            frequencies: first.iter().map(|m| m.omega_n_rad_per_s.value).collect(),
-            damping_ratios: Some(first.iter().map(|m| m.damping_ratio.value).collect()),
-            participation: None,
-        },
+        modal_plant: serde_json::json!({
+            "kind": "modal",
+            "frequencies": first.iter().map(|m| m.omega_n_rad_per_s.value).collect::<Vec<_>>(),
+            "damping_ratios": first.iter().map(|m| m.damping_ratio.value).collect::<Vec<_>>(),
+        }),
         note: PARTICIPATION_NOTE,
         signals,
         t,

@@ -2,6 +2,7 @@
 //! Every file is written atomically (temporary file in the same folder, then rename).
 
 pub mod csv;
+pub mod identify;
 pub mod plots;
 pub mod svg;
 pub mod trajectory;
