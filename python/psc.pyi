@@ -105,3 +105,19 @@ def design(problem: Problem, label: str, *, result: Optional[Mapping[str, Any]] 
 
 def sweep(problem: Problem, label: str, parameter: str, factors: ArrayLike) -> FloatArray:
     """design(problem, label).sweep(parameter, factors)."""
+
+def identify(
+    record: Union[ArrayLike, PathArg],
+    y: Optional[ArrayLike] = None,
+    *,
+    modes: Optional[int] = None,
+    signals: Optional[Sequence[str]] = None,
+    t_from: Optional[float] = None,
+    t_to: Optional[float] = None,
+    plant: Optional[Problem] = None,
+    fit: Optional[Sequence[str]] = None,
+) -> Dict[str, Any]:
+    """`psc identify`: identify(t, y, modes=None) or identify(record) fits a free decay (each mode's
+    estimates as {value, std_error, ci95}); identify(record, plant=problem, fit=[...]) fits the
+    tank's depth, cable_length and/or damping_ratio. The JSON the command line prints, with numpy
+    arrays added: 't' and each signal's 'fitted' (free decay), or 't' and 'fitted' {column: array}."""

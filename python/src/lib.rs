@@ -20,6 +20,8 @@ use pyo3::types::{PyDict, PyList, PyString};
 use std::path::PathBuf;
 use std::sync::Arc;
 
+mod identify;
+
 create_exception!(
     psc,
     InputError,
@@ -806,5 +808,6 @@ fn psc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
     Ok(())
 }
