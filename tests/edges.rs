@@ -356,7 +356,11 @@ fn envelope_amplitude_is_phase_independent_on_a_damped_mode() {
 fn output_files_list_every_file_a_batch_writes() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut known: Vec<String> = Vec::new();
-    for f in names(&root.join("problems")) {
+    // problem files only: problems/records/ holds identification records, which batch skips
+    for f in names(&root.join("problems"))
+        .iter()
+        .filter(|f| f.ends_with(".json"))
+    {
         let text = std::fs::read_to_string(root.join("problems").join(&f)).unwrap();
         known.extend(psc::problem::output_files(
             &psc::problem::load_problem(&text).unwrap(),
