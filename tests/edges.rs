@@ -361,7 +361,7 @@ fn output_files_list_every_file_a_batch_writes() {
         .iter()
         .filter(|f| f.ends_with(".json"))
     {
-        let text = std::fs::read_to_string(root.join("problems").join(&f)).unwrap();
+        let text = std::fs::read_to_string(root.join("problems").join(f)).unwrap();
         known.extend(psc::problem::output_files(
             &psc::problem::load_problem(&text).unwrap(),
         ));
