@@ -116,6 +116,7 @@ def identify(
     t_to: Optional[float] = None,
     plant: Optional[Problem] = None,
     fit: Optional[Sequence[str]] = None,
+    design: Optional[str] = None,
 ) -> Dict[str, Any]:
     """`psc identify`: identify(t, y, modes=None) or identify(record) fits a free decay (each mode's
     estimates as {value, std_error, ci95}); identify(record, plant=problem, fit=[...]) fits the

@@ -101,6 +101,9 @@ struct IdentifyArgs {
     /// Grey-box: the parameters to fit (depth, cable_length, damping_ratio).
     #[arg(long, value_name = "NAMES", value_delimiter = ',', requires = "plant")]
     fit: Vec<String>,
+    /// Grey-box: the problem's design whose command was run (or torb), when the record has no u_ddot_m_per_s2.
+    #[arg(long, value_name = "LABEL", requires = "plant")]
+    design: Option<String>,
     /// Write DIR/<record>-identify.json, .md, .svg (and the identified problem) instead of printing.
     #[arg(long, value_name = "DIR", value_parser = non_empty_path)]
     out: Option<PathBuf>,
@@ -270,8 +273,15 @@ fn identify_cmd(a: &IdentifyArgs) -> Result<Exit, Failed> {
                 ));
             }
             Identified::GreyBox(
-                identify::greybox::identify_grey_box(&text, &problem, &json, &a.fit, a.to)
-                    .map_err(|e| input(&e))?,
+                identify::greybox::identify_grey_box(
+                    &text,
+                    &problem,
+                    &json,
+                    &a.fit,
+                    a.to,
+                    a.design.as_deref(),
+                )
+                .map_err(|e| input(&e))?,
             )
         }
     };

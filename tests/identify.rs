@@ -183,7 +183,7 @@ fn grey_box_recovers_depth_and_cable_length() {
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     let (rec, h, l) = table3_torb_record();
     let fit = ["depth".to_string(), "cable_length".to_string()];
-    let g = identify_grey_box(&rec, &problem, &json, &fit, None).unwrap();
+    let g = identify_grey_box(&rec, &problem, &json, &fit, None, None).unwrap();
     for (p, want) in g.parameters.iter().zip([h, l]) {
         let e = &p.estimate;
         assert!(
@@ -338,4 +338,48 @@ fn cli_writes_json_markdown_and_the_plot() {
             .contains("| 2 |")
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A record without the input column, naming the design whose command was run: the Table 3
+/// smooth design, re-designed by psc from the problem, on the tank with a 3 % longer cable.
+#[test]
+fn grey_box_from_a_named_design() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
+    let text = std::fs::read_to_string(path).unwrap();
+    let problem = psc::problem::load_problem(&text).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let r = psc::run::run_problem(&problem).unwrap();
+    let d = r.designs.iter().find(|d| d.label == "smooth").unwrap();
+    let cmd = Command::psc(
+        d.basis_coefficients.as_ref().unwrap(),
+        d.tau.unwrap(),
+        d.cruise_time.unwrap(),
+    );
+    let Plant::Tank(tank) = Plant::from_spec(&problem.plant).unwrap() else {
+        panic!()
+    };
+    let truth = psc::plant::perturbed_tank(&tank, 0.0, 0.03);
+    let ss = truth.linear().state_space();
+    let dt = 0.005;
+    let opts = SimOptions {
+        dt,
+        ..SimOptions::default()
+    };
+    let c = sim::simulate_continued(&truth, &ss, &cmd, 5.0, true, opts).unwrap();
+    let samples = c.samples().unwrap();
+    let theta = noisy(&samples.iter().map(|s| s.1[0]).collect::<Vec<_>>(), 11);
+    let mut rec = String::from("t_s,theta_rad\n");
+    for (k, th) in theta.iter().enumerate() {
+        rec.push_str(&format!("{},{th}\n", k as f64 * dt));
+    }
+    let fit = ["cable_length".to_string()];
+    let g = identify_grey_box(&rec, &problem, &json, &fit, None, Some("smooth")).unwrap();
+    let want = tank.params.cable_length * 1.03;
+    let e = &g.parameters[0].estimate;
+    assert!(
+        (e.value / want - 1.0).abs() < 0.01 && e.covers(want),
+        "{e:?} vs {want}"
+    );
+    let bad = identify_grey_box(&rec, &problem, &json, &fit, None, Some("nope")).unwrap_err();
+    assert_eq!(bad.path, "--design");
 }

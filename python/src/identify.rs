@@ -55,11 +55,12 @@ fn text_of(obj: &Bound<'_, PyAny>, cap: u64, what: &str) -> PyResult<(String, Op
 
 /// Identifies modes of a free decay (`identify(t, y, modes=None)` or `identify(record)`) or,
 /// with `plant=` and `fit=`, the tank parameters of a problem (`identify(record, plant=problem,
-/// fit=["depth", "cable_length"])`). Returns the JSON `psc identify` prints, as a dict, with
+/// fit=["depth", "cable_length"])`; `design=` names the problem's design whose command was run
+/// when the record has no `u_ddot_m_per_s2`). Returns the JSON `psc identify` prints, as a dict, with
 /// numpy arrays added: `t` and, per signal, `fitted` (free decay); `t` and `fitted`
 /// {column: array} (grey-box).
 #[pyfunction]
-#[pyo3(signature = (record, y=None, *, modes=None, signals=None, t_from=None, t_to=None, plant=None, fit=None))]
+#[pyo3(signature = (record, y=None, *, modes=None, signals=None, t_from=None, t_to=None, plant=None, fit=None, design=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn identify<'py>(
     py: Python<'py>,
@@ -71,6 +72,7 @@ pub fn identify<'py>(
     t_to: Option<f64>,
     plant: Option<&Bound<'py, PyAny>>,
     fit: Option<Vec<String>>,
+    design: Option<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (text, file) = match &y {
         Some(y) => {
@@ -132,7 +134,7 @@ pub fn identify<'py>(
                 psc_core::problem::load_problem(&ptext).map_err(|e| input_error(py, e, None))?;
             let json: serde_json::Value =
                 serde_json::from_str(&ptext).map_err(|e| PyValueError::new_err(e.to_string()))?;
-            py.detach(|| identify_grey_box(&text, &problem, &json, &fit, t_to))
+            py.detach(|| identify_grey_box(&text, &problem, &json, &fit, t_to, design.as_deref()))
                 .map(Identified::GreyBox)
                 .map_err(|e| input_error(py, e, file.clone()))?
         }

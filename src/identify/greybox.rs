@@ -3,7 +3,8 @@
 //! (Eq. 18, on the problem's simulation plant) reproduces the record.
 //!
 //! The record starts at rest at t = 0, when the move starts, and holds the jib acceleration as
-//! `u_ddot_m_per_s2`; the simulated command holds each sample on [t_k − dt/2, t_k + dt/2)
+//! `u_ddot_m_per_s2`, or names with `design` the problem's design whose command was run (or
+//! `torb`; the problem is then designed by [`crate::run::run_problem`]); a recorded command holds each sample on [t_k − dt/2, t_k + dt/2)
 //! (a centred hold: exact for piecewise-constant commands up to dt/2 at each jump, second
 //! order for smooth ones). The residuals are each signal column's misfit divided by that
 //! column's peak, so θ (rad) and Σq (m) weigh alike; the covariance s²(JᵀJ)⁻¹ pools them
@@ -165,13 +166,48 @@ pub fn held_command(t: &[f64], u: &[f64], dt: f64) -> Command {
     Command::from_steps(&steps)
 }
 
-/// Fits the `fit` parameters of the problem's tank to the record `text`.
+/// The command of the problem's design `label` (designed here), or TORB for `torb` when no
+/// design has that label.
+fn design_command(problem: &Problem, label: &str) -> Result<Command, InputError> {
+    let labels: Vec<&str> = problem.designs.iter().map(|d| d.label.as_str()).collect();
+    if !labels.contains(&label) {
+        if label == "torb" {
+            return Ok(crate::command::torb(&problem.limits));
+        }
+        return Err(InputError::new(
+            "--design",
+            label,
+            format!(
+                "must be torb or a design label of the problem ({})",
+                labels.join(", ")
+            ),
+        ));
+    }
+    let result = crate::run::run_problem(problem)?;
+    let d = result
+        .designs
+        .iter()
+        .find(|d| d.label == label)
+        .ok_or_else(|| InputError::new("--design", label, "was not designed"))?;
+    match (&d.basis_coefficients, d.tau, d.cruise_time) {
+        (Some(c), Some(tau), Some(tc)) => Ok(Command::psc(c, tau, tc)),
+        _ => Err(InputError::new(
+            "--design",
+            label,
+            format!("has no command (status {:?})", d.status),
+        )),
+    }
+}
+
+/// Fits the `fit` parameters of the problem's tank to the record `text`; the input is the
+/// record's `u_ddot_m_per_s2` column, or the command of the problem's design `design`.
 pub fn identify_grey_box(
     text: &str,
     problem: &Problem,
     problem_json: &serde_json::Value,
     fit: &[String],
     to: Option<f64>,
+    design: Option<&str>,
 ) -> Result<GreyBox, InputError> {
     let PlantSpec::SuspendedTank { .. } = &problem.plant else {
         return Err(InputError::new(
@@ -211,7 +247,19 @@ pub fn identify_grey_box(
             "must name at least one parameter",
         ));
     }
-    let r: Record = parse_record(text, &[INPUT_COLUMN], super::record::MIN_ROWS)?;
+    let required: &[&str] = if design.is_some() {
+        &[]
+    } else {
+        &[INPUT_COLUMN]
+    };
+    let r: Record = parse_record(text, required, super::record::MIN_ROWS)?;
+    if design.is_some() && r.names.iter().any(|n| n == INPUT_COLUMN) {
+        return Err(InputError::new(
+            format!("column {INPUT_COLUMN}"),
+            "",
+            "the record holds the input and --design names one: give one of them",
+        ));
+    }
     let columns: Vec<usize> = (0..2)
         .filter(|&c| r.names.iter().any(|n| n == TANK_COLUMNS[c]))
         .collect();
@@ -232,7 +280,10 @@ pub fn identify_grey_box(
         ));
     }
     let t = r.t[..end].to_vec();
-    let u = &r.column(INPUT_COLUMN)?[..end];
+    let cmd = match design {
+        Some(label) => design_command(problem, label)?.followed_by_rest(t[t.len() - 1] + 0.5 * dt),
+        None => held_command(&t, &r.column(INPUT_COLUMN)?[..end], dt),
+    };
     let data: Vec<Vec<f64>> = columns
         .iter()
         .map(|&c| Ok(r.column(TANK_COLUMNS[c])?[..end].to_vec()))
@@ -258,7 +309,7 @@ pub fn identify_grey_box(
         base,
         sim_modes: problem.simulation.modes,
         fit: &idx,
-        cmd: held_command(&t, u, dt),
+        cmd,
         dt,
         samples: t.len(),
         columns: &columns,

@@ -10,7 +10,8 @@
 //! - [`decay`]: the sum of damped sinusoids, K by `--modes` or BIC.
 //!
 //! Pure computation: the caller reads the files and writes the outputs. Uses `plant`, `sim`,
-//! `command` and `problem`; nothing in the design path uses it.
+//! `command`, `problem` and (to design the command a grey-box record names) `run`; nothing in
+//! the design path uses it.
 
 pub mod decay;
 pub mod greybox;
