@@ -22,7 +22,7 @@
 //! | [`frontier`] | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
 //! | [`run`] | one problem from spec to result and the simulated responses (orchestration only) |
-//! | [`identify`] | modes (free decay) and tank parameters (grey-box) from a measured record, with 95 % intervals; its own Levenberg–Marquardt (uses `plant`, `sim`, `command`, `problem`; nothing in the design path uses it) |
+//! | [`identify`] | modes (free decay) and tank parameters (grey-box) from a measured record, with 95 % intervals; its own Levenberg–Marquardt (uses `plant`, `sim`, `command`, `problem`, and `run` to design a named command; nothing in the design path uses it) |
 //! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
 //! | [`report`] | JSON, Markdown, CSV and SVG renderings of a run (figures draw its `run::Responses`); sampled trajectories (`export`) |
 //! | [`batch`] | many problem files: collisions, isolated runs, outputs, shard and merge |
