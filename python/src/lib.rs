@@ -25,6 +25,8 @@ use std::sync::Arc;
 use std::sync::mpsc::{RecvTimeoutError, channel};
 use std::time::Duration;
 
+mod identify;
+
 create_exception!(
     psc,
     InputError,
@@ -1223,5 +1225,6 @@ fn psc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
     Ok(())
 }
