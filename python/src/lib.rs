@@ -1055,7 +1055,7 @@ impl Given {
 
     /// The entry must come from a run of this problem: its name, the design plant's natural
     /// frequencies, and a τ that this design can have (its fixed τ, or within the τ search's
-    /// range v_f/a_max … 1.5 d/v_f).
+    /// range v_f/a_max … d/v_f, `design::tau_upper`).
     fn check(
         &self,
         setup: &Setup,
@@ -1091,7 +1091,7 @@ impl Given {
             TauSpec::Seconds(t) => (t, t),
             TauSpec::Keyword(_) => (
                 l.max_velocity / l.max_acceleration,
-                1.5 * l.distance / l.max_velocity,
+                psc_core::design::tau_upper(l),
             ),
         };
         if tau < lo * (1.0 - 1e-9) || tau > hi * (1.0 + 1e-9) {

@@ -558,7 +558,7 @@ pub struct TauSearch {
 
 /// Upper end of the τ search: beyond d/v_f the two stages alone cover v_f τ > d (any design,
 /// damped or not: s_a + s_d = v_f τ).
-pub(crate) fn tau_upper(limits: &Limits) -> f64 {
+pub fn tau_upper(limits: &Limits) -> f64 {
     limits.distance / limits.max_velocity
 }
 
