@@ -122,7 +122,8 @@ fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check {
             f.tau.points,
             num(MIN_FRONTIER_STEP)
         );
-        return fail(path, format!("[{}, {}]", num(a), num(b)), allowed);
+        // full precision: at 6 digits the two ends of a too-narrow range read the same
+        return fail(path, format!("[{a}, {b}]"), allowed);
     }
     if a < dt {
         let allowed = format!(
