@@ -211,6 +211,10 @@ pub struct TauSearchOut {
     /// Every feasible τ on the grid (with `scan`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub feasible_taus: Option<Vec<f64>>,
+    /// The feasible τ as a set (with `scan`): [first, last] τ (s) of each run of consecutive
+    /// feasible grid points, ascending; more than one where `feasible_range` has holes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasible_intervals: Option<Vec<[f64; 2]>>,
     /// Manoeuvre times T of the first and last feasible τ (with `scan`).
     #[serde(skip)]
     pub feasible_times: Option<[f64; 2]>,
@@ -340,6 +344,9 @@ pub struct FrontierFamily {
     pub extra_degrees: usize,
     /// One per τ of the frontier, ascending.
     pub points: Vec<FrontierPoint>,
+    /// The τ (s) where the family is feasible, as [first, last] of each run of consecutive
+    /// frontier τ whose point is not `infeasible`.
+    pub feasible_intervals: Vec<[f64; 2]>,
 }
 
 /// One (family, τ) point.

@@ -768,12 +768,21 @@ fn run_frontier(
         .iter()
         .map(|spec| {
             let e = empty_design(setup, spec);
+            let points: Vec<FrontierPoint> = points.by_ref().take(taus.len()).collect();
+            let feasible_intervals = design::feasible_runs(
+                points
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| p.status != DesignStatus::Infeasible)
+                    .map(|(i, p)| (i, p.tau)),
+            );
             FrontierFamily {
                 label: e.label,
                 smoothness: e.smoothness,
                 objective: e.objective,
                 extra_degrees: e.extra_degrees,
-                points: points.by_ref().take(taus.len()).collect(),
+                points,
+                feasible_intervals,
             }
         })
         .collect();

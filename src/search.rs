@@ -151,6 +151,7 @@ pub fn solve_spec(
                     grid,
                     candidates: search.candidates,
                     feasible_taus: None,
+                    feasible_intervals: None,
                     feasible_times: None,
                     bracket: None,
                     active_constraint: None,
@@ -219,6 +220,10 @@ fn scan_info(grid: f64, search: &design::TauSearch) -> TauSearchOut {
         grid,
         candidates: search.candidates,
         feasible_taus: Some(search.feasible.iter().map(|f| f.0).collect()),
+        feasible_intervals: Some(design::grid_intervals(
+            grid,
+            &search.feasible.iter().map(|f| f.0).collect::<Vec<_>>(),
+        )),
         feasible_times: match (search.feasible.first(), search.feasible.last()) {
             (Some(lo), Some(hi)) => Some([lo.1, hi.1]),
             _ => None,

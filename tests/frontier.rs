@@ -315,3 +315,81 @@ fn committed_frontiers_meet_the_robust_vs_minimal_designs_at_their_tau() {
         assert_eq!(met, 6, "hw{h}");
     }
 }
+
+/// Runs of consecutive grid points, by the gaps between the τ themselves (not their indices).
+fn runs_by_gaps(taus: &[f64], step: f64) -> Vec<[f64; 2]> {
+    let mut runs: Vec<[f64; 2]> = Vec::new();
+    for &t in taus {
+        match runs.last_mut() {
+            Some(r) if t - r[1] < 1.5 * step => r[1] = t,
+            _ => runs.push([t, t]),
+        }
+    }
+    runs
+}
+
+/// Issue 19 §3: the unsmooth n = 3 design of Table 4 is infeasible at τ = 1.98 s inside its
+/// feasible range. The scan's intervals are the runs of its feasible τ, the hull is the range,
+/// and a frontier over 1.96–2.00 s (fixed-τ solves, another route) finds the same hole.
+#[test]
+fn feasible_intervals_are_the_runs_of_the_feasible_taus() {
+    let text = r#"{
+  "name": "hole",
+  "plant": {"kind": "suspended_tank",
+            "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+            "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 3},
+  "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+  "designs": [{"label": "unsmooth-min", "smoothness": "unsmooth", "tau": "min",
+               "tau_grid": 0.01, "scan": true}],
+  "robustness": {"depth": {"range": [-0.2, 0.2], "points": 5}},
+  "frontier": {"tau": {"range": [1.96, 2.0], "points": 5}}
+}"#;
+    let problem = psc::problem::load_problem(text).unwrap();
+    let result = psc::run::run_problem(&problem).unwrap();
+    let d = &result.designs[0];
+    let search = d.tau_search.as_ref().unwrap();
+    let taus = search.feasible_taus.as_ref().unwrap();
+    let runs = search.feasible_intervals.as_ref().unwrap();
+    assert_eq!(runs, &runs_by_gaps(taus, 0.01));
+    assert!(runs.len() >= 2, "a hole: {runs:?}");
+    assert!(runs.contains(&[1.99, 2.0]), "{runs:?}");
+    // The hull: the first and last feasible τ, T = τ + d/v_f.
+    let range = d.feasible_range.unwrap();
+    assert!((range[0] - (runs[0][0] + 2.0)).abs() < 1e-9);
+    assert!((range[1] - (runs.last().unwrap()[1] + 2.0)).abs() < 1e-9);
+    let fam = &frontier(&result).families[0];
+    let feasible: Vec<f64> = fam
+        .points
+        .iter()
+        .filter(|p| p.status != DesignStatus::Infeasible)
+        .map(|p| p.tau)
+        .collect();
+    assert_eq!(fam.feasible_intervals, runs_by_gaps(&feasible, 0.01));
+    assert_eq!(fam.feasible_intervals, [[1.96, 1.97], [1.99, 2.0]]);
+    // The Markdown lists both sets.
+    let input = tmp("hole-in");
+    std::fs::write(input.join("hole.json"), text).unwrap();
+    let out = tmp("hole-out");
+    run_ok(&[
+        "batch".as_ref(),
+        input.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
+    let md = std::fs::read_to_string(out.join("hole.md")).unwrap();
+    let listed = |runs: &[[f64; 2]]| {
+        runs.iter()
+            .map(|[a, b]| format!("[{a:.3}, {b:.3}]"))
+            .collect::<Vec<_>>()
+            .join(" ∪ ")
+    };
+    assert!(
+        md.contains(&format!("unsmooth-min: {}.", listed(runs))),
+        "{md}"
+    );
+    assert!(
+        md.contains("unsmooth-min: [1.960, 1.970] ∪ [1.990, 2.000]."),
+        "{md}"
+    );
+}

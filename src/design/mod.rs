@@ -532,6 +532,29 @@ pub fn tau_grid(grid: f64, lo: f64, hi: f64) -> Vec<f64> {
     (k0..=k1).map(|k| round_grid(k as f64 * grid)).collect()
 }
 
+/// The runs of consecutive feasible points of an ordered set of candidates, as [first, last]
+/// τ (s) each: `points` are (index among the candidates, τ) of the feasible ones, ascending;
+/// two belong to one run when their indices are consecutive. A scan's candidates are the grid
+/// points k·grid (index k), a frontier's its τ list.
+pub fn feasible_runs(points: impl IntoIterator<Item = (usize, f64)>) -> Vec<[f64; 2]> {
+    let mut runs: Vec<(usize, [f64; 2])> = Vec::new();
+    for (i, tau) in points {
+        match runs.last_mut() {
+            Some((last, run)) if *last + 1 == i => {
+                *last = i;
+                run[1] = tau;
+            }
+            _ => runs.push((i, [tau, tau])),
+        }
+    }
+    runs.into_iter().map(|(_, r)| r).collect()
+}
+
+/// The runs of a scan's feasible τ on the grid of step `grid` (s): see [`feasible_runs`].
+pub fn grid_intervals(grid: f64, taus: &[f64]) -> Vec<[f64; 2]> {
+    feasible_runs(taus.iter().map(|&t| ((t / grid).round() as usize, t)))
+}
+
 /// Rounds a grid value to 12 significant decimals so that 1.23 is 1.23, not 1.2300000000000002.
 fn round_grid(t: f64) -> f64 {
     (t * 1e12).round() / 1e12

@@ -185,6 +185,7 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
                 .map_or("–".into(), |r| format!("[{:.2}, {:.2}]", r[0], r[1]))
         );
     }
+    feasible_sets(&mut s, r);
     let widths = |rb: Option<&crate::robustness::RobustnessOut>| -> Option<String> {
         let rb = rb.filter(|rb| {
             rb.depth.is_some() || rb.cable_length.is_some() || rb.frequency.is_some()
@@ -260,6 +261,39 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
     s
 }
 
+/// A τ set as "[a, b] ∪ [c, d]" (s).
+fn intervals_text(runs: &[[f64; 2]]) -> String {
+    if runs.is_empty() {
+        return "none".into();
+    }
+    runs.iter()
+        .map(|[a, b]| format!("[{a:.3}, {b:.3}]"))
+        .collect::<Vec<_>>()
+        .join(" ∪ ")
+}
+
+/// The feasible τ sets of the scanned designs, under the design table: the T range is their
+/// hull, which hides holes.
+fn feasible_sets(s: &mut String, r: &ProblemResult) {
+    let sets: Vec<String> = r
+        .designs
+        .iter()
+        .filter_map(|d| {
+            let t = d.tau_search.as_ref()?;
+            let runs = t.feasible_intervals.as_ref()?;
+            Some(format!("{}: {}", d.label, intervals_text(runs)))
+        })
+        .collect();
+    if !sets.is_empty() {
+        let _ = writeln!(
+            s,
+            "
+Feasible τ (s), runs of consecutive feasible grid points (the T range is their hull): {}.",
+            sets.join("; ")
+        );
+    }
+}
+
 /// The frontier's tables: per swept parameter, the shortest manoeuvre time of each family
 /// and baseline that reaches each of [`crate::frontier::REPORTED_WIDTHS`], and the Pareto set.
 fn frontier_markdown(s: &mut String, f: &crate::result::FrontierOut) {
@@ -271,6 +305,16 @@ fn frontier_markdown(s: &mut String, f: &crate::result::FrontierOut) {
         f.taus.last().copied().unwrap_or(0.0),
         f.taus.len(),
         f.tolerance_pct
+    );
+    let sets: Vec<String> = f
+        .families
+        .iter()
+        .map(|fam| format!("{}: {}", fam.label, intervals_text(&fam.feasible_intervals)))
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nFeasible τ (s), runs of consecutive frontier points that are not infeasible: {}.",
+        sets.join("; ")
     );
     for p in PARAMETERS {
         let Some(front) = f.pareto.get(p) else {
