@@ -393,3 +393,80 @@ fn feasible_intervals_are_the_runs_of_the_feasible_taus() {
         "{md}"
     );
 }
+
+/// Issue 19 §3: h/W = 0.15, cable 0.35 m, τ = 1.84 s. Fictitious rows on one sloshing mode
+/// only leave the bands narrower than the minimal design's; the Markdown says so under the
+/// table, for exactly the robust designs whose JSON widths are below the minimal's (energy is
+/// not a robustness objective and is never warned about).
+#[test]
+fn the_markdown_warns_where_a_robust_design_is_narrower_than_the_minimal_one() {
+    let design = |label: &str, extra: usize, objective: &str| {
+        format!(
+            r#"{{"label": "{label}", "smoothness": "smooth", "tau": 1.84, "extra_degrees": {extra}, "objective": {objective}}}"#
+        )
+    };
+    let designs = [
+        r#"{"label": "minimal", "smoothness": "smooth", "tau": 1.84}"#.to_string(),
+        design("fict-1", 4, r#"{"kind": "fictitious", "modes": [1]}"#),
+        design("fict-2", 4, r#"{"kind": "fictitious", "modes": [2]}"#),
+        design("fict-3", 4, r#"{"kind": "fictitious", "modes": [3]}"#),
+        design("deriv", 4, r#"{"kind": "derivative"}"#),
+        design("energy", 8, r#"{"kind": "energy"}"#),
+    ];
+    let text = format!(
+        r#"{{"name": "narrow",
+  "plant": {{"kind": "suspended_tank",
+            "container": {{"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01}},
+            "liquid": {{"depth": 0.0375, "density": 1000.0}}, "cable_length": 0.35, "modes": 3}},
+  "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+  "designs": [{}],
+  "robustness": {{"depth": {{"range": [-0.3, 0.3], "points": 21}},
+                 "cable_length": {{"range": [-0.5, 0.5], "points": 21}}}}}}"#,
+        designs.join(", ")
+    );
+    let input = tmp("narrow-in");
+    std::fs::write(input.join("narrow.json"), &text).unwrap();
+    let out = tmp("narrow-out");
+    run_ok(&[
+        "batch".as_ref(),
+        input.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("narrow.json")).unwrap()).unwrap();
+    let md = std::fs::read_to_string(out.join("narrow.md")).unwrap();
+    let designs = json["designs"].as_array().unwrap();
+    let band = |d: &serde_json::Value, p: &str| {
+        let s = &d["robustness"][p];
+        let b = s["band"].as_array().unwrap();
+        // The width is the band's length (its two ends, not the `width` field).
+        (
+            b[1].as_f64().unwrap() - b[0].as_f64().unwrap(),
+            s["open"].as_bool().unwrap(),
+        )
+    };
+    let minimal = &designs[0];
+    let mut warned = Vec::new();
+    for d in &designs[1..] {
+        let label = d["label"].as_str().unwrap();
+        let robust = label != "energy";
+        let narrower = ["depth", "cable_length"].iter().any(|p| {
+            let ((w, open), (wm, _)) = (band(d, p), band(minimal, p));
+            w < wm && !open
+        });
+        let line = format!("Warning: robust design **{label}** (");
+        assert_eq!(
+            md.contains(&line),
+            robust && narrower,
+            "{label}: robust {robust}, narrower {narrower}\n{md}"
+        );
+        if robust && narrower {
+            warned.push(label.to_string());
+        }
+    }
+    // The case of the issue: some robust design here is narrower than the minimal one.
+    assert!(!warned.is_empty(), "{md}");
+    assert!(!md.contains("**fict-1**"), "{md}");
+}

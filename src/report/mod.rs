@@ -8,7 +8,7 @@ pub mod trajectory;
 
 pub use crate::files::write_atomic;
 use crate::problem::{export_of, label_file_part, trajectory_file};
-use crate::result::ProblemResult;
+use crate::result::{DesignResult, DesignStatus, ProblemResult, Widths};
 use crate::run::ProblemRun;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -227,6 +227,9 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         for row in rob_rows {
             let _ = writeln!(s, "{row}");
         }
+        for line in narrower_than_minimal(&r.designs) {
+            let _ = writeln!(s, "\n{line}");
+        }
     }
     monte_carlo_table(&mut s, r);
     if !r.baselines.is_empty() {
@@ -259,6 +262,61 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         );
     }
     s
+}
+
+/// The objectives that spend extra degrees on robustness (the names begin with the kind).
+const ROBUSTNESS_OBJECTIVES: [&str; 3] = ["derivative", "fictitious", "minimax"];
+
+/// Warnings where a robust design (extra degrees spent on a robustness objective) has a
+/// narrower band on a swept parameter than a minimal design (no extra degrees) of the same
+/// problem at the same τ. Only closed bands of the robust design count (an open one is a lower
+/// bound); the minimal one's may be open (its true width is at least that).
+fn narrower_than_minimal(designs: &[DesignResult]) -> Vec<String> {
+    use crate::frontier::PARAMETERS;
+    let ok = |d: &&DesignResult| d.status == DesignStatus::Ok && d.robustness.is_some();
+    let robust = designs.iter().filter(ok).filter(|d| {
+        d.extra_degrees > 0
+            && ROBUSTNESS_OBJECTIVES
+                .iter()
+                .any(|k| d.objective.starts_with(k))
+    });
+    let mut lines = Vec::new();
+    for d in robust {
+        for m in designs.iter().filter(ok).filter(|m| m.extra_degrees == 0) {
+            let (Some(t), Some(tm)) = (d.tau, m.tau) else {
+                continue;
+            };
+            if (t - tm).abs() > 1e-9 {
+                continue;
+            }
+            let bands =
+                |x: &DesignResult| Widths::of_report(x.robustness.as_ref().expect("filtered"));
+            let (wd, wm) = (bands(d), bands(m));
+            let narrower: Vec<String> = PARAMETERS
+                .iter()
+                .filter_map(|&p| {
+                    let (a, b) = (wd.get(p)?, wm.get(p)?);
+                    (a < b && !wd.is_open(p)).then(|| {
+                        format!(
+                            "{} {a:.3} against {}{b:.3}",
+                            p.name().replace('_', " "),
+                            if wm.is_open(p) { "≥ " } else { "" }
+                        )
+                    })
+                })
+                .collect();
+            if !narrower.is_empty() {
+                lines.push(format!(
+                    "Warning: robust design **{}** ({} extra degrees) is narrower than the minimal design **{}** at τ = {t:.2} s: {}.",
+                    d.label,
+                    d.extra_degrees,
+                    m.label,
+                    narrower.join(", ")
+                ));
+            }
+        }
+    }
+    lines
 }
 
 /// A τ set as "[a, b] ∪ [c, d]" (s).
