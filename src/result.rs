@@ -275,6 +275,14 @@ pub struct DesignResult {
     /// Exact max |ü| (m/s²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_abs_acceleration: Option<f64>,
+    /// Exact max |u⃛| (m/s³) over the stages' interiors: the max of dü/ds over s ∈ [0, 1]
+    /// from the roots of its derivative, divided by τ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_jerk: Option<f64>,
+    /// `true` for an unsmooth design: its ü steps at the stage ends (an unbounded jerk there,
+    /// outside `max_abs_jerk`).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub jerk_steps: bool,
     /// How |ü| ≤ a_max was assured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub acceleration_bound: Option<String>,
@@ -373,6 +381,12 @@ pub struct FrontierPoint {
     /// Exact max |ü| (m/s²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_abs_acceleration: Option<f64>,
+    /// Exact max |u⃛| (m/s³) over the stages' interiors, as a design's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_jerk: Option<f64>,
+    /// `true` for an unsmooth family: ü steps at the stage ends.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub jerk_steps: bool,
     /// Nonlinear Vib% of TORB on the nominal simulation plant.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vib_pct_of_torb: Option<f64>,

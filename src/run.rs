@@ -560,6 +560,8 @@ fn empty_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> DesignResul
         basis: basis::BASIS_NAME.into(),
         basis_coefficients: None,
         max_abs_acceleration: None,
+        max_abs_jerk: None,
+        jerk_steps: false,
         acceleration_bound: None,
         linear_residual: None,
         row_residual: None,
@@ -719,6 +721,8 @@ fn finish_design(
     r.coefficients = Some(basis::to_monomial_seconds(&sol.coefficients, sol.tau));
     r.basis_coefficients = Some(sol.coefficients.clone());
     r.max_abs_acceleration = Some(sol.max_abs_acceleration);
+    r.max_abs_jerk = Some(max_abs_jerk(&sol.coefficients, sol.tau));
+    r.jerk_steps = r.smoothness == crate::problem::Smoothness::Unsmooth.name();
     r.acceleration_bound = Some(sol.bound_assurance.clone());
     r.linear_residual = Some(lin_res);
     r.row_residual = Some(sol.row_residual);
@@ -757,6 +761,8 @@ fn run_frontier(
                 basis: r.basis,
                 basis_coefficients: r.basis_coefficients,
                 max_abs_acceleration: r.max_abs_acceleration,
+                max_abs_jerk: r.max_abs_jerk,
+                jerk_steps: r.jerk_steps,
                 vib_pct_of_torb: r.metrics.map(|m| m.vib_pct_of_torb),
                 check: r.check.map(|c| c.end),
                 widths: None,
@@ -797,6 +803,17 @@ fn run_frontier(
         baselines: Vec::new(),
         pareto: ParetoOut::default(),
     })
+}
+
+/// Exact max |u⃛| (m/s³) of a stage whose ü(s), s = t/τ, has Legendre coefficients `c`:
+/// u⃛ = (dü/ds)/τ, its max from the roots of d²ü/ds² (`basis::max_abs`). The deceleration
+/// stage is −ü of the same shape, the cruise has none.
+pub fn max_abs_jerk(c: &[f64], tau: f64) -> f64 {
+    let d = basis::derivative_coefficients(c);
+    if d.is_empty() {
+        return 0.0; // a constant ü
+    }
+    basis::max_abs(&d).0 / tau
 }
 
 /// Manoeuvre times on the grid are reported to 1e-9 s (binary noise removed).

@@ -470,3 +470,73 @@ fn the_markdown_warns_where_a_robust_design_is_narrower_than_the_minimal_one() {
     assert!(!warned.is_empty(), "{md}");
     assert!(!md.contains("**fict-1**"), "{md}");
 }
+
+/// max_{s∈[0,1]} |dp/ds| of p = Σ c_j P_j(2s − 1) on a dense grid, by the recurrence
+/// P'_{k+1} = P'_{k−1} + (2k + 1) P_k (not psc's coefficient route), d/ds = 2 d/dx.
+fn dense_max_abs_slope(c: &[f64]) -> f64 {
+    let n = 400_000;
+    (0..=n)
+        .map(|i| {
+            let x = 2.0 * i as f64 / n as f64 - 1.0;
+            let (mut p0, mut p1) = (1.0, x);
+            let (mut d0, mut d1) = (0.0, 1.0);
+            let mut sum = c.get(1).map_or(0.0, |c1| c1 * d1);
+            for (j, cj) in c.iter().enumerate().skip(2) {
+                let k = (j - 1) as f64;
+                let p2 = ((2.0 * k + 1.0) * x * p1 - k * p0) / (k + 1.0);
+                let d2 = d0 + (2.0 * k + 1.0) * p1;
+                sum += cj * d2;
+                (p0, p1, d0, d1) = (p1, p2, d1, d2);
+            }
+            (2.0 * sum).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Issue 19 §3: every design and frontier point reports its peak |u⃛| = max |dü/ds| / τ, at
+/// least the dense-grid maximum and within 1e-6 of it; only unsmooth ones flag ü's steps.
+#[test]
+fn max_abs_jerk_is_the_peak_of_the_derivative_and_steps_are_flagged() {
+    let text = PROBLEM.replace(
+        r#"{"label": "minimal", "smoothness": "smooth", "tau": 1.6},"#,
+        r#"{"label": "minimal", "smoothness": "smooth", "tau": 1.6},
+    {"label": "unsmooth", "smoothness": "unsmooth", "tau": 1.6},
+    {"label": "semismooth", "smoothness": "semismooth", "tau": 1.6},"#,
+    );
+    let problem = psc::problem::load_problem(&text).unwrap();
+    let result = psc::run::run_problem(&problem).unwrap();
+    let check = |what: &str, c: &[f64], tau: f64, jerk: f64| {
+        let dense = dense_max_abs_slope(c) / tau;
+        assert!(
+            jerk >= dense * (1.0 - 1e-12) && jerk <= dense * (1.0 + 1e-6),
+            "{what}: {jerk} against dense {dense}"
+        );
+    };
+    assert_eq!(result.designs.len(), 4);
+    for d in &result.designs {
+        check(
+            &d.label,
+            d.basis_coefficients.as_ref().unwrap(),
+            d.tau.unwrap(),
+            d.max_abs_jerk.unwrap(),
+        );
+        assert_eq!(d.jerk_steps, d.label == "unsmooth", "{}", d.label);
+    }
+    // An unsmooth ü starts at ü(0) ≠ 0: the step the flag stands for.
+    let u = &result.designs[1];
+    assert!(legendre(u.basis_coefficients.as_ref().unwrap(), 0.0).abs() > 1e-3);
+    let mut points = 0;
+    for fam in &frontier(&result).families {
+        for p in fam.points.iter().filter(|p| p.basis_coefficients.is_some()) {
+            check(
+                &format!("{} τ {}", fam.label, p.tau),
+                p.basis_coefficients.as_ref().unwrap(),
+                p.tau,
+                p.max_abs_jerk.unwrap(),
+            );
+            assert_eq!(p.jerk_steps, fam.smoothness == "unsmooth");
+            points += 1;
+        }
+    }
+    assert!(points >= 6, "{points}");
+}

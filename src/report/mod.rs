@@ -152,13 +152,13 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
     );
     let _ = writeln!(
         s,
-        "| design | status | smoothness | coefficients | τ (s) | T (s) | max abs ü (m/s²) | Q (mm) | peak surface (mm) | peak swing (rad) | Vib% of TORB | T range (s) |"
+        "| design | status | smoothness | coefficients | τ (s) | T (s) | max abs ü (m/s²) | max abs u⃛ (m/s³) | Q (mm) | peak surface (mm) | peak swing (rad) | Vib% of TORB | T range (s) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let t = &r.torb;
     let _ = writeln!(
         s,
-        "| TORB | ok | bang-coast-bang | – | – | {:.4} | {:.4} | {} | {} | {} | 100 | – |",
+        "| TORB | ok | bang-coast-bang | – | – | {:.4} | {:.4} | 0 + steps | {} | {} | {} | 100 | – |",
         t.manoeuvre_time,
         t.max_abs_acceleration,
         opt(t.metrics.q_rms_mm, 3),
@@ -169,7 +169,7 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         let m = d.metrics.as_ref();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {}{} | {} | {} | {} | {} | {} |",
             d.label,
             d.status,
             d.smoothness,
@@ -177,6 +177,8 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
             opt(d.tau, 2),
             opt(d.manoeuvre_time, 4),
             opt(d.max_abs_acceleration, 4),
+            opt(d.max_abs_jerk, 3),
+            if d.jerk_steps { " + steps" } else { "" },
             opt(m.and_then(|m| m.q_rms_mm), 3),
             opt(m.and_then(|m| m.peak_surface_mm), 3),
             opt(m.and_then(|m| m.peak_swing), 5),
