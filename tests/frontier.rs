@@ -316,6 +316,21 @@ fn committed_frontiers_meet_the_robust_vs_minimal_designs_at_their_tau() {
     }
 }
 
+/// `psc batch` on one problem file `<name>.json` holding `text`; the output folder.
+fn batch_one(name: &str, text: &str) -> PathBuf {
+    let input = tmp(&format!("{name}-in"));
+    std::fs::write(input.join(format!("{name}.json")), text).unwrap();
+    let out = tmp(&format!("{name}-out"));
+    run_ok(&[
+        "batch".as_ref(),
+        input.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
+    out
+}
+
 /// Runs of consecutive grid points, by the gaps between the τ themselves (not their indices).
 fn runs_by_gaps(taus: &[f64], step: f64) -> Vec<[f64; 2]> {
     let mut runs: Vec<[f64; 2]> = Vec::new();
@@ -367,16 +382,7 @@ fn feasible_intervals_are_the_runs_of_the_feasible_taus() {
     assert_eq!(fam.feasible_intervals, runs_by_gaps(&feasible, 0.01));
     assert_eq!(fam.feasible_intervals, [[1.96, 1.97], [1.99, 2.0]]);
     // The Markdown lists both sets.
-    let input = tmp("hole-in");
-    std::fs::write(input.join("hole.json"), text).unwrap();
-    let out = tmp("hole-out");
-    run_ok(&[
-        "batch".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-        "--quiet".as_ref(),
-    ]);
+    let out = batch_one("hole", text);
     let md = std::fs::read_to_string(out.join("hole.md")).unwrap();
     let listed = |runs: &[[f64; 2]]| {
         runs.iter()
@@ -424,16 +430,7 @@ fn the_markdown_warns_where_a_robust_design_is_narrower_than_the_minimal_one() {
                  "cable_length": {{"range": [-0.5, 0.5], "points": 21}}}}}}"#,
         designs.join(", ")
     );
-    let input = tmp("narrow-in");
-    std::fs::write(input.join("narrow.json"), &text).unwrap();
-    let out = tmp("narrow-out");
-    run_ok(&[
-        "batch".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-        "--quiet".as_ref(),
-    ]);
+    let out = batch_one("narrow", &text);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("narrow.json")).unwrap()).unwrap();
     let md = std::fs::read_to_string(out.join("narrow.md")).unwrap();
