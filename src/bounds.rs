@@ -24,9 +24,9 @@ use crate::problem::{
 use crate::reference::{max_abs, step_state};
 use crate::robustness::SweepShape;
 
-/// A number as JSON writes it (1e300, not 300 digits).
+/// A number in a message: [`crate::error::message_number`] (6 significant digits).
 fn num(x: f64) -> String {
-    serde_json::to_string(&x).unwrap_or_else(|_| format!("{x}"))
+    crate::error::message_number(x)
 }
 
 fn fail(path: impl Into<String>, value: impl Into<String>, allowed: String) -> InputError {
@@ -54,17 +54,18 @@ pub(crate) fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError>
     check_time_scales(p, plant)
 }
 
-/// Checks the perturbed plants and the work of the problem once: the minimax bands' corners
-/// on the design plant (the objective perturbs it), every robustness unit on the simulation
-/// plant (the sweeps perturb it), and the robustness work.
+/// Checks the work of the problem and its perturbed plants once: the robustness work first
+/// (counted from the problem alone, before any perturbed plant is built), then the minimax
+/// bands' corners on the design plant (the objective perturbs it) and every robustness unit
+/// on the simulation plant (the sweeps perturb it; one plant at a time).
 pub(crate) fn check_perturbations(
     p: &Problem,
     plant: &Plant,
     sim_plant: &Plant,
 ) -> Result<(), InputError> {
+    check_work(p)?;
     check_bands(p, plant)?;
-    check_units(p, sim_plant)?;
-    check_work(p)
+    check_units(p, sim_plant)
 }
 
 /// The path of the plant field that sets the stiffness, for messages.
@@ -143,8 +144,32 @@ fn check_units(p: &Problem, sim_plant: &Plant) -> Result<(), InputError> {
     let Some(r) = &p.robustness else {
         return Ok(());
     };
-    let units = SweepShape::new(r).unit_plants(sim_plant);
-    match units.iter().find(|u| !u.plant.has_positive_stiffness()) {
+    stiff_units(&SweepShape::new(r), sim_plant)
+}
+
+/// Relative factors of one parameter evaluated outside a problem file (the Python binding's
+/// `Design.sweep`), already within a sweep's bounds ([`crate::problem::validate_factors`]):
+/// every perturbed plant must keep positive stiffness, as [`check_perturbations`] asks of a
+/// problem file's sweeps.
+pub fn check_factor_plants(
+    sim_plant: &Plant,
+    parameter: crate::reference::Parameter,
+    factors: &[f64],
+) -> Result<(), InputError> {
+    let shape = SweepShape {
+        tolerance_pct: 0.0,
+        sweeps: vec![(parameter, factors.to_vec())],
+        grid: None,
+        monte_carlo: None,
+    };
+    stiff_units(&shape, sim_plant)
+}
+
+fn stiff_units(shape: &SweepShape, sim_plant: &Plant) -> Result<(), InputError> {
+    match shape
+        .unit_plants(sim_plant)
+        .find(|u| !u.plant.has_positive_stiffness())
+    {
         Some(u) => Err(fail(
             u.field.clone(),
             "",

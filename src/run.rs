@@ -313,10 +313,15 @@ pub fn run_problem_with(
 ) -> Result<ProblemRun, InputError> {
     use rayon::prelude::*;
     let setup = prepare(problem)?;
+    crate::interrupt::plan(problem.designs.len());
     let solved: Vec<Solved> = problem
         .designs
         .par_iter()
-        .map(|d| solve_design(&setup, d))
+        .map(|d| {
+            let s = solve_design(&setup, d);
+            crate::interrupt::done(1);
+            s
+        })
         .collect::<Result<_, _>>()?;
     // The responses are simulated to one horizon after the longest command (TORB included).
     let horizon = setup.response_horizon(
@@ -374,9 +379,11 @@ pub fn run_problem_with(
             plan.shape.sweep_unit_count(),
         );
         let mut reports = Vec::new();
+        crate::interrupt::plan(cmds.len() + frontier_cmds.len());
         for (ci, cmd) in cmds.iter().enumerate() {
             let takes = |u: usize| selection.takes(index, layout[ci].0 + u);
             let values = plan.unit_values(cmd, &takes)?;
+            crate::interrupt::done(1);
             match selection {
                 Selection::All => reports.push(
                     plan.shape
@@ -397,6 +404,7 @@ pub fn run_problem_with(
             match selection {
                 Selection::All => {
                     let widths = frontier_widths(&plan, &frontier_cmds)?;
+                    crate::interrupt::done(frontier_cmds.len());
                     attach_frontier(&mut result, widths);
                 }
                 _ => {
@@ -405,6 +413,7 @@ pub fn run_problem_with(
                         let (first, count) = layout[ci];
                         let takes = |u: usize| u < count && selection.takes(index, first + u);
                         let values = plan.unit_values(cmd, &takes)?;
+                        crate::interrupt::done(1);
                         units.extend(
                             values
                                 .into_iter()
@@ -459,7 +468,15 @@ fn problem_result(
             modes: None,
             manoeuvre_time: setup.torb_cmd.duration(),
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
-            metrics: torb_metrics,
+            metrics: MetricsOut {
+                // 100 by definition where TORB is the reference (its re-simulation to the
+                // response horizon agrees with the reference's only to ~1e-11)
+                vib_pct_of_torb: match setup.torb_vib_sim.kind {
+                    ReferenceKind::Torb => 100.0,
+                    ReferenceKind::Step => torb_metrics.vib_pct_of_torb,
+                },
+                ..torb_metrics
+            },
             linear_residual: setup.torb_linear_residual,
             check: end_check(&setup.torb_cmd, &problem.limits),
             impulses: Vec::new(),

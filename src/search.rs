@@ -168,17 +168,25 @@ pub fn solve_spec(
                 None => DesignOutcome::Infeasible {
                     kind: InfeasibleKind::Policy,
                     reason: short_of_target.unwrap_or_else(|| {
+                        if search.candidates == 0 {
+                            return format!(
+                                "no tau on the {} s grid lies in the search range from v_f/a_max = {} s to {} s: the grid is coarser than the range (choose a smaller tau_grid)",
+                                design::fmt_s(grid),
+                                design::fmt_s(limits.max_velocity / limits.max_acceleration),
+                                design::fmt_s(design::tau_upper(limits))
+                            );
+                        }
                         let along: Vec<String> = search
                             .reason_changes
                             .iter()
                             .map(|(t, _, r)| format!("from tau = {} s: {r}", design::fmt_s(*t)))
+                            .chain(search.last_reason.map(|r| format!("last reason: {}", r.1)))
                             .collect();
                         format!(
-                            "no feasible tau on the {} s grid up to {} s; {}; last reason: {}",
+                            "no feasible tau on the {} s grid up to {} s; {}",
                             design::fmt_s(grid),
                             design::fmt_s(design::tau_upper(limits)),
-                            along.join("; "),
-                            search.last_reason.map(|r| r.1).unwrap_or_default()
+                            along.join("; ")
                         )
                     }),
                     solver: None,
@@ -196,6 +204,24 @@ fn solve_with(
     objective: &dyn design::objectives::Objective,
     tau: f64,
 ) -> DesignOutcome {
+    // ∫ü dt = v_f over [0, τ] with |ü| ≤ a_max needs the mean v_f/τ ≤ a_max: say so in those
+    // words before the rows fail on it (the τ search starts at v_f/a_max; a fixed τ may not)
+    let l = &setup.problem.limits;
+    if l.max_velocity / tau > l.max_acceleration * (1.0 + 1e-9) {
+        use crate::error::message_number as n;
+        return DesignOutcome::Infeasible {
+            kind: design::InfeasibleKind::MaxAcceleration,
+            reason: format!(
+                "τ = {} s is too short: reaching v_f = {} m/s in τ needs a mean |ü| = v_f/τ = {} m/s², above a_max = {} m/s² (τ must be ≥ v_f/a_max = {} s)",
+                n(tau),
+                n(l.max_velocity),
+                n(l.max_velocity / tau),
+                n(l.max_acceleration),
+                n(l.max_velocity / l.max_acceleration)
+            ),
+            solver: None,
+        };
+    }
     let ctx = DesignContext {
         plant: &setup.plant,
         ss: &setup.ss,

@@ -6,18 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::{BIN, tmp};
+use common::{BIN, code, stderr, tmp};
 
 fn psc(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().unwrap()
-}
-
-fn code(r: &Output) -> i32 {
-    r.status.code().unwrap_or(-1)
-}
-
-fn stderr(r: &Output) -> String {
-    String::from_utf8_lossy(&r.stderr).to_string()
 }
 
 fn names(dir: &Path) -> Vec<String> {
@@ -356,8 +348,12 @@ fn envelope_amplitude_is_phase_independent_on_a_damped_mode() {
 fn output_files_list_every_file_a_batch_writes() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut known: Vec<String> = Vec::new();
-    for f in names(&root.join("problems")) {
-        let text = std::fs::read_to_string(root.join("problems").join(&f)).unwrap();
+    // problem files only: problems/records/ holds identification records, which batch skips
+    for f in names(&root.join("problems"))
+        .iter()
+        .filter(|f| f.ends_with(".json"))
+    {
+        let text = std::fs::read_to_string(root.join("problems").join(f)).unwrap();
         known.extend(psc::problem::output_files(
             &psc::problem::load_problem(&text).unwrap(),
         ));

@@ -5,6 +5,7 @@
 use super::{
     BaselineSpec, DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, FrontierSpec, MAX_COORDINATES,
     MAX_DESIGNS, MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES, MAX_FRONTIER_POINTS, MAX_MODES,
+    MONTE_CARLO_COLUMNS,
     ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword,
     TauSpec, label_file_part,
 };
@@ -25,7 +26,7 @@ const SYMMETRY_RTOL: f64 = 1e-9;
 /// A Cholesky pivot at or below this, times the largest absolute entry, counts as singular.
 const PIVOT_RTOL: f64 = 1e-12;
 
-const BASELINES: &[&str] = &["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"];
+const BASELINES: &[&str] = &super::BASELINE_NAMES;
 const ENERGY_MEASURES: &[&str] = &["acceleration", "jerk"];
 const DERIVATIVE_PARAMETERS: &[&str] = &["frequencies", "depth", "cable_length"];
 
@@ -75,6 +76,10 @@ pub fn validate_problem(p: &Problem) -> Check {
     validate_baselines(&p.baselines, plant.coordinates)
 }
 
+/// Smallest spacing of a frontier's τ values (s): they are rounded to 1e-9 s, and closer
+/// points would be the same design.
+pub(crate) const MIN_FRONTIER_STEP: f64 = 1e-6;
+
 /// `frontier`: needs designs (the families) and a 1-D robustness sweep (the widths); τ range
 /// 0 < first < last ≤ 1000 s with first ≥ simulation.dt, 2 to [`MAX_FRONTIER_POINTS`] points.
 fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check {
@@ -107,6 +112,17 @@ fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check {
             format!("[{}, {}]", num(a), num(b)),
             "must be [first, last] with first < last (s)",
         );
+    }
+    let step = (b - a) / (f.tau.points - 1) as f64;
+    if step < MIN_FRONTIER_STEP {
+        let allowed = format!(
+            "must be at least (points − 1) × {} s = {:.6} s wide for {} points: its τ values would be {step:.3e} s apart, closer than the frontier's resolution of {} s (they would be one design)",
+            num(MIN_FRONTIER_STEP),
+            MIN_FRONTIER_STEP * (f.tau.points - 1) as f64,
+            f.tau.points,
+            num(MIN_FRONTIER_STEP)
+        );
+        return fail(path, format!("[{}, {}]", num(a), num(b)), allowed);
     }
     if a < dt {
         let allowed = format!(
@@ -172,6 +188,27 @@ fn validate_name(name: &str) -> Check {
     Ok(())
 }
 
+/// A tank length over the width W: [`ratio`], with a hint where the two look like metres and
+/// millimetres (the ratio ~1000× out of range, back in it ×1000 or ÷1000).
+fn length_ratio(path: &str, x: f64, w: f64, range: Interval) -> Check {
+    ratio(path, x, w, "W = plant.container.width", range).map_err(|mut e| {
+        let r = x / w;
+        if range.contains(r * 1e3) || range.contains(r / 1e3) {
+            let (mm, v) = if x > w {
+                (path, x)
+            } else {
+                ("plant.container.width", w)
+            };
+            e.allowed.push_str(&format!(
+                "; lengths are in metres: is {mm} = {} in millimetres ({} m)?",
+                num(v),
+                num(v / 1e3)
+            ));
+        }
+        e
+    })
+}
+
 fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
     match plant {
         PlantSpec::SuspendedTank {
@@ -196,27 +233,9 @@ fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
             positive("plant.gravity", *gravity)?;
             count_in("plant.modes", *modes, 1, MAX_MODES)?;
             let w = container.width;
-            ratio(
-                "plant.container.height",
-                container.height,
-                w,
-                "W = plant.container.width",
-                LENGTH_RATIO,
-            )?;
-            ratio(
-                "plant.liquid.depth",
-                depth,
-                w,
-                "W = plant.container.width",
-                DEPTH_RATIO,
-            )?;
-            ratio(
-                "plant.cable_length",
-                *cable_length,
-                w,
-                "W = plant.container.width",
-                LENGTH_RATIO,
-            )?;
+            length_ratio("plant.container.height", container.height, w, LENGTH_RATIO)?;
+            length_ratio("plant.liquid.depth", depth, w, DEPTH_RATIO)?;
+            length_ratio("plant.cable_length", *cable_length, w, LENGTH_RATIO)?;
             // Liquid mass per unit depth ρ W h (kg/m, the model's m_f).
             let mf = liquid.density * w * depth;
             ratio(
@@ -464,6 +483,24 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
             label,
             json(&d.label),
             format!("must be at most {MAX_LABEL_LEN} characters"),
+        );
+    }
+    if d.label.chars().any(|c| c == '|' || c.is_control()) {
+        return fail(
+            label,
+            json(&d.label),
+            "must not contain `|`, a newline or another control character (labels are cells of the Markdown tables)",
+        );
+    }
+    let lower = d.label.to_lowercase();
+    if MONTE_CARLO_COLUMNS.contains(&lower.as_str()) || lower.ends_with(" (shaper)") {
+        return fail(
+            label,
+            json(&d.label),
+            format!(
+                "must not be one of the Monte Carlo CSV's own columns ({}) or end in ` (shaper)` (the baselines' columns)",
+                MONTE_CARLO_COLUMNS.join(", ")
+            ),
         );
     }
     let is_min = d.tau == TauSpec::Keyword(TauKeyword::Min);
@@ -778,11 +815,16 @@ fn sweep(at: &str, s: &SweepSpec) -> Check {
     count_in(&format!("{at}.points"), s.points, 3, 2001)
 }
 
+/// The smallest (exclusive) and largest relative factor of a sweep: the parameter stays
+/// above 5 % of nominal and at most 4 × nominal.
+const RELATIVE_FACTORS: (f64, f64) = (-0.95, 3.0);
+
 /// Relative factors [a, b] around the nominal 0.
 fn relative_range(path: &str, [a, b]: [f64; 2]) -> Check {
     finite(&format!("{path}[0]"), a)?;
     finite(&format!("{path}[1]"), b)?;
-    if -0.95 < a && a < 0.0 && 0.0 < b && b <= 3.0 {
+    let (lo, hi) = RELATIVE_FACTORS;
+    if lo < a && a < 0.0 && 0.0 < b && b <= hi {
         return Ok(());
     }
     let value = format!("[{}, {}]", num(a), num(b));
@@ -791,6 +833,47 @@ fn relative_range(path: &str, [a, b]: [f64; 2]) -> Check {
         value,
         "must be [a, b] with -0.95 < a < 0 < b ≤ 3 (relative factors; the nominal 0 must lie inside)",
     )
+}
+
+/// Relative factors evaluated one by one outside a problem file (the Python binding's
+/// `Design.sweep`), under a problem file's sweep bounds: `parameter` (`depth`, `cable_length`
+/// or `frequency`) is one the plant has, every factor is finite in (−0.95, 3] and the deepest
+/// depth stays below the container's height. Errors name `factors[i]`.
+///
+/// ```
+/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
+/// let p = psc::problem::load_problem(&text).unwrap();
+/// assert!(psc::problem::validate_factors(&p, "depth", &[-0.5, 0.0, 3.0]).is_ok());
+/// let e = psc::problem::validate_factors(&p, "frequency", &[0.1, 1e8]).unwrap_err();
+/// assert_eq!(e.path, "factors[1]");
+/// assert_eq!(e.value.parse::<f64>().unwrap(), 1e8);
+/// assert!(psc::problem::validate_factors(&p, "depth", &[f64::NAN]).is_err());
+/// ```
+pub fn validate_factors(p: &Problem, parameter: &str, factors: &[f64]) -> Check {
+    let plant = validate_plant(&p.plant)?;
+    if parameter != "frequency" {
+        let hint = format!("; a `{}` plant may only sweep `frequency`", plant.kind);
+        plant.tank_only("parameter", format!("{parameter:?}"), &hint)?;
+    }
+    let (lo, hi) = RELATIVE_FACTORS;
+    for (i, &f) in factors.iter().enumerate() {
+        let path = format!("factors[{i}]");
+        finite(&path, f)?;
+        if !(lo < f && f <= hi) {
+            let allowed = format!(
+                "a relative factor must be in ({}, {}], as a problem file's sweep range",
+                num(lo),
+                num(hi)
+            );
+            return fail(path, num(f), allowed);
+        }
+    }
+    if parameter == "depth"
+        && let Some((i, &deepest)) = factors.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))
+    {
+        depth_fits(&format!("factors[{i}]"), [deepest, deepest], &plant, "")?;
+    }
+    Ok(())
 }
 
 /// The deepest swept depth must stay inside the container.
@@ -1007,7 +1090,7 @@ mod tests {
             k: spd,
             b: vec![1.0, 0.0],
         };
-        assert!(error_of(&p).starts_with("plant.M[0][1] = 0.5: must equal plant.M[1][0] (0.0)"));
+        assert!(error_of(&p).starts_with("plant.M[0][1] = 0.5: must equal plant.M[1][0] (0)"));
     }
 
     #[test]
@@ -1025,14 +1108,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("plant.liquid.depth: invalid type: string \"deep\", expected f64"),
+            e.starts_with(
+                "plant.liquid.depth = \"deep\": invalid type: string \"deep\", expected a number"
+            ),
             "{e}"
         );
         let e = load_problem(&PAPER.replace("\"tau\": 1.23", "\"tau\": \"max\""))
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("designs[1].tau = \"max\": must be a number of seconds or \"min\""),
+            e.starts_with(
+                "designs[1].tau = \"max\": must be a number of seconds (a fixed τ), \"min\""
+            ) && e.contains("\"exact_min\"")
+                && e.contains("width_target"),
             "{e}"
         );
         let e = load_problem("{\"name\": ").unwrap_err().to_string();
