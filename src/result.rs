@@ -235,6 +235,10 @@ pub struct TauSearchOut {
     /// Every feasible τ on the grid (with `scan`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub feasible_taus: Option<Vec<f64>>,
+    /// The feasible τ as a set (with `scan`): [first, last] τ (s) of each run of consecutive
+    /// feasible grid points, ascending; more than one where `feasible_range` has holes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasible_intervals: Option<Vec<[f64; 2]>>,
     /// Manoeuvre times T of the first and last feasible τ (with `scan`).
     #[serde(skip)]
     pub feasible_times: Option<[f64; 2]>,
@@ -298,6 +302,14 @@ pub struct DesignResult {
     /// Exact max |ü| (m/s²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_abs_acceleration: Option<f64>,
+    /// Exact max |u⃛| (m/s³) over the stages' interiors: the max of dü/ds over s ∈ [0, 1]
+    /// from the roots of its derivative, divided by τ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_jerk: Option<f64>,
+    /// `true` for an unsmooth design: its ü steps at the stage ends (an unbounded jerk there,
+    /// outside `max_abs_jerk`).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub jerk_steps: bool,
     /// How |ü| ≤ a_max was assured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub acceleration_bound: Option<String>,
@@ -367,6 +379,9 @@ pub struct FrontierFamily {
     pub extra_degrees: usize,
     /// One per τ of the frontier, ascending.
     pub points: Vec<FrontierPoint>,
+    /// The τ (s) where the family is feasible, as [first, last] of each run of consecutive
+    /// frontier τ whose point is not `infeasible`.
+    pub feasible_intervals: Vec<[f64; 2]>,
 }
 
 /// One (family, τ) point.
@@ -394,6 +409,12 @@ pub struct FrontierPoint {
     /// Exact max |ü| (m/s²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_abs_acceleration: Option<f64>,
+    /// Exact max |u⃛| (m/s³) over the stages' interiors, as a design's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_jerk: Option<f64>,
+    /// `true` for an unsmooth family: ü steps at the stage ends.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub jerk_steps: bool,
     /// Nonlinear Vib% of TORB on the nominal simulation plant.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vib_pct_of_torb: Option<f64>,

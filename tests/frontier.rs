@@ -315,3 +315,225 @@ fn committed_frontiers_meet_the_robust_vs_minimal_designs_at_their_tau() {
         assert_eq!(met, 6, "hw{h}");
     }
 }
+
+/// `psc batch` on one problem file `<name>.json` holding `text`; the output folder.
+fn batch_one(name: &str, text: &str) -> PathBuf {
+    let input = tmp(&format!("{name}-in"));
+    std::fs::write(input.join(format!("{name}.json")), text).unwrap();
+    let out = tmp(&format!("{name}-out"));
+    run_ok(&[
+        "batch".as_ref(),
+        input.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
+    out
+}
+
+/// Runs of consecutive grid points, by the gaps between the τ themselves (not their indices).
+fn runs_by_gaps(taus: &[f64], step: f64) -> Vec<[f64; 2]> {
+    let mut runs: Vec<[f64; 2]> = Vec::new();
+    for &t in taus {
+        match runs.last_mut() {
+            Some(r) if t - r[1] < 1.5 * step => r[1] = t,
+            _ => runs.push([t, t]),
+        }
+    }
+    runs
+}
+
+/// Issue 19 §3: the unsmooth n = 3 design of Table 4 is infeasible at τ = 1.98 s inside its
+/// feasible range. The scan's intervals are the runs of its feasible τ, the hull is the range,
+/// and a frontier over 1.96–2.00 s (fixed-τ solves, another route) finds the same hole.
+#[test]
+fn feasible_intervals_are_the_runs_of_the_feasible_taus() {
+    let text = r#"{
+  "name": "hole",
+  "plant": {"kind": "suspended_tank",
+            "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+            "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 3},
+  "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+  "designs": [{"label": "unsmooth-min", "smoothness": "unsmooth", "tau": "min",
+               "tau_grid": 0.01, "scan": true}],
+  "robustness": {"depth": {"range": [-0.2, 0.2], "points": 5}},
+  "frontier": {"tau": {"range": [1.96, 2.0], "points": 5}}
+}"#;
+    let problem = psc::problem::load_problem(text).unwrap();
+    let result = psc::run::run_problem(&problem).unwrap();
+    let d = &result.designs[0];
+    let search = d.tau_search.as_ref().unwrap();
+    let taus = search.feasible_taus.as_ref().unwrap();
+    let runs = search.feasible_intervals.as_ref().unwrap();
+    assert_eq!(runs, &runs_by_gaps(taus, 0.01));
+    assert!(runs.len() >= 2, "a hole: {runs:?}");
+    assert!(runs.contains(&[1.99, 2.0]), "{runs:?}");
+    // The hull: the first and last feasible τ, T = τ + d/v_f.
+    let range = d.feasible_range.unwrap();
+    assert!((range[0] - (runs[0][0] + 2.0)).abs() < 1e-9);
+    assert!((range[1] - (runs.last().unwrap()[1] + 2.0)).abs() < 1e-9);
+    let fam = &frontier(&result).families[0];
+    let feasible: Vec<f64> = fam
+        .points
+        .iter()
+        .filter(|p| p.status != DesignStatus::Infeasible)
+        .map(|p| p.tau)
+        .collect();
+    assert_eq!(fam.feasible_intervals, runs_by_gaps(&feasible, 0.01));
+    assert_eq!(fam.feasible_intervals, [[1.96, 1.97], [1.99, 2.0]]);
+    // The Markdown lists both sets.
+    let out = batch_one("hole", text);
+    let md = std::fs::read_to_string(out.join("hole.md")).unwrap();
+    let listed = |runs: &[[f64; 2]]| {
+        runs.iter()
+            .map(|[a, b]| format!("[{a:.3}, {b:.3}]"))
+            .collect::<Vec<_>>()
+            .join(" ∪ ")
+    };
+    assert!(
+        md.contains(&format!("unsmooth-min: {}.", listed(runs))),
+        "{md}"
+    );
+    assert!(
+        md.contains("unsmooth-min: [1.960, 1.970] ∪ [1.990, 2.000]."),
+        "{md}"
+    );
+}
+
+/// Issue 19 §3: h/W = 0.15, cable 0.35 m, τ = 1.84 s. Fictitious rows on one sloshing mode
+/// only leave the bands narrower than the minimal design's; the Markdown says so under the
+/// table, for exactly the robust designs whose JSON widths are below the minimal's (energy is
+/// not a robustness objective and is never warned about).
+#[test]
+fn the_markdown_warns_where_a_robust_design_is_narrower_than_the_minimal_one() {
+    let design = |label: &str, extra: usize, objective: &str| {
+        format!(
+            r#"{{"label": "{label}", "smoothness": "smooth", "tau": 1.84, "extra_degrees": {extra}, "objective": {objective}}}"#
+        )
+    };
+    let designs = [
+        r#"{"label": "minimal", "smoothness": "smooth", "tau": 1.84}"#.to_string(),
+        design("fict-1", 4, r#"{"kind": "fictitious", "modes": [1]}"#),
+        design("fict-2", 4, r#"{"kind": "fictitious", "modes": [2]}"#),
+        design("fict-3", 4, r#"{"kind": "fictitious", "modes": [3]}"#),
+        design("deriv", 4, r#"{"kind": "derivative"}"#),
+        design("energy", 8, r#"{"kind": "energy"}"#),
+    ];
+    let text = format!(
+        r#"{{"name": "narrow",
+  "plant": {{"kind": "suspended_tank",
+            "container": {{"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01}},
+            "liquid": {{"depth": 0.0375, "density": 1000.0}}, "cable_length": 0.35, "modes": 3}},
+  "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+  "designs": [{}],
+  "robustness": {{"depth": {{"range": [-0.3, 0.3], "points": 21}},
+                 "cable_length": {{"range": [-0.5, 0.5], "points": 21}}}}}}"#,
+        designs.join(", ")
+    );
+    let out = batch_one("narrow", &text);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("narrow.json")).unwrap()).unwrap();
+    let md = std::fs::read_to_string(out.join("narrow.md")).unwrap();
+    let designs = json["designs"].as_array().unwrap();
+    let band = |d: &serde_json::Value, p: &str| {
+        let s = &d["robustness"][p];
+        let b = s["band"].as_array().unwrap();
+        // The width is the band's length (its two ends, not the `width` field).
+        (
+            b[1].as_f64().unwrap() - b[0].as_f64().unwrap(),
+            s["open"].as_bool().unwrap(),
+        )
+    };
+    let minimal = &designs[0];
+    let mut warned = Vec::new();
+    for d in &designs[1..] {
+        let label = d["label"].as_str().unwrap();
+        let robust = label != "energy";
+        let narrower = ["depth", "cable_length"].iter().any(|p| {
+            let ((w, open), (wm, _)) = (band(d, p), band(minimal, p));
+            w < wm && !open
+        });
+        let line = format!("Warning: robust design **{label}** (");
+        assert_eq!(
+            md.contains(&line),
+            robust && narrower,
+            "{label}: robust {robust}, narrower {narrower}\n{md}"
+        );
+        if robust && narrower {
+            warned.push(label.to_string());
+        }
+    }
+    // The case of the issue: some robust design here is narrower than the minimal one.
+    assert!(!warned.is_empty(), "{md}");
+    assert!(!md.contains("**fict-1**"), "{md}");
+}
+
+/// max_{s∈[0,1]} |dp/ds| of p = Σ c_j P_j(2s − 1) on a dense grid, by the recurrence
+/// P'_{k+1} = P'_{k−1} + (2k + 1) P_k (not psc's coefficient route), d/ds = 2 d/dx.
+fn dense_max_abs_slope(c: &[f64]) -> f64 {
+    let n = 400_000;
+    (0..=n)
+        .map(|i| {
+            let x = 2.0 * i as f64 / n as f64 - 1.0;
+            let (mut p0, mut p1) = (1.0, x);
+            let (mut d0, mut d1) = (0.0, 1.0);
+            let mut sum = c.get(1).map_or(0.0, |c1| c1 * d1);
+            for (j, cj) in c.iter().enumerate().skip(2) {
+                let k = (j - 1) as f64;
+                let p2 = ((2.0 * k + 1.0) * x * p1 - k * p0) / (k + 1.0);
+                let d2 = d0 + (2.0 * k + 1.0) * p1;
+                sum += cj * d2;
+                (p0, p1, d0, d1) = (p1, p2, d1, d2);
+            }
+            (2.0 * sum).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Issue 19 §3: every design and frontier point reports its peak |u⃛| = max |dü/ds| / τ, at
+/// least the dense-grid maximum and within 1e-6 of it; only unsmooth ones flag ü's steps.
+#[test]
+fn max_abs_jerk_is_the_peak_of_the_derivative_and_steps_are_flagged() {
+    let text = PROBLEM.replace(
+        r#"{"label": "minimal", "smoothness": "smooth", "tau": 1.6},"#,
+        r#"{"label": "minimal", "smoothness": "smooth", "tau": 1.6},
+    {"label": "unsmooth", "smoothness": "unsmooth", "tau": 1.6},
+    {"label": "semismooth", "smoothness": "semismooth", "tau": 1.6},"#,
+    );
+    let problem = psc::problem::load_problem(&text).unwrap();
+    let result = psc::run::run_problem(&problem).unwrap();
+    let check = |what: &str, c: &[f64], tau: f64, jerk: f64| {
+        let dense = dense_max_abs_slope(c) / tau;
+        assert!(
+            jerk >= dense * (1.0 - 1e-12) && jerk <= dense * (1.0 + 1e-6),
+            "{what}: {jerk} against dense {dense}"
+        );
+    };
+    assert_eq!(result.designs.len(), 4);
+    for d in &result.designs {
+        check(
+            &d.label,
+            d.basis_coefficients.as_ref().unwrap(),
+            d.tau.unwrap(),
+            d.max_abs_jerk.unwrap(),
+        );
+        assert_eq!(d.jerk_steps, d.label == "unsmooth", "{}", d.label);
+    }
+    // An unsmooth ü starts at ü(0) ≠ 0: the step the flag stands for.
+    let u = &result.designs[1];
+    assert!(legendre(u.basis_coefficients.as_ref().unwrap(), 0.0).abs() > 1e-3);
+    let mut points = 0;
+    for fam in &frontier(&result).families {
+        for p in fam.points.iter().filter(|p| p.basis_coefficients.is_some()) {
+            check(
+                &format!("{} τ {}", fam.label, p.tau),
+                p.basis_coefficients.as_ref().unwrap(),
+                p.tau,
+                p.max_abs_jerk.unwrap(),
+            );
+            assert_eq!(p.jerk_steps, fam.smoothness == "unsmooth");
+            points += 1;
+        }
+    }
+    assert!(points >= 6, "{points}");
+}

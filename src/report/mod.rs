@@ -9,7 +9,7 @@ pub mod trajectory;
 
 pub use crate::files::write_atomic;
 use crate::problem::{export_of, label_file_part, trajectory_file};
-use crate::result::ProblemResult;
+use crate::result::{DesignResult, DesignStatus, ProblemResult, Widths};
 use crate::run::ProblemRun;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -168,13 +168,13 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
     );
     let _ = writeln!(
         s,
-        "| design | status | smoothness | coefficients | τ (s) | T (s) | max abs ü (m/s²) | Q (mm) | peak surface (mm) | peak swing (rad) | Vib% of TORB | T range (s) |"
+        "| design | status | smoothness | coefficients | τ (s) | T (s) | max abs ü (m/s²) | max abs u⃛ (m/s³) | Q (mm) | peak surface (mm) | peak swing (rad) | Vib% of TORB | T range (s) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let t = &r.torb;
     let _ = writeln!(
         s,
-        "| TORB | ok | bang-coast-bang | – | – | {:.4} | {:.4} | {} | {} | {} | 100 | – |",
+        "| TORB | ok | bang-coast-bang | – | – | {:.4} | {:.4} | 0 + steps | {} | {} | {} | 100 | – |",
         t.manoeuvre_time,
         t.max_abs_acceleration,
         opt(t.metrics.q_rms_mm, 3),
@@ -185,7 +185,7 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         let m = d.metrics.as_ref();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {}{} | {} | {} | {} | {} | {} |",
             d.label,
             d.status,
             d.smoothness,
@@ -193,6 +193,8 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
             opt(d.tau, 2),
             opt(d.manoeuvre_time, 4),
             opt(d.max_abs_acceleration, 4),
+            opt(d.max_abs_jerk, 3),
+            if d.jerk_steps { " + steps" } else { "" },
             opt(m.and_then(|m| m.q_rms_mm), 3),
             opt(m.and_then(|m| m.peak_surface_mm), 3),
             opt(m.and_then(|m| m.peak_swing), 5),
@@ -201,6 +203,7 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
                 .map_or("–".into(), |r| format!("[{:.2}, {:.2}]", r[0], r[1]))
         );
     }
+    feasible_sets(&mut s, r);
     let widths = |rb: Option<&crate::robustness::RobustnessOut>| -> Option<String> {
         let rb = rb.filter(|rb| {
             rb.depth.is_some() || rb.cable_length.is_some() || rb.frequency.is_some()
@@ -242,6 +245,9 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         for row in rob_rows {
             let _ = writeln!(s, "{row}");
         }
+        for line in narrower_than_minimal(&r.designs) {
+            let _ = writeln!(s, "\n{line}");
+        }
     }
     monte_carlo_table(&mut s, r);
     if !r.baselines.is_empty() {
@@ -276,6 +282,94 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
     s
 }
 
+/// The objectives that spend extra degrees on robustness (the names begin with the kind).
+const ROBUSTNESS_OBJECTIVES: [&str; 3] = ["derivative", "fictitious", "minimax"];
+
+/// Warnings where a robust design (extra degrees spent on a robustness objective) has a
+/// narrower band on a swept parameter than a minimal design (no extra degrees) of the same
+/// problem at the same τ. Only closed bands of the robust design count (an open one is a lower
+/// bound); the minimal one's may be open (its true width is at least that).
+fn narrower_than_minimal(designs: &[DesignResult]) -> Vec<String> {
+    use crate::frontier::PARAMETERS;
+    let ok = |d: &&DesignResult| d.status == DesignStatus::Ok && d.robustness.is_some();
+    let robust = designs.iter().filter(ok).filter(|d| {
+        d.extra_degrees > 0
+            && ROBUSTNESS_OBJECTIVES
+                .iter()
+                .any(|k| d.objective.starts_with(k))
+    });
+    let mut lines = Vec::new();
+    for d in robust {
+        for m in designs.iter().filter(ok).filter(|m| m.extra_degrees == 0) {
+            let (Some(t), Some(tm)) = (d.tau, m.tau) else {
+                continue;
+            };
+            if (t - tm).abs() > 1e-9 {
+                continue;
+            }
+            let bands =
+                |x: &DesignResult| Widths::of_report(x.robustness.as_ref().expect("filtered"));
+            let (wd, wm) = (bands(d), bands(m));
+            let narrower: Vec<String> = PARAMETERS
+                .iter()
+                .filter_map(|&p| {
+                    let (a, b) = (wd.get(p)?, wm.get(p)?);
+                    (a < b && !wd.is_open(p)).then(|| {
+                        format!(
+                            "{} {a:.3} against {}{b:.3}",
+                            p.name().replace('_', " "),
+                            if wm.is_open(p) { "≥ " } else { "" }
+                        )
+                    })
+                })
+                .collect();
+            if !narrower.is_empty() {
+                lines.push(format!(
+                    "Warning: robust design **{}** ({} extra degrees) is narrower than the minimal design **{}** at τ = {t:.2} s: {}.",
+                    d.label,
+                    d.extra_degrees,
+                    m.label,
+                    narrower.join(", ")
+                ));
+            }
+        }
+    }
+    lines
+}
+
+/// A τ set as "[a, b] ∪ [c, d]" (s).
+fn intervals_text(runs: &[[f64; 2]]) -> String {
+    if runs.is_empty() {
+        return "none".into();
+    }
+    runs.iter()
+        .map(|[a, b]| format!("[{a:.3}, {b:.3}]"))
+        .collect::<Vec<_>>()
+        .join(" ∪ ")
+}
+
+/// The feasible τ sets of the scanned designs, under the design table: the T range is their
+/// hull, which hides holes.
+fn feasible_sets(s: &mut String, r: &ProblemResult) {
+    let sets: Vec<String> = r
+        .designs
+        .iter()
+        .filter_map(|d| {
+            let t = d.tau_search.as_ref()?;
+            let runs = t.feasible_intervals.as_ref()?;
+            Some(format!("{}: {}", d.label, intervals_text(runs)))
+        })
+        .collect();
+    if !sets.is_empty() {
+        let _ = writeln!(
+            s,
+            "
+Feasible τ (s), runs of consecutive feasible grid points (the T range is their hull): {}.",
+            sets.join("; ")
+        );
+    }
+}
+
 /// The frontier's tables: per swept parameter, the shortest manoeuvre time of each family
 /// and baseline that reaches each of [`crate::frontier::REPORTED_WIDTHS`], and the Pareto set.
 fn frontier_markdown(s: &mut String, f: &crate::result::FrontierOut) {
@@ -287,6 +381,16 @@ fn frontier_markdown(s: &mut String, f: &crate::result::FrontierOut) {
         f.taus.last().copied().unwrap_or(0.0),
         f.taus.len(),
         f.tolerance_pct
+    );
+    let sets: Vec<String> = f
+        .families
+        .iter()
+        .map(|fam| format!("{}: {}", fam.label, intervals_text(&fam.feasible_intervals)))
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nFeasible τ (s), runs of consecutive frontier points that are not infeasible: {}.",
+        sets.join("; ")
     );
     for p in PARAMETERS {
         let Some(front) = f.pareto.get(p) else {
