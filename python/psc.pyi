@@ -30,7 +30,7 @@ Table = Literal["designs", "sweeps", "frontier", "monte_carlo"]
 Smoothness = Literal["unsmooth", "semismooth", "smooth"]
 Shaper = Literal["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"]
 Reference = Literal["step"]
-ActiveConstraint = Literal["max_acceleration", "cruise"]
+ActiveConstraint = Literal["max_acceleration", "velocity (tau >= v_f/a_max)", "rows", "program", "solver", "policy"]
 
 class InputError(ValueError):
     """Bad input, as the command line reports it (exit 2); str(e) == '<path> = <value>: <allowed>'."""
@@ -111,12 +111,18 @@ class Robustness(TypedDict, total=False):
     grid: GridReport
     monte_carlo: MonteCarloReport
 
+class EndCheck(TypedDict):
+    distance_error_m: float  # u(T) − d, m (Gauss–Legendre quadrature of ü)
+    end_velocity: float  # u̇(T), m/s
+
 class BaselineResult(TypedDict, total=False):
-    label: str  # 'torb' or a Shaper
+    label: str  # 'torb', a Shaper or a baseline's own label
+    modes: List[int]  # only where designed on chosen modes
     manoeuvre_time: float
     max_abs_acceleration: float
     metrics: Metrics
     linear_residual: float
+    check: EndCheck
     impulses: List[List[float]]  # [time s, amplitude]
     design_frequencies: List[float]
     steps: List[List[float]]  # [time s, Δü]
@@ -135,11 +141,14 @@ class CheckReport(TypedDict, total=False):
     max_linear_residual: float
     passed: bool
     reference: Reference
+    distance_error_m: float  # u(T) − d, m
+    end_velocity: float  # u̇(T), m/s
 
 class TauSearch(TypedDict, total=False):
     grid: float
     candidates: int
     feasible_taus: List[float]
+    feasible_intervals: List[List[float]]  # [first, last] τ of each run of feasible grid points
     bracket: List[float]
     active_constraint: ActiveConstraint
     bisections: int
@@ -154,13 +163,15 @@ class DesignResult(TypedDict, total=False):
     coefficient_count: int
     tau: float  # s
     smallest_feasible_tau: float
-    manoeuvre_time: float  # T = 2τ + t_c, s
+    manoeuvre_time: float  # T = 2τ + t_c = τ + d/v_f, s
     cruise_time: float
     accel_distance: float  # m
     coefficients: List[float]  # monomial, t in s
     basis: str
     basis_coefficients: List[float]
     max_abs_acceleration: float  # m/s²
+    max_abs_jerk: float  # m/s³ (interior maximum where jerk_steps)
+    jerk_steps: bool  # unsmooth: ü steps at the stage ends
     acceleration_bound: str
     linear_residual: float
     row_residual: float
@@ -186,7 +197,10 @@ class FrontierPoint(TypedDict, total=False):
     basis: str
     basis_coefficients: List[float]
     max_abs_acceleration: float
+    max_abs_jerk: float
+    jerk_steps: bool
     vib_pct_of_torb: float
+    check: EndCheck
     widths: Widths
 
 class FrontierFamily(TypedDict):
@@ -194,6 +208,7 @@ class FrontierFamily(TypedDict):
     smoothness: Smoothness
     objective: str
     extra_degrees: int
+    feasible_intervals: List[List[float]]
     points: List[FrontierPoint]
 
 class FrontierBaseline(TypedDict):
