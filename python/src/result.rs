@@ -208,7 +208,8 @@ impl SolveResult {
                     let w = p.widths.as_ref();
                     vec![
                         p.tau,
-                        nan(p.manoeuvre_time),
+                        // the JSON's and the CSV's T: binary noise removed
+                        nan(p.manoeuvre_time.map(psc_core::result::time_out)),
                         nan(p.max_abs_acceleration),
                         nan(p.vib_pct_of_torb),
                         nan(w.and_then(|w| w.depth)),

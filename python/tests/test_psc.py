@@ -56,7 +56,8 @@ def test_robust_vs_minimal_hw01(robust_hw01_text):
     minimax = by_label(r, "minimax")["robustness"]["depth"]["width"]
     assert minimax > minimal
     assert minimal == pytest.approx(0.070, abs=5e-4)
-    assert minimax == pytest.approx(0.218, abs=5e-4)
+    # 0.218 before issue 19's cruise fix (T 3.5935 s, now τ + d/v_f = 3.6 s)
+    assert minimax == pytest.approx(0.216, abs=5e-4)
 
 
 @pytest.mark.parametrize("name", ["paper-table3", "paper-table4-n3", "frontier-hw02", "monte-carlo-hw01"])
