@@ -579,7 +579,9 @@ fn validate_exports(p: &Problem) -> Check {
                 path,
                 num(e.rate_hz),
                 format!(
-                    "designs[{i}] would export up to T·rate_hz = {rows:.4e} rows (T ≤ {how} = {longest:.6} s); at most {MAX_EXPORT_SAMPLES:e} (lower the rate)"
+                    "designs[{i}] would export up to T·rate_hz = {} rows (T ≤ {how} = {} s); at most {MAX_EXPORT_SAMPLES:e} (lower the rate)",
+                    num(rows),
+                    num(longest)
                 ),
             );
         }
