@@ -16,6 +16,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
 psc=${1:-$repo/target/release/psc}
+# absolute: it is linked into the cluster's own bin folder, and the jobs run elsewhere
+psc=$(readlink -f "$psc")
 say() { echo "slurm-check: $*"; }
 skip() {
   if [ "${PSC_SLURM_REQUIRED:-0}" = 1 ]; then
