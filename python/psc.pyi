@@ -30,7 +30,7 @@ Table = Literal["designs", "sweeps", "frontier", "monte_carlo"]
 Smoothness = Literal["unsmooth", "semismooth", "smooth"]
 Shaper = Literal["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"]
 Reference = Literal["step"]
-ActiveConstraint = Literal["max_acceleration", "cruise"]
+ActiveConstraint = Literal["max_acceleration", "max_jerk", "cruise"]
 
 class InputError(ValueError):
     """Bad input, as the command line reports it (exit 2); str(e) == '<path> = <value>: <allowed>'."""

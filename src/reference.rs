@@ -388,6 +388,7 @@ mod tests {
             distance: 0.6,
             max_velocity: 0.3,
             max_acceleration: 0.9,
+            max_jerk: None,
         };
         let torb = command::torb(&lim);
         let x = sim::simulate_final(&plant, &ss, &torb, false, SimOptions::default()).unwrap();

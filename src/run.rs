@@ -738,7 +738,7 @@ fn finish_design(
     r.coefficients = Some(basis::to_monomial_seconds(&sol.coefficients, sol.tau));
     r.basis_coefficients = Some(sol.coefficients.clone());
     r.max_abs_acceleration = Some(sol.max_abs_acceleration);
-    r.max_abs_jerk = Some(max_abs_jerk(&sol.coefficients, sol.tau));
+    r.max_abs_jerk = Some(design::max_abs_jerk(&sol.coefficients, sol.tau).0);
     r.jerk_steps = r.smoothness == crate::problem::Smoothness::Unsmooth.name();
     r.acceleration_bound = Some(sol.bound_assurance.clone());
     r.linear_residual = Some(lin_res);
@@ -820,17 +820,6 @@ fn run_frontier(
         baselines: Vec::new(),
         pareto: ParetoOut::default(),
     })
-}
-
-/// Exact max |u⃛| (m/s³) of a stage whose ü(s), s = t/τ, has Legendre coefficients `c`:
-/// u⃛ = (dü/ds)/τ, its max from the roots of d²ü/ds² (`basis::max_abs`). The deceleration
-/// stage is −ü of the same shape, the cruise has none.
-pub fn max_abs_jerk(c: &[f64], tau: f64) -> f64 {
-    let d = basis::derivative_coefficients(c);
-    if d.is_empty() {
-        return 0.0; // a constant ü
-    }
-    basis::max_abs(&d).0 / tau
 }
 
 /// Manoeuvre times on the grid are reported to 1e-9 s (binary noise removed).

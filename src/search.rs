@@ -313,8 +313,13 @@ where
         }
     }
     let a_max = limits.max_acceleration;
+    let jerk_active = limits.max_jerk.is_some_and(|j| {
+        design::max_abs_jerk(&best.coefficients, best.tau).0 >= j * (1.0 - ACTIVE_ACCEL_RTOL)
+    });
     let active_constraint = if best.max_abs_acceleration >= a_max * (1.0 - ACTIVE_ACCEL_RTOL) {
         "max_acceleration".to_string()
+    } else if jerk_active {
+        "max_jerk".to_string()
     } else {
         // Not the cruise: τ ≤ d/v_f bounds τ from above, never a smallest τ.
         match lo_reason {

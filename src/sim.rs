@@ -1466,6 +1466,7 @@ mod tests {
             distance: 0.6,
             max_velocity: 0.3,
             max_acceleration: 0.9,
+            max_jerk: None,
         };
         let torb = crate::command::torb_steps(&lim);
         let zvd = Shaper::design(ShaperKind::Zvd, 4.0, 0.05, 0.05).shape_steps(&torb);
@@ -1534,6 +1535,7 @@ mod tests {
             distance: 0.6,
             max_velocity: 0.3,
             max_acceleration: 0.9,
+            max_jerk: None,
         };
         let ctx = DesignContext {
             plant: &plant,
@@ -1649,6 +1651,7 @@ mod tests {
             distance: 0.6,
             max_velocity: 0.3,
             max_acceleration: 0.9,
+            max_jerk: None,
         };
         let cmds = [
             Command::psc(&[0.4, -0.3, 0.2, 0.1, -0.05, 0.02], 1.3, 0.7),

@@ -9,7 +9,7 @@ use psc::result::{DesignStatus, FrontierOut, ParetoPoint};
 use std::path::PathBuf;
 
 mod common;
-use common::{files, run_ok, tmp};
+use common::{dense_max_abs_slope, files, run_ok, tmp};
 
 /// The paper plant (h/W = 0.1, l/H = 0.6) with 3 modes, a minimal and an energy family, ZV,
 /// two 21-point sweeps and 6 τ: small enough to re-check every point.
@@ -466,28 +466,6 @@ fn the_markdown_warns_where_a_robust_design_is_narrower_than_the_minimal_one() {
     // The case of the issue: some robust design here is narrower than the minimal one.
     assert!(!warned.is_empty(), "{md}");
     assert!(!md.contains("**fict-1**"), "{md}");
-}
-
-/// max_{s∈[0,1]} |dp/ds| of p = Σ c_j P_j(2s − 1) on a dense grid, by the recurrence
-/// P'_{k+1} = P'_{k−1} + (2k + 1) P_k (not psc's coefficient route), d/ds = 2 d/dx.
-fn dense_max_abs_slope(c: &[f64]) -> f64 {
-    let n = 400_000;
-    (0..=n)
-        .map(|i| {
-            let x = 2.0 * i as f64 / n as f64 - 1.0;
-            let (mut p0, mut p1) = (1.0, x);
-            let (mut d0, mut d1) = (0.0, 1.0);
-            let mut sum = c.get(1).map_or(0.0, |c1| c1 * d1);
-            for (j, cj) in c.iter().enumerate().skip(2) {
-                let k = (j - 1) as f64;
-                let p2 = ((2.0 * k + 1.0) * x * p1 - k * p0) / (k + 1.0);
-                let d2 = d0 + (2.0 * k + 1.0) * p1;
-                sum += cj * d2;
-                (p0, p1, d0, d1) = (p1, p2, d1, d2);
-            }
-            (2.0 * sum).abs()
-        })
-        .fold(0.0, f64::max)
 }
 
 /// Issue 19 §3: every design and frontier point reports its peak |u⃛| = max |dü/ds| / τ, at

@@ -120,6 +120,7 @@ fn random_tanks() {
                 distance: (2.0 * 0.3 * tau).max(0.6),
                 max_velocity: 0.3,
                 max_acceleration: 0.9,
+                max_jerk: None,
             };
             drawn.fetch_add(1, Ordering::Relaxed);
             if let Some(sol) = check(&plant, tau, smoothness(sm), extra, &lim) {
@@ -173,7 +174,7 @@ proptest! {
             participation: Some((0..n).map(|i| 1.0 / (1.0 + i as f64)).collect()),
         };
         let plant = Plant::from_spec(&spec).unwrap();
-        let lim = Limits { distance: 1.0, max_velocity: 0.4, max_acceleration: 1.2 };
+        let lim = Limits { distance: 1.0, max_velocity: 0.4, max_acceleration: 1.2, max_jerk: None };
         check(&plant, tau, smoothness(sm), extra, &lim);
     }
 }
@@ -190,7 +191,7 @@ proptest! {
         modes in 1usize..=5, depth_ratio in 0.05f64..0.4, cable in 0.2f64..1.0,
         zeta in prop_oneof![Just(0.0f64), 0.0f64..0.05], tau in 1.4f64..2.0, extra in 4usize..9) {
         let plant = random_tank(modes, depth_ratio, cable, zeta);
-        let lim = Limits { distance: 0.6, max_velocity: 0.3, max_acceleration: 0.9 };
+        let lim = Limits { distance: 0.6, max_velocity: 0.3, max_acceleration: 0.9, max_jerk: None };
         let sm = Smoothness::Smooth;
         let ss = plant.linear().state_space();
         let m0 = rows::minimal_coefficients(plant.coordinates(), sm) - 1;

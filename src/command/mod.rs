@@ -383,6 +383,7 @@ mod tests {
             distance: 0.6,
             max_velocity: 0.3,
             max_acceleration: 0.9,
+            max_jerk: None,
         };
         let c = torb(&l);
         assert!((c.duration() - (2.0 + 1.0 / 3.0)).abs() < 1e-12);

@@ -3,7 +3,9 @@
 //! Every design is one convex program in the Legendre coefficients c of ü(s):
 //! the exact PSC rows are equality rows (eliminated through a null-space basis), |ü| ≤ a_max
 //! is enforced on an exchange grid until the exact maximum (roots of the jerk polynomial)
-//! satisfies it, and an [`Objective`] spends the free coefficients.
+//! satisfies it (and, with `limits.max_jerk`, |u⃛| ≤ j_max the same way: its own exchange grid
+//! and the exact maximum from the roots of the snap polynomial), and an [`Objective`] spends
+//! the free coefficients.
 
 pub mod objectives;
 pub mod program;
@@ -102,6 +104,8 @@ pub enum InfeasibleKind {
     Rows,
     /// The command the rows fix, or the best the program finds, exceeds a_max.
     MaxAcceleration,
+    /// The command the rows fix, or the best the program finds, exceeds `limits.max_jerk`.
+    MaxJerk,
     /// τ > d/v_f: the two stages alone cover v_f τ > d, no room for the cruise.
     Cruise,
     /// The convex program (rows, |ü| ≤ a_max, the objective's rows and cones) is infeasible.
@@ -118,6 +122,7 @@ impl InfeasibleKind {
         match self {
             InfeasibleKind::Rows => "rows",
             InfeasibleKind::MaxAcceleration => "max_acceleration",
+            InfeasibleKind::MaxJerk => "max_jerk",
             InfeasibleKind::Cruise => "cruise",
             InfeasibleKind::Program => "program",
             InfeasibleKind::Solver => "solver",
@@ -199,7 +204,12 @@ pub fn solve_at_with(
         (
             cp.as_slice().to_vec(),
             None,
-            "unique solution of the square system; exact max |ü| checked".to_string(),
+            if ctx.limits.max_jerk.is_some() {
+                "unique solution of the square system; exact max |ü| and max |u⃛| checked"
+            } else {
+                "unique solution of the square system; exact max |ü| checked"
+            }
+            .to_string(),
         )
     } else {
         match exchange(ctx, objective, &cp, &z, options) {
@@ -291,6 +301,21 @@ fn exchange(
     let mut grid = initial_grid(m);
     let mut prog = exchange_program(ctx, objective, cp, z, &grid, bound)
         .map_err(|reason| (InfeasibleKind::Program, reason, None))?;
+    // |u⃛| = |dü/ds|/τ ≤ j_max: rows ±dü/ds(s_k) ≤ j_max τ (1 − margin) on a grid of its own.
+    let jerk = ctx.limits.max_jerk.map(|j| {
+        let j_tau = j * ctx.tau;
+        let jerk_bound = j_tau * (1.0 - ACCEL_MARGIN);
+        prog.push_block(
+            Cone::Nonneg,
+            &bound_rows(&grid, m, jerk_bound, slope_values),
+        );
+        (j_tau, jerk_bound)
+    });
+    let mut jerk_grid = if jerk.is_some() {
+        grid.clone()
+    } else {
+        Vec::new()
+    };
     let mut rounds = 0;
     let mut warm_rounds = 0;
     // The verified active set of the last round and clarabel's report (exact LP, QP and
@@ -323,11 +348,35 @@ fn exchange(
         let tol = if active.is_some() { 1e-12 } else { 1e-8 };
         let lazy_joined = prog.add_violated_lazy(&x, tol);
         let viol = new_exchange_points(&c, &grid, a_max, bound);
-        if (viol.is_empty() && lazy_joined == 0) || rounds >= 40 {
-            return Ok((c, report, assurance(grid.len(), rounds, warm_rounds)));
+        let jerk_viol = match jerk {
+            Some((j_tau, jerk_bound)) => new_exchange_points(
+                &basis::derivative_coefficients(&c),
+                &jerk_grid,
+                j_tau,
+                jerk_bound,
+            ),
+            None => Vec::new(),
+        };
+        if (viol.is_empty() && jerk_viol.is_empty() && lazy_joined == 0) || rounds >= 40 {
+            let jerk_points = jerk.map(|_| jerk_grid.len());
+            return Ok((
+                c,
+                report,
+                assurance(grid.len(), jerk_points, rounds, warm_rounds),
+            ));
         }
-        prog.push_block(Cone::Nonneg, &acceleration_rows(&viol, m, bound));
+        prog.push_block(
+            Cone::Nonneg,
+            &bound_rows(&viol, m, bound, basis::values_into),
+        );
         grid.extend(viol);
+        if let Some((_, jerk_bound)) = jerk {
+            prog.push_block(
+                Cone::Nonneg,
+                &bound_rows(&jerk_viol, m, jerk_bound, slope_values),
+            );
+            jerk_grid.extend(jerk_viol);
+        }
         warm = active.filter(|_| options.warm_start).map(|a| (a, report));
     }
 }
@@ -356,7 +405,10 @@ fn exchange_program(
     let mut base = Program::new(m + 1);
     objective.build(ctx, &mut base)?;
     let mut prog = base.reduce(cp, z);
-    prog.push_block(Cone::Nonneg, &acceleration_rows(grid, m, bound));
+    prog.push_block(
+        Cone::Nonneg,
+        &bound_rows(grid, m, bound, basis::values_into),
+    );
     Ok(prog)
 }
 
@@ -401,15 +453,24 @@ fn new_exchange_points(c: &[f64], grid: &[f64], a_max: f64, bound: f64) -> Vec<f
         .collect()
 }
 
-/// How the exchange assured |ü| ≤ a_max, for the design's report.
-fn assurance(points: usize, rounds: usize, warm_rounds: usize) -> String {
+/// How the exchange assured |ü| ≤ a_max (and |u⃛| ≤ j_max on `jerk_points`, where bounded),
+/// for the design's report.
+fn assurance(
+    points: usize,
+    jerk_points: Option<usize>,
+    rounds: usize,
+    warm_rounds: usize,
+) -> String {
     let warm_note = if warm_rounds > 0 {
         format!(", {warm_rounds} of them by active-set steps from the previous round's optimum")
     } else {
         String::new()
     };
+    let jerk_note = jerk_points.map_or(String::new(), |n| {
+        format!("; |u⃛| ≤ max_jerk on {n} exchange points, then the exact maximum from the roots of the snap polynomial")
+    });
     format!(
-        "|ü| ≤ a_max on {points} exchange points ({rounds} rounds{warm_note}), then the exact maximum from the roots of the jerk polynomial"
+        "|ü| ≤ a_max on {points} exchange points ({rounds} rounds{warm_note}), then the exact maximum from the roots of the jerk polynomial{jerk_note}"
     )
 }
 
@@ -420,11 +481,14 @@ fn infeasible_program(
     report: &SolverReport,
 ) -> String {
     let lim = ctx.limits;
+    let jerk = lim
+        .max_jerk
+        .map_or(String::new(), |j| format!(" and |u⃛| ≤ max_jerk = {j}"));
     hinted(
         ctx,
         objective,
         format!(
-            "no command meets the exact rows with |ü| ≤ a_max = {} at tau = {} s (clarabel: {})",
+            "no command meets the exact rows with |ü| ≤ a_max = {}{jerk} at tau = {} s (clarabel: {})",
             lim.max_acceleration,
             fmt_s(ctx.tau),
             report.status
@@ -466,6 +530,24 @@ fn checked_solution(
             solver: report,
         };
     }
+    if let Some(j_max) = lim.max_jerk {
+        let (max_jerk, s_at) = max_abs_jerk(&c, ctx.tau);
+        if max_jerk.is_nan() || max_jerk > j_max * (1.0 + ACCEL_TOLERANCE) {
+            return DesignOutcome::Infeasible {
+                kind: InfeasibleKind::MaxJerk,
+                reason: hinted(
+                    ctx,
+                    objective,
+                    format!(
+                        "max |u⃛| = {max_jerk:.6} m/s³ at t = {:.4} s exceeds limits.max_jerk = {j_max} m/s³ at tau = {} s",
+                        s_at * ctx.tau,
+                        fmt_s(ctx.tau)
+                    ),
+                ),
+                solver: report,
+            };
+        }
+    }
     let cv = DVector::from_column_slice(&c);
     let row_residual = (&rows.matrix * &cv - &rows.rhs).amax();
     let stage = &rows.residual * &cv;
@@ -496,12 +578,35 @@ fn checked_solution(
     })
 }
 
-/// The rows ±ü(s_k) ≤ bound, two per exchange point s_k ∈ [0, 1].
-fn acceleration_rows(points: &[f64], m: usize, bound: f64) -> Vec<program::Row> {
+/// Exact max |u⃛| (m/s³) of a stage whose ü(s), s = t/τ, has Legendre coefficients `c`, and
+/// where it peaks (s): u⃛ = (dü/ds)/τ, its max from the roots of d²ü/ds² (`basis::max_abs`).
+/// The deceleration stage is −ü of the same shape, the cruise has none.
+pub fn max_abs_jerk(c: &[f64], tau: f64) -> (f64, f64) {
+    let d = basis::derivative_coefficients(c);
+    if d.is_empty() {
+        return (0.0, 0.0); // a constant ü
+    }
+    let (max, at) = basis::max_abs(&d);
+    (max / tau, at)
+}
+
+/// d/ds P̃_j(s), j = 0..=m, into `out` (m + 1 entries): the rows of dü/ds.
+fn slope_values(s: f64, out: &mut [f64]) {
+    out.copy_from_slice(&basis::derivatives(s, out.len() - 1));
+}
+
+/// The rows ±p(s_k) ≤ bound, two per exchange point s_k ∈ [0, 1], where `values` writes the
+/// basis of p at s (ü: the Legendre values; dü/ds: their derivatives).
+fn bound_rows(
+    points: &[f64],
+    m: usize,
+    bound: f64,
+    values: fn(f64, &mut [f64]),
+) -> Vec<program::Row> {
     let mut out = Vec::with_capacity(2 * points.len());
     let mut v = vec![0.0; m + 1];
     for &s in points {
-        basis::values_into(s, &mut v);
+        values(s, &mut v);
         let plus: Vec<(usize, f64)> = v.iter().enumerate().map(|(j, &x)| (j, x)).collect();
         let minus: Vec<(usize, f64)> = plus.iter().map(|&(j, x)| (j, -x)).collect();
         out.push((plus, bound));

@@ -423,6 +423,11 @@ pub struct Limits {
     pub max_velocity: f64,
     /// Acceleration bound a_max (m/s²).
     pub max_acceleration: f64,
+    /// Optional jerk bound j_max (m/s³): |u⃛| ≤ j_max over both stages, enforced like a_max
+    /// (smooth and semismooth designs only: an unsmooth ü steps at the stage ends, where its
+    /// jerk is unbounded). j_max / (a_max²/v_f) in [1e-6, 1e6].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_jerk: Option<f64>,
 }
 
 /// How commands are simulated (problem field `simulation`).

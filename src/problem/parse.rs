@@ -95,12 +95,12 @@ fn or_root(path: String) -> String {
 }
 
 /// Where the input has an array but the schema an object (serde accepts a struct written
-/// as a sequence of its fields; the problem format does not).
+/// as a sequence of its fields; the problem format does not), echoing the array.
 fn check_shapes(input: &Value, canonical: &Value, path: &str) -> Check {
     match (input, canonical) {
         (Value::Array(_), Value::Object(_)) => fail(
             or_root(path.to_string()),
-            "",
+            json(input),
             "must be a JSON object, not an array",
         ),
         (Value::Object(a), Value::Object(b)) => a
@@ -177,7 +177,11 @@ fn parse_error(
             return InputError::new(or_root(path), json(v), allowed);
         }
         if v.is_array() && message.contains("expected struct ") {
-            return InputError::new(or_root(path), "", "must be a JSON object, not an array");
+            return InputError::new(
+                or_root(path),
+                json(v),
+                "must be a JSON object, not an array",
+            );
         }
         // A fixed-length array with extra entries ("trailing characters" / "invalid length"):
         // `range`s and `uniform` bounds are pairs, anything else here is a struct written as

@@ -5,9 +5,8 @@
 use super::{
     BaselineSpec, DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, FrontierSpec, MAX_COORDINATES,
     MAX_DESIGNS, MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES, MAX_FRONTIER_POINTS, MAX_MODES,
-    MONTE_CARLO_COLUMNS,
-    ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword,
-    TauSpec, label_file_part,
+    MONTE_CARLO_COLUMNS, ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec,
+    SweepSpec, TauKeyword, TauSpec, label_file_part,
 };
 use super::{
     MAX_MONTE_CARLO_DAMPING, MAX_MONTE_CARLO_SAMPLES, MAX_NORMAL_SD, MAX_UNIFORM_HALF_WIDTH,
@@ -58,6 +57,7 @@ pub fn validate_problem(p: &Problem) -> Check {
         );
         return fail("limits.max_velocity", num(l.max_velocity), allowed);
     }
+    validate_max_jerk(p)?;
     let dt = validate_simulation(&p.simulation, &plant)?;
     check_opt("check.max_vib_pct", p.check.max_vib_pct, POSITIVE)?;
     check_opt(
@@ -74,6 +74,40 @@ pub fn validate_problem(p: &Problem) -> Check {
         validate_frontier(p, f, dt)?;
     }
     validate_baselines(&p.baselines, plant.coordinates)
+}
+
+/// `limits.max_jerk` / (a_max²/v_f): the jerk of a ramp to a_max in the shortest stage
+/// τ = v_f/a_max is the scale (2.7 m/s³ for the paper's limits).
+const JERK_RATIO: Interval = interval(1e-6, true, 1e6, true);
+
+/// `limits.max_jerk`: positive, within [`JERK_RATIO`] of a_max²/v_f, and only where no design
+/// is unsmooth (an unsmooth ü steps at its stage ends, where the jerk is unbounded).
+fn validate_max_jerk(p: &Problem) -> Check {
+    let l = &p.limits;
+    let Some(j) = l.max_jerk else {
+        return Ok(());
+    };
+    let path = "limits.max_jerk";
+    positive(path, j)?;
+    let scale = l.max_acceleration * l.max_acceleration / l.max_velocity;
+    ratio(path, j, scale, "(a_max²/v_f)", JERK_RATIO)?;
+    let unsmooth = p
+        .designs
+        .iter()
+        .position(|d| d.smoothness == super::Smoothness::Unsmooth);
+    if let Some(i) = unsmooth {
+        let allowed = format!(
+            "limits.max_jerk = {} m/s³ cannot hold for the unsmooth design {}: its ü steps at the stage ends, where the jerk is unbounded (use \"semismooth\" or \"smooth\", or drop limits.max_jerk)",
+            num(j),
+            json(&p.designs[i].label)
+        );
+        return fail(
+            format!("designs[{i}].smoothness"),
+            json("unsmooth"),
+            allowed,
+        );
+    }
+    Ok(())
 }
 
 /// Smallest spacing of a frontier's τ values (s): they are rounded to 1e-9 s, and closer

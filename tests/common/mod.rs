@@ -1,5 +1,6 @@
-//! Helpers shared by the integration tests that run the binary or write files
-//! (`mod common;` in each test file; not every test uses every helper).
+//! Helpers shared by the integration tests that run the binary, write files or re-check a
+//! command by a route of their own (`mod common;` in each test file; not every test uses
+//! every helper).
 #![allow(dead_code)]
 
 use std::ffi::OsStr;
@@ -62,4 +63,26 @@ pub fn run_ok<S: AsRef<OsStr>>(args: &[S]) -> Output {
     let r = Command::new(BIN).args(args).output().unwrap();
     assert_ok(&r);
     r
+}
+
+/// max_{s∈[0,1]} |dp/ds| of p = Σ c_j P_j(2s − 1) on a dense grid, by the recurrence
+/// P'_{k+1} = P'_{k−1} + (2k + 1) P_k (not psc's coefficient route), d/ds = 2 d/dx.
+pub fn dense_max_abs_slope(c: &[f64]) -> f64 {
+    let n = 400_000;
+    (0..=n)
+        .map(|i| {
+            let x = 2.0 * i as f64 / n as f64 - 1.0;
+            let (mut p0, mut p1) = (1.0, x);
+            let (mut d0, mut d1) = (0.0, 1.0);
+            let mut sum = c.get(1).map_or(0.0, |c1| c1 * d1);
+            for (j, cj) in c.iter().enumerate().skip(2) {
+                let k = (j - 1) as f64;
+                let p2 = ((2.0 * k + 1.0) * x * p1 - k * p0) / (k + 1.0);
+                let d2 = d0 + (2.0 * k + 1.0) * p1;
+                sum += cj * d2;
+                (p0, p1, d0, d1) = (p1, p2, d1, d2);
+            }
+            (2.0 * sum).abs()
+        })
+        .fold(0.0, f64::max)
 }

@@ -400,6 +400,7 @@ pub(crate) mod tests {
             distance: 0.6,
             max_velocity: 0.3,
             max_acceleration: 0.9,
+            max_jerk: None,
         };
         let ctx = |tau: f64| DesignContext {
             plant: &plant,
