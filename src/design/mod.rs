@@ -515,38 +515,21 @@ fn checked_solution(
     let lim = ctx.limits;
     let a_max = lim.max_acceleration;
     let (max_acc, s_at) = basis::max_abs(&c);
-    if max_acc.is_nan() || max_acc > a_max * (1.0 + ACCEL_TOLERANCE) {
+    let over_acc = || exceeds(("|ü|", "m/s²", "a_max"), (max_acc, s_at), a_max, ctx.tau);
+    let over_jerk = || {
+        let j_max = lim.max_jerk?;
+        let peak = max_abs_jerk(&c, ctx.tau);
+        exceeds(("|u⃛|", "m/s³", "limits.max_jerk"), peak, j_max, ctx.tau)
+    };
+    let over = over_acc()
+        .map(|r| (InfeasibleKind::MaxAcceleration, r))
+        .or_else(|| over_jerk().map(|r| (InfeasibleKind::MaxJerk, r)));
+    if let Some((kind, reason)) = over {
         return DesignOutcome::Infeasible {
-            kind: InfeasibleKind::MaxAcceleration,
-            reason: hinted(
-                ctx,
-                objective,
-                format!(
-                    "max |ü| = {max_acc:.6} m/s² at t = {:.4} s exceeds a_max = {a_max} m/s² at tau = {} s",
-                    s_at * ctx.tau,
-                    fmt_s(ctx.tau)
-                ),
-            ),
+            kind,
+            reason: hinted(ctx, objective, reason),
             solver: report,
         };
-    }
-    if let Some(j_max) = lim.max_jerk {
-        let (max_jerk, s_at) = max_abs_jerk(&c, ctx.tau);
-        if max_jerk.is_nan() || max_jerk > j_max * (1.0 + ACCEL_TOLERANCE) {
-            return DesignOutcome::Infeasible {
-                kind: InfeasibleKind::MaxJerk,
-                reason: hinted(
-                    ctx,
-                    objective,
-                    format!(
-                        "max |u⃛| = {max_jerk:.6} m/s³ at t = {:.4} s exceeds limits.max_jerk = {j_max} m/s³ at tau = {} s",
-                        s_at * ctx.tau,
-                        fmt_s(ctx.tau)
-                    ),
-                ),
-                solver: report,
-            };
-        }
     }
     let cv = DVector::from_column_slice(&c);
     let row_residual = (&rows.matrix * &cv - &rows.rhs).amax();
@@ -593,6 +576,20 @@ pub fn max_abs_jerk(c: &[f64], tau: f64) -> (f64, f64) {
 /// d/ds P̃_j(s), j = 0..=m, into `out` (m + 1 entries): the rows of dü/ds.
 fn slope_values(s: f64, out: &mut [f64]) {
     out.copy_from_slice(&basis::derivatives(s, out.len() - 1));
+}
+
+/// Why a peak (value, at s) exceeds its bound beyond the final check's slack, if it does:
+/// "max |ü| = … m/s² at t = … s exceeds a_max = … m/s² at tau = … s"; `what` is the
+/// quantity, its unit and the bound's name.
+fn exceeds(what: (&str, &str, &str), peak: (f64, f64), bound: f64, tau: f64) -> Option<String> {
+    let ((sym, unit, name), (max, s_at)) = (what, peak);
+    (max.is_nan() || max > bound * (1.0 + ACCEL_TOLERANCE)).then(|| {
+        format!(
+            "max {sym} = {max:.6} {unit} at t = {:.4} s exceeds {name} = {bound} {unit} at tau = {} s",
+            s_at * tau,
+            fmt_s(tau)
+        )
+    })
 }
 
 /// The rows ±p(s_k) ≤ bound, two per exchange point s_k ∈ [0, 1], where `values` writes the
