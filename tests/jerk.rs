@@ -171,3 +171,29 @@ fn every_frontier_point_meets_max_jerk() {
     }
     assert!(active >= 2, "{active}");
 }
+
+/// A semismooth ü starts and ends at 0 with a non-zero slope: its jerk is finite at the stage
+/// ends, where the bound must hold too (the exchange grid and the exact maximum include them).
+#[test]
+fn a_semismooth_design_meets_max_jerk_at_its_ends() {
+    let designs = derivative("semismooth", "1.6").replace(r#""smooth""#, r#""semismooth""#);
+    let free = problem("", &designs, "");
+    assert!(dense_jerk(&free.designs[0]) > J_MAX);
+    let d = &problem(&bounded(), &designs, "").designs[0];
+    assert_bounded(d);
+    // u⃛(0) = (dü/ds)(0)/τ by the closed form P'_j(−1) = (−1)^(j+1) j(j+1)/2 (d/ds = 2 d/dx).
+    let c = d.basis_coefficients.as_ref().unwrap();
+    let start: f64 = c
+        .iter()
+        .enumerate()
+        .map(|(j, cj)| {
+            let sign = if j % 2 == 1 { 1.0 } else { -1.0 };
+            sign * cj * (j * (j + 1)) as f64
+        })
+        .sum::<f64>()
+        / d.tau.unwrap();
+    assert!(
+        start.abs() > 0.1 && start.abs() <= J_MAX * (1.0 + 1e-9),
+        "{start}"
+    );
+}
