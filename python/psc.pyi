@@ -30,7 +30,7 @@ Table = Literal["designs", "sweeps", "frontier", "monte_carlo"]
 Smoothness = Literal["unsmooth", "semismooth", "smooth"]
 Shaper = Literal["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"]
 Reference = Literal["step"]
-ActiveConstraint = Literal["max_acceleration", "velocity (tau >= v_f/a_max)", "rows", "program", "solver", "policy"]
+ActiveConstraint = Literal["max_acceleration", "max_jerk", "velocity (tau >= v_f/a_max)", "rows", "program", "solver", "policy"]
 
 class InputError(ValueError):
     """Bad input, as the command line reports it (exit 2); str(e) == '<path> = <value>: <allowed>'."""
