@@ -64,6 +64,7 @@ pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
             e.allowed,
         )
     })?;
+    crate::search::check_design_work(problem, &plant)?;
     crate::bounds::check_perturbations(problem, &plant, &sim_plant)?;
     let n = plant.vib_frequencies().len();
     let baselines = problem

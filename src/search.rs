@@ -9,7 +9,10 @@ use crate::design::{
 };
 use crate::error::InputError;
 use crate::plant::Plant;
-use crate::problem::{DEFAULT_TAU_GRID, DesignSpec, Limits, TauKeyword, TauSpec};
+use crate::problem::{
+    DEFAULT_TAU_GRID, DesignSpec, Limits, MAX_DESIGN_WORK, ObjectiveSpec, Problem, TauKeyword,
+    TauSpec,
+};
 use crate::reference::{Parameter, Setup};
 use crate::result::TauSearchOut;
 use crate::robustness::SweepPlan;
@@ -46,11 +49,24 @@ pub fn solve_spec(
     let grid = spec.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
     match spec.tau {
         TauSpec::Seconds(tau) => {
-            let out = solve(tau);
+            let mut out = solve(tau);
             let infeasible = matches!(out, DesignOutcome::Infeasible { .. });
-            // With `scan` the whole grid is searched anyway; otherwise only an infeasible τ
-            // pays for a search, to report the smallest feasible one.
-            let search = (spec.scan || infeasible)
+            // With `scan` the whole grid is searched anyway (and counted in the work cap);
+            // otherwise only an infeasible τ pays for a search, to report the smallest
+            // feasible one, and only when that search's worst case fits the cap.
+            let fallback = grid_candidates(limits, grid) as f64 * solve_cost(&setup.plant, spec);
+            let affordable = spec.scan || fallback <= MAX_DESIGN_WORK;
+            if infeasible
+                && !affordable
+                && let DesignOutcome::Infeasible { reason, .. } = &mut out
+            {
+                reason.push_str(&format!(
+                    " (the search for the smallest feasible τ was skipped: its {} grid candidates would cost {} solve units, above the cap of {MAX_DESIGN_WORK:e}; set a coarser tau_grid)",
+                    grid_candidates(limits, grid),
+                    crate::error::message_number(fallback)
+                ));
+            }
+            let search = (spec.scan || (infeasible && affordable))
                 .then(|| design::search_tau(grid, limits, spec.scan, solve));
             let smallest = if infeasible {
                 search.as_ref().and_then(|s| s.best.as_ref().map(|b| b.tau))
@@ -258,6 +274,118 @@ fn scan_info(grid: f64, search: &design::TauSearch) -> TauSearchOut {
         active_constraint: None,
         bisections: None,
     }
+}
+
+/// The candidates of the τ grid search: the grid points from v_f/a_max to d/v_f.
+fn grid_candidates(limits: &Limits, grid: f64) -> usize {
+    design::tau_grid(
+        grid,
+        limits.max_velocity / limits.max_acceleration,
+        design::tau_upper(limits),
+    )
+    .len()
+}
+
+/// The cost of one design solve of `spec` on `plant`, in solve units: S · N · max(F, 1)², with
+/// S the minimax band's samples (1 for every other objective), N the plant's coordinates
+/// (cones per band sample) and F the free coefficients (`extra_degrees`). Measured on one core
+/// (README, "What each option costs"): minimax 41² on N = 6 with F = 8 takes 2.6 µs per unit,
+/// on N = 21 with F = 24 3.4 µs per unit; a frontier of 26 such N = 6 points and energy
+/// solves about 4 µs per unit.
+pub(crate) fn solve_cost(plant: &Plant, spec: &DesignSpec) -> f64 {
+    let samples = match &spec.objective {
+        Some(ObjectiveSpec::Minimax {
+            depth,
+            cable_length,
+            points,
+        }) => design::objectives::Minimax::new(*depth, *cable_length, *points)
+            .factors()
+            .len(),
+        _ => 1,
+    };
+    let free = spec.extra_degrees.max(1) as f64;
+    samples as f64 * plant.coordinates() as f64 * free * free
+}
+
+/// The most solves the τ policy of `spec` makes: 1 for a fixed τ (an infeasible one searches
+/// the grid only where that fits the cap), the grid's candidates for `"min"` and `scan` (plus
+/// the fixed τ), and for `"exact_min"` also the bisection steps from the grid's bracket down to
+/// [`EXACT_TAU_WIDTH`].
+fn policy_solves(limits: &Limits, spec: &DesignSpec) -> usize {
+    let grid = spec.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
+    let candidates = grid_candidates(limits, grid);
+    let bisections = (grid / EXACT_TAU_WIDTH).log2().ceil().max(0.0) as usize + 1;
+    match spec.tau {
+        TauSpec::Seconds(_) => 1 + if spec.scan { candidates } else { 0 },
+        TauSpec::Keyword(TauKeyword::Min) => candidates,
+        TauSpec::Keyword(TauKeyword::ExactMin) => candidates + bisections,
+    }
+}
+
+/// Bounds the design work of a problem: Σ over designs of [`policy_solves`] × [`solve_cost`],
+/// plus every frontier point's solve (τ points × that design's cost), at most
+/// [`MAX_DESIGN_WORK`]. Refused as bad input naming the field that dominates.
+pub(crate) fn check_design_work(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+    use crate::error::message_number as n;
+    let costs: Vec<f64> = p.designs.iter().map(|d| solve_cost(plant, d)).collect();
+    let works: Vec<f64> = p
+        .designs
+        .iter()
+        .zip(&costs)
+        .map(|(d, c)| policy_solves(&p.limits, d) as f64 * c)
+        .collect();
+    let designs: f64 = works.iter().sum();
+    let cap = MAX_DESIGN_WORK;
+    if let Some(f) = &p.frontier {
+        let frontier = f.tau.points as f64 * costs.iter().sum::<f64>();
+        if designs + frontier > cap {
+            return Err(InputError::new(
+                "frontier.tau.points",
+                f.tau.points.to_string(),
+                format!(
+                    "{} τ points × {} solve units per point (one solve of every design) = {} solve units beside the designs' own {}; at most {cap:e} per problem (≈ 60 s on one core; fewer τ points or lighter designs: README, \"What each option costs\")",
+                    f.tau.points,
+                    n(costs.iter().sum()),
+                    n(frontier),
+                    n(designs)
+                ),
+            ));
+        }
+    }
+    if designs <= cap {
+        return Ok(());
+    }
+    let (i, d) = p
+        .designs
+        .iter()
+        .enumerate()
+        .max_by(|a, b| works[a.0].total_cmp(&works[b.0]))
+        .expect("a problem has designs");
+    let solves = policy_solves(&p.limits, d);
+    let field = if solves > 1 && costs[i] * 2.0 <= cap {
+        format!("designs[{i}].tau_grid")
+    } else if matches!(d.objective, Some(ObjectiveSpec::Minimax { .. })) {
+        format!("designs[{i}].objective.points")
+    } else {
+        format!("designs[{i}].extra_degrees")
+    };
+    let value = match field.rsplit('.').next() {
+        Some("tau_grid") => n(d.tau_grid.unwrap_or(DEFAULT_TAU_GRID)),
+        Some("points") => match &d.objective {
+            Some(ObjectiveSpec::Minimax { points, .. }) => points.to_string(),
+            _ => String::new(),
+        },
+        _ => d.extra_degrees.to_string(),
+    };
+    Err(InputError::new(
+        field,
+        value,
+        format!(
+            "the designs' solves cost {} solve units (design {i} alone: {solves} solves × {} units, units = band samples × coordinates × free coefficients²); at most {cap:e} per problem (≈ 60 s on one core: a coarser tau_grid, fewer minimax points or extra degrees, or fewer designs: README, \"What each option costs\")",
+            n(designs),
+            n(costs[i])
+        ),
+    ))
 }
 
 /// Width of the `"exact_min"` bracket (s).

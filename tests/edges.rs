@@ -368,3 +368,64 @@ fn output_files_list_every_file_a_batch_writes() {
         );
     }
 }
+
+/// A tank of `modes` sloshing modes (N = modes + 1 coordinates) with one minimax design over a
+/// depth × cable band of `points`² samples and `extra` free coefficients; `tau` is its JSON.
+fn minimax_problem(modes: usize, points: usize, extra: usize, tau: &str, grid: f64) -> String {
+    format!(
+        r#"{{"name": "cost",
+  "plant": {{"kind": "suspended_tank",
+            "container": {{"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01}},
+            "liquid": {{"depth": 0.025, "density": 1000.0}}, "cable_length": 0.3, "modes": {modes}}},
+  "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+  "designs": [{{"label": "mm", "smoothness": "smooth", "tau": {tau}, "tau_grid": {grid},
+               "extra_degrees": {extra},
+               "objective": {{"kind": "minimax", "depth": 0.2, "cable_length": 0.2, "points": {points}}}}}]}}"#
+    )
+}
+
+/// The design-work cap (issue 24, item 9) by the README's cost model, computed here by hand:
+/// a fixed-τ minimax solve costs points² × (modes + 1) × extra² units, at most 1.5e7. On
+/// n = 20 (N = 21) with 41² band samples, 20 extra degrees cost 1681 · 21 · 400 = 1.412e7
+/// (accepted), 21 cost 1681 · 21 · 441 = 1.557e7 (refused, naming the field and both numbers).
+#[test]
+fn design_work_cap_sits_between_its_neighbours() {
+    let prepare = |text: &str| {
+        let p = psc::problem::load_problem(text).unwrap_or_else(|e| panic!("{e}"));
+        psc::run::prepare(&p).map(|_| ())
+    };
+    assert!(prepare(&minimax_problem(20, 41, 20, "1.6", 0.01)).is_ok());
+    let e = prepare(&minimax_problem(20, 41, 21, "1.6", 0.01)).unwrap_err();
+    assert_eq!(e.path, "designs[0].objective.points");
+    let m = e.to_string();
+    // 1681 · 21 · 441 = 15567741, at 6 significant digits.
+    assert!(m.contains("cost 1.55677e7 solve units"), "{m}");
+    assert!(m.contains("at most 1.5e7"), "{m}");
+    // "exact_min" counts the grid's candidates and the bisections: on a 0.1 s grid from
+    // v_f/a_max = 1/3 s to d/v_f = 2 s the candidates are 0.4 … 2.0 (17), and the bisection
+    // from a 0.1 s bracket to 1e-9 s takes ⌈log2(1e8)⌉ = 27 steps (+1): 45 solves. With
+    // 29² samples, N = 6, F = 8: 841 · 6 · 64 · 45 = 1.453e7 is accepted, 31² (961) gives
+    // 1.661e7 and is refused.
+    assert!(prepare(&minimax_problem(5, 29, 8, "\"exact_min\"", 0.1)).is_ok());
+    let e = prepare(&minimax_problem(5, 31, 8, "\"exact_min\"", 0.1)).unwrap_err();
+    assert_eq!(e.path, "designs[0].tau_grid", "{e}");
+    assert!(e.to_string().contains("45 solves"), "{e}");
+}
+
+/// An infeasible fixed τ searches the grid for the smallest feasible τ only when that
+/// search's worst case fits the design-work cap; otherwise the reason says it was skipped.
+/// Here τ = 0.2 s < v_f/a_max is infeasible without a solve, and the 167-candidate search
+/// of a 41² minimax on N = 6 with 8 free coefficients (167 × 645504 units) would not fit.
+#[test]
+fn a_fixed_tau_skips_an_unaffordable_fallback_search_and_says_so() {
+    let p = psc::problem::load_problem(&minimax_problem(5, 41, 8, "0.2", 0.01)).unwrap();
+    let r = psc::run::run_problem(&p).unwrap();
+    let d = &r.designs[0];
+    assert_eq!(d.status, psc::result::DesignStatus::Infeasible);
+    assert_eq!(d.smallest_feasible_tau, None);
+    let reason = d.reason.as_deref().unwrap_or_default();
+    assert!(
+        reason.contains("was skipped: its 167 grid candidates"),
+        "{reason}"
+    );
+}

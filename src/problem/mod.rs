@@ -34,6 +34,11 @@ pub(crate) const MAX_STIFFNESS_NUMBER: f64 = 1e5;
 pub(crate) const MIN_SLOWNESS_NUMBER: f64 = 1e-2;
 /// Largest robustness work per problem: (designs + baselines) × sweep and grid points.
 pub(crate) const MAX_ROBUSTNESS_UNITS: usize = 100_000;
+/// Largest design work per problem in solve units (`search::solve_cost`: band samples ×
+/// coordinates × free coefficients² per solve, summed over every solve the τ policies and the
+/// frontier may make): about 60 s on one core at the ≤ 4 µs per unit measured on the
+/// heaviest minimax designs and frontiers (README, "What each option costs").
+pub(crate) const MAX_DESIGN_WORK: f64 = 1.5e7;
 
 /// The JSON Schema (draft 2020-12) of problem files, generated from the types that parse them.
 /// It checks structure and types; the numeric and physical rules are validation's.

@@ -5,9 +5,8 @@
 use super::{
     BaselineSpec, DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, FrontierSpec, MAX_COORDINATES,
     MAX_DESIGNS, MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES, MAX_FRONTIER_POINTS, MAX_MODES,
-    MONTE_CARLO_COLUMNS,
-    ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec, SweepSpec, TauKeyword,
-    TauSpec, label_file_part,
+    MONTE_CARLO_COLUMNS, ObjectiveSpec, PlantSpec, Problem, RobustnessSpec, SimulationSpec,
+    SweepSpec, TauKeyword, TauSpec, label_file_part,
 };
 use super::{
     MAX_MONTE_CARLO_DAMPING, MAX_MONTE_CARLO_SAMPLES, MAX_NORMAL_SD, MAX_UNIFORM_HALF_WIDTH,
