@@ -242,11 +242,17 @@ impl SweepShape {
     }
 }
 
-/// All perturbed plants of a problem's robustness block, in unit order.
+/// The perturbed plants of a problem's robustness block, in unit order: every sweep point and
+/// grid cell built, each Monte Carlo sample as its TORB reference (its plant is rebuilt from
+/// `base` in the unit that simulates it).
 pub struct SweepPlan {
     /// The layout of the units.
     pub shape: SweepShape,
     points: Vec<SweepPoint>,
+    /// Each Monte Carlo sample's TORB reference and whether it is simulated nonlinearly.
+    samples: Vec<(Reference, bool)>,
+    /// The simulation plant the samples perturb.
+    base: Plant,
     opts: sim::SimOptions,
     amplitude: sim::Amplitude,
 }
@@ -329,58 +335,69 @@ impl SweepShape {
         let samples = self
             .monte_carlo
             .iter()
-            .flat_map(|m| m.1.iter().enumerate())
-            .map(move |(i, s)| {
-                crate::interrupt::check();
-                let plant = monte_carlo::sample_plant(base, s);
-                let zeta = s
-                    .damping_ratio
-                    .map_or(String::new(), |z| format!(", damping ratio {z}"));
-                UnitPlant {
-                    nonlinear: plant.has_nonlinear_model(),
-                    plant,
-                    field: "robustness.monte_carlo".into(),
-                    at: format!(
-                        "at sample {i} (depth factor {}, cable factor {}{zeta})",
-                        s.depth_factor, s.cable_factor
-                    ),
-                }
-            });
+            .flat_map(|m| 0..m.1.len())
+            .map(move |i| self.sample_unit(base, i));
         sweeps.chain(grid).chain(samples)
+    }
+
+    /// The units before the Monte Carlo samples: every sweep point and grid cell.
+    fn fixed_unit_count(&self) -> usize {
+        self.sweep_unit_count() + self.grid.as_ref().map_or(0, |(d, c)| d.len() * c.len())
+    }
+
+    /// Monte Carlo sample `i`'s unit plant on `base` (the one construction of a sample's
+    /// plant: the stiffness check, TORB's reference and every simulation build it here).
+    fn sample_unit(&self, base: &Plant, i: usize) -> UnitPlant {
+        crate::interrupt::check();
+        let s = &self.monte_carlo.as_ref().expect("a Monte Carlo block").1[i];
+        let plant = monte_carlo::sample_plant(base, s);
+        let zeta = s
+            .damping_ratio
+            .map_or(String::new(), |z| format!(", damping ratio {z}"));
+        UnitPlant {
+            nonlinear: plant.has_nonlinear_model(),
+            plant,
+            field: "robustness.monte_carlo".into(),
+            at: format!(
+                "at sample {i} (depth factor {}, cable factor {}{zeta})",
+                s.depth_factor, s.cable_factor
+            ),
+        }
     }
 }
 
+/// A unit's plant with its state space, built for one simulation.
+fn built(u: UnitPlant) -> (Plant, StateSpace, bool) {
+    crate::interrupt::check();
+    let ss = u.plant.linear().state_space();
+    (u.plant, ss, u.nonlinear)
+}
+
 impl SweepPlan {
-    /// Builds every perturbed plant and simulates TORB on it (in parallel). Their stiffness was
-    /// checked by `run::prepare` (`bounds`).
+    /// Builds every sweep and grid plant and simulates TORB on it (in parallel); a Monte Carlo
+    /// sample's plant is built for TORB's reference and again in each unit that simulates it,
+    /// `sim::LANES` at a time per thread, so memory holds the sweep and grid plants and only
+    /// the samples (not one plant per sample). Their stiffness was checked by `run::prepare`
+    /// (`bounds`).
     pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, InputError> {
         let shape = SweepShape::new(spec);
-        let jobs: Vec<UnitPlant> = shape.unit_plants(&setup.sim_plant).collect();
-        let built: Vec<(Plant, StateSpace, bool)> = jobs
-            .into_par_iter()
-            .map(
-                |UnitPlant {
-                     plant, nonlinear, ..
-                 }| {
-                    crate::interrupt::check();
-                    let ss = plant.linear().state_space();
-                    (plant, ss, nonlinear)
-                },
-            )
-            .collect();
+        let fixed = shape.fixed_unit_count();
+        let jobs: Vec<UnitPlant> = shape.unit_plants(&setup.sim_plant).take(fixed).collect();
+        let built_fixed: Vec<(Plant, StateSpace, bool)> = jobs.into_par_iter().map(built).collect();
         // TORB on every plant, the nonlinear ones `sim::LANES` at a time side by side.
-        let all: Vec<usize> = (0..built.len()).collect();
+        let all: Vec<usize> = (0..built_fixed.len()).collect();
         let torb = lane_chunks(&all)
             .map(|idx| {
                 let pts: Vec<_> = idx
                     .iter()
-                    .map(|&i| (&built[i].0, &built[i].1, built[i].2))
+                    .map(|&i| (&built_fixed[i].0, &built_fixed[i].1, built_fixed[i].2))
                     .collect();
                 setup.references_on(&pts)
             })
             .collect::<Vec<_>>();
-        let mut points = Vec::with_capacity(built.len());
-        for ((plant, ss, nonlinear), reference) in built.into_iter().zip(torb.into_iter().flatten())
+        let mut points = Vec::with_capacity(built_fixed.len());
+        for ((plant, ss, nonlinear), reference) in
+            built_fixed.into_iter().zip(torb.into_iter().flatten())
         {
             points.push(SweepPoint {
                 plant,
@@ -389,40 +406,78 @@ impl SweepPlan {
                 reference: reference?,
             });
         }
+        let count = shape.monte_carlo.as_ref().map_or(0, |m| m.1.len());
+        let all: Vec<usize> = (0..count).collect();
+        let torb = lane_chunks(&all)
+            .map(|idx| {
+                let units: Vec<_> = idx
+                    .iter()
+                    .map(|&k| built(shape.sample_unit(&setup.sim_plant, k)))
+                    .collect();
+                let pts: Vec<_> = units.iter().map(|(p, ss, nl)| (p, ss, *nl)).collect();
+                let refs = setup.references_on(&pts);
+                refs.into_iter()
+                    .zip(&units)
+                    .map(|(r, u)| r.map(|r| (r, u.2)))
+                    .collect::<Vec<_>>()
+            })
+            .collect::<Vec<_>>();
+        let samples = torb.into_iter().flatten().collect::<Result<Vec<_>, _>>()?;
         Ok(SweepPlan {
             shape,
             points,
+            samples,
+            base: setup.sim_plant.clone(),
             opts: setup.opts,
             amplitude: setup.amplitude,
         })
     }
 
-    /// The value of the selected units (others: not computed, None).
+    /// The value of the selected units (others: not computed, None). A Monte Carlo unit
+    /// builds its sample's plant here and drops it with its lane group.
     pub(crate) fn unit_values(
         &self,
         cmd: &Command,
         select: &(dyn Fn(usize) -> bool + Sync),
     ) -> Result<Vec<Option<UnitValue>>, SimError> {
-        let selected: Vec<usize> = (0..self.points.len()).filter(|&i| select(i)).collect();
+        let fixed = self.points.len();
+        let total = fixed + self.samples.len();
+        let selected: Vec<usize> = (0..total).filter(|&i| select(i)).collect();
         let values = lane_chunks(&selected)
             .map(|idx| {
-                let pts: Vec<_> = idx
+                let owned: Vec<Option<(Plant, StateSpace, bool)>> = idx
                     .iter()
                     .map(|&i| {
-                        let p = &self.points[i];
-                        (&p.plant, &p.ss, p.nonlinear)
+                        (i >= fixed).then(|| built(self.shape.sample_unit(&self.base, i - fixed)))
                     })
                     .collect();
+                let units: Vec<(&Plant, &StateSpace, bool, Reference)> = idx
+                    .iter()
+                    .zip(&owned)
+                    .map(|(&i, o)| match o {
+                        Some((plant, ss, nl)) => (plant, ss, *nl, self.samples[i - fixed].0),
+                        None => {
+                            let p = &self.points[i];
+                            (&p.plant, &p.ss, p.nonlinear, p.reference)
+                        }
+                    })
+                    .collect();
+                let pts: Vec<_> = units.iter().map(|u| (u.0, u.1, u.2)).collect();
                 sim::simulate_final_many(&pts, cmd, self.opts)
+                    .into_iter()
+                    .zip(&units)
+                    .map(|(x, u)| {
+                        x.map(|x| UnitValue {
+                            vib_pct: u.3.pct(self.amplitude.measure(u.0, &x)),
+                            step: u.3.kind == ReferenceKind::Step,
+                        })
+                    })
+                    .collect::<Vec<_>>()
             })
             .collect::<Vec<_>>();
-        let mut out = vec![None; self.points.len()];
-        for (&i, x) in selected.iter().zip(values.into_iter().flatten()) {
-            let p = &self.points[i];
-            out[i] = Some(UnitValue {
-                vib_pct: p.reference.pct(self.amplitude.measure(&p.plant, &x?)),
-                step: p.reference.kind == ReferenceKind::Step,
-            });
+        let mut out = vec![None; total];
+        for (&i, v) in selected.iter().zip(values.into_iter().flatten()) {
+            out[i] = Some(v?);
         }
         Ok(out)
     }
@@ -538,6 +593,36 @@ pub fn band_width(points: &[[f64; 2]], tol: f64) -> (f64, [f64; 2], bool) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A Monte Carlo plan keeps only the sweep plants (issue 24, item 8), and each sample's
+    /// unit, whose plant is rebuilt when simulated, still gives TORB exactly 100 % of itself
+    /// (or is on the step reference), the same as a plant built once and held.
+    #[test]
+    fn monte_carlo_units_hold_their_sample_not_its_plant() {
+        let text = r#"{"name": "mc",
+          "plant": {"kind": "suspended_tank",
+                    "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+                    "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 2},
+          "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+          "designs": [{"label": "smooth", "smoothness": "smooth", "tau": 1.6}],
+          "robustness": {"depth": {"range": [-0.2, 0.2], "points": 3},
+                         "monte_carlo": {"samples": 9, "seed": 3, "depth": {"normal": 0.1},
+                                         "damping_ratio": {"uniform": [0.0, 0.02]}}}}"#;
+        let problem = crate::problem::load_problem(text).unwrap();
+        let setup = crate::run::prepare(&problem).unwrap();
+        let plan = SweepPlan::new(&setup, problem.robustness.as_ref().unwrap()).unwrap();
+        assert_eq!((plan.points.len(), plan.samples.len()), (3, 9));
+        let values = plan.unit_values(&setup.torb_cmd, &|_| true).unwrap();
+        assert_eq!(values.len(), 12);
+        for v in values.iter().map(|v| v.unwrap()) {
+            assert!(v.step || (v.vib_pct - 100.0).abs() < 1e-9, "{v:?}");
+        }
+        // Only the samples, in any selection: the same values as the full evaluation.
+        let some = plan.unit_values(&setup.torb_cmd, &|i| i % 4 == 1).unwrap();
+        for (i, v) in some.iter().enumerate() {
+            assert_eq!(*v, (i % 4 == 1).then(|| values[i].unwrap()));
+        }
+    }
 
     #[test]
     fn band_width_interpolates_edges() {
