@@ -290,8 +290,8 @@ fn grid_candidates(limits: &Limits, grid: f64) -> usize {
 /// S the minimax band's samples (1 for every other objective), N the plant's coordinates
 /// (cones per band sample) and F the free coefficients (`extra_degrees`). Measured on one core
 /// (README, "What each option costs"): minimax 41² on N = 6 with F = 8 takes 2.6 µs per unit,
-/// on N = 21 with F = 24 3.4 µs per unit; a frontier of 26 such N = 6 points and energy
-/// solves about 4 µs per unit.
+/// on N = 21 with F = 20 2.5 µs and with F = 24 3.4 µs per unit; a 22-point frontier of the
+/// N = 6 design 1.3 µs; energy solves in a τ search about 4 µs.
 pub(crate) fn solve_cost(plant: &Plant, spec: &DesignSpec) -> f64 {
     let samples = match &spec.objective {
         Some(ObjectiveSpec::Minimax {

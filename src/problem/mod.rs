@@ -36,8 +36,8 @@ pub(crate) const MIN_SLOWNESS_NUMBER: f64 = 1e-2;
 pub(crate) const MAX_ROBUSTNESS_UNITS: usize = 100_000;
 /// Largest design work per problem in solve units (`search::solve_cost`: band samples ×
 /// coordinates × free coefficients² per solve, summed over every solve the τ policies and the
-/// frontier may make): about 60 s on one core at the ≤ 4 µs per unit measured on the
-/// heaviest minimax designs and frontiers (README, "What each option costs").
+/// frontier may make): about 60 s on one core at the ≤ 4 µs per unit measured on minimax
+/// designs, frontiers and τ searches (README, "What each option costs").
 pub(crate) const MAX_DESIGN_WORK: f64 = 1.5e7;
 
 /// The JSON Schema (draft 2020-12) of problem files, generated from the types that parse them.
