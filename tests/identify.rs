@@ -138,6 +138,22 @@ fn ninety_five_percent_intervals_cover_the_truth() {
     }
 }
 
+/// The nonlinear response (time, state) of `truth` to `cmd`, sampled every `dt` over the first
+/// 5 s (the command, then rest).
+fn five_seconds(truth: &Plant, cmd: &Command, dt: f64) -> Vec<(f64, Vec<f64>)> {
+    let ss = truth.linear().state_space();
+    let opts = SimOptions {
+        dt,
+        ..SimOptions::default()
+    };
+    let c = sim::simulate_continued(truth, &ss, cmd, 5.0, true, opts).unwrap();
+    c.samples()
+        .unwrap()
+        .into_iter()
+        .map(|(t, x)| (t, x.to_vec()))
+        .collect()
+}
+
 /// The paper's tank (Table 3 problem) with truth depth +6 % and cable −4 %: 5 s of θ and Σq
 /// at 200 Hz after a TORB move, 1 % noise. Returns the record and the true (h, l).
 fn table3_torb_record() -> (String, f64, f64) {
@@ -148,15 +164,9 @@ fn table3_torb_record() -> (String, f64, f64) {
     };
     let (h, l) = (tank.params.depth * 1.06, tank.params.cable_length * 0.96);
     let truth = psc::plant::perturbed_tank(&tank, 0.06, -0.04);
-    let ss = truth.linear().state_space();
     let cmd = torb(&problem.limits);
     let dt = 0.005;
-    let opts = SimOptions {
-        dt,
-        ..SimOptions::default()
-    };
-    let c = sim::simulate_continued(&truth, &ss, &cmd, 5.0, true, opts).unwrap();
-    let samples = c.samples().unwrap();
+    let samples = five_seconds(&truth, &cmd, dt);
     let n = truth.coordinates();
     let theta: Vec<f64> = samples.iter().map(|s| s.1[0]).collect();
     let sq: Vec<f64> = samples.iter().map(|s| s.1[1..n].iter().sum()).collect();
@@ -359,14 +369,8 @@ fn grey_box_from_a_named_design() {
         panic!()
     };
     let truth = psc::plant::perturbed_tank(&tank, 0.0, 0.03);
-    let ss = truth.linear().state_space();
     let dt = 0.005;
-    let opts = SimOptions {
-        dt,
-        ..SimOptions::default()
-    };
-    let c = sim::simulate_continued(&truth, &ss, &cmd, 5.0, true, opts).unwrap();
-    let samples = c.samples().unwrap();
+    let samples = five_seconds(&truth, &cmd, dt);
     let theta = noisy(&samples.iter().map(|s| s.1[0]).collect::<Vec<_>>(), 11);
     let mut rec = String::from("t_s,theta_rad\n");
     for (k, th) in theta.iter().enumerate() {
