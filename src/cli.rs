@@ -245,6 +245,16 @@ fn pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failed> {
         .map_err(|e| internal(format!("cannot start threads: {e}")))
 }
 
+/// The problem with every `export` removed (what `psc run` without --out computes).
+fn without_exports(p: &crate::problem::Problem) -> crate::problem::Problem {
+    let mut p = p.clone();
+    p.export = None;
+    for d in &mut p.designs {
+        d.export = None;
+    }
+    p
+}
+
 fn run_cmd(
     file: PathBuf,
     out: Option<PathBuf>,
@@ -261,7 +271,15 @@ fn run_cmd(
         let outputs = crate::problem::output_files(&problem);
         batch::check_out(dir, &outputs, std::slice::from_ref(&file)).map_err(bad)?;
     }
-    let run = match pool(threads)?.install(|| batch::run_isolated(&problem, 0, Selection::All)) {
+    // Without --out no trajectory file is written, so its simulation at the export rate is
+    // skipped (time and memory: up to 10⁶ rows per design); the printed JSON does not depend
+    // on `export` (tests/cli.rs).
+    let to_run = if out.is_none() {
+        without_exports(&problem)
+    } else {
+        problem.clone()
+    };
+    let run = match pool(threads)?.install(|| batch::run_isolated(&to_run, 0, Selection::All)) {
         Outcome::Done(run) => run,
         Outcome::Failed(Failure::BadInput(e)) => {
             return Err((

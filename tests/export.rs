@@ -194,3 +194,40 @@ fn batches_refuse_a_trajectory_file_another_problem_writes() {
     let apart = loaded(vec![problem("a", false), problem("A-b-trajectory", false)]);
     psc::batch::check_collisions(&apart).unwrap();
 }
+
+#[test]
+fn a_plain_run_prints_the_same_json_without_simulating_the_exports() {
+    // `psc run` without --out runs the problem with its `export`s removed (no file is written,
+    // so the 100 kHz simulation and its 3.6·10⁵ rows are skipped): what makes that safe is that
+    // the printed JSON is byte for byte the one of the problem without `export`. It says on
+    // stderr that no file was written.
+    let dir = tmp("plain-run");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(format!(
+        "{}/problems/paper-table3.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let mut v: Value = serde_json::from_str(&base).unwrap();
+    let plain = dir.join("plain.json");
+    std::fs::write(&plain, v.to_string()).unwrap();
+    v["export"] = json!({"rate_hz": 100000});
+    let exported = dir.join("exported.json");
+    std::fs::write(&exported, v.to_string()).unwrap();
+    let a = common::run_ok(&["run", exported.to_str().unwrap()]);
+    let b = common::run_ok(&["run", plain.to_str().unwrap()]);
+    assert_eq!(a.stdout, b.stdout);
+    assert!(common::stderr(&a).contains("written only with --out"));
+    // with --out the same export is written and ends at the distance
+    let out = dir.join("out");
+    common::run_ok(&[
+        "run",
+        exported.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (_, rows) =
+        rows(&std::fs::read_to_string(out.join("paper-table3-smooth-trajectory.csv")).unwrap());
+    assert!(rows.len() > 300_000);
+    assert!((rows.last().unwrap()[1] - 0.6).abs() <= 1e-9 * 0.6);
+}
