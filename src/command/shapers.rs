@@ -257,16 +257,6 @@ impl Shaper {
         Ok(s)
     }
 
-    /// Builds a sequence from raw impulses: sorted by time, equal times (|Δt| < 1e-12)
-    /// merged. Amplitudes and times are taken as given (no normalisation, no shift).
-    pub fn from_impulses(impulses: &[(f64, f64)]) -> Shaper {
-        let merged = sort_merge(impulses.iter().map(|&(t, a)| (t, a)).collect());
-        Shaper {
-            times: merged.iter().map(|p| p.0).collect(),
-            amplitudes: merged.iter().map(|p| p.1).collect(),
-        }
-    }
-
     fn drop_zero_impulses(&mut self) {
         let keep: Vec<(f64, f64)> = self
             .times

@@ -143,11 +143,6 @@ impl Derivative {
             .collect())
     }
 
-    /// W D: the weighted blocks stacked.
-    pub fn weighted_rows(&self, ctx: &DesignContext) -> Result<DMatrix<f64>, String> {
-        Ok(stack_rows(&self.weighted_blocks(ctx)?, ctx.degree + 1))
-    }
-
     fn conditions(
         &self,
         ctx: &DesignContext,

@@ -32,11 +32,6 @@ impl PeakElevation {
         100.max(8 * (ctx.degree + 1))
     }
 
-    /// Rows of δ(t_k) = Σ_i q_i(t_k), k = 1..=samples (samples × (m+1)).
-    pub fn surface_rows(ctx: &DesignContext, samples: usize) -> Result<DMatrix<f64>, String> {
-        Ok(Self::rows_of(ctx, &Self::surface_output(ctx)?, samples))
-    }
-
     fn rows_of(ctx: &DesignContext, out: &DMatrix<f64>, samples: usize) -> DMatrix<f64> {
         stage_outputs(ctx.ss, ctx.tau, samples, ctx.degree, None, out)
     }
