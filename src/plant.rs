@@ -799,7 +799,7 @@ mod tests {
 
     #[test]
     fn graham_rodriguez_masses_sum_below_liquid_mass() {
-        // For a deep tank the first mode carries m_1/m_f = 8 tanh(π h/W)/(π³ h/W): REFERENCES gives
+        // For a deep tank the first mode carries m_1/m_f = 8 tanh(π h/W)/(π³ h/W) (Eq. 26a), which gives
         // W = 1, h = 0.5 → f_1 = 0.84616 Hz, m_1/m_f = 0.47327.
         let mut p = paper_params(1);
         p.width = 1.0;

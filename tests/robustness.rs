@@ -9,7 +9,8 @@ use psc::run::run_problem;
 use psc::sim::{self, SimOptions};
 
 /// A frequency sweep on one undamped modal plant reproduces the published 5% insensitivity of
-/// the classical shapers (REFERENCES.md) within ±0.005. Vib% of TORB is the sweep quantity;
+/// the classical shapers (Singhose's published I(5%): ZV 0.064, MZV 0.104, ZVD 0.287, EI 0.399,
+/// ZVDD 0.480, 2-hump EI 0.725, 3-hump EI 0.964) within ±0.005. Vib% of TORB is the sweep quantity;
 /// points where TORB's own residual vanishes are left out.
 #[test]
 fn shaper_widths_match_published_values() {
