@@ -15,6 +15,7 @@
 //! | static deflection max \|K⁻¹B\|·a_max | in [1e-100, 1e100] | residuals and references stay normal doubles |
 //! | (designs + baselines) × robustness units | ≤ `MAX_ROBUSTNESS_UNITS` | time of the sweeps |
 
+use crate::design::tau_upper;
 use crate::error::InputError;
 use crate::plant::{Plant, perturbed_tank};
 use crate::problem::{
@@ -217,7 +218,7 @@ fn check_excitation(p: &Problem, plant: &Plant) -> Result<(), InputError> {
 /// The longest manoeuvre any design can have: TORB's, and T = τ + d/v_f for the fixed τ's and
 /// the end of the τ search (τ = d/v_f, T = 2 d/v_f).
 fn longest_time(p: &Problem) -> f64 {
-    let d_v = p.limits.distance / p.limits.max_velocity;
+    let d_v = tau_upper(&p.limits);
     let tau_max = p
         .designs
         .iter()
@@ -270,7 +271,7 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     let longest = longest_time(p);
     if let Some(f) = &p.frontier {
         let tau = f.tau.range[1];
-        let s = (tau + p.limits.distance / p.limits.max_velocity) / dt;
+        let s = (tau + tau_upper(&p.limits)) / dt;
         if s > 4.0 * MAX_TORB_SAMPLES {
             return Err(fail(
                 "frontier.tau.range",
@@ -284,7 +285,7 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     }
     for (i, d) in p.designs.iter().enumerate() {
         if let TauSpec::Seconds(tau) = d.tau {
-            let s = (tau + p.limits.distance / p.limits.max_velocity) / dt;
+            let s = (tau + tau_upper(&p.limits)) / dt;
             if s > 4.0 * MAX_TORB_SAMPLES {
                 return Err(fail(
                     format!("designs[{i}].tau"),
@@ -298,8 +299,7 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
         }
         let searches = matches!(d.tau, TauSpec::Keyword(_)) || d.scan;
         let grid = d.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
-        let span = p.limits.distance / p.limits.max_velocity
-            - p.limits.max_velocity / p.limits.max_acceleration;
+        let span = tau_upper(&p.limits) - p.limits.max_velocity / p.limits.max_acceleration;
         let candidates = span / grid;
         if searches && (candidates.is_nan() || candidates > MAX_TAU_CANDIDATES) {
             return Err(fail(

@@ -169,7 +169,7 @@ pub fn solve_at_with(
             reason: format!(
                 "tau = {} s exceeds d/v_f = {} s: the acceleration and deceleration stages alone cover v_f·tau = {:.6} m, more than the distance d = {} m (no room for the cruise)",
                 fmt_s(ctx.tau),
-                fmt_s(lim.distance / lim.max_velocity),
+                fmt_s(tau_upper(lim)),
                 lim.max_velocity * ctx.tau,
                 lim.distance
             ),
