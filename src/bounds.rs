@@ -17,10 +17,10 @@
 
 use crate::design::tau_upper;
 use crate::error::InputError;
-use crate::plant::{Plant, perturbed_tank};
+use crate::plant::{Factors, Parameter, Plant};
 use crate::problem::{
     DEFAULT_DT, DEFAULT_TAU_GRID, MAX_ROBUSTNESS_UNITS, MAX_STIFFNESS_NUMBER, MAX_TAU_CANDIDATES,
-    MAX_TORB_SAMPLES, MIN_SLOWNESS_NUMBER, ObjectiveSpec, PlantSpec, Problem, TauSpec,
+    MAX_TORB_SAMPLES, MIN_SLOWNESS_NUMBER, ObjectiveSpec, Problem, TauSpec,
 };
 use crate::reference::{max_abs, step_state};
 use crate::robustness::SweepShape;
@@ -50,7 +50,7 @@ pub(crate) fn torb_time(p: &Problem) -> f64 {
 
 /// Checks the built design plant and the problem's scales.
 pub(crate) fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
-    check_stiffness(p, plant)?;
+    check_stiffness(plant)?;
     check_excitation(p, plant)?;
     check_time_scales(p, plant)
 }
@@ -69,40 +69,20 @@ pub(crate) fn check_perturbations(
     check_units(p, sim_plant)
 }
 
-/// The path of the plant field that sets the stiffness, for messages.
-fn plant_path(p: &Problem) -> &'static str {
-    match p.plant {
-        PlantSpec::SuspendedTank { .. } => "plant",
-        PlantSpec::Matrices { .. } => "plant.K",
-        PlantSpec::Modal { .. } => "plant.frequencies",
-    }
-}
-
-fn check_stiffness(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+fn check_stiffness(plant: &Plant) -> Result<(), InputError> {
     use crate::plant::StiffnessFault;
     match plant.stiffness_fault() {
         None => Ok(()),
         Some(StiffnessFault::NonFinite) => Err(fail(
-            plant_path(p),
+            plant.stiffness_path(),
             "",
             "gives a linear model with non-finite entries (the scales overflow f64)".into(),
         )),
         Some(StiffnessFault::NotPositiveDefinite) => {
-            let allowed = match &p.plant {
-                PlantSpec::SuspendedTank {
-                    container,
-                    cable_length,
-                    ..
-                } => format!(
-                    "the linearised tank on this cable has no positive stiffness (K of Eq. 19 is not positive definite: the liquid's restoring moment outweighs the pendulum's). A container of width {} m is too wide for cable length {} m with this fill; narrow the container, lengthen the cable or change the depth",
-                    container.width, cable_length
-                ),
-                _ => "must give a positive definite stiffness".into(),
-            };
-            Err(fail(plant_path(p), "", allowed))
+            Err(fail(plant.stiffness_path(), "", plant.stiffness_advice()))
         }
         Some(StiffnessFault::Frequency(k, w)) => Err(fail(
-            plant_path(p),
+            plant.stiffness_path(),
             "",
             format!("natural frequency {k} is {w}: every frequency must be finite and > 0"),
         )),
@@ -112,9 +92,9 @@ fn check_stiffness(p: &Problem, plant: &Plant) -> Result<(), InputError> {
 /// The perturbed tanks of robust objectives (the minimax band's corners; the derivative's
 /// ±1e-5 steps lie well inside any band) must keep positive stiffness.
 fn check_bands(p: &Problem, plant: &Plant) -> Result<(), InputError> {
-    let Plant::Tank(t) = plant else {
+    if !(plant.has_parameter(Parameter::Depth) || plant.has_parameter(Parameter::CableLength)) {
         return Ok(());
-    };
+    }
     for (i, d) in p.designs.iter().enumerate() {
         let Some(ObjectiveSpec::Minimax {
             depth,
@@ -126,7 +106,11 @@ fn check_bands(p: &Problem, plant: &Plant) -> Result<(), InputError> {
         };
         let (dh, dl) = (depth.unwrap_or(0.0), cable_length.unwrap_or(0.0));
         for (fd, fc) in [(-dh, -dl), (-dh, dl), (dh, -dl), (dh, dl)] {
-            if !perturbed_tank(t, fd, fc).has_positive_stiffness() {
+            let factors = Factors {
+                depth: fd,
+                cable_length: fc,
+            };
+            if !plant.with_factors(factors).has_positive_stiffness() {
                 return Err(fail(
                     format!("designs[{i}].objective"),
                     "",
@@ -189,11 +173,7 @@ fn stiff_units(shape: &SweepShape, sim_plant: &Plant) -> Result<(), InputError> 
 }
 
 fn check_excitation(p: &Problem, plant: &Plant) -> Result<(), InputError> {
-    let path = match p.plant {
-        PlantSpec::SuspendedTank { .. } => "plant",
-        PlantSpec::Matrices { .. } => "plant.B",
-        PlantSpec::Modal { .. } => "plant.participation",
-    };
+    let path = plant.excitation_path();
     let x = step_state(plant, p.limits.max_acceleration);
     let s = max_abs(&x);
     if !(s.is_finite() && s > 0.0) {
@@ -317,7 +297,7 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     let w_min = w.iter().copied().fold(f64::INFINITY, f64::min);
     if (rho * longest).is_nan() || rho * longest > MAX_STIFFNESS_NUMBER {
         return Err(fail(
-            plant_path(p),
+            plant.stiffness_path(),
             "",
             format!(
                 "its fastest rate ρ̄ = {rho:.4e} rad/s (ω_max + ‖L⁻¹CL⁻ᵀ‖_F) over the longest manoeuvre T = {longest:.4} s gives ρ̄·T = {:.3e}; at most {MAX_STIFFNESS_NUMBER:e} (drop modes far above the command's bandwidth, or a damping that stiff)",
@@ -327,7 +307,7 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     }
     if (w_min * t).is_nan() || w_min * t < MIN_SLOWNESS_NUMBER {
         return Err(fail(
-            plant_path(p),
+            plant.stiffness_path(),
             "",
             format!(
                 "its slowest natural frequency ω_min = {w_min:.4e} rad/s over TORB's T = {t:.4} s gives ω_min·T = {:.3e}; at least {MIN_SLOWNESS_NUMBER:e} (a slower mode is a rigid-body motion to this command)",

@@ -11,7 +11,7 @@
 //! | [`numeric`] | small shared helpers (`max_abs`) |
 //! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
 //! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
-//! | [`plant`] | tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
+//! | [`plant`] | everything that differs by plant kind (`PlantKind`, one file per kind): tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
 //! | [`command`] | the Legendre basis and its exact integrals, manoeuvre pieces (Eq. 24), TORB, classical shapers |
 //! | [`design`] | exact residual rows, `objectives/` (one file each), `program/` (clarabel and the warm-start active-set solver), the τ grid |
 //! | [`sim`] | DOP853 integrator, Eq. 25 and the envelope amplitude, metrics |
@@ -30,9 +30,13 @@
 //! | [`cli`] | argument parsing (clap) and dispatch |
 //!
 //! Where a change goes: a new objective is a file in `design/objectives/` implementing
-//! `Objective` plus a variant of `problem::ObjectiveSpec`; a new plant kind is a `problem::PlantSpec`
-//! variant and a `plant::Plant` variant (M, C, K, B and, if it has one, its nonlinear
-//! right-hand side); a new shaper is a `command::shapers::ShaperKind`; a new report is a
+//! `Objective` plus a variant of `problem::ObjectiveSpec`; a new plant kind touches three files
+//! and adds one: its `problem::PlantSpec` variant (`problem/mod.rs`), its validation
+//! (`problem/validate.rs`), one new file under `plant/` implementing `plant::PlantKind` (its
+//! parameters and perturbations, M, C, K, B (at t), its nonlinear right-hand side if it has one,
+//! amplitude weights, summary, labels, baselines' damping) and one line each in `plant/mod.rs`
+//! (the `Plant` variant, `each_kind!`, `Plant::from_spec`) — nothing outside `plant/` matches on
+//! the kind (`tests/architecture_plant.rs` checks it); a new shaper is a `command::shapers::ShaperKind`; a new report is a
 //! function in `report/` called from `report::write_all` (and its file name in
 //! `problem::output_files`, so that batches can refuse collisions).
 //!

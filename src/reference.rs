@@ -15,7 +15,7 @@
 
 use crate::command::shapers::ShaperKind;
 use crate::command::{self, Command};
-use crate::plant::{LinearModel, Plant, StateSpace, perturbed_tank};
+use crate::plant::{LinearModel, Plant, StateSpace};
 use crate::problem::{DEFAULT_DT, Problem};
 use crate::sim::{self, Amplitude, SimError, SimOptions};
 use serde::Serialize;
@@ -109,68 +109,12 @@ pub fn max_abs(x: &[f64]) -> f64 {
 // ---------------------------------------------------------------------------------------
 // Perturbed plants.
 
-/// Which physical quantity a sweep perturbs: the value is nominal × (1 + factor).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Parameter {
-    /// Liquid depth h (tanks).
-    Depth,
-    /// Cable length l (tanks).
-    CableLength,
-    /// Every natural frequency: K → (1+f)² K, C → (1+f) C (same mode shapes and damping ratios).
-    Frequency,
-}
+pub use crate::plant::Parameter;
 
-impl Parameter {
-    /// The name in problem and result files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Parameter::Depth => "depth",
-            Parameter::CableLength => "cable_length",
-            Parameter::Frequency => "frequency",
-        }
-    }
-}
-
-/// The plant with one parameter perturbed (depth and cable length: tanks only; others unchanged).
-///
-/// ```
-/// use psc::{plant::Plant, problem::PlantSpec, reference::{Parameter, perturbed}};
-/// let plant = Plant::from_spec(&PlantSpec::Modal {
-///     frequencies: vec![2.0, 5.0], damping_ratios: None, participation: None }).unwrap();
-/// let w = perturbed(&plant, Parameter::Frequency, 0.1).vib_frequencies();
-/// assert!((w[0] - 2.2).abs() < 1e-12 && (w[1] - 5.5).abs() < 1e-12);
-/// // depth and cable length exist on tanks only: other plants are unchanged
-/// assert_eq!(perturbed(&plant, Parameter::Depth, 0.1).vib_frequencies(), vec![2.0, 5.0]);
-/// ```
+/// The plant with one parameter perturbed ([`Plant::perturbed`]: depth and cable length where
+/// the kind has them, others unchanged; the frequencies of every plant).
 pub fn perturbed(base: &Plant, param: Parameter, factor: f64) -> Plant {
-    match (param, base) {
-        (Parameter::Depth, Plant::Tank(t)) => perturbed_tank(t, factor, 0.0),
-        (Parameter::CableLength, Plant::Tank(t)) => perturbed_tank(t, 0.0, factor),
-        (
-            Parameter::Frequency,
-            Plant::Modal {
-                frequencies,
-                linear,
-            },
-        ) => {
-            let s = 1.0 + factor;
-            Plant::Modal {
-                frequencies: frequencies.iter().map(|w| w * s).collect(),
-                linear: scaled(linear, s),
-            }
-        }
-        (Parameter::Frequency, other) => Plant::Matrices(scaled(other.linear(), 1.0 + factor)),
-        (_, other) => other.clone(),
-    }
-}
-
-fn scaled(l: &LinearModel, s: f64) -> LinearModel {
-    LinearModel {
-        m: l.m.clone(),
-        c: &l.c * s,
-        k: &l.k * (s * s),
-        b: l.b.clone(),
-    }
+    base.perturbed(param, factor)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -262,10 +206,7 @@ impl Setup {
         let torb_cmd = command::torb(&problem.limits);
         let torb_vib_sim =
             torb_reference(&sim_plant, &sim_ss, &torb_cmd, true, opts, amplitude, a_max)?;
-        let sim_is_design = match (&plant, &sim_plant) {
-            (Plant::Tank(a), Plant::Tank(b)) => a.params == b.params,
-            _ => true, // other kinds simulate a clone of the design plant
-        };
+        let sim_is_design = plant.key() == sim_plant.key();
         let torb_vib_design = if sim_is_design {
             torb_vib_sim
         } else {
@@ -358,7 +299,7 @@ mod tests {
             damping_ratios: None,
             participation: Some(vec![3.0, -1.0]),
         };
-        let plant = Plant::from_spec(&spec).unwrap();
+        let plant = Plant::from_spec(&spec);
         let v = step_amplitude(&plant, 0.5, Amplitude::Eq25);
         assert!((v - (3.0 * 0.5 / 4.0 + 0.5 / 25.0)).abs() < 1e-15);
     }
@@ -381,8 +322,7 @@ mod tests {
             frequencies: vec![3.0],
             damping_ratios: None,
             participation: None,
-        })
-        .unwrap();
+        });
         let ss = plant.linear().state_space();
         let lim = crate::problem::Limits {
             distance: 0.6,

@@ -54,7 +54,7 @@ fn metrics_and_response(
 
 /// Builds the design plant of a validated problem and checks its physics and scales.
 pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
-    let plant = Plant::from_spec(&problem.plant)?;
+    let plant = Plant::from_spec(&problem.plant);
     crate::bounds::check_scales(problem, &plant)?;
     let sim_plant = plant.simulation_plant(&problem.simulation);
     crate::bounds::check_scales(problem, &sim_plant).map_err(|e| {
@@ -71,7 +71,7 @@ pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
         .baselines
         .iter()
         .enumerate()
-        .map(|(i, b)| baseline_plan(problem, i, b, n))
+        .map(|(i, b)| baseline_plan(&plant, i, b, n))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Setup::new(problem, plant, sim_plant, baselines)?)
 }
@@ -79,7 +79,7 @@ pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
 /// Types `baselines[i]` on a plant of `n` coupled modes: the shaper exists at every chosen
 /// mode's damping ratio, and its impulses Π k_i stay within [`shapers::MAX_IMPULSES`].
 fn baseline_plan(
-    problem: &Problem,
+    plant: &Plant,
     i: usize,
     b: &crate::problem::BaselineSpec,
     n: usize,
@@ -97,7 +97,7 @@ fn baseline_plan(
         .map_or_else(|| (0..n).collect(), <[usize]>::to_vec);
     if let Some(top) = kind.max_damping_ratio() {
         for &m in &modes {
-            if let Some((z, field)) = problem.plant.shaper_damping(m)
+            if let Some((z, field)) = plant.shaper_damping(m)
                 && z > top
             {
                 let allowed = format!(
@@ -447,10 +447,7 @@ fn problem_result(
         plant: plant_summary(&setup.plant),
         simulation: SimulationSummary {
             coordinates: setup.sim_plant.coordinates(),
-            modes: match &setup.sim_plant {
-                Plant::Tank(t) => Some(t.params.modes),
-                _ => None,
-            },
+            modes: setup.sim_plant.sloshing_modes(),
             natural_frequencies: setup.sim_plant.vib_frequencies(),
             model: if setup.sim_plant.has_nonlinear_model() {
                 "nonlinear Eq. 18".into()
@@ -500,7 +497,7 @@ pub(crate) const SHAPER_V_TOL: f64 = 0.05;
 pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<BaselineResult, SimError> {
     let all = setup.plant.vib_frequencies();
     let freqs: Vec<f64> = b.modes.iter().map(|&m| all[m]).collect();
-    let zeta = |m: usize| setup.problem.plant.shaper_damping(m).map_or(0.0, |z| z.0);
+    let zeta = |m: usize| setup.plant.shaper_damping(m).map_or(0.0, |z| z.0);
     let parts: Vec<Shaper> = b
         .modes
         .iter()
@@ -532,25 +529,15 @@ pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<BaselineResult
 }
 
 pub(crate) fn plant_summary(plant: &Plant) -> PlantSummary {
-    let (kind, lateral, pend, masses, mf) = match plant {
-        Plant::Tank(t) => (
-            "suspended_tank",
-            Some(t.lateral_frequencies.clone()),
-            Some(t.pendulum_frequency()),
-            Some(t.masses.clone()),
-            Some(t.liquid_mass),
-        ),
-        Plant::Matrices(_) => ("matrices", None, None, None, None),
-        Plant::Modal { .. } => ("modal", None, None, None, None),
-    };
+    let s = plant.summary();
     PlantSummary {
-        kind: kind.into(),
+        kind: plant.kind().into(),
         coordinates: plant.coordinates(),
         natural_frequencies: plant.vib_frequencies(),
-        lateral_frequencies: lateral,
-        pendulum_frequency: pend,
-        sloshing_masses: masses,
-        liquid_mass: mf,
+        lateral_frequencies: s.lateral_frequencies,
+        pendulum_frequency: s.pendulum_frequency,
+        sloshing_masses: s.sloshing_masses,
+        liquid_mass: s.liquid_mass,
     }
 }
 

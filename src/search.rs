@@ -468,7 +468,7 @@ where
 fn width_plan(setup: &Setup) -> Result<(SweepPlan, Parameter), InputError> {
     use crate::problem::{RobustnessSpec, SweepSpec};
     let given = setup.problem.robustness.as_ref();
-    let tank = matches!(setup.plant, Plant::Tank(_));
+    let tank = setup.plant.has_parameter(Parameter::Depth);
     let sweep = given
         .and_then(|r| {
             if tank {

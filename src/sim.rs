@@ -693,7 +693,7 @@ impl<'a> Sampler<'a> {
 /// use psc::{command::Command, plant::Plant, problem::PlantSpec, sim};
 /// // ψ̈ + ω²ψ = ü with ü = 1 on [0, 1): ψ(t) = (1 − cos ωt)/ω² while it lasts.
 /// let plant = Plant::from_spec(&PlantSpec::Modal {
-///     frequencies: vec![2.0], damping_ratios: None, participation: None }).unwrap();
+///     frequencies: vec![2.0], damping_ratios: None, participation: None });
 /// let ss = plant.linear().state_space();
 /// let cmd = Command::from_steps(&[(0.0, 1.0), (1.0, -1.0)]);
 /// let tr = sim::simulate(&plant, &ss, &cmd, false, sim::SimOptions { dt: 0.25, ..Default::default() }).unwrap();
@@ -774,7 +774,7 @@ pub(crate) fn thinned_indices(len: usize, most: usize) -> Vec<usize> {
 /// ```
 /// use psc::{command::Command, plant::Plant, problem::PlantSpec, sim};
 /// let plant = Plant::from_spec(&PlantSpec::Modal {
-///     frequencies: vec![2.0], damping_ratios: None, participation: None }).unwrap();
+///     frequencies: vec![2.0], damping_ratios: None, participation: None });
 /// let ss = plant.linear().state_space();
 /// let cmd = Command::from_steps(&[(0.0, 1.0), (1.0, -1.0)]); // ü = 1 on [0, 1)
 /// let opts = sim::SimOptions::default();
@@ -1196,7 +1196,7 @@ impl Amplitude {
     /// ```
     /// use psc::{plant::Plant, problem::PlantSpec, sim::Amplitude};
     /// let plant = Plant::from_spec(&PlantSpec::Modal {
-    ///     frequencies: vec![2.0], damping_ratios: None, participation: None }).unwrap();
+    ///     frequencies: vec![2.0], damping_ratios: None, participation: None });
     /// // ψ = 0.3, ψ̇ = 0.8: sqrt(0.3² + (0.8/2)²) = 0.5 either way on an undamped mode.
     /// assert!((Amplitude::Eq25.measure(&plant, &[0.3, 0.8]) - 0.5).abs() < 1e-15);
     /// assert_eq!(Amplitude::Envelope.measure(&plant, &[0.3, 0.8]), Amplitude::Eq25.measure(&plant, &[0.3, 0.8]));
@@ -1323,9 +1323,8 @@ pub fn metrics(plant: &Plant, traj: &Trajectory) -> Metrics {
 pub(crate) fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitude) -> Metrics {
     let vib = amplitude.measure(plant, &traj.final_state);
     let residual_state = crate::numeric::max_abs(&traj.final_state);
-    match plant {
-        Plant::Tank(t) => {
-            let n = t.params.modes;
+    match plant.sloshing_modes() {
+        Some(n) => {
             let surf: Vec<f64> = traj
                 .states
                 .iter()
@@ -1342,7 +1341,7 @@ pub(crate) fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitud
                 residual_state,
             }
         }
-        _ => Metrics {
+        None => Metrics {
             q_rms_mm: None,
             peak_surface_mm: None,
             peak_swing: None,
@@ -1444,7 +1443,6 @@ mod tests {
                 damping_ratios: zeta,
                 participation: Some(vec![1.0, -0.5, 0.3]),
             })
-            .unwrap()
         };
         let damped_tank = TankParams {
             damping_ratio: 0.02,

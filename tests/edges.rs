@@ -318,8 +318,7 @@ fn envelope_amplitude_is_phase_independent_on_a_damped_mode() {
         frequencies: vec![w],
         damping_ratios: Some(vec![z]),
         participation: None,
-    })
-    .unwrap();
+    });
     let wd = w * (1.0 - z * z).sqrt();
     // x(t) = e^{−ζωt} cos(ω_d t): A(t) = e^{−ζωt}.
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);

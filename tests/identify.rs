@@ -27,8 +27,7 @@ fn two_mode_decay() -> (Vec<f64>, Vec<f64>, [(f64, f64); 2]) {
         frequencies: w.clone(),
         damping_ratios: Some(Z.to_vec()),
         participation: Some(vec![1.0, 8.0]),
-    })
-    .unwrap();
+    });
     let ss = plant.linear().state_space();
     let cmd = Command::from_steps(&[(0.0, 1.0), (0.2, -2.0), (0.4, 1.0)]);
     let opts = SimOptions {
@@ -159,7 +158,7 @@ fn five_seconds(truth: &Plant, cmd: &Command, dt: f64) -> Vec<(f64, Vec<f64>)> {
 fn table3_torb_record() -> (String, f64, f64) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
     let problem = psc::problem::load_problem(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let Plant::Tank(tank) = Plant::from_spec(&problem.plant).unwrap() else {
+    let Plant::Tank(tank) = Plant::from_spec(&problem.plant) else {
         panic!()
     };
     let (h, l) = (tank.params.depth * 1.06, tank.params.cable_length * 0.96);
@@ -365,7 +364,7 @@ fn grey_box_from_a_named_design() {
         d.tau.unwrap(),
         d.cruise_time.unwrap(),
     );
-    let Plant::Tank(tank) = Plant::from_spec(&problem.plant).unwrap() else {
+    let Plant::Tank(tank) = Plant::from_spec(&problem.plant) else {
         panic!()
     };
     let truth = psc::plant::perturbed_tank(&tank, 0.0, 0.03);

@@ -104,7 +104,7 @@ fn within_tolerance_agrees_with_an_independent_estimate() {
     );
     let zv = Command::from_steps(&result.baselines[0].steps);
     let torb = psc::command::torb(&p.limits);
-    let Plant::Tank(nominal) = Plant::from_spec(&p.plant).unwrap() else {
+    let Plant::Tank(nominal) = Plant::from_spec(&p.plant) else {
         unreachable!()
     };
     let reports = [

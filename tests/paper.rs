@@ -241,7 +241,7 @@ fn residual_rows_match_linear_simulation() {
     ))
     .unwrap();
     let p = load_problem(&text).unwrap();
-    let plant = Plant::from_spec(&p.plant).unwrap();
+    let plant = Plant::from_spec(&p.plant);
     let ss = plant.linear().state_space();
     let c = [0.4, -0.3, 0.25, 0.1, -0.2, 0.05, 0.15, -0.1, 0.02, 0.07];
     let tau = 1.37;

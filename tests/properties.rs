@@ -173,7 +173,7 @@ proptest! {
             damping_ratios: Some(vec![zeta; n]),
             participation: Some((0..n).map(|i| 1.0 / (1.0 + i as f64)).collect()),
         };
-        let plant = Plant::from_spec(&spec).unwrap();
+        let plant = Plant::from_spec(&spec);
         let lim = Limits { distance: 1.0, max_velocity: 0.4, max_acceleration: 1.2, max_jerk: None };
         check(&plant, tau, smoothness(sm), extra, &lim);
     }

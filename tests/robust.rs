@@ -371,8 +371,9 @@ fn zero_derivative_rows_make_the_residual_quadratic_in_the_detuning() {
     // Residual amplitude on the plant with every frequency scaled by (1 + e).
     let residual = |c: &[f64], e: f64| -> f64 {
         let freqs = [5.5 * (1.0 + e), 15.0 * (1.0 + e)];
-        let plant = Plant::Modal {
+        let plant = Plant::Modal(psc::plant::ModalPlant {
             frequencies: freqs.to_vec(),
+            damping_ratios: vec![0.0; 2],
             linear: psc::plant::LinearModel {
                 m: DMatrix::identity(2, 2),
                 c: DMatrix::zeros(2, 2),
@@ -381,7 +382,7 @@ fn zero_derivative_rows_make_the_residual_quadratic_in_the_detuning() {
                 )),
                 b: DVector::from_element(2, 1.0),
             },
-        };
+        });
         let x = rows::residual_rows(&plant.linear().state_space(), tau, c.len() - 1)
             * DVector::from_column_slice(c);
         (0..2).map(|i| x[i].hypot(x[2 + i] / freqs[i])).sum()

@@ -59,7 +59,7 @@ fn reported_widths_match_independent_resimulation() {
     let p = load_problem(&text).unwrap();
     let r = run_problem(&p).unwrap();
     let json: serde_json::Value = serde_json::to_value(&r).unwrap();
-    let base = match Plant::from_spec(&p.plant).unwrap() {
+    let base = match Plant::from_spec(&p.plant) {
         Plant::Tank(t) => t.params,
         _ => unreachable!(),
     };

@@ -45,7 +45,7 @@ fn problems() -> Vec<(String, Problem)> {
 /// The design as `solve_spec` solves it (its fixed τ, or the smallest feasible one on its
 /// grid), with the program solved as `options` say.
 fn solve(problem: &Problem, spec: &DesignSpec, options: &SolveOptions) -> DesignSolution {
-    let plant = Plant::from_spec(&problem.plant).expect("validated plant");
+    let plant = Plant::from_spec(&problem.plant);
     let ss = plant.linear().state_space();
     let objective = objective_from_spec(spec.objective.as_ref());
     let degree = design_degree(&plant, spec);

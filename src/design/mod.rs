@@ -139,7 +139,7 @@ impl InfeasibleKind {
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
 /// let problem = psc::problem::load_problem(&text).unwrap();
 /// let spec = &problem.designs[2]; // "smooth"
-/// let plant = Plant::from_spec(&problem.plant).unwrap();
+/// let plant = Plant::from_spec(&problem.plant);
 /// let ss = plant.linear().state_space();
 /// let ctx = DesignContext {
 ///     plant: &plant, ss: &ss, tau: 1.27,

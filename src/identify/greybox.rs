@@ -16,7 +16,7 @@ use super::record::{Record, STEP_TOLERANCE, TIME_COLUMN, parse_record};
 use crate::command::Command;
 use crate::error::InputError;
 use crate::plant::{Plant, TankParams, TankPlant};
-use crate::problem::{PlantSpec, Problem};
+use crate::problem::Problem;
 use crate::sim::{SimOptions, simulate};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -107,7 +107,7 @@ impl Model<'_> {
     fn simulate(&self, p: &DVector<f64>) -> Option<Vec<Vec<f64>>> {
         let q = self.params(p)?;
         let n = q.modes + 1;
-        let plant = Plant::Tank(TankPlant::new(q));
+        let plant = Plant::from(TankPlant::new(q));
         let ss = plant.linear().state_space();
         let opts = SimOptions {
             dt: self.dt,
@@ -209,15 +209,13 @@ pub fn identify_grey_box(
     to: Option<f64>,
     design: Option<&str>,
 ) -> Result<GreyBox, InputError> {
-    let PlantSpec::SuspendedTank { .. } = &problem.plant else {
+    let plant = Plant::from_spec(&problem.plant);
+    let Some(tank) = plant.as_tank() else {
         return Err(InputError::new(
             "plant.kind",
             "",
             "the grey-box fit needs a suspended_tank plant (a modal or matrices plant: fit its free decay instead)",
         ));
-    };
-    let Plant::Tank(tank) = Plant::from_spec(&problem.plant)? else {
-        unreachable!("a suspended_tank spec builds a tank");
     };
     let mut idx = Vec::new();
     for name in fit {

@@ -4,417 +4,217 @@
 //! Every plant yields its linear model M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1) and a right-hand side
 //! of its nonlinear equations (the tank's Eq. 18; generic plants have none and use Eq. 1).
 //! State vectors are x = [Θ; Θ̇] (2N entries).
+//!
+//! **The plant in one place.** Everything that differs by plant kind is a method of
+//! [`PlantKind`], implemented once per kind in its own file (`tank.rs`, `modal.rs`,
+//! `matrices.rs`); [`Plant`] is the closed set of kinds and forwards each method to its kind.
+//! No code outside this folder matches on the kind. A new kind is its `problem::PlantSpec`
+//! variant (and its validation), one file here implementing [`PlantKind`], and one line each
+//! in [`Plant`], `each_kind!` and [`Plant::from_spec`].
 
-use crate::error::InputError;
 use crate::problem::{PlantSpec, SimulationSpec};
-use nalgebra::{DMatrix, DVector};
+use std::borrow::Cow;
 
+mod linear;
+mod matrices;
+mod modal;
 mod nonlinear;
-use nonlinear::tank_rhs;
+mod tank;
+
+pub(crate) use linear::linear_rhs;
+pub use linear::{LinearModel, StateSpace, UndampedModes};
+pub use modal::ModalPlant;
 pub(crate) use nonlinear::{LANES, Lanes, TankLanes};
+pub use tank::{TankParams, TankPlant, perturbed_tank};
 
-/// M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1).
-#[derive(Debug, Clone)]
-pub struct LinearModel {
-    /// Mass matrix M.
-    pub m: DMatrix<f64>,
-    /// Damping matrix C.
-    pub c: DMatrix<f64>,
-    /// Stiffness matrix K.
-    pub k: DMatrix<f64>,
-    /// Input vector B.
-    pub b: DVector<f64>,
+/// Which physical quantity a sweep perturbs: the value is nominal × (1 + factor).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Parameter {
+    /// Liquid depth h (tanks).
+    Depth,
+    /// Cable length l (tanks).
+    CableLength,
+    /// Every natural frequency: K → (1+f)² K, C → (1+f) C (same mode shapes and damping ratios).
+    Frequency,
 }
 
-/// ẋ = A x + b ü with A = [[0, I], [−M⁻¹K, −M⁻¹C]], b = [0; M⁻¹B].
-#[derive(Debug, Clone)]
-pub struct StateSpace {
-    /// System matrix A.
-    pub a: DMatrix<f64>,
-    /// Input vector b.
-    pub b: DVector<f64>,
-    /// An upper bound on max |λ(A)| (ω_max + ‖L⁻¹CL⁻ᵀ‖_F): sets the quadrature resolution of the
-    /// residual rows; exact (ω_max) for undamped plants.
-    pub spectral_radius: f64,
-    /// The undamped modes when C = 0 exactly: the residual rows then have a closed form.
-    pub modes: Option<UndampedModes>,
-}
-
-/// Undamped modes of M Θ̈ + K Θ = B ü (Eq. 2): with Θ = Φ ψ and Φᵀ M Φ = I each modal
-/// coordinate obeys ψ̈_k + ω_k² ψ_k = p_k ü, p = Φᵀ B (Eq. 3–4).
-#[derive(Debug, Clone)]
-pub struct UndampedModes {
-    /// ω_k (rad/s): ascending, except that a `modal` plant keeps its own order.
-    pub omega: Vec<f64>,
-    /// Mass-normalised mode shapes Φ (columns).
-    pub shapes: DMatrix<f64>,
-    /// p_k = Φ_kᵀ B.
-    pub participation: Vec<f64>,
-}
-
-/// The plant's undamped modes (damping is left out: for the sensitivity objectives and the
-/// closed-form rows of undamped plants).
-pub fn undamped_modes(plant: &Plant) -> UndampedModes {
-    match plant {
-        Plant::Modal {
-            frequencies,
-            linear,
-        } => UndampedModes {
-            omega: frequencies.clone(),
-            shapes: DMatrix::identity(frequencies.len(), frequencies.len()),
-            participation: linear.b.iter().copied().collect(),
-        },
-        other => other.linear().undamped_modes(),
-    }
-}
-
-impl LinearModel {
-    /// Number of coordinates N (Θ has N entries, the state 2N).
-    pub fn coordinates(&self) -> usize {
-        self.b.len()
-    }
-
-    /// The first-order form ẋ = A x + b ü of the model.
-    pub fn state_space(&self) -> StateSpace {
-        let n = self.coordinates();
-        let chol = self.cholesky();
-        let mk = chol.solve(&self.k);
-        let mc = chol.solve(&self.c);
-        let mb = chol.solve(&self.b);
-        let mut a = DMatrix::zeros(2 * n, 2 * n);
-        let mut b = DVector::zeros(2 * n);
-        for i in 0..n {
-            a[(i, n + i)] = 1.0;
-            b[n + i] = mb[i];
-            for j in 0..n {
-                a[(n + i, j)] = -mk[(i, j)];
-                a[(n + i, n + j)] = -mc[(i, j)];
-            }
-        }
-        // Every eigenvalue obeys λ² + cλ + k = 0 with k = φ*K̃φ ≤ ω_max² and |c| = |φ*C̃φ| ≤ ‖C̃‖
-        // (K̃, C̃ = L⁻¹(K, C)L⁻ᵀ, ‖φ‖ = 1), so |λ| ≤ ‖C̃‖_F + ω_max: a rigorous bound from the
-        // symmetric eigenproblem alone (no non-symmetric eigen-solver on this path).
-        let linv = inverse_factor(&chol);
-        let undamped = self.modes_from(&linv);
-        let omega_max = undamped.omega.iter().fold(0.0f64, |m, w| m.max(*w));
-        let c_norm = (&linv * &self.c * linv.transpose()).norm();
-        let spectral_radius = omega_max + c_norm;
-        let modes = (self.c.amax() == 0.0).then_some(undamped);
-        StateSpace {
-            a,
-            b,
-            spectral_radius,
-            modes,
-        }
-    }
-
-    /// Undamped natural frequencies ω_n,i (rad/s, ascending) from (K − ω² M) Φ = 0 (Eq. 2).
-    ///
-    /// ```
-    /// use psc::{plant::Plant, problem::PlantSpec};
-    /// // Two unit masses, springs 1–1–1: K = [[2, −1], [−1, 2]], ω² = 1 and 3.
-    /// let plant = Plant::from_spec(&PlantSpec::Matrices {
-    ///     m: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
-    ///     c: None,
-    ///     k: vec![vec![2.0, -1.0], vec![-1.0, 2.0]],
-    ///     b: vec![1.0, 0.0],
-    /// }).unwrap();
-    /// let w = plant.linear().natural_frequencies();
-    /// assert!((w[0] - 1.0).abs() < 1e-12 && (w[1] - 3f64.sqrt()).abs() < 1e-12);
-    /// ```
-    pub fn natural_frequencies(&self) -> Vec<f64> {
-        self.undamped_modes().omega
-    }
-
-    /// Mass-normalised undamped modes, ascending: the symmetric problem L⁻¹ K L⁻ᵀ = U Λ Uᵀ
-    /// with M = L Lᵀ gives Φ = L⁻ᵀ U.
-    pub fn undamped_modes(&self) -> UndampedModes {
-        self.modes_from(&inverse_factor(&self.cholesky()))
-    }
-
-    /// M = L Lᵀ (M is validated symmetric positive definite).
-    fn cholesky(&self) -> nalgebra::Cholesky<f64, nalgebra::Dyn> {
-        self.m
-            .clone()
-            .cholesky()
-            .expect("M is validated positive definite")
-    }
-
-    /// The undamped modes from L⁻¹ (see [`LinearModel::undamped_modes`]).
-    fn modes_from(&self, linv: &DMatrix<f64>) -> UndampedModes {
-        let n = self.coordinates();
-        let ks = linv * &self.k * linv.transpose();
-        let eig = ((&ks + ks.transpose()) * 0.5).symmetric_eigen();
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-        let all = linv.transpose() * &eig.eigenvectors;
-        let mut shapes = DMatrix::zeros(n, n);
-        let mut omega = Vec::with_capacity(n);
-        for (k, &i) in order.iter().enumerate() {
-            shapes.set_column(k, &all.column(i));
-            omega.push(eig.eigenvalues[i].max(0.0).sqrt());
-        }
-        let participation = (shapes.transpose() * &self.b).iter().copied().collect();
-        UndampedModes {
-            omega,
-            shapes,
-            participation,
+impl Parameter {
+    /// The name in problem and result files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Parameter::Depth => "depth",
+            Parameter::CableLength => "cable_length",
+            Parameter::Frequency => "frequency",
         }
     }
 }
 
-/// L⁻¹ of a Cholesky factor (lower triangular, invertible for a positive definite M).
-fn inverse_factor(chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>) -> DMatrix<f64> {
-    chol.l()
-        .try_inverse()
-        .expect("Cholesky factor of a positive definite M is invertible")
-}
-
-/// Equivalent mechanical model of a 2-D rectangular tank (Graham & Rodriguez, Eq. 26a–26i),
-/// per unit depth (m_f = ρ W h), and its coupling to the pendulum (Eq. 15–19).
-#[derive(Debug, Clone, PartialEq)]
-pub struct TankParams {
-    /// Container width W (m).
-    pub width: f64,
-    /// Container height H (m).
-    pub height: f64,
-    /// Container mass (kg).
-    pub container_mass: f64,
-    /// Container moment of inertia (kg m²).
-    pub container_inertia: f64,
-    /// Liquid depth h (m).
+/// Relative changes of the physical parameters a plant kind may carry: the value becomes
+/// nominal × (1 + factor); a zero factor leaves its parameter bit for bit as it is, and a
+/// kind without the parameter ignores its factor.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Factors {
+    /// Liquid depth h.
     pub depth: f64,
-    /// Liquid density ρ (kg/m³).
-    pub density: f64,
-    /// Damping ratio of the sloshing modes.
-    pub damping_ratio: f64,
-    /// Cable length l (m).
+    /// Cable length l.
     pub cable_length: f64,
-    /// Gravity g (m/s²).
-    pub gravity: f64,
-    /// Sloshing modes n.
-    pub modes: usize,
 }
 
-impl TankParams {
-    /// The paper's Table 1 plant: W = 0.25 m, H = 0.5 m, m_c = 10 kg, I_c = 0.01 kg m², water
-    /// h = 25 mm (h/W = 0.1), l = 0.3 m (l/H = 0.6), g = 9.81 m/s², undamped, `modes` sloshing modes.
-    pub fn paper(modes: usize) -> TankParams {
-        TankParams {
-            width: 0.25,
-            height: 0.5,
-            container_mass: 10.0,
-            container_inertia: 0.01,
-            depth: 0.025,
-            density: 1000.0,
-            damping_ratio: 0.0,
-            cable_length: 0.3,
-            gravity: 9.81,
-            modes,
-        }
+/// Everything a plant is built from, by value: two plants with equal keys have equal models
+/// (prepared design data is cached under it). Compared as f64 (a NaN never matches).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantKey {
+    /// The kind ([`PlantKind::kind`]).
+    pub kind: &'static str,
+    /// Every parameter, in the kind's own order.
+    pub values: Vec<f64>,
+}
+
+/// The kind-specific part of a result file's `plant` summary: tanks fill every field, other
+/// kinds leave what they lack `None`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct KindSummary {
+    /// Lateral sloshing frequencies ω_i (rad/s, Eq. 26e).
+    pub lateral_frequencies: Option<Vec<f64>>,
+    /// The pendulum estimate sqrt(g / l_eff) (rad/s).
+    pub pendulum_frequency: Option<f64>,
+    /// Sloshing masses m_i (kg per unit depth, Eq. 26a).
+    pub sloshing_masses: Option<Vec<f64>>,
+    /// The liquid mass m_f (kg per unit depth).
+    pub liquid_mass: Option<f64>,
+}
+
+/// What differs by plant kind: implemented once per kind in its own file under `plant/`.
+/// Defaults serve a linear, time-invariant plant with no physical parameters.
+pub trait PlantKind: Clone + Into<Plant> {
+    /// The `kind` of the plant in problem and result files.
+    fn kind(&self) -> &'static str;
+
+    /// The linear model M, C, K, B (at rest; for a time-invariant plant at every t).
+    fn linear(&self) -> &LinearModel;
+
+    /// M, C, K, B at time t of a command of duration `duration` (s): the same model at every t
+    /// for every plant kind so far (a hoisting plant's varies).
+    fn linear_at(&self, _t: f64, _duration: f64) -> Cow<'_, LinearModel> {
+        Cow::Borrowed(self.linear())
+    }
+
+    /// The times in (0, duration) where the model of [`PlantKind::linear_at`] has kinks: stage
+    /// boundaries for an integrator (none for a time-invariant plant).
+    fn model_kinks(&self, _duration: f64) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Whether the model is the same at every t ([`PlantKind::linear_at`]).
+    fn is_time_invariant(&self) -> bool {
+        true
+    }
+
+    /// The simulated plant: this one with `simulation.modes` / `damping_ratio` applied where
+    /// the kind has them.
+    fn simulation_plant(&self, _sim: &SimulationSpec) -> Plant {
+        self.clone().into()
+    }
+
+    /// Whether a nonlinear model exists (else [`PlantKind::nonlinear_rhs`] is Eq. 1).
+    fn has_nonlinear_model(&self) -> bool {
+        false
+    }
+
+    /// Nonlinear right-hand side ẋ = f(x, ü); `ss` is the plant's own state space.
+    #[inline]
+    fn nonlinear_rhs(&self, ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
+        linear_rhs(ss, x, acc, dx)
+    }
+
+    /// The undamped modes of the linear model.
+    fn undamped_modes(&self) -> UndampedModes {
+        self.linear().undamped_modes()
+    }
+
+    /// Frequencies used to weight velocities in the vibration amplitude (Eq. 25).
+    fn vib_frequencies(&self) -> Vec<f64> {
+        self.linear().natural_frequencies()
+    }
+
+    /// Damping ratio of each coordinate for the envelope amplitude.
+    fn vib_damping_ratios(&self) -> Vec<f64>;
+
+    /// Weights of each coordinate in Eq. 25.
+    fn vib_weights(&self) -> Vec<f64> {
+        vec![1.0; self.linear().coordinates()]
+    }
+
+    /// Whether the plant carries `parameter` (every plant scales its frequencies).
+    fn has_parameter(&self, parameter: Parameter) -> bool {
+        parameter == Parameter::Frequency
+    }
+
+    /// The plant rebuilt with the parameters it carries changed by `factors`.
+    fn with_factors(&self, _factors: Factors) -> Plant {
+        self.clone().into()
+    }
+
+    /// The plant with every natural frequency scaled by `s` (K → s² K, C → s C): by default a
+    /// `matrices` plant of the scaled model.
+    fn with_frequency_scale(&self, s: f64) -> Plant {
+        Plant::Matrices(self.linear().scaled(s))
+    }
+
+    /// The plant with every damped mode's damping ratio set to `zeta` (unchanged where the
+    /// kind has no damping ratio).
+    fn with_damping_ratio(&self, _zeta: f64) -> Plant {
+        self.clone().into()
+    }
+
+    /// Everything the plant is built from ([`PlantKey`]).
+    fn key(&self) -> PlantKey;
+
+    /// The kind-specific fields of the result file's plant summary.
+    fn summary(&self) -> KindSummary {
+        KindSummary::default()
+    }
+
+    /// `Some(n)` when coordinate 0 is the swing angle θ and 1..=n are sloshing modes q_i (the
+    /// tank): its metrics, figures and trajectories show θ and Σ q_i.
+    fn sloshing_modes(&self) -> Option<usize> {
+        None
+    }
+
+    /// The response columns of a trajectory file (after t, u, u̇, ü).
+    fn response_labels(&self) -> String {
+        generic_response_labels(self.linear().coordinates())
+    }
+
+    /// The damping ratio the baselines' shapers are designed for on coupled mode `k`, with the
+    /// problem field that gives it; `None`: ζ = 0.
+    fn shaper_damping(&self, _k: usize) -> Option<(f64, String)> {
+        None
+    }
+
+    /// The problem field that sets the stiffness, for messages.
+    fn stiffness_path(&self) -> &'static str;
+
+    /// The problem field that sets how the input excites the plant, for messages.
+    fn excitation_path(&self) -> &'static str;
+
+    /// What to change when the linear model has no positive definite stiffness.
+    fn stiffness_advice(&self) -> String {
+        "must give a positive definite stiffness".into()
     }
 }
 
-/// Derived quantities of the tank model.
-#[derive(Debug, Clone)]
-pub struct TankPlant {
-    /// The parameters it is built from.
-    pub params: TankParams,
-    /// m_f = ρ W h (kg per unit depth).
-    pub liquid_mass: f64,
-    /// Sloshing masses m_i (Eq. 26a).
-    pub masses: Vec<f64>,
-    /// Heights h_i of m_i above the liquid centre of mass (Eq. 26b).
-    pub heights: Vec<f64>,
-    /// Lateral sloshing frequencies ω_i (Eq. 26e).
-    pub lateral_frequencies: Vec<f64>,
-    /// Rigid liquid mass m_0 (Eq. 26f), its height h_0 (Eq. 26g) and inertia I_0 (Eq. 26h).
-    pub m0: f64,
-    /// h_0 (m).
-    pub h0: f64,
-    /// I_0 (kg m²).
-    pub i0: f64,
-    /// I_F of the whole liquid (Eq. 26i).
-    pub i_f: f64,
-    /// Lever arms from the jib: l_c = l + H/2, l_0 = l + H − h/2 + h_0, l_i = l + H − h/2 − h_i.
-    pub lc: f64,
-    /// l_0 (m).
-    pub l0: f64,
-    /// l_i (m), one per sloshing mode.
-    pub li: Vec<f64>,
-    /// I_eq and M_l of Eq. 18a.
-    pub i_eq: f64,
-    /// M_l (Eq. 18a).
-    pub m_l: f64,
-    /// I_eq − Σ m_i l_i²: the pivot of the arrowhead mass matrix of Eq. 18 at q = 0.
-    arrow_pivot: f64,
-    /// The per-mode constants of Eq. 18, in mode order.
-    mode_terms: Vec<ModeTerms>,
-    linear: LinearModel,
-}
-
-/// The constant products of mode i in Eq. 18b, formed once per plant (each the same
-/// floating-point product the right-hand side formed per evaluation before).
-#[derive(Debug, Clone, Copy)]
-struct ModeTerms {
-    /// m_i
-    mass: f64,
-    /// ω_i²
-    omega2: f64,
-    /// 2 ζ ω_i
-    zeta2_omega: f64,
-    /// l_i m_i
-    lever_mass: f64,
-    /// l_i
-    lever: f64,
-}
-
-impl TankPlant {
-    /// Evaluates Eq. 26 and the linear model (Eq. 19) of the parameters.
-    pub fn new(p: TankParams) -> TankPlant {
-        use std::f64::consts::PI;
-        let (w, h, g, n) = (p.width, p.depth, p.gravity, p.modes);
-        let mf = p.density * w * h;
-        let mut masses = Vec::with_capacity(n);
-        let mut heights = Vec::with_capacity(n);
-        let mut lateral = Vec::with_capacity(n);
-        let mut sum5 = 0.0;
-        for i in 1..=n {
-            let k = (2 * i - 1) as f64;
-            let th = (k * PI * h / w).tanh();
-            masses.push(8.0 * mf * th / (PI.powi(3) * k.powi(3) * h / w));
-            let x = k * PI * h / (2.0 * w);
-            heights.push(h * (0.5 - x.tanh() / x));
-            // ω_i² = k_i/m_i (Eq. 26c / 26a) = (π g / W) k tanh(k π h / W) (Eq. 26e)
-            lateral.push((PI * g / w * k * th).sqrt());
-            sum5 += x.tanh() / k.powi(5);
-        }
-        let m0 = mf - masses.iter().sum::<f64>();
-        let h0 = -masses
-            .iter()
-            .zip(&heights)
-            .map(|(m, hi)| m * hi)
-            .sum::<f64>()
-            / m0;
-        let i_f = mf / 12.0 * (h * h - 3.0 * w * w + 768.0 * w.powi(3) / (PI.powi(5) * h) * sum5);
-        let i0 = i_f
-            - m0 * h0 * h0
-            - masses
-                .iter()
-                .zip(&heights)
-                .map(|(m, hi)| m * hi * hi)
-                .sum::<f64>();
-        let l = p.cable_length;
-        let lc = l + p.height / 2.0;
-        let l0 = l + p.height - h / 2.0 + h0;
-        let li: Vec<f64> = heights
-            .iter()
-            .map(|hi| l + p.height - h / 2.0 - hi)
-            .collect();
-        let i_eq = p.container_inertia
-            + p.container_mass * lc * lc
-            + i0
-            + m0 * l0 * l0
-            + masses.iter().zip(&li).map(|(m, l)| m * l * l).sum::<f64>();
-        let m_l = p.container_mass * lc
-            + m0 * l0
-            + masses.iter().zip(&li).map(|(m, l)| m * l).sum::<f64>();
-
-        // Eq. 19a/19b in matrix form, Θ = [θ, q_1..q_n].
-        let nn = n + 1;
-        let mut mm = DMatrix::zeros(nn, nn);
-        let mut cc = DMatrix::zeros(nn, nn);
-        let mut kk = DMatrix::zeros(nn, nn);
-        let mut bb = DVector::zeros(nn);
-        mm[(0, 0)] = i_eq;
-        kk[(0, 0)] = m_l * g;
-        bb[0] = m_l;
-        for i in 0..n {
-            let (mi, l_i, wi) = (masses[i], li[i], lateral[i]);
-            mm[(0, i + 1)] = -mi * l_i;
-            mm[(i + 1, 0)] = -mi * l_i;
-            mm[(i + 1, i + 1)] = mi;
-            kk[(0, i + 1)] = -g * mi;
-            kk[(i + 1, 0)] = -g * mi;
-            kk[(i + 1, i + 1)] = wi * wi * mi;
-            cc[(i + 1, i + 1)] = 2.0 * p.damping_ratio * wi * mi; // Eq. 26d
-            bb[i + 1] = -mi;
-        }
-        let arrow_pivot = i_eq - masses.iter().zip(&li).map(|(m, l)| m * l * l).sum::<f64>();
-        let zeta2 = 2.0 * p.damping_ratio;
-        let mode_terms = (0..n)
-            .map(|i| ModeTerms {
-                mass: masses[i],
-                omega2: lateral[i] * lateral[i],
-                zeta2_omega: zeta2 * lateral[i],
-                lever_mass: li[i] * masses[i],
-                lever: li[i],
-            })
-            .collect();
-        TankPlant {
-            params: p,
-            liquid_mass: mf,
-            masses,
-            heights,
-            lateral_frequencies: lateral,
-            m0,
-            h0,
-            i0,
-            i_f,
-            lc,
-            l0,
-            li,
-            i_eq,
-            m_l,
-            arrow_pivot,
-            mode_terms,
-            linear: LinearModel {
-                m: mm,
-                c: cc,
-                k: kk,
-                b: bb,
-            },
-        }
-    }
-
-    /// The pendulum estimate ω_0 = sqrt(g / l_eff), l_eff = l_c (jib to container centre of mass).
-    pub(crate) fn pendulum_frequency(&self) -> f64 {
-        (self.params.gravity / self.lc).sqrt()
-    }
-
-    /// Total mechanical energy (ü = 0): kinetic + gravity + spring. Conserved by Eq. 18 when ζ = 0.
-    pub fn energy(&self, x: &[f64]) -> f64 {
-        let n = self.params.modes;
-        let g = self.params.gravity;
-        let (th, dth) = (x[0], x[n + 1]);
-        let rigid_inertia = self.params.container_inertia
-            + self.params.container_mass * self.lc * self.lc
-            + self.i0
-            + self.m0 * self.l0 * self.l0;
-        let mut e = 0.5 * rigid_inertia * dth * dth
-            - (self.params.container_mass * self.lc + self.m0 * self.l0) * g * th.cos();
-        for i in 0..n {
-            let (m, l, w) = (self.masses[i], self.li[i], self.lateral_frequencies[i]);
-            let (q, dq) = (x[1 + i], x[n + 2 + i]);
-            e += 0.5 * m * ((dq - l * dth).powi(2) + (q * dth).powi(2))
-                - m * g * (l * th.cos() + q * th.sin())
-                + 0.5 * m * w * w * q * q;
-        }
-        e
+/// The response columns of a plant without named coordinates: the first coordinate and the sum
+/// of the others.
+fn generic_response_labels(n: usize) -> String {
+    match n {
+        1 => "x_1".to_string(),
+        2 => "x_1,x_2".to_string(),
+        _ => format!("x_1,sum_x_2_to_x_{n}"),
     }
 }
 
-/// The tank rebuilt with liquid depth h(1 + depth_factor) and cable length l(1 + cable_factor)
-/// (relative changes; a zero factor leaves its parameter bit for bit as it is). The one
-/// tank perturbation of psc: robust objectives sample their bands with it.
-pub fn perturbed_tank(t: &TankPlant, depth_factor: f64, cable_factor: f64) -> Plant {
-    let mut p = t.params.clone();
-    p.depth *= 1.0 + depth_factor;
-    p.cable_length *= 1.0 + cable_factor;
-    Plant::Tank(TankPlant::new(p))
-}
-
-/// The plant as the rest of psc sees it.
+/// The plant as the rest of psc sees it: one of the kinds, each a [`PlantKind`].
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)] // built once per problem, never copied in hot loops
 pub enum Plant {
@@ -423,12 +223,19 @@ pub enum Plant {
     /// A linear model given by its matrices.
     Matrices(LinearModel),
     /// Decoupled modes ψ̈ + 2ζωψ̇ + ω²ψ = p ü.
-    Modal {
-        /// ω of each mode (rad/s).
-        frequencies: Vec<f64>,
-        /// The diagonal model.
-        linear: LinearModel,
-    },
+    Modal(ModalPlant),
+}
+
+/// `$body` with `$p` bound to the plant's kind, for every kind (the one match on the kind that
+/// the forwarding methods share).
+macro_rules! each_kind {
+    ($plant:expr, $p:ident => $body:expr) => {
+        match $plant {
+            Plant::Tank($p) => $body,
+            Plant::Matrices($p) => $body,
+            Plant::Modal($p) => $body,
+        }
+    };
 }
 
 /// Why a linear model has no positive stiffness ([`Plant::stiffness_fault`]).
@@ -442,104 +249,96 @@ pub(crate) enum StiffnessFault {
     Frequency(usize, f64),
 }
 
+/// The plant's undamped modes (damping is left out: for the sensitivity objectives and the
+/// closed-form rows of undamped plants).
+pub fn undamped_modes(plant: &Plant) -> UndampedModes {
+    each_kind!(plant, p => p.undamped_modes())
+}
+
 impl Plant {
-    /// Builds the design plant from a validated spec.
+    /// Builds the design plant from a spec that `problem::load_problem` validated (infallible:
+    /// every rule the model relies on, e.g. a positive definite M, is checked there).
     ///
     /// ```
     /// use psc::plant::Plant;
     /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
     /// let problem = psc::problem::load_problem(&text).unwrap();
-    /// let Plant::Tank(tank) = Plant::from_spec(&problem.plant).unwrap() else { unreachable!() };
+    /// let plant = Plant::from_spec(&problem.plant);
+    /// let tank = plant.as_tank().unwrap();
     /// // First lateral sloshing mode of the rectangular tank: ω² = g k tanh(k h), k = π/W.
     /// let k = std::f64::consts::PI / 0.25;
     /// assert!((tank.lateral_frequencies[0] - (9.81 * k * (k * 0.025).tanh()).sqrt()).abs() < 1e-12);
     /// // The coupled swing and sloshing frequencies (Eq. 2), as results/paper-table3.json records.
-    /// let w = Plant::Tank(tank).vib_frequencies();
+    /// let w = plant.vib_frequencies();
     /// assert!((w[0] - 3.796737521815259).abs() < 1e-9 && (w[1] - 7.6930732995818625).abs() < 1e-9);
     /// ```
-    pub fn from_spec(spec: &PlantSpec) -> Result<Plant, InputError> {
-        Ok(match spec {
+    pub fn from_spec(spec: &PlantSpec) -> Plant {
+        match spec {
             PlantSpec::SuspendedTank {
                 container,
                 liquid,
                 cable_length,
                 gravity,
                 modes,
-            } => Plant::Tank(TankPlant::new(TankParams {
-                width: container.width,
-                height: container.height,
-                container_mass: container.mass,
-                container_inertia: container.inertia,
-                depth: liquid.depth,
-                density: liquid.density,
-                damping_ratio: liquid.damping_ratio,
-                cable_length: *cable_length,
-                gravity: *gravity,
-                modes: *modes,
-            })),
-            PlantSpec::Matrices { m, c, k, b } => {
-                let n = b.len();
-                let mat = |rows: &Vec<Vec<f64>>| DMatrix::from_fn(n, n, |i, j| rows[i][j]);
-                Plant::Matrices(LinearModel {
-                    m: mat(m),
-                    c: c.as_ref().map(mat).unwrap_or_else(|| DMatrix::zeros(n, n)),
-                    k: mat(k),
-                    b: DVector::from_column_slice(b),
-                })
-            }
+            } => TankPlant::new(TankParams::from_spec(
+                container,
+                liquid,
+                *cable_length,
+                *gravity,
+                *modes,
+            ))
+            .into(),
+            PlantSpec::Matrices { m, c, k, b } => matrices::from_spec(m, c.as_deref(), k, b).into(),
             PlantSpec::Modal {
                 frequencies,
                 damping_ratios,
                 participation,
-            } => {
-                let n = frequencies.len();
-                let z = |i: usize| damping_ratios.as_ref().map_or(0.0, |d| d[i]);
-                let p = |i: usize| participation.as_ref().map_or(1.0, |p| p[i]);
-                Plant::Modal {
-                    frequencies: frequencies.clone(),
-                    linear: LinearModel {
-                        m: DMatrix::identity(n, n),
-                        c: DMatrix::from_fn(n, n, |i, j| {
-                            if i == j {
-                                2.0 * z(i) * frequencies[i]
-                            } else {
-                                0.0
-                            }
-                        }),
-                        k: DMatrix::from_fn(n, n, |i, j| {
-                            if i == j { frequencies[i].powi(2) } else { 0.0 }
-                        }),
-                        b: DVector::from_fn(n, |i, _| p(i)),
-                    },
-                }
-            }
-        })
+            } => ModalPlant::new(
+                frequencies,
+                damping_ratios.as_deref(),
+                participation.as_deref(),
+            )
+            .into(),
+        }
     }
 
-    /// The simulated plant: the design plant with `simulation.modes` / `damping_ratio` applied.
+    /// The tank, where the plant is one (for what only a tank has: the grey-box fit of its
+    /// parameters, its energy).
+    pub fn as_tank(&self) -> Option<&TankPlant> {
+        match self {
+            Plant::Tank(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    /// The kind ([`PlantKind::kind`]): `suspended_tank`, `matrices` or `modal`.
+    pub fn kind(&self) -> &'static str {
+        each_kind!(self, p => p.kind())
+    }
+
+    /// The simulated plant ([`PlantKind::simulation_plant`]).
     pub(crate) fn simulation_plant(&self, sim: &SimulationSpec) -> Plant {
-        match self {
-            Plant::Tank(t) => {
-                let mut p = t.params.clone();
-                if let Some(n) = sim.modes {
-                    p.modes = n;
-                }
-                if let Some(z) = sim.damping_ratio {
-                    p.damping_ratio = z;
-                }
-                Plant::Tank(TankPlant::new(p))
-            }
-            other => other.clone(),
-        }
+        each_kind!(self, p => p.simulation_plant(sim))
     }
 
-    /// The linear model M, C, K, B.
+    /// The linear model M, C, K, B ([`PlantKind::linear`]).
     pub fn linear(&self) -> &LinearModel {
-        match self {
-            Plant::Tank(t) => &t.linear,
-            Plant::Matrices(l) => l,
-            Plant::Modal { linear, .. } => linear,
-        }
+        each_kind!(self, p => p.linear())
+    }
+
+    /// M, C, K, B at time t of a command of duration `duration` ([`PlantKind::linear_at`]).
+    pub fn linear_at(&self, t: f64, duration: f64) -> Cow<'_, LinearModel> {
+        each_kind!(self, p => p.linear_at(t, duration))
+    }
+
+    /// The model's kinks in (0, duration) ([`PlantKind::model_kinks`]).
+    pub fn model_kinks(&self, duration: f64) -> Vec<f64> {
+        each_kind!(self, p => p.model_kinks(duration))
+    }
+
+    /// Whether the model is the same at every t ([`PlantKind::is_time_invariant`]).
+    pub fn is_time_invariant(&self) -> bool {
+        each_kind!(self, p => p.is_time_invariant())
     }
 
     /// Number of coordinates N.
@@ -547,18 +346,15 @@ impl Plant {
         self.linear().coordinates()
     }
 
-    /// Whether a nonlinear model exists (only the tank's Eq. 18).
+    /// Whether a nonlinear model exists ([`PlantKind::has_nonlinear_model`]).
     pub(crate) fn has_nonlinear_model(&self) -> bool {
-        matches!(self, Plant::Tank(_))
+        each_kind!(self, p => p.has_nonlinear_model())
     }
 
     /// Frequencies used to weight velocities in the vibration amplitude (Eq. 25): the coupled
     /// natural frequencies (ascending) for tanks and matrices, each mode's own ω for modal plants.
     pub fn vib_frequencies(&self) -> Vec<f64> {
-        match self {
-            Plant::Modal { frequencies, .. } => frequencies.clone(),
-            _ => self.linear().natural_frequencies(),
-        }
+        each_kind!(self, p => p.vib_frequencies())
     }
 
     /// Whether the linear model has positive stiffness: finite entries, M and K positive
@@ -572,7 +368,7 @@ impl Plant {
     /// behind [`Plant::has_positive_stiffness`] and the input bounds' messages).
     pub(crate) fn stiffness_fault(&self) -> Option<StiffnessFault> {
         let l = self.linear();
-        let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
+        let finite = |m: &nalgebra::DMatrix<f64>| m.iter().all(|x| x.is_finite());
         if !(finite(&l.m) && finite(&l.k) && finite(&l.c) && l.b.iter().all(|x| x.is_finite())) {
             return Some(StiffnessFault::NonFinite);
         }
@@ -589,58 +385,101 @@ impl Plant {
     /// tank's liquid damping for each q_i and 0 for θ (the pendulum is undamped); for `matrices`
     /// the coordinate's own C_kk / (2 sqrt(K_kk M_kk)), capped below 1.
     pub(crate) fn vib_damping_ratios(&self) -> Vec<f64> {
-        match self {
-            Plant::Tank(t) => {
-                let mut z = vec![t.params.damping_ratio; t.params.modes + 1];
-                z[0] = 0.0;
-                z
-            }
-            Plant::Modal {
-                frequencies,
-                linear,
-            } => (0..frequencies.len())
-                .map(|k| linear.c[(k, k)] / (2.0 * frequencies[k]))
-                .collect(),
-            Plant::Matrices(l) => (0..l.coordinates())
-                .map(|k| {
-                    (l.c[(k, k)] / (2.0 * (l.k[(k, k)] * l.m[(k, k)]).sqrt())).clamp(0.0, 0.999)
-                })
-                .collect(),
-        }
+        each_kind!(self, p => p.vib_damping_ratios())
     }
 
     /// Weights of each coordinate in Eq. 25: 1 for θ, 1/h for each q_i of a tank; 1 otherwise.
     pub(crate) fn vib_weights(&self) -> Vec<f64> {
-        match self {
-            Plant::Tank(t) => {
-                let mut w = vec![1.0 / t.params.depth; t.params.modes + 1];
-                w[0] = 1.0;
-                w
-            }
-            _ => vec![1.0; self.coordinates()],
-        }
+        each_kind!(self, p => p.vib_weights())
     }
 
     /// Nonlinear right-hand side ẋ = f(x, ü): Eq. 18a/18b for a tank, Eq. 1 otherwise.
     #[inline]
     pub(crate) fn nonlinear_rhs(&self, ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
-        match self {
-            Plant::Tank(t) => tank_rhs(t, x, acc, dx),
-            _ => linear_rhs(ss, x, acc, dx),
+        each_kind!(self, p => p.nonlinear_rhs(ss, x, acc, dx))
+    }
+
+    /// Whether the plant carries `parameter` ([`PlantKind::has_parameter`]): depth and cable
+    /// length on tanks, the frequencies everywhere.
+    pub fn has_parameter(&self, parameter: Parameter) -> bool {
+        each_kind!(self, p => p.has_parameter(parameter))
+    }
+
+    /// The plant rebuilt with relative parameter changes ([`PlantKind::with_factors`]).
+    pub fn with_factors(&self, factors: Factors) -> Plant {
+        each_kind!(self, p => p.with_factors(factors))
+    }
+
+    /// The plant with one parameter perturbed by a relative `factor` (depth and cable length:
+    /// where the kind has them, else unchanged; frequency: every plant).
+    ///
+    /// ```
+    /// use psc::{plant::{Parameter, Plant}, problem::PlantSpec};
+    /// let plant = Plant::from_spec(&PlantSpec::Modal {
+    ///     frequencies: vec![2.0, 5.0], damping_ratios: None, participation: None });
+    /// let w = plant.perturbed(Parameter::Frequency, 0.1).vib_frequencies();
+    /// assert!((w[0] - 2.2).abs() < 1e-12 && (w[1] - 5.5).abs() < 1e-12);
+    /// // depth and cable length exist on tanks only: other plants are unchanged
+    /// assert_eq!(plant.perturbed(Parameter::Depth, 0.1).vib_frequencies(), vec![2.0, 5.0]);
+    /// ```
+    pub fn perturbed(&self, parameter: Parameter, factor: f64) -> Plant {
+        match parameter {
+            Parameter::Depth => self.with_factors(Factors {
+                depth: factor,
+                cable_length: 0.0,
+            }),
+            Parameter::CableLength => self.with_factors(Factors {
+                depth: 0.0,
+                cable_length: factor,
+            }),
+            Parameter::Frequency => each_kind!(self, p => p.with_frequency_scale(1.0 + factor)),
         }
     }
-}
 
-/// ẋ = A x + b ü.
-pub(crate) fn linear_rhs(ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
-    let n = x.len();
-    for (i, d) in dx.iter_mut().enumerate() {
-        let row = ss.a.row(i);
-        let mut s = ss.b[i] * acc;
-        for j in 0..n {
-            s += row[j] * x[j];
-        }
-        *d = s;
+    /// The plant with every damped mode's damping ratio set to `zeta`
+    /// ([`PlantKind::with_damping_ratio`]).
+    pub fn with_damping_ratio(&self, zeta: f64) -> Plant {
+        each_kind!(self, p => p.with_damping_ratio(zeta))
+    }
+
+    /// Everything the plant is built from ([`PlantKey`]).
+    pub fn key(&self) -> PlantKey {
+        each_kind!(self, p => p.key())
+    }
+
+    /// The kind-specific fields of the result file's plant summary.
+    pub fn summary(&self) -> KindSummary {
+        each_kind!(self, p => p.summary())
+    }
+
+    /// `Some(n)`: coordinate 0 is θ and 1..=n are sloshing modes ([`PlantKind::sloshing_modes`]).
+    pub fn sloshing_modes(&self) -> Option<usize> {
+        each_kind!(self, p => p.sloshing_modes())
+    }
+
+    /// The response columns of a trajectory file ([`PlantKind::response_labels`]).
+    pub fn response_labels(&self) -> String {
+        each_kind!(self, p => p.response_labels())
+    }
+
+    /// The baselines' damping ratio on mode `k` and its field ([`PlantKind::shaper_damping`]).
+    pub(crate) fn shaper_damping(&self, k: usize) -> Option<(f64, String)> {
+        each_kind!(self, p => p.shaper_damping(k))
+    }
+
+    /// The field that sets the stiffness ([`PlantKind::stiffness_path`]).
+    pub(crate) fn stiffness_path(&self) -> &'static str {
+        each_kind!(self, p => p.stiffness_path())
+    }
+
+    /// The field that sets the excitation ([`PlantKind::excitation_path`]).
+    pub(crate) fn excitation_path(&self) -> &'static str {
+        each_kind!(self, p => p.excitation_path())
+    }
+
+    /// What to change when K is not positive definite ([`PlantKind::stiffness_advice`]).
+    pub(crate) fn stiffness_advice(&self) -> String {
+        each_kind!(self, p => p.stiffness_advice())
     }
 }
 
@@ -648,93 +487,27 @@ pub(crate) fn linear_rhs(ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
 mod tests {
     use super::*;
 
-    fn paper_params(modes: usize) -> TankParams {
-        TankParams::paper(modes)
+    /// The labels of a plant without named coordinates, by count.
+    #[test]
+    fn generic_labels_name_the_first_coordinate_and_the_rest() {
+        assert_eq!(generic_response_labels(1), "x_1");
+        assert_eq!(generic_response_labels(2), "x_1,x_2");
+        assert_eq!(generic_response_labels(4), "x_1,sum_x_2_to_x_4");
     }
 
+    /// Today's plants are time-invariant and kink-free: the model at any t is the model.
     #[test]
-    fn graham_rodriguez_masses_sum_below_liquid_mass() {
-        // For a deep tank the first mode carries m_1/m_f = 8 tanh(π h/W)/(π³ h/W) (Eq. 26a), which gives
-        // W = 1, h = 0.5 → f_1 = 0.84616 Hz, m_1/m_f = 0.47327.
-        let mut p = paper_params(1);
-        p.width = 1.0;
-        p.depth = 0.5;
-        p.height = 1.0;
-        let t = TankPlant::new(p);
-        let f1 = t.lateral_frequencies[0] / (2.0 * std::f64::consts::PI);
-        assert!((f1 - 0.84616).abs() < 5e-6, "f1 = {f1}");
-        assert!((t.masses[0] / t.liquid_mass - 0.47327).abs() < 5e-6);
-    }
-
-    #[test]
-    fn paper_table2_frequencies() {
-        // Lateral sloshing frequency (Eq. 26e) for h/W = 0.1 and the pendulum estimate.
-        let t = TankPlant::new(paper_params(1));
-        let expect =
-            (std::f64::consts::PI * 9.81 / 0.25 * (std::f64::consts::PI * 0.1).tanh()).sqrt();
-        assert!((t.lateral_frequencies[0] - expect).abs() < 1e-12);
-        assert!((t.pendulum_frequency() - (9.81f64 / 0.55).sqrt()).abs() < 1e-12);
-        let w = Plant::Tank(t).vib_frequencies();
-        assert_eq!(w.len(), 2);
-        // Coupled frequencies bracket the uncoupled ones (interlacing for this positive-definite pair).
-        assert!(w[0] < 4.2233 && w[1] > 6.1239, "{w:?}");
-    }
-
-    /// The quadrature's spectral-radius bound holds (against the eigenvalues of A) for damped
-    /// tanks and a heavily, non-proportionally damped matrices plant; it is tight when undamped.
-    #[test]
-    fn spectral_radius_bound_holds() {
-        let mut cases: Vec<LinearModel> = [(3usize, 0.0), (5, 0.05), (2, 0.9)]
-            .iter()
-            .map(|&(n, z)| {
-                let mut p = paper_params(n);
-                p.damping_ratio = z;
-                TankPlant::new(p).linear
-            })
-            .collect();
-        cases.push(LinearModel {
-            m: DMatrix::from_row_slice(2, 2, &[2.0, 0.3, 0.3, 1.0]),
-            c: DMatrix::from_row_slice(2, 2, &[40.0, -3.0, 5.0, 0.5]),
-            k: DMatrix::from_row_slice(2, 2, &[300.0, -20.0, -20.0, 90.0]),
-            b: DVector::from_vec(vec![1.0, -0.5]),
-        });
-        for (i, l) in cases.iter().enumerate() {
-            let ss = l.state_space();
-            let rho =
-                ss.a.complex_eigenvalues()
-                    .iter()
-                    .map(|x| x.norm())
-                    .fold(0.0, f64::max);
-            assert!(
-                ss.spectral_radius >= rho * (1.0 - 1e-12),
-                "case {i}: bound {} < {rho}",
-                ss.spectral_radius
-            );
-            if l.c.amax() == 0.0 {
-                assert!((ss.spectral_radius - rho).abs() < 1e-9 * rho);
-            }
-        }
-    }
-
-    #[test]
-    fn nonlinear_rhs_linearises_to_eq19() {
-        let t = TankPlant::new(paper_params(3));
-        let plant = Plant::Tank(t);
-        let ss = plant.linear().state_space();
-        let x: Vec<f64> = (0..8)
-            .map(|i| 1e-7 * (i as f64 + 1.0) * if i % 2 == 0 { 1.0 } else { -1.0 })
-            .collect();
-        let mut dn = vec![0.0; 8];
-        let mut dl = vec![0.0; 8];
-        plant.nonlinear_rhs(&ss, &x, 0.37, &mut dn);
-        linear_rhs(&ss, &x, 0.37, &mut dl);
-        for i in 0..8 {
-            assert!(
-                (dn[i] - dl[i]).abs() < 1e-11 * (1.0 + dl[i].abs()),
-                "{i}: {} vs {}",
-                dn[i],
-                dl[i]
-            );
+    fn todays_plants_are_time_invariant() {
+        let plants = [
+            Plant::from(TankPlant::new(TankParams::paper(2))),
+            Plant::from(ModalPlant::new(&[2.0, 5.0], None, None)),
+        ];
+        for p in &plants {
+            assert!(p.is_time_invariant());
+            assert!(p.model_kinks(3.0).is_empty());
+            let (a, b) = (p.linear_at(1.7, 3.0), p.linear());
+            assert_eq!(a.k, b.k);
+            assert_eq!(a.m, b.m);
         }
     }
 }

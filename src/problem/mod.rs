@@ -244,25 +244,6 @@ impl BaselineSpec {
     }
 }
 
-impl PlantSpec {
-    /// The damping ratio that the baselines' shapers are designed for on coupled mode `k`,
-    /// with the field that gives it: a modal plant's `damping_ratios[k]`, a tank's
-    /// `liquid.damping_ratio` on its sloshing modes (k ≥ 1; the pendulum mode k = 0 is
-    /// undamped); `None` (ζ = 0) otherwise.
-    pub(crate) fn shaper_damping(&self, k: usize) -> Option<(f64, String)> {
-        match self {
-            PlantSpec::Modal {
-                damping_ratios: Some(z),
-                ..
-            } => Some((z[k], format!("plant.damping_ratios[{k}]"))),
-            PlantSpec::SuspendedTank { liquid, .. } if k > 0 => {
-                Some((liquid.damping_ratio, "plant.liquid.damping_ratio".into()))
-            }
-            _ => None,
-        }
-    }
-}
-
 /// The shaper names `baselines` accepts (the schema's enumeration; `command::shapers` parses
 /// exactly these).
 pub const BASELINE_NAMES: [&str; 7] = ["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"];

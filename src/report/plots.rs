@@ -6,7 +6,6 @@
 
 use super::svg::{Panel, Series, heat_map, line_plot};
 use crate::command::Command;
-use crate::plant::Plant;
 use crate::reference::Setup;
 use crate::result::{DesignResult, DesignStatus, ProblemResult};
 use crate::robustness::{RobustnessOut, SweepOut};
@@ -82,7 +81,7 @@ pub(crate) fn command_figure(
     }
     let t_h = responses.horizon;
 
-    let tank = matches!(setup.sim_plant, Plant::Tank(_));
+    let tank = setup.sim_plant.sloshing_modes().is_some();
     let n = setup.sim_plant.coordinates();
     let mut acc = Vec::new();
     let mut vel = Vec::new();

@@ -17,16 +17,10 @@ use crate::result::DesignResult;
 use crate::run::{ExportPoints, ProblemRun};
 use crate::sim::SimError;
 
-/// The header of a trajectory file on a plant with `coordinates` coordinates: θ and Σ q_i for
-/// tanks, else the first coordinate and the sum of the others.
+/// The header of a trajectory file on `plant`: θ and Σ q_i for tanks, else the first
+/// coordinate and the sum of the others ([`Plant::response_labels`]).
 pub fn trajectory_header(plant: &Plant) -> String {
-    let n = plant.coordinates();
-    let response = match plant {
-        Plant::Tank(_) => "theta_rad,sum_q_m".to_string(),
-        _ if n == 1 => "x_1".to_string(),
-        _ if n == 2 => "x_1,x_2".to_string(),
-        _ => format!("x_1,sum_x_2_to_x_{n}"),
-    };
+    let response = plant.response_labels();
     format!("t_s,u_m,u_dot_m_per_s,u_ddot_m_per_s2,{response}")
 }
 

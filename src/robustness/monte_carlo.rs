@@ -16,7 +16,7 @@
 //! Hyndman–Fan type 7).
 
 use super::UnitValue;
-use crate::plant::{LinearModel, Plant, TankPlant, perturbed_tank};
+use crate::plant::{Factors, Plant};
 use crate::problem::{MonteCarloSpec, RatioSpread, Spread};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -75,44 +75,17 @@ pub fn samples(spec: &MonteCarloSpec) -> Vec<Sample> {
     (0..spec.samples).map(|i| draw(spec, i)).collect()
 }
 
-/// `base` with every mode's damping ratio set to `zeta`: a tank's liquid damping (every
-/// sloshing mode), a modal plant's C_kk = 2 ζ ω_k; a `matrices` plant is returned unchanged
-/// (validation refuses a damping spread there).
-pub fn with_damping_ratio(base: &Plant, zeta: f64) -> Plant {
-    match base {
-        Plant::Tank(t) => {
-            let mut p = t.params.clone();
-            p.damping_ratio = zeta;
-            Plant::Tank(TankPlant::new(p))
-        }
-        Plant::Modal {
-            frequencies,
-            linear,
-        } => {
-            let mut c = linear.c.clone();
-            for (k, w) in frequencies.iter().enumerate() {
-                c[(k, k)] = 2.0 * zeta * w;
-            }
-            Plant::Modal {
-                frequencies: frequencies.clone(),
-                linear: LinearModel {
-                    c,
-                    ..linear.clone()
-                },
-            }
-        }
-        other => other.clone(),
-    }
-}
-
-/// The plant of one sample, built on `base` (the simulation plant).
+/// The plant of one sample, built on `base` (the simulation plant): its depth and cable
+/// length changed by the sample's factors where the kind has them, then every mode's damping
+/// ratio set to the sample's ([`Plant::with_damping_ratio`]; validation refuses a damping
+/// spread on a plant without one).
 pub fn sample_plant(base: &Plant, s: &Sample) -> Plant {
-    let p = match base {
-        Plant::Tank(t) => perturbed_tank(t, s.depth_factor, s.cable_factor),
-        other => other.clone(),
-    };
+    let p = base.with_factors(Factors {
+        depth: s.depth_factor,
+        cable_length: s.cable_factor,
+    });
     match s.damping_ratio {
-        Some(z) => with_damping_ratio(&p, z),
+        Some(z) => p.with_damping_ratio(z),
         None => p,
     }
 }

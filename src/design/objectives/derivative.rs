@@ -7,7 +7,7 @@ use super::{
     stack_rows, undamped_modes,
 };
 use crate::design::{program, rows};
-use crate::plant::{Plant, TankPlant, perturbed_tank};
+use crate::plant::{Parameter, Plant};
 use nalgebra::{DMatrix, DVector};
 
 /// ω_k ∂x(τ)/∂ω_k of the acceleration-stage residual state x = [Θ; Θ̇] for every undamped
@@ -37,31 +37,21 @@ pub fn frequency_derivative_rows(plant: &Plant, tau: f64, m: usize) -> Vec<DMatr
 }
 
 /// A tank parameter whose relative sensitivity the derivative objective may minimise.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TankParameter {
-    /// Liquid depth h.
-    Depth,
-    /// Cable length l.
-    CableLength,
-}
-
 /// Relative FD step of the depth / cable-length sensitivities.
 const FD_STEP: f64 = 1e-5;
 
 /// p ∂x(τ)/∂p (p = depth or cable length, so per relative change) of the acceleration-stage
-/// residual state of a tank: central difference with relative step 1e-5 of the residual rows
-/// of the rebuilt tanks, unweighted (2N × (m+1)).
+/// residual state of a plant that carries `parameter` ([`Plant::has_parameter`]): central
+/// difference with relative step 1e-5 of the residual rows of the rebuilt plants, unweighted
+/// (2N × (m+1)).
 pub fn parameter_derivative_rows(
-    t: &TankPlant,
-    parameter: TankParameter,
+    plant: &Plant,
+    parameter: Parameter,
     tau: f64,
     m: usize,
 ) -> DMatrix<f64> {
     let at = |f: f64| {
-        let plant = match parameter {
-            TankParameter::Depth => perturbed_tank(t, f, 0.0),
-            TankParameter::CableLength => perturbed_tank(t, 0.0, f),
-        };
+        let plant = plant.perturbed(parameter, f);
         rows::residual_rows(&plant.linear().state_space(), tau, m)
     };
     (at(FD_STEP) - at(-FD_STEP)) / (2.0 * FD_STEP)
@@ -126,13 +116,15 @@ impl Derivative {
                     blocks.extend(frequency_derivative_rows(ctx.plant, ctx.tau, ctx.degree))
                 }
                 "depth" | "cable_length" => {
-                    let t = needs_tank(ctx, "derivative")?;
                     let which = if p == "depth" {
-                        TankParameter::Depth
+                        Parameter::Depth
                     } else {
-                        TankParameter::CableLength
+                        Parameter::CableLength
                     };
-                    blocks.push(parameter_derivative_rows(t, which, ctx.tau, ctx.degree));
+                    needs_tank(ctx.plant.has_parameter(which).then_some(()), "derivative")?;
+                    blocks.push(parameter_derivative_rows(
+                        ctx.plant, which, ctx.tau, ctx.degree,
+                    ));
                 }
                 other => return Err(format!("unknown derivative parameter `{other}`")),
             }
@@ -322,14 +314,14 @@ mod tests {
     #[test]
     fn depth_derivative_lies_in_the_frequency_span_on_the_exact_rows() {
         let t = paper_tank(2);
-        let plant = Plant::Tank(t.clone());
+        let plant = Plant::from(t);
         let ss = plant.linear().state_space();
         // N = 3: 11 minimal coefficients, 8 free ones > 2N = 6 frequency conditions.
         let (tau, m) = (1.6, 18);
         let ex = rows::exact_rows(&ss, tau, crate::problem::Smoothness::Smooth, m, 0.3);
         let (_, z) = program::eliminate(&ex.matrix, &ex.rhs, 1e-9).unwrap();
         let freq = stack_rows(&frequency_derivative_rows(&plant, tau, m), m + 1) * &z;
-        let depth = parameter_derivative_rows(&t, TankParameter::Depth, tau, m) * &z;
+        let depth = parameter_derivative_rows(&plant, Parameter::Depth, tau, m) * &z;
         // Each depth row (restricted to the null space) as a combination of frequency rows.
         let ft = freq.transpose();
         let fit = ft

@@ -2,11 +2,12 @@
 //! and/or cable lengths, an SOCP with one norm row per sample of the band.
 
 use super::{
-    DesignContext, Program, Staged, dot, eq25_amplitude, eq25_weighted, needs_tank, perturbed_tank,
-    sparse_row, torb_stage_state,
+    DesignContext, Program, Staged, dot, eq25_amplitude, eq25_weighted, needs_tank, sparse_row,
+    torb_stage_state,
 };
 use crate::design::program::NormRow;
 use crate::design::rows;
+use crate::plant::{Factors, Parameter};
 use nalgebra::DMatrix;
 
 /// Minimise the worst Eq.-25 residual over a band of depths and/or cable lengths: relative
@@ -64,12 +65,19 @@ impl Minimax {
 
     /// Eq.-25-weighted residual rows of each sample divided by its V_torb (2N × (m+1) each).
     pub(crate) fn sample_rows(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
-        let t = needs_tank(ctx, "minimax")?;
+        let plant = ctx.plant;
+        needs_tank(
+            plant.has_parameter(Parameter::Depth).then_some(()),
+            "minimax",
+        )?;
         Ok(self
             .factors()
             .into_iter()
             .map(|(f, g)| {
-                let plant = perturbed_tank(t, f, g);
+                let plant = plant.with_factors(Factors {
+                    depth: f,
+                    cable_length: g,
+                });
                 let ss = plant.linear().state_space();
                 let (w, om) = (plant.vib_weights(), plant.vib_frequencies());
                 let wr = eq25_weighted(&rows::residual_rows(&ss, ctx.tau, ctx.degree), &w, &om);

@@ -8,7 +8,7 @@
 //! context's data, so `measure` after `build` recomputes nothing.
 //!
 //! Shared pieces: `eq25_weighted` (the paper's Eq.-25 weighting of a block of state rows),
-//! [`perturbed_tank`] (the tank rebuilt with relative depth / cable changes),
+//! [`Plant::with_factors`] (the plant rebuilt with relative depth / cable changes),
 //! [`undamped_modes`] and [`mode_integrals`] (closed-form modal residuals and their frequency
 //! derivatives, by Gauss–Legendre quadrature in the Legendre basis).
 
@@ -21,16 +21,14 @@ pub mod peak_elevation;
 use super::DesignContext;
 use super::program::Program;
 use super::rows;
-use crate::plant::{LinearModel, Plant, StateSpace, TankParams, TankPlant};
+use crate::plant::{PlantKey, StateSpace};
 use crate::problem::{ObjectiveSpec, Smoothness};
 use nalgebra::{DMatrix, DVector};
 use std::sync::{Arc, Mutex};
 
 pub use crate::design::rows::mode_integrals;
 pub use crate::plant::{UndampedModes, perturbed_tank, undamped_modes};
-pub use derivative::{
-    Derivative, TankParameter, frequency_derivative_rows, parameter_derivative_rows,
-};
+pub use derivative::{Derivative, frequency_derivative_rows, parameter_derivative_rows};
 pub use energy::Energy;
 pub use fictitious::{Fictitious, modal_residual_rows};
 pub use minimax::Minimax;
@@ -194,28 +192,11 @@ struct ContextKey {
     limits: [u64; 3],
 }
 
-#[derive(PartialEq)]
-enum PlantKey {
-    Tank(TankParams),
-    Matrices(LinearModelKey),
-    Modal(Vec<f64>, LinearModelKey),
-}
-
-type LinearModelKey = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DVector<f64>);
-
 impl ContextKey {
     fn new(ctx: &DesignContext) -> ContextKey {
-        let lin = |l: &LinearModel| (l.m.clone(), l.c.clone(), l.k.clone(), l.b.clone());
         let l = ctx.limits;
         ContextKey {
-            plant: match ctx.plant {
-                Plant::Tank(t) => PlantKey::Tank(t.params.clone()),
-                Plant::Matrices(m) => PlantKey::Matrices(lin(m)),
-                Plant::Modal {
-                    frequencies,
-                    linear,
-                } => PlantKey::Modal(frequencies.clone(), lin(linear)),
-            },
+            plant: ctx.plant.key(),
             a: ctx.ss.a.clone(),
             b: ctx.ss.b.clone(),
             tau: ctx.tau.to_bits(),
@@ -299,11 +280,9 @@ fn free_coefficients(ctx: &DesignContext) -> usize {
     ))
 }
 
-fn needs_tank<'a>(ctx: &'a DesignContext, kind: &str) -> Result<&'a TankPlant, String> {
-    match ctx.plant {
-        Plant::Tank(t) => Ok(t),
-        _ => Err(format!("objective `{kind}` needs a suspended_tank plant")),
-    }
+/// What objective `kind` needs of a tank (`found`: the plant has it), or why not.
+fn needs_tank<T>(found: Option<T>, kind: &str) -> Result<T, String> {
+    found.ok_or_else(|| format!("objective `{kind}` needs a suspended_tank plant"))
 }
 
 /// The objective a design spec asks for; none means ∫ü² (only used when there are free degrees).
@@ -347,22 +326,12 @@ pub fn objective_from_spec(spec: Option<&ObjectiveSpec>) -> Box<dyn Objective> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::{DesignContext, Objective, Program, Shared, Staged};
-    use crate::plant::{LinearModel, Plant, TankParams, TankPlant};
+    use crate::plant::{ModalPlant, Plant, TankParams, TankPlant};
     use crate::problem::{Limits, Smoothness};
-    use nalgebra::{DMatrix, DVector};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     pub(crate) fn modal_plant(freqs: &[f64], p: &[f64]) -> Plant {
-        let n = freqs.len();
-        Plant::Modal {
-            frequencies: freqs.to_vec(),
-            linear: LinearModel {
-                m: DMatrix::identity(n, n),
-                c: DMatrix::zeros(n, n),
-                k: DMatrix::from_fn(n, n, |i, j| if i == j { freqs[i] * freqs[i] } else { 0.0 }),
-                b: DVector::from_column_slice(p),
-            },
-        }
+        ModalPlant::new(freqs, None, Some(p)).into()
     }
 
     pub(crate) fn paper_tank(modes: usize) -> TankPlant {

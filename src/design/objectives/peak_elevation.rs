@@ -38,14 +38,10 @@ impl PeakElevation {
 
     /// δ = Σ_i q_i as a row on the state [Θ; Θ̇] (Θ = [φ, q_1..q_n]).
     fn surface_output(ctx: &DesignContext) -> Result<DMatrix<f64>, String> {
-        let t = needs_tank(ctx, "peak_elevation")?;
+        let modes = needs_tank(ctx.plant.sloshing_modes(), "peak_elevation")?;
         let ns = ctx.ss.b.len();
         Ok(DMatrix::from_fn(1, ns, |_, i| {
-            if (1..=t.params.modes).contains(&i) {
-                1.0
-            } else {
-                0.0
-            }
+            if (1..=modes).contains(&i) { 1.0 } else { 0.0 }
         }))
     }
 
