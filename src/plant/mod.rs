@@ -1,5 +1,5 @@
 //! Plants: the suspended tank (Graham–Rodriguez sloshing modes coupled to the pendulum),
-//! generic M, C, K, B matrices and decoupled modal data.
+//! generic M, C, K, B matrices, decoupled modal data and the plain pendulum.
 //!
 //! Every plant yields its linear model M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1) and a right-hand side
 //! of its nonlinear equations (the tank's Eq. 18; generic plants have none and use Eq. 1).
@@ -7,7 +7,7 @@
 //!
 //! **The plant in one place.** Everything that differs by plant kind is a method of
 //! [`PlantKind`], implemented once per kind in its own file (`tank.rs`, `modal.rs`,
-//! `matrices.rs`); [`Plant`] is the closed set of kinds and forwards each method to its kind.
+//! `matrices.rs`, `pendulum.rs`); [`Plant`] is the closed set of kinds and forwards each method to its kind.
 //! No code outside this folder matches on the kind. A new kind is its `problem::PlantSpec`
 //! variant (and its validation), one file here implementing [`PlantKind`], and one line each
 //! in [`Plant`], `each_kind!` and [`Plant::from_spec`].
@@ -19,12 +19,14 @@ mod linear;
 mod matrices;
 mod modal;
 mod nonlinear;
+mod pendulum;
 mod tank;
 
 pub(crate) use linear::linear_rhs;
 pub use linear::{LinearModel, StateSpace, UndampedModes};
 pub use modal::ModalPlant;
 pub(crate) use nonlinear::{LANES, Lanes, TankLanes};
+pub use pendulum::PendulumPlant;
 pub use tank::{TankParams, TankPlant, perturbed_tank};
 
 /// Which physical quantity a sweep perturbs: the value is nominal × (1 + factor).
@@ -224,6 +226,8 @@ pub enum Plant {
     Matrices(LinearModel),
     /// Decoupled modes ψ̈ + 2ζωψ̇ + ω²ψ = p ü.
     Modal(ModalPlant),
+    /// A point mass on a cable: l θ̈ + 2ζω l θ̇ + g sin θ = ü cos θ.
+    Pendulum(PendulumPlant),
 }
 
 /// `$body` with `$p` bound to the plant's kind, for every kind (the one match on the kind that
@@ -234,6 +238,7 @@ macro_rules! each_kind {
             Plant::Tank($p) => $body,
             Plant::Matrices($p) => $body,
             Plant::Modal($p) => $body,
+            Plant::Pendulum($p) => $body,
         }
     };
 }
@@ -299,6 +304,11 @@ impl Plant {
                 participation.as_deref(),
             )
             .into(),
+            PlantSpec::Pendulum {
+                cable_length,
+                gravity,
+                damping_ratio,
+            } => PendulumPlant::new(*cable_length, *gravity, *damping_ratio).into(),
         }
     }
 
@@ -311,7 +321,7 @@ impl Plant {
         }
     }
 
-    /// The kind ([`PlantKind::kind`]): `suspended_tank`, `matrices` or `modal`.
+    /// The kind ([`PlantKind::kind`]): `suspended_tank`, `matrices`, `modal` or `pendulum`.
     pub fn kind(&self) -> &'static str {
         each_kind!(self, p => p.kind())
     }

@@ -370,6 +370,18 @@ pub enum PlantSpec {
         #[serde(default)]
         participation: Option<Vec<f64>>,
     },
+    /// A point mass on a rigid cable of fixed length: l θ̈ + 2ζω l θ̇ + g sin θ = ü cos θ,
+    /// ω = sqrt(g/l) (the load at u − l sin θ, the tank's convention).
+    Pendulum {
+        /// Cable length l (m), pivot to the point mass.
+        cable_length: f64,
+        /// Gravity g (m/s²), default 9.81.
+        #[serde(default = "default_gravity")]
+        gravity: f64,
+        /// Damping ratio ζ of the swing, default zero (c = 2ζω).
+        #[serde(default)]
+        damping_ratio: f64,
+    },
 }
 
 /// The container of a suspended tank.

@@ -360,6 +360,20 @@ fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError> {
                 coordinates: n,
             })
         }
+        PlantSpec::Pendulum {
+            cable_length,
+            gravity,
+            damping_ratio,
+        } => {
+            positive("plant.cable_length", *cable_length)?;
+            positive("plant.gravity", *gravity)?;
+            check_in("plant.damping_ratio", *damping_ratio, FRACTION)?;
+            Ok(PlantInfo {
+                kind: "pendulum",
+                tank: None,
+                coordinates: 1,
+            })
+        }
     }
 }
 
