@@ -35,7 +35,7 @@
 //! (`problem/validate.rs`), one new file under `plant/` implementing `plant::PlantKind` (its
 //! parameters and perturbations, M, C, K, B (at t), its nonlinear right-hand side if it has one,
 //! amplitude weights, summary, labels, baselines' damping) and one line each in `plant/mod.rs`
-//! (the `Plant` variant, `each_kind!`, `Plant::from_spec`) — nothing outside `plant/` matches on
+//! (the `Plant` variant, `each_kind!`, `into_plant!`, `Plant::from_spec`) — nothing outside `plant/` matches on
 //! the kind (`tests/architecture_plant.rs` checks it); a new shaper is a `command::shapers::ShaperKind`; a new report is a
 //! function in `report/` called from `report::write_all` (and its file name in
 //! `problem::output_files`, so that batches can refuse collisions).

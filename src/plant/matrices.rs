@@ -1,7 +1,7 @@
 //! The `matrices` plant: a linear model M Θ̈ + C Θ̇ + K Θ = B ü given by its matrices (Eq. 1),
 //! with no nonlinear model and no physical parameters.
 
-use super::{KindSummary, LinearModel, Plant, PlantKey, PlantKind};
+use super::{KindSummary, LinearModel, PlantKey, PlantKind};
 use nalgebra::{DMatrix, DVector};
 
 /// The model of a `matrices` spec's fields (row-major, C default zero).
@@ -18,12 +18,6 @@ pub(super) fn from_spec(
         c: c.map(mat).unwrap_or_else(|| DMatrix::zeros(n, n)),
         k: mat(k),
         b: DVector::from_column_slice(b),
-    }
-}
-
-impl From<LinearModel> for Plant {
-    fn from(l: LinearModel) -> Plant {
-        Plant::Matrices(l)
     }
 }
 

@@ -10,7 +10,7 @@
 //! `matrices.rs`, `pendulum.rs`); [`Plant`] is the closed set of kinds and forwards each method to its kind.
 //! No code outside this folder matches on the kind. A new kind is its `problem::PlantSpec`
 //! variant (and its validation), one file here implementing [`PlantKind`], and one line each
-//! in [`Plant`], `each_kind!` and [`Plant::from_spec`].
+//! in [`Plant`], `each_kind!`, `into_plant!` and [`Plant::from_spec`].
 
 use crate::problem::{PlantSpec, SimulationSpec};
 use std::borrow::Cow;
@@ -242,6 +242,24 @@ macro_rules! each_kind {
         }
     };
 }
+
+/// `From<kind> for Plant` for every kind.
+macro_rules! into_plant {
+    ($($variant:ident($ty:ty)),*) => {
+        $(impl From<$ty> for Plant {
+            fn from(p: $ty) -> Plant {
+                Plant::$variant(p)
+            }
+        })*
+    };
+}
+
+into_plant!(
+    Tank(TankPlant),
+    Matrices(LinearModel),
+    Modal(ModalPlant),
+    Pendulum(PendulumPlant)
+);
 
 /// Why a linear model has no positive stiffness ([`Plant::stiffness_fault`]).
 #[derive(Debug, Clone, Copy, PartialEq)]

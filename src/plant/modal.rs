@@ -51,12 +51,6 @@ impl ModalPlant {
     }
 }
 
-impl From<ModalPlant> for Plant {
-    fn from(m: ModalPlant) -> Plant {
-        Plant::Modal(m)
-    }
-}
-
 impl PlantKind for ModalPlant {
     fn kind(&self) -> &'static str {
         "modal"

@@ -51,12 +51,6 @@ impl PendulumPlant {
     }
 }
 
-impl From<PendulumPlant> for Plant {
-    fn from(p: PendulumPlant) -> Plant {
-        Plant::Pendulum(p)
-    }
-}
-
 impl PlantKind for PendulumPlant {
     fn kind(&self) -> &'static str {
         "pendulum"

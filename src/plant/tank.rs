@@ -265,12 +265,6 @@ impl TankParams {
     }
 }
 
-impl From<TankPlant> for Plant {
-    fn from(t: TankPlant) -> Plant {
-        Plant::Tank(t)
-    }
-}
-
 impl PlantKind for TankPlant {
     fn kind(&self) -> &'static str {
         "suspended_tank"
