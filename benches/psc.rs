@@ -10,7 +10,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use psc::command::Command;
 use psc::design::{self, DesignContext, DesignOutcome, DesignSolution, objective_from_spec, rows};
 use psc::plant::{Plant, TankParams, TankPlant};
-use psc::problem::{Problem, Smoothness, load_problem};
+use psc::problem::{Smoothness, ValidProblem, load_problem};
 use psc::reference::Setup;
 use psc::run::{self, prepare};
 use psc::search::solve_spec;
@@ -37,7 +37,7 @@ fn problem_json(modes: usize, design: &str) -> String {
     )
 }
 
-fn load(modes: usize, design: &str) -> Problem {
+fn load(modes: usize, design: &str) -> ValidProblem {
     let text = problem_json(modes, design);
     load_problem(&text).unwrap_or_else(|e| panic!("bench problem rejected: {e:?}\n{text}"))
 }
@@ -304,7 +304,7 @@ fn frontier(c: &mut Criterion) {
 /// (`SweepPlan::new`); `evaluate` = the design simulated on all 2000 and the statistics. Both
 /// in parallel with rayon.
 fn monte_carlo(c: &mut Criterion) {
-    let mut p = load(5, r#"{"label": "d", "smoothness": "smooth", "tau": 1.6}"#);
+    let mut p = load(5, r#"{"label": "d", "smoothness": "smooth", "tau": 1.6}"#).into_inner();
     p.robustness = Some(
         serde_json::from_str(
             r#"{"tolerance_pct": 5.0, "monte_carlo": {"samples": 2000, "seed": 7,
@@ -313,6 +313,7 @@ fn monte_carlo(c: &mut Criterion) {
         )
         .unwrap(),
     );
+    let p = ValidProblem::new(p).unwrap();
     let setup = prepare(&p).unwrap();
     let (out, _, _) = solve_spec(&setup, &p.designs[0]).unwrap();
     let DesignOutcome::Ok(sol) = out else {

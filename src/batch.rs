@@ -5,7 +5,7 @@
 
 use crate::error::InputError;
 use crate::files::{self, MANIFEST, write_atomic};
-use crate::problem::{MAX_FILE_BYTES, Problem, load_problem, output_files};
+use crate::problem::{MAX_FILE_BYTES, ValidProblem, load_problem, output_files};
 use crate::report;
 use crate::robustness::SweepShape;
 use crate::run::{
@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 pub(crate) const RESERVED_NAMES: &[&str] = &["SUMMARY", "MANIFEST"];
 
 /// Reads and validates one problem file.
-pub fn load_file(path: &Path) -> Result<Problem, InputError> {
+pub fn load_file(path: &Path) -> Result<ValidProblem, InputError> {
     let text = files::read_capped(path, MAX_FILE_BYTES)
         .map_err(|e| InputError::new("(file)", path.display().to_string(), e))?;
     load_problem(&text)
@@ -33,7 +33,7 @@ pub struct Loaded {
     /// The file as named on the command line (or in the shard).
     pub path: PathBuf,
     /// The validated problem, or why the file is not one.
-    pub problem: Result<Problem, InputError>,
+    pub problem: Result<ValidProblem, InputError>,
 }
 
 /// Why a problem produced no result.
@@ -188,7 +188,7 @@ fn caught(
 
 /// Runs one problem, catching a panic inside (see `caught`).
 pub fn run_caught(
-    problem: &Problem,
+    problem: &ValidProblem,
     index: usize,
     selection: Selection,
 ) -> Result<Result<ProblemRun, InputError>, String> {
@@ -196,7 +196,7 @@ pub fn run_caught(
 }
 
 /// Runs one problem; a panic inside becomes an internal failure of this problem alone.
-pub(crate) fn run_isolated(problem: &Problem, index: usize, selection: Selection) -> Outcome {
+pub(crate) fn run_isolated(problem: &ValidProblem, index: usize, selection: Selection) -> Outcome {
     outcome(run_caught(problem, index, selection))
 }
 
@@ -245,7 +245,7 @@ pub fn planned_outputs(loaded: &[Loaded]) -> Vec<String> {
     loaded
         .iter()
         .filter_map(|l| l.problem.as_ref().ok())
-        .flat_map(output_files)
+        .flat_map(|p| output_files(p))
         .chain(["SUMMARY.md".to_string(), MANIFEST.to_string()])
         .collect()
 }
@@ -330,7 +330,10 @@ pub fn write_shard(
         .map(|l| {
             (
                 l.label.as_str(),
-                l.problem.as_ref().map_err(|e| e.to_string()),
+                l.problem
+                    .as_ref()
+                    .map(ValidProblem::problem)
+                    .map_err(|e| e.to_string()),
             )
         })
         .collect();
@@ -361,7 +364,7 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(Vec<Loaded>, Vec<Outcome>), String> 
             label: p.file.clone(),
             path: PathBuf::from(&p.file),
             problem: match (&p.problem, &p.error) {
-                (Some(pr), _) => crate::problem::validate_problem(pr).map(|_| pr.clone()),
+                (Some(pr), _) => ValidProblem::new(pr.clone()),
                 (None, e) => Err(InputError::new(
                     "(file)",
                     p.file.clone(),

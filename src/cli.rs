@@ -245,16 +245,6 @@ fn pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failed> {
         .map_err(|e| internal(format!("cannot start threads: {e}")))
 }
 
-/// The problem with every `export` removed (what `psc run` without --out computes).
-fn without_exports(p: &crate::problem::Problem) -> crate::problem::Problem {
-    let mut p = p.clone();
-    p.export = None;
-    for d in &mut p.designs {
-        d.export = None;
-    }
-    p
-}
-
 fn run_cmd(
     file: PathBuf,
     out: Option<PathBuf>,
@@ -275,7 +265,7 @@ fn run_cmd(
     // skipped (time and memory: up to 10⁶ rows per design); the printed JSON does not depend
     // on `export` (tests/cli.rs).
     let to_run = if out.is_none() {
-        without_exports(&problem)
+        problem.without_exports()
     } else {
         problem.clone()
     };

@@ -53,7 +53,7 @@ fn metrics_and_response(
 }
 
 /// Builds the design plant of a validated problem and checks its physics and scales.
-pub fn prepare(problem: &Problem) -> Result<Setup, InputError> {
+pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, InputError> {
     let plant = Plant::from_spec(&problem.plant)?;
     crate::bounds::check_scales(problem, &plant)?;
     let sim_plant = plant.simulation_plant(&problem.simulation);
@@ -139,7 +139,7 @@ fn baseline_plan(
 /// let unsmooth = result.designs.iter().find(|d| d.smoothness == "unsmooth").unwrap();
 /// assert_eq!(unsmooth.feasible_range.unwrap()[0], 3.32);
 /// ```
-pub fn run_problem(problem: &Problem) -> Result<ProblemResult, InputError> {
+pub fn run_problem(problem: &crate::problem::ValidProblem) -> Result<ProblemResult, InputError> {
     run_problem_with(problem, 0, Selection::All).map(|r| r.result)
 }
 
@@ -308,7 +308,7 @@ pub(crate) fn attach_robustness(
 
 /// Runs one validated problem (batch index `index`), computing the selected robustness units.
 pub fn run_problem_with(
-    problem: &Problem,
+    problem: &crate::problem::ValidProblem,
     index: usize,
     selection: Selection,
 ) -> Result<ProblemRun, InputError> {

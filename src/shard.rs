@@ -466,7 +466,9 @@ mod tests {
     #[test]
     fn fingerprint_depends_on_every_problem_and_n() {
         let p: Problem =
-            crate::problem::load_problem(include_str!("../problems/paper-table3.json")).unwrap();
+            crate::problem::load_problem(include_str!("../problems/paper-table3.json"))
+                .unwrap()
+                .into_inner();
         let mut q = p.clone();
         q.limits.distance = 0.61;
         let a = fingerprint(2, &[("a.json", Ok(&p))]);

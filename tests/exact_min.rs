@@ -2,13 +2,13 @@
 //! bisection on feasibility (paper Table 3, n = 1, and Table 4, n = 3).
 
 use psc::design::DesignOutcome;
-use psc::problem::{DesignSpec, Problem, load_problem};
+use psc::problem::{DesignSpec, ValidProblem, load_problem};
 use psc::run::{ProblemResult, prepare, run_problem};
 use psc::search::solve_spec;
 use serde_json::Value;
 
 /// The problem file with every `"tau": "min"` design switched to `tau`.
-fn run_with(file: &str, tau: &str) -> (Problem, ProblemResult) {
+fn run_with(file: &str, tau: &str) -> (ValidProblem, ProblemResult) {
     let text =
         std::fs::read_to_string(format!("{}/problems/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
     let mut v: Value = serde_json::from_str(&text).unwrap();

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 mod common;
 use common::tmp;
 
-fn table3(edit: impl FnOnce(&mut Value)) -> psc::problem::Problem {
+fn table3(edit: impl FnOnce(&mut Value)) -> psc::problem::ValidProblem {
     let text = std::fs::read_to_string(format!(
         "{}/problems/paper-table3.json",
         env!("CARGO_MANIFEST_DIR")
@@ -177,7 +177,7 @@ fn batches_refuse_a_trajectory_file_another_problem_writes() {
         ))
         .unwrap()
     };
-    let loaded = |ps: Vec<psc::problem::Problem>| -> Vec<psc::batch::Loaded> {
+    let loaded = |ps: Vec<psc::problem::ValidProblem>| -> Vec<psc::batch::Loaded> {
         ps.into_iter()
             .enumerate()
             .map(|(i, p)| psc::batch::Loaded {

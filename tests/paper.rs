@@ -172,12 +172,12 @@ fn table4_q_within_ten_percent() {
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap();
-    let mut p = load_problem(&text).unwrap();
+    let mut p = load_problem(&text).unwrap().into_inner();
     p.designs.retain(|d| d.label.ends_with("-max"));
     for d in &mut p.designs {
         d.tau = psc::problem::TauSpec::Seconds(1.99);
     }
-    let r = run_problem(&p).unwrap();
+    let r = run_problem(&psc::problem::ValidProblem::new(p).unwrap()).unwrap();
     for (label, paper) in [
         ("unsmooth-max", 1.036),
         ("semismooth-max", 0.938),

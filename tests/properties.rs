@@ -236,7 +236,7 @@ proptest! {
 }
 
 /// A one-design problem on a tank as `psc run` reads it, with `export` at `rate_hz`.
-fn export_problem(tank: Value, design: Value, rate_hz: f64) -> psc::problem::Problem {
+fn export_problem(tank: Value, design: Value, rate_hz: f64) -> psc::problem::ValidProblem {
     let v = json!({
         "name": "distance",
         "plant": tank,
@@ -278,7 +278,7 @@ fn objective_json(k: u8) -> Option<Value> {
 /// u(T) = d to 1e-9·d and u̇(T) = 0 to 1e-12, and so does the quadrature of ü (the design's
 /// `check` and [`Command::end_state`]). Returns how many designs had a command.
 fn ends_at_the_distance(
-    problem: &psc::problem::Problem,
+    problem: &psc::problem::ValidProblem,
     tag: &str,
 ) -> Result<usize, TestCaseError> {
     let run = psc::run::run_problem_with(problem, 0, psc::shard::Selection::All).unwrap();

@@ -14,7 +14,7 @@ use psc::command::{Command, basis};
 use psc::design::objectives::{self, Energy, Objective, PeakElevation};
 use psc::design::{DesignContext, DesignOutcome, DesignSolution, program, rows};
 use psc::plant::Plant;
-use psc::problem::{DesignSpec, Problem, Smoothness, load_problem};
+use psc::problem::{DesignSpec, Smoothness, ValidProblem, load_problem};
 use psc::reference::Setup;
 use psc::run::{prepare, run_design, run_problem};
 use psc::search::solve_spec;
@@ -23,7 +23,7 @@ use psc::sim;
 const TAU: f64 = 1.6;
 const EXTRA: usize = 8;
 
-fn paper_problem(modes: usize) -> Problem {
+fn paper_problem(modes: usize) -> ValidProblem {
     let text = format!(
         r#"{{ "name": "robust-test",
   "plant": {{ "kind": "suspended_tank",

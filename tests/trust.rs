@@ -474,7 +474,7 @@ fn a_frontier_narrower_than_its_resolution_is_refused() {
     );
     // 200 steps of 1.5e-6 s: above the resolution, accepted; 201 distinct τ.
     let ok = psc::problem::load_problem(&frontier([1.6, 1.6003], 201)).unwrap();
-    let mut taus = ok.frontier.unwrap().tau.taus();
+    let mut taus = ok.frontier.as_ref().unwrap().tau.taus();
     taus.dedup();
     assert_eq!(taus.len(), 201);
     assert!(psc::problem::load_problem(&frontier([1.6, 1.6 + 1.9e-4], 201)).is_err());

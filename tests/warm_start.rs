@@ -10,7 +10,7 @@ use psc::design::{
     objective_from_spec,
 };
 use psc::plant::Plant;
-use psc::problem::{DEFAULT_TAU_GRID, DesignSpec, Problem, TauSpec, load_problem};
+use psc::problem::{DEFAULT_TAU_GRID, DesignSpec, Problem, TauSpec, ValidProblem, load_problem};
 use psc::search::design_degree;
 
 /// Relative agreement of the objective values. The paths differ in more than rounding: each
@@ -23,7 +23,7 @@ const OBJECTIVE: f64 = 1e-7;
 /// minimax design on hw04, an LP with a nearly flat optimal face), below 1e-5 elsewhere.
 const COEFFICIENTS: f64 = 1e-3;
 
-fn problems() -> Vec<(String, Problem)> {
+fn problems() -> Vec<(String, ValidProblem)> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/problems");
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .expect("problems/")

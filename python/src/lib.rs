@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn};
 use psc_core::batch::{self as core_batch, Failure, Loaded, Outcome};
 use psc_core::command::Command;
 use psc_core::error::InputError as CoreInputError;
-use psc_core::problem::{Problem, RobustnessSpec, SweepSpec, load_problem};
+use psc_core::problem::{RobustnessSpec, SweepSpec, ValidProblem, load_problem};
 use psc_core::reference::{Parameter, Setup};
 use psc_core::run::ProblemRun;
 use result::SolveResult;
@@ -150,7 +150,7 @@ fn source(obj: &Bound<'_, PyAny>) -> PyResult<Source> {
 }
 
 /// Parses and validates a problem (a file the way `psc run FILE` reads it).
-fn load(src: &Source) -> Result<Problem, Fail> {
+fn load(src: &Source) -> Result<ValidProblem, Fail> {
     match src {
         Source::Text(t) => load_problem(t).map_err(|e| Fail::Input(e, None)),
         Source::File(p) => {

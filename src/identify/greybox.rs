@@ -16,7 +16,7 @@ use super::record::{Record, STEP_TOLERANCE, TIME_COLUMN, parse_record};
 use crate::command::Command;
 use crate::error::InputError;
 use crate::plant::{Plant, TankParams, TankPlant};
-use crate::problem::{PlantSpec, Problem};
+use crate::problem::{PlantSpec, Problem, ValidProblem};
 use crate::sim::{SimOptions, simulate};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -168,7 +168,7 @@ pub fn held_command(t: &[f64], u: &[f64], dt: f64) -> Command {
 
 /// The command of the problem's design `label` (designed here), or TORB for `torb` when no
 /// design has that label.
-fn design_command(problem: &Problem, label: &str) -> Result<Command, InputError> {
+fn design_command(problem: &ValidProblem, label: &str) -> Result<Command, InputError> {
     let labels: Vec<&str> = problem.designs.iter().map(|d| d.label.as_str()).collect();
     if !labels.contains(&label) {
         if label == "torb" {
@@ -203,7 +203,7 @@ fn design_command(problem: &Problem, label: &str) -> Result<Command, InputError>
 /// record's `u_ddot_m_per_s2` column, or the command of the problem's design `design`.
 pub fn identify_grey_box(
     text: &str,
-    problem: &Problem,
+    problem: &ValidProblem,
     problem_json: &serde_json::Value,
     fit: &[String],
     to: Option<f64>,

@@ -1,7 +1,8 @@
 //! Problem files: the JSON schema (SI units everywhere) and its validation.
 //!
 //! Parsing is strict: unknown fields are rejected, and every error names the JSON
-//! path, the value found and what is allowed. `load_problem` is the one entry point.
+//! path, the value found and what is allowed. `load_problem` is the one entry point; it
+//! returns a [`ValidProblem`], what a run takes.
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -726,6 +727,8 @@ fn default_tolerance_pct() -> f64 {
 mod checks;
 mod count;
 mod parse;
+mod valid;
 mod validate;
 pub use parse::load_problem;
+pub use valid::ValidProblem;
 pub use validate::{validate_factors, validate_problem};

@@ -5,9 +5,8 @@
 //! column; serde loses paths inside internally tagged enums (`plant`, `objective`), which are
 //! recovered from an untyped second parse. The rules then run (`validate_problem`).
 
-use super::Problem;
 use super::checks::{Check, fail, json};
-use super::validate::validate_problem;
+use super::{Problem, ValidProblem};
 use crate::error::InputError;
 use serde_json::Value;
 use serde_path_to_error::Segment;
@@ -15,8 +14,8 @@ use serde_path_to_error::Segment;
 /// Name shown for the document itself when an error has no deeper path.
 const ROOT: &str = "(root)";
 
-/// Parses a problem file strictly and validates it. Every error names the JSON path, the
-/// value found and what is allowed.
+/// Parses a problem file strictly and validates it (a [`ValidProblem`]). Every error names
+/// the JSON path, the value found and what is allowed.
 ///
 /// ```
 /// let bad = r#"{"name": "x",
@@ -27,7 +26,7 @@ const ROOT: &str = "(root)";
 /// assert_eq!(e.path, "plant.frequencies[1]");
 /// assert_eq!(e.value, "-9");
 /// ```
-pub fn load_problem(text: &str) -> Result<Problem, InputError> {
+pub fn load_problem(text: &str) -> Result<ValidProblem, InputError> {
     // The file cap, for text that never was a file (the Python binding's dicts and strings).
     if text.len() as u64 > super::MAX_FILE_BYTES {
         return fail(
@@ -63,8 +62,7 @@ pub fn load_problem(text: &str) -> Result<Problem, InputError> {
             serde_json::to_value(&problem).map_err(|e| InputError::new(ROOT, "", e.to_string()))?;
         check_shapes(v, &canonical, "")?;
     }
-    validate_problem(&problem)?;
-    Ok(problem)
+    ValidProblem::new(problem)
 }
 
 fn kind_of(v: &Value) -> &'static str {

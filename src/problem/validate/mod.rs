@@ -27,7 +27,7 @@ const MAX_LABEL_LEN: usize = 64;
 /// ```
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
 /// let problem = psc::problem::load_problem(&text).unwrap();
-/// let mut p = problem.clone();
+/// let mut p = problem.into_inner();
 /// assert!(psc::problem::validate_problem(&p).is_ok());
 /// // A PSC cruises at v_f: v_f²/a_max = 0.3²/0.9 = 0.1 m must fit in the move.
 /// p.limits.distance = 0.09;
@@ -144,7 +144,9 @@ mod tests {
                {"label": "smooth", "smoothness": "smooth", "tau": "min", "tau_grid": 0.01, "scan": true} ] }"#;
 
     fn paper() -> Problem {
-        load_problem(PAPER).expect("the paper problem is valid")
+        load_problem(PAPER)
+            .expect("the paper problem is valid")
+            .into_inner()
     }
 
     fn error_of(p: &Problem) -> String {
