@@ -2,13 +2,14 @@
 //!
 //! # Architecture
 //!
-//! The modules in data-path order; each may use only those above it (a DAG, no cycles), and
-//! nothing above [`files`] touches the file system or knows about the command line.
+//! The modules in data-path order; each uses only modules above it, so the graph has no
+//! cycle, and nothing above [`files`] touches the file system or knows about the command
+//! line (`tests/architecture.rs` checks all three, and that this table is the README's).
 //!
 //! | module | holds |
 //! |---|---|
 //! | [`interrupt`] | the process-wide cancel flag (Ctrl-C from Python) and progress counters |
-//! | [`numeric`] | small shared helpers (`max_abs`) |
+//! | [`numeric`] | small shared helpers (`max_abs`) and fdlibm's sin/cos kernels (`sin_cos`, one value or four lanes), so that the digits of a swing angle do not depend on the platform's libm |
 //! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
 //! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
 //! | [`plant`] | tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
@@ -18,13 +19,13 @@
 //! | [`reference`](mod@reference) | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
 //! | [`robustness`] | sweeps and grids of Vib%, insensitivity widths, Monte Carlo statistics (`robustness/monte_carlo.rs`) |
 //! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
-//! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`result`] | the result JSON contract (plain data) |
+//! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`frontier`] | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
+//! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
 //! | [`run`] | one problem from spec to result and the simulated responses (orchestration only) |
 //! | [`identify`] | modes (free decay) and tank parameters (grey-box) from a measured record, with 95 % intervals; its own Levenberg–Marquardt (uses `plant`, `sim`, `command`, `problem`, and `run` to design a named command; nothing in the design path uses it) |
-//! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
 //! | [`report`] | JSON, Markdown, CSV and SVG renderings of a run (figures draw its `run::Responses`); sampled trajectories (`export`) |
 //! | [`batch`] | many problem files: collisions, isolated runs, outputs, shard and merge |
 //! | [`cli`] | argument parsing (clap) and dispatch |
@@ -36,22 +37,40 @@
 //! function in `report/` called from `report::write_all` (and its file name in
 //! `problem::output_files`, so that batches can refuse collisions).
 //!
-//! ```
-//! // The paper's Table 3 unsmooth command: n = 1, smallest manoeuvre time on the 0.01 s grid.
-//! let problem = psc::problem::load_problem(r#"{
-//!     "name": "table3",
-//!     "plant": {"kind": "suspended_tank",
-//!               "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
-//!               "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 1},
-//!     "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
-//!     "designs": [{"label": "unsmooth", "smoothness": "unsmooth", "tau": "min"}]
-//! }"#).unwrap();
-//! let result = psc::run::run_problem(&problem).unwrap();
-//! let d = &result.designs[0];
-//! assert_eq!(d.status, psc::result::DesignStatus::Ok);
-//! assert!((d.manoeuvre_time.unwrap() - 3.32).abs() < 1e-9);
-//! let a = d.coefficients.as_ref().unwrap(); // monomial a_k, t in s (output only)
-//! assert!((a[0] - 0.8596).abs() < 1e-4 && (a[4] - 8.769).abs() < 2e-3);
+//! # Use from Rust
+//!
+//! [`prelude`] holds what a program needs: load (and validate) a problem, run it, read the
+//! result. This example is the README's (a test checks that the two are the same text):
+//!
+//! ```rust
+//! use psc::prelude::*;
+//!
+//! fn main() -> Result<(), InputError> {
+//!     // The paper's Table 3 unsmooth command: n = 1, smallest manoeuvre time on the 0.01 s grid.
+//!     let problem: ValidProblem = load_problem(
+//!         r#"{
+//!         "name": "table3",
+//!         "plant": {"kind": "suspended_tank",
+//!                   "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+//!                   "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 1},
+//!         "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+//!         "designs": [{"label": "unsmooth", "smoothness": "unsmooth", "tau": "min"}]
+//!     }"#,
+//!     )?;
+//!     let result: ProblemResult = run_problem(&problem)?;
+//!     let d: &DesignResult = &result.designs[0];
+//!     assert_eq!(d.status, DesignStatus::Ok);
+//!     assert!((d.manoeuvre_time.unwrap() - 3.32).abs() < 1e-9); // T = τ + d/v_f (s)
+//!     let a = d.coefficients.as_ref().unwrap(); // monomial a_k, t in s (output only)
+//!     assert!((a[0] - 0.8596).abs() < 1e-4 && (a[4] - 8.769).abs() < 2e-3);
+//!
+//!     // To change a loaded problem, take it out, edit it, and validate it again.
+//!     let mut edited: Problem = problem.into_inner();
+//!     edited.limits.distance = 0.09; // shorter than v_f²/a_max = 0.1 m
+//!     let e: InputError = ValidProblem::new(edited).unwrap_err();
+//!     assert_eq!(e.path, "limits.max_velocity");
+//!     Ok(())
+//! }
 //! ```
 
 // Index loops mirror the paper's sums (Σ_i m_i l_i …) and keep several arrays in step.
@@ -79,3 +98,15 @@ pub mod run;
 pub mod search;
 pub mod shard;
 pub mod sim;
+
+/// What a Rust program needs: [`load_problem`](problem::load_problem) (parse and validate),
+/// [`ValidProblem`](problem::ValidProblem), [`run_problem`](run::run_problem), the result
+/// types it reads and the input error. Everything else stays in its module.
+pub mod prelude {
+    pub use crate::error::InputError;
+    pub use crate::problem::{Problem, ValidProblem, load_problem};
+    pub use crate::result::{
+        BaselineResult, DesignResult, DesignStatus, MetricsOut, ProblemResult,
+    };
+    pub use crate::run::run_problem;
+}
