@@ -252,6 +252,7 @@ class FileStatus(TypedDict):
     status: FileStatusName
     designs: Optional[int]
     error: Optional[str]
+    error_path: Optional[str]
 
 class Summary(TypedDict):
     total: int

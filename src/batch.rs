@@ -39,8 +39,8 @@ pub struct Loaded {
 /// Why a problem produced no result.
 #[derive(Debug, Clone)]
 pub enum Failure {
-    /// The input is at fault (exit 2).
-    BadInput(String),
+    /// The input is at fault (exit 2): the structured error, its JSON path kept.
+    BadInput(InputError),
     /// psc is at fault (exit 1): a panic or an output that cannot be written.
     Internal(String),
 }
@@ -173,17 +173,16 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "panic".into())
 }
 
-/// Runs `work`, catching a panic inside: `Ok` holds the run or its bad input (the structured
-/// error, for callers such as the Python binding), `Err` the message of an internal failure.
-fn caught(
-    work: impl FnOnce() -> Result<ProblemRun, InputError>,
-) -> Result<Result<ProblemRun, InputError>, String> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)).map_err(|p| {
-        format!(
+/// Runs `work`, catching a panic inside: the run, or why there is none (its bad input, the
+/// structured error for callers such as the Python binding, or an internal failure).
+fn caught(work: impl FnOnce() -> Result<ProblemRun, InputError>) -> Result<ProblemRun, Failure> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+        Ok(run) => run.map_err(Failure::BadInput),
+        Err(p) => Err(Failure::Internal(format!(
             "internal error (a bug in psc, please report it): {}",
             panic_text(p.as_ref())
-        )
-    })
+        ))),
+    }
 }
 
 /// Runs one problem, catching a panic inside (see `caught`).
@@ -191,7 +190,7 @@ pub fn run_caught(
     problem: &ValidProblem,
     index: usize,
     selection: Selection,
-) -> Result<Result<ProblemRun, InputError>, String> {
+) -> Result<ProblemRun, Failure> {
     caught(|| run_problem_with(problem, index, selection))
 }
 
@@ -206,11 +205,10 @@ fn isolated(work: impl FnOnce() -> Result<ProblemRun, InputError>) -> Outcome {
     outcome(caught(work))
 }
 
-fn outcome(r: Result<Result<ProblemRun, InputError>, String>) -> Outcome {
+fn outcome(r: Result<ProblemRun, Failure>) -> Outcome {
     match r {
-        Ok(Ok(run)) => Outcome::Done(Box::new(run)),
-        Ok(Err(e)) => Outcome::Failed(Failure::BadInput(e.to_string())),
-        Err(e) => Outcome::Failed(Failure::Internal(e)),
+        Ok(run) => Outcome::Done(Box::new(run)),
+        Err(f) => Outcome::Failed(f),
     }
 }
 
@@ -223,7 +221,7 @@ pub fn run_all<F: Fn() + Sync>(loaded: &[Loaded], selection: Selection, tick: F)
         .map(|(i, l)| {
             let o = match &l.problem {
                 Ok(p) => run_isolated(p, i, selection),
-                Err(e) => Outcome::Failed(Failure::BadInput(e.to_string())),
+                Err(e) => Outcome::Failed(Failure::BadInput(e.clone())),
             };
             tick();
             o
@@ -420,6 +418,12 @@ mod tests {
             _ => panic!("expected an internal failure"),
         }
         let o = isolated(|| Err(InputError::new("plant", "", "bad")));
-        assert!(matches!(o, Outcome::Failed(Failure::BadInput(m)) if m == "plant: bad"));
+        let Outcome::Failed(Failure::BadInput(e)) = o else {
+            panic!("expected bad input")
+        };
+        assert_eq!(
+            (e.path.as_str(), e.to_string()),
+            ("plant", "plant: bad".into())
+        );
     }
 }

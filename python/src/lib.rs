@@ -348,9 +348,12 @@ fn run_problem(
     let progress = Progress::new(py, progress)?;
     compute(py, &progress, || -> Result<ProblemRun, Fail> {
         let p = load(&src)?;
-        let run = in_pool(threads, || core_batch::run_caught(&p, 0, Selection::All))?
-            .map_err(Fail::Internal)?
-            .map_err(|e| Fail::Input(e, file_of(&src)))?;
+        let run = in_pool(threads, || core_batch::run_caught(&p, 0, Selection::All))?.map_err(
+            |f| match f {
+                Failure::BadInput(e) => Fail::Input(e, file_of(&src)),
+                Failure::Internal(m) => Fail::Internal(m),
+            },
+        )?;
         if let Some(dir) = &out {
             psc_core::report::write_all(dir, &run, timings).map_err(Fail::Internal)?;
         }
@@ -473,8 +476,16 @@ fn shard_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(usize, usize)>>
     }
 }
 
-/// One problem file of a batch: (file name, path, status, design count, error message).
-type FileStatus = (String, String, &'static str, Option<usize>, Option<String>);
+/// One problem file of a batch: (file name, path, status, design count, error message, the
+/// JSON path of a bad input).
+type FileStatus = (
+    String,
+    String,
+    &'static str,
+    Option<usize>,
+    Option<String>,
+    Option<String>,
+);
 
 /// What a batch or merge did, before it becomes a dict.
 struct Summary {
@@ -493,10 +504,12 @@ fn summarise(
         .iter()
         .zip(outcomes)
         .map(|(l, o)| {
-            let (status, designs, error) = match o {
-                Outcome::Done(r) => ("ok", Some(r.result.designs.len()), None),
-                Outcome::Failed(Failure::BadInput(e)) => ("bad_input", None, Some(e.clone())),
-                Outcome::Failed(Failure::Internal(e)) => ("internal", None, Some(e.clone())),
+            let (status, designs, error, error_path) = match o {
+                Outcome::Done(r) => ("ok", Some(r.result.designs.len()), None, None),
+                Outcome::Failed(Failure::BadInput(e)) => {
+                    ("bad_input", None, Some(e.to_string()), Some(e.path.clone()))
+                }
+                Outcome::Failed(Failure::Internal(e)) => ("internal", None, Some(e.clone()), None),
             };
             (
                 l.label.clone(),
@@ -504,6 +517,7 @@ fn summarise(
                 status,
                 designs,
                 error,
+                error_path,
             )
         })
         .collect();
@@ -523,13 +537,14 @@ fn summary_dict<'py>(py: Python<'py>, s: Summary) -> PyResult<Bound<'py, PyDict>
     d.set_item("internal", count("internal"))?;
     d.set_item("out", &s.out)?;
     let files = PyList::empty(py);
-    for (label, path, status, designs, error) in &s.files {
+    for (label, path, status, designs, error, error_path) in &s.files {
         let f = PyDict::new(py);
         f.set_item("file", label)?;
         f.set_item("path", path)?;
         f.set_item("status", *status)?;
         f.set_item("designs", *designs)?;
         f.set_item("error", error.as_deref())?;
+        f.set_item("error_path", error_path.as_deref())?;
         files.append(f)?;
     }
     d.set_item("files", files)?;
@@ -546,7 +561,8 @@ fn summary_dict<'py>(py: Python<'py>, s: Summary) -> PyResult<Bound<'py, PyDict>
 ///
 /// Returns a summary: {'total', 'ok', 'bad_input', 'internal': counts, 'out': str,
 /// 'files': [{'file', 'path', 'status' ('ok' | 'bad_input' | 'internal'), 'designs' (count or
-/// None), 'error' (message or None)}], 'written': [file names]}. A bad or failing problem file
+/// None), 'error' (message or None), 'error_path' (a bad input's JSON path, as
+/// psc.InputError.path, or None)}], 'written': [file names]}. A bad or failing problem file
 /// is reported there (the others still run), as the command line does in SUMMARY.md.
 /// Raises psc.BatchError before anything runs when no problem file is found or two problems
 /// would write the same file (or one is named SUMMARY or MANIFEST), and psc.InternalError when

@@ -282,6 +282,23 @@ def test_batch_reports_bad_files_and_refuses_collisions(tmp_path):
         psc.batch([tmp_path / "nothing-here"], tmp_path / "out3")
 
 
+def test_batch_keeps_the_path_of_a_bad_input(tmp_path):
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    problem = json.loads(TABLE3.read_text())
+    shutil.copy(TABLE3, inputs / "a.json")
+    problem["name"] = "b"
+    problem["limits"]["distance"] = -0.6
+    (inputs / "b.json").write_text(json.dumps(problem))
+    s = psc.batch(inputs, tmp_path / "out")
+    ok, bad = s["files"]
+    assert (ok["status"], ok["error"], ok["error_path"]) == ("ok", None, None)
+    assert (bad["status"], bad["error_path"]) == ("bad_input", "limits.distance")
+    with pytest.raises(psc.InputError) as e:
+        psc.run(problem)
+    assert bad["error"] == str(e.value) and e.value.path == bad["error_path"]
+
+
 def test_shards_merge_to_the_unsharded_batch(tmp_path):
     files = [TABLE3, TABLE4_N3]
     whole = psc.batch(files, tmp_path / "whole")
