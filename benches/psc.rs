@@ -53,7 +53,7 @@ fn min_tau_design(modes: usize, smooth: &str) -> (Setup, DesignSolution) {
         &format!(r#"{{"label": "d", "smoothness": "{smooth}", "tau": "min"}}"#),
     );
     let setup = prepare(&p).unwrap();
-    let (out, _, _) = solve_spec(&setup, &p.designs[0]).unwrap();
+    let out = solve_spec(&setup, &p.designs[0]).unwrap().outcome;
     match out {
         DesignOutcome::Ok(sol) => (setup, sol),
         DesignOutcome::Infeasible { reason, .. } => {
@@ -175,7 +175,7 @@ fn robust_objectives(c: &mut Criterion) {
     let setup = prepare(&p).unwrap();
     for spec in p.designs.iter().filter(|d| d.objective.is_some()) {
         let name = spec.label.as_str();
-        let (out, _, _) = solve_spec(&setup, spec).unwrap();
+        let out = solve_spec(&setup, spec).unwrap().outcome;
         match &out {
             DesignOutcome::Ok(s) => eprintln!(
                 "robust_design {name} ({}): ok, objective value {:?}, clarabel {:?}",
@@ -314,7 +314,7 @@ fn monte_carlo(c: &mut Criterion) {
         .unwrap(),
     );
     let setup = prepare(&p).unwrap();
-    let (out, _, _) = solve_spec(&setup, &p.designs[0]).unwrap();
+    let out = solve_spec(&setup, &p.designs[0]).unwrap().outcome;
     let DesignOutcome::Ok(sol) = out else {
         panic!("tau = 1.6 s is feasible")
     };

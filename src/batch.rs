@@ -8,10 +8,7 @@ use crate::files::{self, MANIFEST, write_atomic};
 use crate::problem::{MAX_FILE_BYTES, Problem, load_problem, output_files};
 use crate::report;
 use crate::robustness::SweepShape;
-use crate::run::{
-    ProblemRun, attach_frontier, attach_robustness, frontier_commands, run_problem_with,
-    sweep_commands,
-};
+use crate::run::{ProblemRun, run_problem_with};
 use crate::shard::{self, ReadShard, Selection, ShardFile};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -377,12 +374,8 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(Vec<Loaded>, Vec<Outcome>), String> 
             continue;
         };
         let shape = SweepShape::new(spec);
-        let main = sweep_commands(&run.result).len();
-        let frontier = run
-            .result
-            .frontier
-            .as_ref()
-            .map_or(0, |f| frontier_commands(f).len());
+        let main = run.model.robustness_commands().len();
+        let frontier = run.model.frontier_commands().len();
         let per: Vec<usize> =
             shard::unit_layout(main, shape.unit_count(), frontier, shape.sweep_unit_count())
                 .into_iter()
@@ -392,12 +385,13 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(Vec<Loaded>, Vec<Outcome>), String> 
             .map_err(|e| format!("{}: {e}", loaded[i].label))?;
         let (main_values, frontier_values) = values.split_at(main);
         let reports = main_values.iter().map(|v| shape.assemble(v)).collect();
-        attach_robustness(&mut run.result, reports);
+        run.model.attach_robustness(reports);
         let widths = frontier_values
             .iter()
             .map(|v| crate::result::Widths::from_bands(&shape.sweep_widths(v)))
             .collect();
-        attach_frontier(&mut run.result, widths);
+        run.model.attach_frontier(widths);
+        run.result = run.model.result();
     }
     Ok((loaded, outcomes))
 }

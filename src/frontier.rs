@@ -9,7 +9,6 @@
 //! widths are the first `SweepShape::sweep_unit_count` units of each
 //! point's command, after the robustness block's units (see [`crate::shard::Selection`]).
 
-use crate::command::Command;
 use crate::reference::Parameter;
 use crate::result::{BaselineResult, FrontierOut, FrontierPoint, ParetoOut, ParetoPoint, Widths};
 use crate::robustness::RobustnessOut;
@@ -78,16 +77,6 @@ impl ParetoOut {
             Parameter::Depth => self.depth.as_ref(),
             Parameter::CableLength => self.cable_length.as_ref(),
             Parameter::Frequency => self.frequency.as_ref(),
-        }
-    }
-}
-
-impl FrontierPoint {
-    /// The command of a point with a solution.
-    pub fn command(&self) -> Option<Command> {
-        match (&self.basis_coefficients, self.cruise_time) {
-            (Some(c), Some(tc)) => Some(Command::psc(c, self.tau, tc)),
-            _ => None,
         }
     }
 }

@@ -20,6 +20,7 @@
 //! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
 //! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`result`] | the result JSON contract (plain data) |
+//! | [`model`] | the typed model between the stages (`SolvedDesign`, `SolvedProblem`: the commands themselves, enums for objective and basis); the result contract is built from it at the edge |
 //! | [`frontier`] | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
 //! | [`run`] | one problem from spec to result and the simulated responses (orchestration only) |
@@ -68,6 +69,7 @@ pub mod files;
 pub mod frontier;
 pub mod identify;
 pub mod interrupt;
+pub mod model;
 pub mod numeric;
 pub mod plant;
 pub mod problem;

@@ -398,9 +398,6 @@ pub struct FrontierPoint {
     #[serde(serialize_with = "ser_opt_time")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub manoeuvre_time: Option<f64>,
-    /// Cruise time t_c (s): with τ and the coefficients it rebuilds the command.
-    #[serde(skip)]
-    pub cruise_time: Option<f64>,
     /// The basis of `basis_coefficients`.
     pub basis: String,
     /// The solution: ü on the acceleration stage in the basis.

@@ -4,15 +4,18 @@
 //! [`crate::reference`], the τ policy [`crate::search`], the work-unit slicing [`crate::shard`].
 
 use crate::command::shapers::{self, Shaper, ShaperKind};
-use crate::command::{self, Command, basis};
-use crate::design::{self, DesignOutcome, DesignSolution, objective_from_spec};
+use crate::command::{self, Command};
+use crate::design::{self, DesignOutcome, DesignSolution};
 use crate::error::InputError;
+use crate::model::{
+    Basis, Commanded, DesignObjective, SolvedBaseline, SolvedDesign, SolvedFrontier, SolvedProblem,
+};
 use crate::plant::Plant;
 use crate::problem::Problem;
 use crate::reference::{Baseline, Reference, ReferenceKind, Setup, max_abs};
 pub use crate::result::*;
 use crate::robustness::{SweepPlan, UnitValue};
-use crate::search::{design_degree, solve_spec};
+use crate::search::{SearchReport, design_degree, solve_spec};
 use crate::shard::Selection;
 use crate::sim::{Continued, Metrics, SimError, SimOptions, Trajectory};
 
@@ -143,12 +146,14 @@ pub fn run_problem(problem: &Problem) -> Result<ProblemResult, InputError> {
     run_problem_with(problem, 0, Selection::All).map(|r| r.result)
 }
 
-/// A problem's result, the setup that produced it, the simulated responses the figures draw
-/// and, for a shard, the values of its units: (command, unit, value).
+/// A problem's result, the setup and the typed model that produced it, the simulated
+/// responses the figures draw and, for a shard, the values of its units: (command, unit, value).
 pub struct ProblemRun {
     /// The plants and references the run used.
     pub setup: Setup,
-    /// The result (the JSON contract).
+    /// What the stages produced: the designs, their commands, the baselines, the frontier.
+    pub model: SolvedProblem,
+    /// The result (the JSON contract), built from `model`.
     pub result: ProblemResult,
     /// A shard's unit values (empty for `Selection::All` and `Nothing`).
     pub units: Vec<(usize, usize, UnitValue)>,
@@ -207,16 +212,12 @@ impl ExportPoints {
 fn export_trajectory(
     setup: &Setup,
     spec: &crate::problem::DesignSpec,
-    design: &DesignResult,
+    design: &SolvedDesign,
     response: Option<&Continued>,
 ) -> Option<Result<ExportPoints, SimError>> {
     let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
     let response = response?;
-    let cmd = Command::psc(
-        design.basis_coefficients.as_ref()?,
-        design.tau?,
-        design.cruise_time?,
-    );
+    let cmd = design.command()?;
     let opts = SimOptions {
         dt: 1.0 / rate_hz,
         ..setup.opts
@@ -225,38 +226,9 @@ fn export_trajectory(
     Some(if opts.dt == setup.opts.dt {
         Ok(ExportPoints::of(&response.manoeuvre, n))
     } else {
-        crate::sim::simulate(&setup.sim_plant, &setup.sim_ss, &cmd, true, opts)
+        crate::sim::simulate(&setup.sim_plant, &setup.sim_ss, cmd, true, opts)
             .map(|tr| ExportPoints::of(&tr, n))
     })
-}
-
-/// The commands robustness is evaluated on, in unit order.
-pub(crate) fn sweep_commands(result: &ProblemResult) -> Vec<Command> {
-    let designs =
-        result
-            .designs
-            .iter()
-            .filter_map(|d| match (&d.basis_coefficients, d.tau, d.cruise_time) {
-                (Some(c), Some(tau), Some(tc)) => Some(Command::psc(c, tau, tc)),
-                _ => None,
-            });
-    designs
-        .chain(
-            result
-                .baselines
-                .iter()
-                .map(|b| Command::from_steps(&b.steps)),
-        )
-        .collect()
-}
-
-/// The commands of the frontier points that have one, in unit order
-/// ([`crate::frontier::commanded_points`]).
-pub(crate) fn frontier_commands(f: &FrontierOut) -> Vec<Command> {
-    crate::frontier::commanded_points(f)
-        .into_iter()
-        .filter_map(|(fi, pi)| f.families[fi].points[pi].command())
-        .collect()
 }
 
 /// The widths of every frontier command: each band grown from nominal
@@ -279,33 +251,6 @@ fn frontier_widths(
         .collect()
 }
 
-/// Completes the frontier of a result whose robustness is attached: the commanded points'
-/// widths (in [`frontier_commands`] order), the baselines and the Pareto sets.
-pub(crate) fn attach_frontier(result: &mut ProblemResult, widths: Vec<crate::result::Widths>) {
-    if let Some(mut f) = result.frontier.take() {
-        crate::frontier::complete(&mut f, widths, &result.baselines);
-        result.frontier = Some(f);
-    }
-}
-
-/// Fills `robustness` of every design with a solution, then every baseline, from per-command reports.
-pub(crate) fn attach_robustness(
-    result: &mut ProblemResult,
-    reports: Vec<crate::robustness::RobustnessOut>,
-) {
-    let mut reports = reports.into_iter();
-    for d in result
-        .designs
-        .iter_mut()
-        .filter(|d| d.basis_coefficients.is_some())
-    {
-        d.robustness = reports.next();
-    }
-    for b in result.baselines.iter_mut() {
-        b.robustness = reports.next();
-    }
-}
-
 /// Runs one validated problem (batch index `index`), computing the selected robustness units.
 pub fn run_problem_with(
     problem: &Problem,
@@ -315,7 +260,7 @@ pub fn run_problem_with(
     use rayon::prelude::*;
     let setup = prepare(problem)?;
     crate::interrupt::plan(problem.designs.len());
-    let solved: Vec<Solved> = problem
+    let solved: Vec<Pending> = problem
         .designs
         .par_iter()
         .map(|d| {
@@ -328,29 +273,29 @@ pub fn run_problem_with(
     let horizon = setup.response_horizon(
         solved
             .iter()
-            .filter_map(|s| Some(s.1.as_ref()?.1.duration()))
+            .filter_map(|s| Some(s.solved.as_ref()?.1.duration()))
             .fold(setup.torb_cmd.duration(), f64::max),
     );
-    let (designs, design_responses): (Vec<DesignResult>, Vec<Option<Continued>>) = solved
+    let (designs, design_responses): (Vec<SolvedDesign>, Vec<Option<Continued>>) = solved
         .into_par_iter()
-        .map(|(r, sol)| finish_design(&setup, r, sol, Some(horizon)))
+        .map(|p| finish_design(&setup, p, Some(horizon)))
         .collect::<Result<Vec<_>, _>>()?
         .into_iter()
         .unzip();
-    let baselines: Vec<BaselineResult> = setup
+    let baselines: Vec<SolvedBaseline> = setup
         .baselines
         .iter()
         .map(|b| run_baseline(&setup, b))
         .collect::<Result<_, _>>()?;
     let (torb_metrics, torb_response) = metrics_and_response(&setup, &setup.torb_cmd, horizon)?;
-    let mut result = problem_result(&setup, torb_metrics, designs, baselines);
+    let mut model = problem_result(&setup, torb_metrics, designs, baselines);
     if let Some(f) = &problem.frontier {
-        result.frontier = Some(run_frontier(&setup, f)?);
+        model.frontier = Some(run_frontier(&setup, f)?);
     }
     let exports = (problem
         .designs
         .iter()
-        .zip(&result.designs)
+        .zip(&model.designs)
         .zip(&design_responses))
     .map(|((spec, d), r)| export_trajectory(&setup, spec, d, r.as_ref()))
     .collect();
@@ -368,11 +313,9 @@ pub fn run_problem_with(
         && selection != Selection::Nothing
     {
         let plan = SweepPlan::new(&setup, spec)?;
-        let cmds = sweep_commands(&result);
-        let frontier_cmds = result
-            .frontier
-            .as_ref()
-            .map_or(Vec::new(), frontier_commands);
+        // Owned: the reports are attached to the model below.
+        let cmds: Vec<Command> = model.robustness_commands().into_iter().cloned().collect();
+        let frontier_cmds = model.frontier_commands().to_vec();
         let layout = crate::shard::unit_layout(
             cmds.len(),
             plan.shape.unit_count(),
@@ -399,14 +342,14 @@ pub fn run_problem_with(
             }
         }
         if selection == Selection::All {
-            attach_robustness(&mut result, reports);
+            model.attach_robustness(reports);
         }
-        if result.frontier.is_some() {
+        if model.frontier.is_some() {
             match selection {
                 Selection::All => {
                     let widths = frontier_widths(&plan, &frontier_cmds)?;
                     crate::interrupt::done(frontier_cmds.len());
-                    attach_frontier(&mut result, widths);
+                    model.attach_frontier(widths);
                 }
                 _ => {
                     for (fi, cmd) in frontier_cmds.iter().enumerate() {
@@ -428,7 +371,8 @@ pub fn run_problem_with(
     }
     Ok(ProblemRun {
         setup,
-        result,
+        result: model.result(),
+        model,
         units,
         responses,
     })
@@ -437,13 +381,12 @@ pub fn run_problem_with(
 fn problem_result(
     setup: &Setup,
     torb_metrics: MetricsOut,
-    designs: Vec<DesignResult>,
-    baselines: Vec<BaselineResult>,
-) -> ProblemResult {
+    designs: Vec<SolvedDesign>,
+    baselines: Vec<SolvedBaseline>,
+) -> SolvedProblem {
     let problem = &setup.problem;
-    ProblemResult {
+    SolvedProblem {
         name: problem.name.clone(),
-        psc_version: env!("CARGO_PKG_VERSION").to_string(),
         plant: plant_summary(&setup.plant),
         simulation: SimulationSummary {
             coordinates: setup.sim_plant.coordinates(),
@@ -497,7 +440,7 @@ pub(crate) const SHAPER_V_TOL: f64 = 0.05;
 /// A classical shaper designed on every natural frequency of the design plant (multi-mode by
 /// convolution), applied to TORB. Damping ratios: a modal plant's own; a tank's liquid damping
 /// for its sloshing-dominated modes (all but the first); zero otherwise.
-pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<BaselineResult, SimError> {
+pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<SolvedBaseline, SimError> {
     let all = setup.plant.vib_frequencies();
     let freqs: Vec<f64> = b.modes.iter().map(|&m| all[m]).collect();
     let zeta = |m: usize| setup.problem.plant.shaper_damping(m).map_or(0.0, |z| z.0);
@@ -511,7 +454,7 @@ pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<BaselineResult
     let steps = shaper.shape_steps(&command::torb_steps(&setup.problem.limits));
     let cmd = Command::from_steps(&steps);
     let lin = crate::sim::simulate_final(&setup.plant, &setup.ss, &cmd, false, setup.opts)?;
-    Ok(BaselineResult {
+    let out = BaselineResult {
         label: b.label.clone(),
         modes: (!b.all_modes).then(|| b.modes.clone()),
         manoeuvre_time: cmd.duration(),
@@ -528,7 +471,8 @@ pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<BaselineResult
         design_frequencies: freqs,
         steps,
         robustness: None,
-    })
+    };
+    Ok(SolvedBaseline { out, command: cmd })
 }
 
 pub(crate) fn plant_summary(plant: &Plant) -> PlantSummary {
@@ -554,41 +498,22 @@ pub(crate) fn plant_summary(plant: &Plant) -> PlantSummary {
     }
 }
 
-/// A design result with nothing solved yet (status `ok` until the outcome says otherwise).
-fn empty_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> DesignResult {
-    let objective = objective_from_spec(spec.objective.as_ref());
-    DesignResult {
-        label: spec.label.clone(),
+/// A design with nothing solved yet (status `ok` until the outcome says otherwise).
+fn unsolved(
+    setup: &Setup,
+    spec: &crate::problem::DesignSpec,
+    search: SearchReport,
+) -> SolvedDesign {
+    SolvedDesign {
+        spec: spec.clone(),
+        objective: DesignObjective::of(spec),
+        basis: Basis::Legendre,
+        coefficient_count: design_degree(&setup.plant, spec) + 1,
         status: DesignStatus::Ok,
         reason: None,
-        smoothness: spec.smoothness.name().into(),
-        objective: if spec.extra_degrees == 0 && spec.objective.is_none() {
-            "none (square system: the exact rows fix every coefficient)".into()
-        } else {
-            objective.name()
-        },
-        extra_degrees: spec.extra_degrees,
-        coefficient_count: design_degree(&setup.plant, spec) + 1,
-        tau: None,
-        smallest_feasible_tau: None,
-        manoeuvre_time: None,
-        cruise_time: None,
-        accel_distance: None,
-        coefficients: None,
-        basis: basis::BASIS_NAME.into(),
-        basis_coefficients: None,
-        max_abs_acceleration: None,
-        max_abs_jerk: None,
-        jerk_steps: false,
-        acceleration_bound: None,
-        linear_residual: None,
-        row_residual: None,
-        metrics: None,
-        check: None,
-        feasible_range: None,
-        tau_search: None,
+        search,
         solver: None,
-        objective_value: None,
+        commanded: None,
         robustness: None,
     }
 }
@@ -653,56 +578,67 @@ fn check_design(
     ))
 }
 
-/// Designs one command of a problem (τ policy, solve, simulated check); its simulation ends at T.
+/// Designs one command of a problem (τ policy, solve, simulated check); its simulation ends at
+/// T. The typed model: [`SolvedDesign::result`] is its result.
+pub fn design(
+    setup: &Setup,
+    spec: &crate::problem::DesignSpec,
+) -> Result<SolvedDesign, InputError> {
+    Ok(finish_design(setup, solve_design(setup, spec)?, None)?.0)
+}
+
+/// [`design`]'s result.
 pub fn run_design(
     setup: &Setup,
     spec: &crate::problem::DesignSpec,
 ) -> Result<DesignResult, InputError> {
-    let (r, sol) = solve_design(setup, spec)?;
-    Ok(finish_design(setup, r, sol, None)?.0)
+    Ok(design(setup, spec)?.result())
 }
 
-/// A design result before its simulation, and its solution and command where it has one.
-type Solved = (DesignResult, Option<(DesignSolution, Command)>);
+/// A design before its simulation, and its solution and command where it has one.
+struct Pending {
+    design: SolvedDesign,
+    solved: Option<(DesignSolution, Command)>,
+}
 
 /// The τ policy and the solve of one design (an infeasible one is complete here).
-fn solve_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> Result<Solved, InputError> {
-    let (outcome, search, smallest) = solve_spec(setup, spec)?;
-    let mut r = empty_design(setup, spec);
-    r.smallest_feasible_tau = smallest;
-    if let Some([lo, hi]) = search.as_ref().and_then(|s| s.feasible_times) {
-        r.feasible_range = Some([round_time(lo), round_time(hi)]);
-    }
-    r.tau_search = search;
-    Ok(solved(setup, r, outcome))
+fn solve_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> Result<Pending, InputError> {
+    let s = solve_spec(setup, spec)?;
+    Ok(pending(setup, unsolved(setup, spec, s.search), s.outcome))
 }
 
-/// A design result and its solution and command, from the outcome of its solve (an
-/// infeasible one is complete here).
-fn solved(setup: &Setup, mut r: DesignResult, outcome: DesignOutcome) -> Solved {
+/// A design and its solution and command, from the outcome of its solve (an infeasible one is
+/// complete here).
+fn pending(setup: &Setup, mut design: SolvedDesign, outcome: DesignOutcome) -> Pending {
     let sol: DesignSolution = match outcome {
         DesignOutcome::Ok(s) => s,
         DesignOutcome::Infeasible { reason, solver, .. } => {
-            r.status = DesignStatus::Infeasible;
-            r.reason = Some(reason);
-            r.solver = solver.map(solver_out);
-            return (r, None);
+            design.status = DesignStatus::Infeasible;
+            design.reason = Some(reason);
+            design.solver = solver;
+            return Pending {
+                design,
+                solved: None,
+            };
         }
     };
     let v_f = setup.problem.limits.max_velocity;
     let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
-    (r, Some((sol, cmd)))
+    Pending {
+        design,
+        solved: Some((sol, cmd)),
+    }
 }
 
 /// The simulation (to `horizon` where given) and the check of a solved design, and its numbers.
 fn finish_design(
     setup: &Setup,
-    mut r: DesignResult,
-    solved: Option<(DesignSolution, Command)>,
+    pending: Pending,
     horizon: Option<f64>,
-) -> Result<(DesignResult, Option<Continued>), SimError> {
+) -> Result<(SolvedDesign, Option<Continued>), SimError> {
+    let Pending { mut design, solved } = pending;
     let Some((sol, cmd)) = solved else {
-        return Ok((r, None));
+        return Ok((design, None));
     };
     let v_f = setup.problem.limits.max_velocity;
     let (metrics, response) = match horizon {
@@ -722,8 +658,8 @@ fn finish_design(
         } else {
             String::new()
         };
-        r.status = DesignStatus::CheckFailed;
-        r.reason = Some(format!(
+        design.status = DesignStatus::CheckFailed;
+        design.reason = Some(format!(
             "simulated check failed: linear residual {:.3e} of TORB's (allowed {:.1e}), nonlinear Vib% {:.3} on the design plant (allowed {}){distance}",
             check.linear_residual_rel,
             check.max_linear_residual,
@@ -731,23 +667,17 @@ fn finish_design(
             check.max_vib_pct
         ));
     }
-    r.check = Some(check);
-    r.tau = Some(sol.tau);
-    r.manoeuvre_time = Some(sol.manoeuvre_time(v_f));
-    r.cruise_time = Some(sol.cruise_time(v_f));
-    r.accel_distance = Some(sol.accel_distance);
-    r.coefficients = Some(basis::to_monomial_seconds(&sol.coefficients, sol.tau));
-    r.basis_coefficients = Some(sol.coefficients.clone());
-    r.max_abs_acceleration = Some(sol.max_abs_acceleration);
-    r.max_abs_jerk = Some(design::max_abs_jerk(&sol.coefficients, sol.tau).0);
-    r.jerk_steps = r.smoothness == crate::problem::Smoothness::Unsmooth.name();
-    r.acceleration_bound = Some(sol.bound_assurance.clone());
-    r.linear_residual = Some(lin_res);
-    r.row_residual = Some(sol.row_residual);
-    r.metrics = Some(metrics);
-    r.solver = sol.solver.clone().map(solver_out);
-    r.objective_value = sol.objective_value;
-    Ok((r, response))
+    design.solver = sol.solver.clone();
+    design.commanded = Some(Commanded {
+        cruise_time: sol.cruise_time(v_f),
+        manoeuvre_time: sol.manoeuvre_time(v_f),
+        solution: sol,
+        command: cmd,
+        metrics,
+        check,
+        linear_residual: lin_res,
+    });
+    Ok((design, response))
 }
 
 /// Every design of the problem solved at each τ of the frontier (in parallel), simulated and
@@ -756,42 +686,31 @@ fn finish_design(
 fn run_frontier(
     setup: &Setup,
     spec: &crate::problem::FrontierSpec,
-) -> Result<FrontierOut, InputError> {
+) -> Result<SolvedFrontier, InputError> {
     use rayon::prelude::*;
     let taus = spec.tau.taus();
     let designs = &setup.problem.designs;
     let jobs: Vec<(usize, f64)> = (0..designs.len())
         .flat_map(|d| taus.iter().map(move |&t| (d, t)))
         .collect();
-    let points: Vec<FrontierPoint> = jobs
+    let points: Vec<(FrontierPoint, Option<Command>)> = jobs
         .par_iter()
         .map(|&(d, tau)| {
             let spec = &designs[d];
             let outcome = crate::search::solve_fixed(setup, spec, tau);
-            let (r, sol) = solved(setup, empty_design(setup, spec), outcome);
-            let (r, _) = finish_design(setup, r, sol, None)?;
-            Ok(FrontierPoint {
-                tau,
-                status: r.status,
-                reason: r.reason,
-                manoeuvre_time: r.manoeuvre_time,
-                cruise_time: r.cruise_time,
-                basis: r.basis,
-                basis_coefficients: r.basis_coefficients,
-                max_abs_acceleration: r.max_abs_acceleration,
-                max_abs_jerk: r.max_abs_jerk,
-                jerk_steps: r.jerk_steps,
-                vib_pct_of_torb: r.metrics.map(|m| m.vib_pct_of_torb),
-                check: r.check.map(|c| c.end),
-                widths: None,
-            })
+            let unsolved = unsolved(setup, spec, SearchReport::default());
+            let (solved, _) = finish_design(setup, pending(setup, unsolved, outcome), None)?;
+            Ok((
+                solved.frontier_point(tau),
+                solved.commanded.map(|c| c.command),
+            ))
         })
         .collect::<Result<_, InputError>>()?;
+    let (points, commands): (Vec<FrontierPoint>, Vec<Option<Command>>) = points.into_iter().unzip();
     let mut points = points.into_iter();
     let families = designs
         .iter()
         .map(|spec| {
-            let e = empty_design(setup, spec);
             let points: Vec<FrontierPoint> = points.by_ref().take(taus.len()).collect();
             let feasible_intervals = design::feasible_runs(
                 points
@@ -800,17 +719,10 @@ fn run_frontier(
                     .filter(|(_, p)| p.status != DesignStatus::Infeasible)
                     .map(|(i, p)| (i, p.tau)),
             );
-            FrontierFamily {
-                label: e.label,
-                smoothness: e.smoothness,
-                objective: e.objective,
-                extra_degrees: e.extra_degrees,
-                points,
-                feasible_intervals,
-            }
+            unsolved(setup, spec, SearchReport::default()).family(points, feasible_intervals)
         })
         .collect();
-    Ok(FrontierOut {
+    let out = FrontierOut {
         tolerance_pct: setup
             .problem
             .robustness
@@ -820,19 +732,9 @@ fn run_frontier(
         families,
         baselines: Vec::new(),
         pareto: ParetoOut::default(),
+    };
+    Ok(SolvedFrontier {
+        out,
+        commands: commands.into_iter().flatten().collect(),
     })
-}
-
-/// Manoeuvre times on the grid are reported to 1e-9 s (binary noise removed).
-fn round_time(t: f64) -> f64 {
-    (t * 1e9).round() / 1e9
-}
-
-fn solver_out(s: design::program::SolverReport) -> SolverOut {
-    SolverOut {
-        status: s.status,
-        iterations: s.iterations,
-        objective: s.objective.is_finite().then_some(s.objective),
-        solve_time_s: Some(s.solve_time_s),
-    }
 }

@@ -17,17 +17,32 @@ use crate::reference::{Parameter, Setup};
 use crate::result::TauSearchOut;
 use crate::robustness::SweepPlan;
 use crate::sim::SimError;
-use std::cell::{Cell, RefCell};
 
 /// The polynomial degree m of a design (m + 1 coefficients).
 pub fn design_degree(plant: &Plant, spec: &DesignSpec) -> usize {
     rows::minimal_coefficients(plant.coordinates(), spec.smoothness) + spec.extra_degrees - 1
 }
 
-/// Solves a design spec on the setup's plant: fixed τ or the τ search.
-/// Returns the outcome, what the search saw (with `scan`) and, for an infeasible fixed τ, the
-/// smallest feasible τ on the grid. Fails only where a simulation of the `width_target` sweep
-/// fails.
+/// What the τ policy saw beside its outcome.
+#[derive(Debug, Clone, Default)]
+pub struct SearchReport {
+    /// For an infeasible fixed τ: the smallest feasible τ on the grid.
+    pub smallest_feasible_tau: Option<f64>,
+    /// What the τ search saw (with `scan`, or a keyword τ).
+    pub tau_search: Option<TauSearchOut>,
+}
+
+/// A design spec solved by its τ policy: the outcome and what the search saw.
+#[derive(Debug, Clone)]
+pub struct SpecSolve {
+    /// The design at the chosen τ, or why there is none.
+    pub outcome: DesignOutcome,
+    /// What the τ policy saw.
+    pub search: SearchReport,
+}
+
+/// Solves a design spec on the setup's plant: fixed τ or the τ search. Fails only where a
+/// simulation of the `width_target` sweep fails.
 ///
 /// ```
 /// use psc::design::DesignOutcome;
@@ -35,182 +50,236 @@ pub fn design_degree(plant: &Plant, spec: &DesignSpec) -> usize {
 /// let problem = psc::problem::load_problem(&text).unwrap();
 /// let setup = psc::run::prepare(&problem).unwrap();
 /// // "unsmooth", τ = "min": Table 3's smallest manoeuvre time on the 0.01 s grid is 3.32 s.
-/// let (outcome, _, _) = psc::search::solve_spec(&setup, &problem.designs[0]).unwrap();
-/// let DesignOutcome::Ok(sol) = outcome else { panic!() };
+/// let solved = psc::search::solve_spec(&setup, &problem.designs[0]).unwrap();
+/// let DesignOutcome::Ok(sol) = solved.outcome else { panic!() };
 /// assert!((sol.manoeuvre_time(problem.limits.max_velocity) - 3.32).abs() < 1e-9);
 /// ```
-pub fn solve_spec(
-    setup: &Setup,
-    spec: &DesignSpec,
-) -> Result<(DesignOutcome, Option<TauSearchOut>, Option<f64>), InputError> {
+pub fn solve_spec(setup: &Setup, spec: &DesignSpec) -> Result<SpecSolve, InputError> {
+    match spec.tau {
+        TauSpec::Seconds(tau) => Ok(solve_fixed_tau(setup, spec, tau)),
+        TauSpec::Keyword(keyword) => solve_keyword(setup, spec, keyword),
+    }
+}
+
+/// A fixed τ; an infeasible one searches the grid for the smallest feasible τ (where that
+/// fits the work cap), and `scan` searches it anyway.
+fn solve_fixed_tau(setup: &Setup, spec: &DesignSpec, tau: f64) -> SpecSolve {
     let objective = objective_from_spec(spec.objective.as_ref());
     let limits = &setup.problem.limits;
     let solve = |tau: f64| solve_with(setup, spec, objective.as_ref(), tau);
     let grid = spec.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
-    match spec.tau {
-        TauSpec::Seconds(tau) => {
-            let mut out = solve(tau);
-            let infeasible = matches!(out, DesignOutcome::Infeasible { .. });
-            // With `scan` the whole grid is searched anyway (and counted in the work cap);
-            // otherwise only an infeasible τ pays for a search, to report the smallest
-            // feasible one, and only when that search's worst case fits the cap.
-            let fallback = grid_candidates(limits, grid) as f64 * solve_cost(&setup.plant, spec);
-            let affordable = spec.scan || fallback <= MAX_DESIGN_WORK;
-            if infeasible
-                && !affordable
-                && let DesignOutcome::Infeasible { reason, .. } = &mut out
-            {
-                reason.push_str(&format!(
-                    " (the search for the smallest feasible τ was skipped: its {} grid candidates would cost {} solve units, above the cap of {MAX_DESIGN_WORK:e}; set a coarser tau_grid)",
-                    grid_candidates(limits, grid),
-                    crate::error::message_number(fallback)
-                ));
-            }
-            let search = (spec.scan || (infeasible && affordable))
-                .then(|| design::search_tau(grid, limits, spec.scan, solve));
-            let smallest = if infeasible {
-                search.as_ref().and_then(|s| s.best.as_ref().map(|b| b.tau))
-            } else {
-                None
-            };
-            let info = search.filter(|_| spec.scan).map(|s| scan_info(grid, &s));
-            Ok((out, info, smallest))
-        }
-        TauSpec::Keyword(keyword) => {
-            let (mut search, short_of_target) = match spec.width_target {
-                None => (design::search_tau(grid, limits, spec.scan, solve), None),
-                Some(target) => {
-                    // The shortest τ whose 5% band (depth for tanks, frequency otherwise) is at
-                    // least `target` wide: a feasible design that misses the target counts as
-                    // infeasible for the search, with the width it reached as the reason.
-                    let (plan, param) = width_plan(setup)?;
-                    // The widest band seen and its τ (None: no feasible τ was evaluated).
-                    let widest: Cell<Option<(f64, f64)>> = Cell::new(None);
-                    let failure: RefCell<Option<SimError>> = RefCell::new(None);
-                    let out = design::search_tau(grid, limits, spec.scan, |tau| match solve(tau) {
-                        DesignOutcome::Ok(_) if failure.borrow().is_some() => {
-                            DesignOutcome::Infeasible {
-                                kind: InfeasibleKind::Policy,
-                                reason: "not evaluated (an earlier simulation failed)".into(),
-                                solver: None,
-                            }
-                        }
-                        DesignOutcome::Ok(sol) => {
-                            let cmd = Command::psc(
-                                &sol.coefficients,
-                                sol.tau,
-                                sol.cruise_time(limits.max_velocity),
-                            );
-                            // Only the band: grown from nominal, stopped at its edges.
-                            let w = match plan.band(0, &cmd) {
-                                Ok((w, _, _)) => w,
-                                Err(e) => {
-                                    *failure.borrow_mut() = Some(e);
-                                    return DesignOutcome::Infeasible {
-                                        kind: InfeasibleKind::Policy,
-                                        reason: "simulation failed".into(),
-                                        solver: None,
-                                    };
-                                }
-                            };
-                            if widest.get().is_none_or(|(best, _)| w > best) {
-                                widest.set(Some((w, tau)));
-                            }
-                            if w >= target {
-                                DesignOutcome::Ok(sol)
-                            } else {
-                                DesignOutcome::Infeasible {
-                                    kind: InfeasibleKind::Policy,
-                                    reason: format!(
-                                        "the {}% {} band is {w:.4} wide at tau = {} s, short of width_target = {target}",
-                                        plan.shape.tolerance_pct,
-                                        param.name(),
-                                        design::fmt_s(tau)
-                                    ),
-                                    solver: None,
-                                }
-                            }
-                        }
-                        other => other,
-                    });
-                    if let Some(e) = failure.into_inner() {
-                        return Err(e.into());
-                    }
-                    // Feasible designs that all miss the target: that is the whole reason.
-                    let short = widest.get().filter(|_| out.best.is_none()).map(|(w, t)| {
-                        format!(
-                            "no tau up to {} s reaches width_target = {target}; the widest {}% {} band is {w:.3} at tau = {} s",
-                            design::fmt_s(design::tau_upper(limits)),
-                            plan.shape.tolerance_pct,
-                            param.name(),
-                            design::fmt_s(t)
-                        )
-                    });
-                    (out, short)
-                }
-            };
-            let exact = match (keyword, search.best.take()) {
-                (TauKeyword::ExactMin, Some(first)) => {
-                    let e = exact_boundary(&search, first, limits, solve);
-                    search.best = Some(e.solution);
-                    Some((e.bracket, e.active_constraint, e.bisections))
-                }
-                (_, best) => {
-                    search.best = best;
-                    None
-                }
-            };
-            let mut info = if spec.scan {
-                scan_info(grid, &search)
-            } else {
-                TauSearchOut {
-                    grid,
-                    candidates: search.candidates,
-                    feasible_taus: None,
-                    feasible_intervals: None,
-                    feasible_times: None,
-                    bracket: None,
-                    active_constraint: None,
-                    bisections: None,
-                }
-            };
-            if let Some((bracket, active, steps)) = exact {
-                info.bracket = Some(bracket);
-                info.active_constraint = Some(active);
-                info.bisections = Some(steps);
-            }
-            let outcome = match search.best {
-                Some(sol) => DesignOutcome::Ok(sol),
-                None => DesignOutcome::Infeasible {
-                    kind: InfeasibleKind::Policy,
-                    reason: short_of_target.unwrap_or_else(|| {
-                        if search.candidates == 0 {
-                            return format!(
-                                "no tau on the {} s grid lies in the search range from v_f/a_max = {} s to {} s: the grid is coarser than the range (choose a smaller tau_grid)",
-                                design::fmt_s(grid),
-                                design::fmt_s(limits.max_velocity / limits.max_acceleration),
-                                design::fmt_s(design::tau_upper(limits))
-                            );
-                        }
-                        let along: Vec<String> = search
-                            .reason_changes
-                            .iter()
-                            .map(|(t, _, r)| format!("from tau = {} s: {r}", design::fmt_s(*t)))
-                            .chain(search.last_reason.map(|r| format!("last reason: {}", r.1)))
-                            .collect();
-                        format!(
-                            "no feasible tau on the {} s grid up to {} s; {}",
-                            design::fmt_s(grid),
-                            design::fmt_s(design::tau_upper(limits)),
-                            along.join("; ")
-                        )
-                    }),
-                    solver: None,
-                },
-            };
-            Ok((outcome, Some(info), None))
+    let mut outcome = solve(tau);
+    let infeasible = matches!(outcome, DesignOutcome::Infeasible { .. });
+    // With `scan` the whole grid is searched anyway (and counted in the work cap);
+    // otherwise only an infeasible τ pays for a search, to report the smallest
+    // feasible one, and only when that search's worst case fits the cap.
+    let fallback = grid_candidates(limits, grid) as f64 * solve_cost(&setup.plant, spec);
+    let affordable = spec.scan || fallback <= MAX_DESIGN_WORK;
+    if infeasible
+        && !affordable
+        && let DesignOutcome::Infeasible { reason, .. } = &mut outcome
+    {
+        reason.push_str(&format!(
+            " (the search for the smallest feasible τ was skipped: its {} grid candidates would cost {} solve units, above the cap of {MAX_DESIGN_WORK:e}; set a coarser tau_grid)",
+            grid_candidates(limits, grid),
+            crate::error::message_number(fallback)
+        ));
+    }
+    let search = (spec.scan || (infeasible && affordable))
+        .then(|| design::search_tau(grid, limits, spec.scan, solve));
+    let smallest_feasible_tau = if infeasible {
+        search.as_ref().and_then(|s| s.best.as_ref().map(|b| b.tau))
+    } else {
+        None
+    };
+    let tau_search = search.filter(|_| spec.scan).map(|s| scan_info(grid, &s));
+    SpecSolve {
+        outcome,
+        search: SearchReport {
+            smallest_feasible_tau,
+            tau_search,
+        },
+    }
+}
+
+/// The judge of `width_target` along a τ search: a feasible design whose band misses the
+/// target counts as infeasible for the search, with the width it reached as the reason. It
+/// keeps the widest band seen and the first simulation failure (after which it evaluates
+/// nothing more).
+struct WidthTarget {
+    plan: SweepPlan,
+    param: Parameter,
+    target: f64,
+    /// The widest band seen and its τ (None: no feasible τ was evaluated).
+    widest: Option<(f64, f64)>,
+    failure: Option<SimError>,
+}
+
+impl WidthTarget {
+    fn policy(reason: impl Into<String>) -> DesignOutcome {
+        DesignOutcome::Infeasible {
+            kind: InfeasibleKind::Policy,
+            reason: reason.into(),
+            solver: None,
         }
     }
+
+    /// The search's view of the design at `tau`.
+    fn judge(&mut self, tau: f64, outcome: DesignOutcome, v_f: f64) -> DesignOutcome {
+        let sol = match outcome {
+            DesignOutcome::Ok(_) if self.failure.is_some() => {
+                return Self::policy("not evaluated (an earlier simulation failed)");
+            }
+            DesignOutcome::Ok(sol) => sol,
+            other => return other,
+        };
+        let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
+        // Only the band: grown from nominal, stopped at its edges.
+        let w = match self.plan.band(0, &cmd) {
+            Ok((w, _, _)) => w,
+            Err(e) => {
+                self.failure = Some(e);
+                return Self::policy("simulation failed");
+            }
+        };
+        if self.widest.is_none_or(|(best, _)| w > best) {
+            self.widest = Some((w, tau));
+        }
+        if w >= self.target {
+            DesignOutcome::Ok(sol)
+        } else {
+            Self::policy(format!(
+                "the {}% {} band is {w:.4} wide at tau = {} s, short of width_target = {}",
+                self.plan.shape.tolerance_pct,
+                self.param.name(),
+                design::fmt_s(tau),
+                self.target
+            ))
+        }
+    }
+
+    /// Feasible designs that all miss the target: that is the whole reason.
+    fn short_of_target(&self, limits: &Limits) -> Option<String> {
+        self.widest.map(|(w, t)| {
+            format!(
+                "no tau up to {} s reaches width_target = {}; the widest {}% {} band is {w:.3} at tau = {} s",
+                design::fmt_s(design::tau_upper(limits)),
+                self.target,
+                self.plan.shape.tolerance_pct,
+                self.param.name(),
+                design::fmt_s(t)
+            )
+        })
+    }
+}
+
+/// `"min"` or `"exact_min"`: the grid search (judged by `width_target` where given), refined
+/// by bisection for `"exact_min"`.
+fn solve_keyword(
+    setup: &Setup,
+    spec: &DesignSpec,
+    keyword: TauKeyword,
+) -> Result<SpecSolve, InputError> {
+    let objective = objective_from_spec(spec.objective.as_ref());
+    let limits = &setup.problem.limits;
+    let solve = |tau: f64| solve_with(setup, spec, objective.as_ref(), tau);
+    let grid = spec.tau_grid.unwrap_or(DEFAULT_TAU_GRID);
+    let (mut search, short_of_target) = match spec.width_target {
+        None => (design::search_tau(grid, limits, spec.scan, solve), None),
+        Some(target) => {
+            // The shortest τ whose 5% band (depth for tanks, frequency otherwise) is at
+            // least `target` wide.
+            let (plan, param) = width_plan(setup)?;
+            let mut judge = WidthTarget {
+                plan,
+                param,
+                target,
+                widest: None,
+                failure: None,
+            };
+            let v_f = limits.max_velocity;
+            let out = design::search_tau(grid, limits, spec.scan, |tau| {
+                judge.judge(tau, solve(tau), v_f)
+            });
+            if let Some(e) = judge.failure {
+                return Err(e.into());
+            }
+            let short = judge.short_of_target(limits).filter(|_| out.best.is_none());
+            (out, short)
+        }
+    };
+    let exact = match (keyword, search.best.take()) {
+        (TauKeyword::ExactMin, Some(first)) => {
+            let e = exact_boundary(&search, first, limits, solve);
+            search.best = Some(e.solution);
+            Some((e.bracket, e.active_constraint, e.bisections))
+        }
+        (_, best) => {
+            search.best = best;
+            None
+        }
+    };
+    let mut info = if spec.scan {
+        scan_info(grid, &search)
+    } else {
+        TauSearchOut {
+            grid,
+            candidates: search.candidates,
+            feasible_taus: None,
+            feasible_intervals: None,
+            feasible_times: None,
+            bracket: None,
+            active_constraint: None,
+            bisections: None,
+        }
+    };
+    if let Some((bracket, active, steps)) = exact {
+        info.bracket = Some(bracket);
+        info.active_constraint = Some(active);
+        info.bisections = Some(steps);
+    }
+    let outcome = match search.best {
+        Some(sol) => DesignOutcome::Ok(sol),
+        None => WidthTarget::policy(
+            short_of_target.unwrap_or_else(|| no_feasible_tau(&search, grid, limits)),
+        ),
+    };
+    Ok(SpecSolve {
+        outcome,
+        search: SearchReport {
+            smallest_feasible_tau: None,
+            tau_search: Some(info),
+        },
+    })
+}
+
+/// Why a grid search found no feasible τ: the grid misses the range, or the reasons along it.
+fn no_feasible_tau(search: &design::TauSearch, grid: f64, limits: &Limits) -> String {
+    if search.candidates == 0 {
+        return format!(
+            "no tau on the {} s grid lies in the search range from v_f/a_max = {} s to {} s: the grid is coarser than the range (choose a smaller tau_grid)",
+            design::fmt_s(grid),
+            design::fmt_s(limits.max_velocity / limits.max_acceleration),
+            design::fmt_s(design::tau_upper(limits))
+        );
+    }
+    let along: Vec<String> = search
+        .reason_changes
+        .iter()
+        .map(|(t, _, r)| format!("from tau = {} s: {r}", design::fmt_s(*t)))
+        .chain(
+            search
+                .last_reason
+                .as_ref()
+                .map(|r| format!("last reason: {}", r.1)),
+        )
+        .collect();
+    format!(
+        "no feasible tau on the {} s grid up to {} s; {}",
+        design::fmt_s(grid),
+        design::fmt_s(design::tau_upper(limits)),
+        along.join("; ")
+    )
 }
 
 /// The design of `spec` at one τ on the setup's plant, with the given objective.

@@ -66,7 +66,7 @@ fn check(file: &str) {
             "label": "lo", "smoothness": e.smoothness, "tau": lo
         }))
         .unwrap();
-        let (out, _, _) = solve_spec(&setup, &spec).unwrap();
+        let out = solve_spec(&setup, &spec).unwrap().outcome;
         assert!(
             matches!(out, DesignOutcome::Infeasible { .. }),
             "{label} at {lo}"

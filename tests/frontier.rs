@@ -129,8 +129,9 @@ fn every_frontier_point_meets_its_rows_bound_distance_and_widths() {
             let end = p.check.unwrap();
             assert!((end.distance_error_m - (travel - d)).abs() < 1e-9 * d);
             assert!(end.end_velocity.abs() < 1e-12, "{} τ {tau}", fam.label);
-            // The rows: the integrated linear model at rest at T (relative to TORB's residual).
-            let cmd = p.command().unwrap();
+            // The rows: the integrated linear model at rest at T (relative to TORB's residual),
+            // of the command the point's coefficients, τ and T give.
+            let cmd = psc::command::Command::psc(c, tau, t_c);
             let x = psc::sim::integrate_final(
                 &setup.plant,
                 &setup.ss,

@@ -46,7 +46,7 @@ fn spec(label: &str, tau: f64, extra: usize, objective: Option<&str>) -> DesignS
 }
 
 fn solve(setup: &Setup, s: &DesignSpec) -> DesignSolution {
-    match solve_spec(setup, s).unwrap().0 {
+    match solve_spec(setup, s).unwrap().outcome {
         DesignOutcome::Ok(sol) => sol,
         DesignOutcome::Infeasible { reason, .. } => panic!("{}: infeasible: {reason}", s.label),
     }

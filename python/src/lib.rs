@@ -1139,48 +1139,48 @@ fn design(
         None => None,
     };
     let file = file_of(&src);
-    let (setup, text) = compute(py, &Progress::None, || -> Result<(Setup, String), Fail> {
-        let p = load(&src)?;
-        let Some(spec) = p.designs.iter().find(|d| d.label == label).cloned() else {
-            let labels: Vec<String> = p.designs.iter().map(|d| format!("{:?}", d.label)).collect();
-            return Err(Fail::Input(
-                CoreInputError::new(
-                    "designs[].label",
-                    format!("{label:?}"),
-                    format!(
-                        "is not a design of this problem (its labels: {})",
-                        labels.join(", ")
+    let (setup, text, command) = compute(
+        py,
+        &Progress::None,
+        || -> Result<(Setup, String, Option<Command>), Fail> {
+            let p = load(&src)?;
+            let Some(spec) = p.designs.iter().find(|d| d.label == label).cloned() else {
+                let labels: Vec<String> =
+                    p.designs.iter().map(|d| format!("{:?}", d.label)).collect();
+                return Err(Fail::Input(
+                    CoreInputError::new(
+                        "designs[].label",
+                        format!("{label:?}"),
+                        format!(
+                            "is not a design of this problem (its labels: {})",
+                            labels.join(", ")
+                        ),
                     ),
-                ),
-                file.clone(),
-            ));
-        };
-        let setup = psc_core::run::prepare(&p).map_err(|e| Fail::Input(e, file.clone()))?;
-        let text = match given {
-            Some(g) => {
-                g.check(&setup, &spec).map_err(|e| Fail::Input(e, None))?;
-                g.text
-            }
-            None => {
-                let r = psc_core::run::run_design(&setup, &spec)
-                    .map_err(|e| Fail::Input(e, file.clone()))?;
-                let mut v = serde_json::to_value(&r).map_err(|e| Fail::Internal(e.to_string()))?;
-                strip_timings(&mut v);
-                v.to_string()
-            }
-        };
-        Ok((setup, text))
-    })?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| InternalError::new_err(e.to_string()))?;
-    let num = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
-    let coefficients: Option<Vec<f64>> = v
-        .get("basis_coefficients")
-        .and_then(|c| serde_json::from_value(c.clone()).ok());
-    let command = match (coefficients, num("tau"), num("cruise_time")) {
-        (Some(c), Some(tau), Some(tc)) => Some(Command::psc(&c, tau, tc)),
-        _ => None,
-    };
+                    file.clone(),
+                ));
+            };
+            let setup = psc_core::run::prepare(&p).map_err(|e| Fail::Input(e, file.clone()))?;
+            let (text, command) = match given {
+                Some(g) => {
+                    g.check(&setup, &spec).map_err(|e| Fail::Input(e, None))?;
+                    // The one way back from a result handed in: its design entry's command.
+                    let v: serde_json::Value =
+                        serde_json::from_str(&g.text).map_err(|e| Fail::Internal(e.to_string()))?;
+                    let command = psc_core::model::command_from_json(&v);
+                    (g.text, command)
+                }
+                None => {
+                    let d = psc_core::run::design(&setup, &spec)
+                        .map_err(|e| Fail::Input(e, file.clone()))?;
+                    let mut v = serde_json::to_value(d.result())
+                        .map_err(|e| Fail::Internal(e.to_string()))?;
+                    strip_timings(&mut v);
+                    (v.to_string(), d.command().cloned())
+                }
+            };
+            Ok((setup, text, command))
+        },
+    )?;
     Ok(Design {
         setup: Arc::new(setup),
         label: label.to_string(),

@@ -183,15 +183,16 @@ fn design_command(problem: &Problem, label: &str) -> Result<Command, InputError>
             ),
         ));
     }
-    let result = crate::run::run_problem(problem)?;
-    let d = result
+    let setup = crate::run::prepare(problem)?;
+    let spec = problem
         .designs
         .iter()
         .find(|d| d.label == label)
         .ok_or_else(|| InputError::new("--design", label, "was not designed"))?;
-    match (&d.basis_coefficients, d.tau, d.cruise_time) {
-        (Some(c), Some(tau), Some(tc)) => Ok(Command::psc(c, tau, tc)),
-        _ => Err(InputError::new(
+    let d = crate::run::design(&setup, spec)?;
+    match d.command() {
+        Some(cmd) => Ok(cmd.clone()),
+        None => Err(InputError::new(
             "--design",
             label,
             format!("has no command (status {:?})", d.status),

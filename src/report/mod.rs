@@ -103,7 +103,7 @@ pub(crate) fn render_all(run: &ProblemRun, timings: bool) -> Result<Vec<(String,
         (format!("{name}.csv"), csv::designs_csv(result)),
         (
             format!("{name}-command.svg"),
-            plots::command_figure(setup, result, &run.responses)?,
+            plots::command_figure(setup, &run.model, &run.responses)?,
         ),
     ];
     if let Some(s) = csv::sweep_csv(result) {
@@ -129,13 +129,13 @@ pub(crate) fn render_all(run: &ProblemRun, timings: bool) -> Result<Vec<(String,
             files.push((format!("{name}-grid-{}.svg", label_file_part(&d.label)), s));
         }
     }
-    let exports = result.designs.iter().zip(&setup.problem.designs);
+    let exports = run.model.designs.iter().zip(&setup.problem.designs);
     for (i, (d, spec)) in exports.enumerate() {
         let simulated = run.responses.exports.get(i).and_then(Option::as_ref);
         let rendered = export_of(&setup.problem, spec)
             .and_then(|e| trajectory::trajectory_csv(setup, d, e.rate_hz, simulated));
         if let Some(text) = rendered {
-            files.push((trajectory_file(name, &d.label), text?));
+            files.push((trajectory_file(name, &d.spec.label), text?));
         }
     }
     Ok(files)

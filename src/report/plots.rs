@@ -6,9 +6,10 @@
 
 use super::svg::{Panel, Series, heat_map, line_plot};
 use crate::command::Command;
+use crate::model::SolvedProblem;
 use crate::plant::Plant;
 use crate::reference::Setup;
-use crate::result::{DesignResult, DesignStatus, ProblemResult};
+use crate::result::{DesignStatus, ProblemResult};
 use crate::robustness::{RobustnessOut, SweepOut};
 use crate::run::{ResponsePoints, Responses};
 
@@ -23,12 +24,6 @@ struct Drawn<'a> {
     cmd: Command,
     dashed: bool,
     response: &'a ResponsePoints,
-}
-
-/// The PSC command of a design, when it has one.
-fn design_command(d: &DesignResult) -> Option<Command> {
-    let c = d.basis_coefficients.as_ref()?;
-    Some(Command::psc(c, d.tau?, d.cruise_time?))
 }
 
 /// Sample times on [0, horizon]: an even grid plus both sides of every piece boundary.
@@ -55,7 +50,7 @@ fn command_times(cmd: &Command, horizon: f64) -> Vec<f64> {
 /// simulated here). Non-tank plants show the first coordinate and the sum of the others instead.
 pub(crate) fn command_figure(
     setup: &Setup,
-    result: &ProblemResult,
+    result: &SolvedProblem,
     responses: &Responses,
 ) -> Result<String, String> {
     let mut drawn = vec![Drawn {
@@ -68,13 +63,16 @@ pub(crate) fn command_figure(
         if d.status == DesignStatus::Infeasible {
             continue;
         }
-        if let Some(cmd) = design_command(d) {
+        if let Some(cmd) = d.command() {
             let response = response.as_ref().ok_or_else(|| {
-                format!("figure of {}: {} was not simulated", result.name, d.label)
+                format!(
+                    "figure of {}: {} was not simulated",
+                    result.name, d.spec.label
+                )
             })?;
             drawn.push(Drawn {
-                label: format!("{} (T = {:.2} s)", d.label, cmd.duration()),
-                cmd,
+                label: format!("{} (T = {:.2} s)", d.spec.label, cmd.duration()),
+                cmd: cmd.clone(),
                 dashed: false,
                 response,
             });
@@ -595,8 +593,9 @@ mod tests {
     fn command_figure_has_every_design() {
         let (setup, r) = table3();
         let responses = &super::fixtures::table3_run().responses;
+        let model = &super::fixtures::table3_run().model;
         let before = crate::sim::SAMPLED_RUNS.with(|c| c.get());
-        let s = command_figure(setup, r, responses).unwrap();
+        let s = command_figure(setup, model, responses).unwrap();
         assert_eq!(
             crate::sim::SAMPLED_RUNS.with(|c| c.get()),
             before,
@@ -625,7 +624,7 @@ mod tests {
         assert!(s.contains(&r.name));
         assert_eq!(
             s,
-            command_figure(setup, r, responses).unwrap(),
+            command_figure(setup, model, responses).unwrap(),
             "deterministic"
         );
     }
@@ -685,7 +684,7 @@ mod tests {
         let figure = std::fs::read_to_string(dir.join("paper-table3-command.svg")).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
         let all = super::fixtures::table3_run();
-        let plain = command_figure(&all.setup, &all.result, &all.responses).unwrap();
+        let plain = command_figure(&all.setup, &all.model, &all.responses).unwrap();
         assert_eq!(
             figure, plain,
             "baselines and infeasible designs are not drawn"
@@ -699,7 +698,7 @@ mod tests {
             "designs":[{"label":"smooth","smoothness":"smooth","tau":"min"}]}"#;
         let p = crate::problem::load_problem(text).expect("valid modal problem");
         let run = crate::run::run_problem_with(&p, 0, crate::shard::Selection::All).unwrap();
-        let s = command_figure(&run.setup, &run.result, &run.responses).unwrap();
+        let s = command_figure(&run.setup, &run.model, &run.responses).unwrap();
         assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
         assert!(s.contains("x₁ (model units)") && s.contains("sum of coordinates 2…3"));
         assert!(s.contains("linear simulation") && !s.contains("θ (deg)"));

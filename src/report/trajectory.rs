@@ -11,9 +11,9 @@
 //! [1e-5, 1e21).
 
 use crate::command::Command;
+use crate::model::SolvedDesign;
 use crate::plant::Plant;
 use crate::reference::Setup;
-use crate::result::DesignResult;
 use crate::run::{ExportPoints, ProblemRun};
 use crate::sim::SimError;
 
@@ -52,7 +52,7 @@ pub(crate) fn sample_times(duration: f64, rate_hz: f64) -> (Vec<f64>, Vec<f64>) 
 /// the run ([`crate::run::Responses::exports`]).
 pub(crate) fn trajectory_csv(
     setup: &Setup,
-    design: &DesignResult,
+    design: &SolvedDesign,
     rate_hz: f64,
     simulated: Option<&Result<ExportPoints, SimError>>,
 ) -> Option<Result<String, String>> {
@@ -77,21 +77,20 @@ pub fn trajectory_rows(run: &ProblemRun, design: usize) -> Option<Result<Vec<Vec
     let spec = setup.problem.designs.get(design)?;
     let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
     let simulated = run.responses.exports.get(design).and_then(Option::as_ref);
-    design_rows(setup, run.result.designs.get(design)?, rate_hz, simulated)
+    design_rows(setup, run.model.designs.get(design)?, rate_hz, simulated)
 }
 
 /// The rows of a design with a solution (None without one).
 fn design_rows(
     setup: &Setup,
-    design: &DesignResult,
+    design: &SolvedDesign,
     rate_hz: f64,
     simulated: Option<&Result<ExportPoints, SimError>>,
 ) -> Option<Result<Vec<Vec<f64>>, String>> {
-    let c = design.basis_coefficients.as_ref()?;
-    let cmd = Command::psc(c, design.tau?, design.cruise_time?);
-    let label = &design.label;
+    let cmd = design.command()?;
+    let label = &design.spec.label;
     Some(match simulated {
-        Some(Ok(traj)) => rows(setup, label, &cmd, rate_hz, traj),
+        Some(Ok(traj)) => rows(setup, label, cmd, rate_hz, traj),
         Some(Err(e)) => Err(format!("trajectory of {label}: {e}")),
         None => Err(format!("trajectory of {label}: not simulated")),
     })
