@@ -5,11 +5,11 @@
 
 use crate::error::InputError;
 use crate::files::{self, MANIFEST, write_atomic};
-use crate::problem::{MAX_FILE_BYTES, Problem, load_problem, output_files};
+use crate::problem::{MAX_FILE_BYTES, Problem, load_problem};
 use crate::report;
-use crate::robustness::SweepShape;
 use crate::run::{ProblemRun, run_problem_with};
 use crate::shard::{self, ReadShard, Selection, ShardFile};
+use crate::study::output_files;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -373,24 +373,8 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(Vec<Loaded>, Vec<Outcome>), String> 
         let Some(spec) = &run.setup.problem.robustness else {
             continue;
         };
-        let shape = SweepShape::new(spec);
-        let main = run.model.robustness_commands().len();
-        let frontier = run.model.frontier_commands().len();
-        let per: Vec<usize> =
-            shard::unit_layout(main, shape.unit_count(), frontier, shape.sweep_unit_count())
-                .into_iter()
-                .map(|(_, count)| count)
-                .collect();
-        let values = shard::gather_units(&shards, i, &per)
+        crate::study::merge(&run.setup.problem, spec, &mut run.model, &shards, i)
             .map_err(|e| format!("{}: {e}", loaded[i].label))?;
-        let (main_values, frontier_values) = values.split_at(main);
-        let reports = main_values.iter().map(|v| shape.assemble(v)).collect();
-        run.model.attach_robustness(reports);
-        let widths = frontier_values
-            .iter()
-            .map(|v| crate::result::Widths::from_bands(&shape.sweep_widths(v)))
-            .collect();
-        run.model.attach_frontier(widths);
         run.result = run.model.result();
     }
     Ok((loaded, outcomes))

@@ -268,7 +268,7 @@ fn run_cmd(
         )
     })?;
     if let Some(dir) = &out {
-        let outputs = crate::problem::output_files(&problem);
+        let outputs = crate::study::output_files(&problem);
         batch::check_out(dir, &outputs, std::slice::from_ref(&file)).map_err(bad)?;
     }
     // Without --out no trajectory file is written, so its simulation at the export rate is

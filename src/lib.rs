@@ -23,6 +23,7 @@
 //! | [`model`] | the typed model between the stages (`SolvedDesign`, `SolvedProblem`: the commands themselves, enums for objective and basis); the result contract is built from it at the edge |
 //! | [`frontier`] | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
+//! | [`study`] | studies as one trait (the robustness block, the frontier): work units, assembly, files; the one output-file registry |
 //! | [`run`] | one problem from spec to result and the simulated responses (orchestration only) |
 //! | [`identify`] | modes (free decay) and tank parameters (grey-box) from a measured record, with 95 % intervals; its own Levenberg–Marquardt (uses `plant`, `sim`, `command`, `problem`, and `run` to design a named command; nothing in the design path uses it) |
 //! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
@@ -81,3 +82,4 @@ pub mod run;
 pub mod search;
 pub mod shard;
 pub mod sim;
+pub mod study;

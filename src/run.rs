@@ -231,26 +231,6 @@ fn export_trajectory(
     })
 }
 
-/// The widths of every frontier command: each band grown from nominal
-/// ([`SweepPlan::band`]), the same widths the full sweeps of a shard set give.
-fn frontier_widths(
-    plan: &SweepPlan,
-    cmds: &[Command],
-) -> Result<Vec<crate::result::Widths>, SimError> {
-    use rayon::prelude::*;
-    cmds.par_iter()
-        .map(|cmd| {
-            let bands = (0..plan.shape.sweeps.len())
-                .map(|i| {
-                    let (w, _, open) = plan.band(i, cmd)?;
-                    Ok((plan.shape.sweeps[i].0, w, open))
-                })
-                .collect::<Result<Vec<_>, SimError>>()?;
-            Ok(crate::result::Widths::from_bands(&bands))
-        })
-        .collect()
-}
-
 /// Runs one validated problem (batch index `index`), computing the selected robustness units.
 pub fn run_problem_with(
     problem: &Problem,
@@ -313,61 +293,7 @@ pub fn run_problem_with(
         && selection != Selection::Nothing
     {
         let plan = SweepPlan::new(&setup, spec)?;
-        // Owned: the reports are attached to the model below.
-        let cmds: Vec<Command> = model.robustness_commands().into_iter().cloned().collect();
-        let frontier_cmds = model.frontier_commands().to_vec();
-        let layout = crate::shard::unit_layout(
-            cmds.len(),
-            plan.shape.unit_count(),
-            frontier_cmds.len(),
-            plan.shape.sweep_unit_count(),
-        );
-        let mut reports = Vec::new();
-        crate::interrupt::plan(cmds.len() + frontier_cmds.len());
-        for (ci, cmd) in cmds.iter().enumerate() {
-            let takes = |u: usize| selection.takes(index, layout[ci].0 + u);
-            let values = plan.unit_values(cmd, &takes)?;
-            crate::interrupt::done(1);
-            match selection {
-                Selection::All => reports.push(
-                    plan.shape
-                        .assemble(&values.into_iter().flatten().collect::<Vec<_>>()),
-                ),
-                _ => units.extend(
-                    values
-                        .into_iter()
-                        .enumerate()
-                        .filter_map(|(u, v)| v.map(|v| (ci, u, v))),
-                ),
-            }
-        }
-        if selection == Selection::All {
-            model.attach_robustness(reports);
-        }
-        if model.frontier.is_some() {
-            match selection {
-                Selection::All => {
-                    let widths = frontier_widths(&plan, &frontier_cmds)?;
-                    crate::interrupt::done(frontier_cmds.len());
-                    model.attach_frontier(widths);
-                }
-                _ => {
-                    for (fi, cmd) in frontier_cmds.iter().enumerate() {
-                        let ci = cmds.len() + fi;
-                        let (first, count) = layout[ci];
-                        let takes = |u: usize| u < count && selection.takes(index, first + u);
-                        let values = plan.unit_values(cmd, &takes)?;
-                        crate::interrupt::done(1);
-                        units.extend(
-                            values
-                                .into_iter()
-                                .enumerate()
-                                .filter_map(|(u, v)| v.map(|v| (ci, u, v))),
-                        );
-                    }
-                }
-            }
-        }
+        units = crate::study::compute(problem, &plan, &mut model, index, selection)?;
     }
     Ok(ProblemRun {
         setup,

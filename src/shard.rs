@@ -18,9 +18,10 @@ pub enum Selection {
     /// Every unit: the ordinary run.
     All,
     /// Shard k of n (1-based): unit u of the problem with batch index i is computed when
-    /// (i + u) mod n = k − 1, where units count over the commands (designs with a solution, then
-    /// baselines) × the sweep layout ([`crate::robustness::SweepShape`]), then over the
-    /// frontier's commanded points × the 1-D sweep units of that layout.
+    /// (i + u) mod n = k − 1, where units count over the studies' commands in order
+    /// ([`crate::study`]): the robustness block's (designs with a solution, then baselines) ×
+    /// the sweep layout ([`crate::robustness::SweepShape`]), then the frontier's commanded
+    /// points × the 1-D sweep units of that layout.
     Shard {
         /// This shard, 1 ≤ k ≤ n.
         k: usize,
@@ -51,27 +52,6 @@ impl Selection {
             Selection::Nothing => false,
         }
     }
-}
-
-/// The work units of every command in unit order, as (first unit, count): the robustness
-/// block's `main` commands (designs with a solution, then baselines) with `per` units each,
-/// then the frontier's `frontier` commanded points with the `per_sweeps` 1-D sweep units each.
-/// The one layout a shard computes by ([`Selection::takes`]) and merge gathers by.
-pub(crate) fn unit_layout(
-    main: usize,
-    per: usize,
-    frontier: usize,
-    per_sweeps: usize,
-) -> Vec<(usize, usize)> {
-    let mut first = 0;
-    std::iter::repeat_n(per, main)
-        .chain(std::iter::repeat_n(per_sweeps, frontier))
-        .map(|count| {
-            let at = (first, count);
-            first += count;
-            at
-        })
-        .collect()
 }
 
 /// One problem of a shard: what it was computed from and its unit values.
@@ -454,13 +434,6 @@ mod tests {
             }
         }
         assert!(Selection::All.takes(3, 7) && !Selection::Nothing.takes(3, 7));
-    }
-
-    #[test]
-    fn unit_layout_puts_the_frontier_after_the_robustness_block() {
-        let l = unit_layout(2, 5, 3, 2);
-        assert_eq!(l, [(0, 5), (5, 5), (10, 2), (12, 2), (14, 2)]);
-        assert!(unit_layout(0, 5, 0, 2).is_empty());
     }
 
     #[test]

@@ -342,8 +342,8 @@ fn envelope_amplitude_is_phase_independent_on_a_damped_mode() {
     );
 }
 
-/// The collision check reads `problem::output_files`; `report::write_all` names the files it
-/// writes on its own. Every file a batch wrote must be one the check knew about.
+/// The collision check and `report::write_all` read one registry (`study::planned_files`):
+/// every file a batch wrote must be one the check knew about.
 #[test]
 fn output_files_list_every_file_a_batch_writes() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -354,7 +354,7 @@ fn output_files_list_every_file_a_batch_writes() {
         .filter(|f| f.ends_with(".json"))
     {
         let text = std::fs::read_to_string(root.join("problems").join(f)).unwrap();
-        known.extend(psc::problem::output_files(
+        known.extend(psc::study::output_files(
             &psc::problem::load_problem(&text).unwrap(),
         ));
     }
@@ -364,7 +364,7 @@ fn output_files_list_every_file_a_batch_writes() {
         }
         assert!(
             known.contains(&f),
-            "results/{f} is not in problem::output_files"
+            "results/{f} is not in study::output_files"
         );
     }
 }

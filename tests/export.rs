@@ -1,10 +1,11 @@
 //! `export`: the sampled command of every design with a solution, for the experiment.
 
 use psc::command::Command;
-use psc::problem::{load_problem, output_files};
+use psc::problem::load_problem;
 use psc::run::run_problem_with;
 use psc::shard::Selection;
 use psc::sim::{self, SimOptions};
+use psc::study::output_files;
 use serde_json::{Value, json};
 use std::path::PathBuf;
 

@@ -65,46 +65,6 @@ pub(crate) fn label_file_part(label: &str) -> String {
         .collect()
 }
 
-/// Every file a problem may write into the output folder (a superset: figures that turn out
-/// to be empty are not written).
-pub fn output_files(p: &Problem) -> Vec<String> {
-    let n = &p.name;
-    let mut f = vec![
-        format!("{n}.json"),
-        format!("{n}.md"),
-        format!("{n}.csv"),
-        format!("{n}-command.svg"),
-    ];
-    for d in &p.designs {
-        if export_of(p, d).is_some() {
-            f.push(trajectory_file(n, &d.label));
-        }
-    }
-    if p.frontier.is_some() {
-        f.push(format!("{n}-frontier.csv"));
-        f.push(format!("{n}-frontier.svg"));
-    }
-    if let Some(r) = &p.robustness {
-        f.push(format!("{n}-sweeps.csv"));
-        f.push(format!("{n}-robustness.svg"));
-        if r.monte_carlo.is_some() {
-            f.push(format!("{n}-monte-carlo.csv"));
-            f.push(format!("{n}-monte-carlo.svg"));
-        }
-        if r.grid.is_some() {
-            for d in &p.designs {
-                f.push(format!("{n}-grid-{}.svg", label_file_part(&d.label)));
-            }
-        }
-    }
-    f
-}
-
-/// The sampled command file of a design with `export`: `<name>-<label>-trajectory.csv`.
-pub(crate) fn trajectory_file(name: &str, label: &str) -> String {
-    format!("{name}-{}-trajectory.csv", label_file_part(label))
-}
-
 /// The export settings of a design: its own `export`, else the problem's.
 pub(crate) fn export_of<'a>(p: &'a Problem, d: &'a DesignSpec) -> Option<&'a ExportSpec> {
     d.export.as_ref().or(p.export.as_ref())

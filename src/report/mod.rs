@@ -8,9 +8,10 @@ pub mod svg;
 pub mod trajectory;
 
 pub use crate::files::write_atomic;
-use crate::problem::{export_of, label_file_part, trajectory_file};
+use crate::problem::export_of;
 use crate::result::{DesignResult, DesignStatus, ProblemResult, Widths};
 use crate::run::ProblemRun;
+use crate::study::{OutputFile, planned_files};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -71,11 +72,11 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
     }
 }
 
-/// All files of one problem: `<name>.json` (complete), `<name>.md`, `<name>.csv`, and where they
-/// apply `<name>-sweeps.csv`, `<name>-command.svg`, `<name>-robustness.svg`,
-/// `<name>-grid-<design>.svg`, `<name>-monte-carlo.csv`, `<name>-monte-carlo.svg`, `<name>-frontier.csv`, `<name>-frontier.svg`, `<name>-<design>-trajectory.csv` (file names as [`crate::problem::output_files`] lists them).
-/// Everything is rendered before the first file is written; the figures draw the run's own
-/// simulations ([`crate::run::Responses`]). Returns the names written.
+/// All files of one problem, as [`crate::study::planned_files`] lists them (`<name>.json`,
+/// `<name>.md`, `<name>.csv`, `<name>-command.svg`, every study's files, the exported
+/// trajectories), each where it applies. Everything is rendered before the first file is
+/// written; the figures draw the run's own simulations ([`crate::run::Responses`]). Returns
+/// the names written.
 pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<String>, String> {
     let files = render_all(run, timings)?;
     write_rendered(dir, files)
@@ -95,50 +96,44 @@ pub(crate) fn write_rendered(
 
 /// Every file of one problem (name, text), as [`write_all`] writes them; an error is psc's.
 pub(crate) fn render_all(run: &ProblemRun, timings: bool) -> Result<Vec<(String, String)>, String> {
-    let (setup, result) = (&run.setup, &run.result);
-    let name = &result.name;
-    let mut files: Vec<(String, String)> = vec![
-        (format!("{name}.json"), to_json(result, timings)?),
-        (format!("{name}.md"), markdown(result)),
-        (format!("{name}.csv"), csv::designs_csv(result)),
-        (
-            format!("{name}-command.svg"),
-            plots::command_figure(setup, &run.model, &run.responses)?,
-        ),
-    ];
-    if let Some(s) = csv::sweep_csv(result) {
-        files.push((format!("{name}-sweeps.csv"), s));
-    }
-    if let Some(s) = plots::robustness_figure(result) {
-        files.push((format!("{name}-robustness.svg"), s));
-    }
-    if let Some(s) = csv::frontier_csv(result) {
-        files.push((format!("{name}-frontier.csv"), s));
-    }
-    if let Some(s) = plots::frontier_figure(result) {
-        files.push((format!("{name}-frontier.svg"), s));
-    }
-    if let Some(s) = csv::monte_carlo_csv(setup, result) {
-        files.push((format!("{name}-monte-carlo.csv"), s));
-    }
-    if let Some(s) = plots::monte_carlo_figure(result) {
-        files.push((format!("{name}-monte-carlo.svg"), s));
-    }
-    for (i, d) in result.designs.iter().enumerate() {
-        if let Some(s) = plots::grid_figure(result, i) {
-            files.push((format!("{name}-grid-{}.svg", label_file_part(&d.label)), s));
-        }
-    }
-    let exports = run.model.designs.iter().zip(&setup.problem.designs);
-    for (i, (d, spec)) in exports.enumerate() {
-        let simulated = run.responses.exports.get(i).and_then(Option::as_ref);
-        let rendered = export_of(&setup.problem, spec)
-            .and_then(|e| trajectory::trajectory_csv(setup, d, e.rate_hz, simulated));
-        if let Some(text) = rendered {
-            files.push((trajectory_file(name, &d.spec.label), text?));
+    let mut files = Vec::new();
+    for f in planned_files(&run.setup.problem) {
+        if let Some(text) = render(run, f.kind, f.design, timings) {
+            files.push((f.name, text?));
         }
     }
     Ok(files)
+}
+
+/// One file of a problem (`design`: the design of a per-design kind); None where it does not
+/// apply (a study without data, a design without a command).
+fn render(
+    run: &ProblemRun,
+    kind: OutputFile,
+    design: Option<usize>,
+    timings: bool,
+) -> Option<Result<String, String>> {
+    let (setup, result) = (&run.setup, &run.result);
+    let design = design.unwrap_or(0);
+    Some(match kind {
+        OutputFile::Json => to_json(result, timings),
+        OutputFile::Markdown => Ok(markdown(result)),
+        OutputFile::DesignsCsv => Ok(csv::designs_csv(result)),
+        OutputFile::CommandSvg => plots::command_figure(setup, &run.model, &run.responses),
+        OutputFile::SweepsCsv => Ok(csv::sweep_csv(result)?),
+        OutputFile::RobustnessSvg => Ok(plots::robustness_figure(result)?),
+        OutputFile::FrontierCsv => Ok(csv::frontier_csv(result)?),
+        OutputFile::FrontierSvg => Ok(plots::frontier_figure(result)?),
+        OutputFile::MonteCarloCsv => Ok(csv::monte_carlo_csv(setup, result)?),
+        OutputFile::MonteCarloSvg => Ok(plots::monte_carlo_figure(result)?),
+        OutputFile::GridSvg => Ok(plots::grid_figure(result, design)?),
+        OutputFile::Trajectory => {
+            let spec = setup.problem.designs.get(design)?;
+            let simulated = run.responses.exports.get(design).and_then(Option::as_ref);
+            let e = export_of(&setup.problem, spec)?;
+            trajectory::trajectory_csv(setup, run.model.designs.get(design)?, e.rate_hz, simulated)?
+        }
+    })
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
