@@ -48,6 +48,33 @@ pub enum OutputFile {
 }
 
 impl OutputFile {
+    /// Every kind, in writing order.
+    pub const ALL: [OutputFile; 12] = [
+        OutputFile::Json,
+        OutputFile::Markdown,
+        OutputFile::DesignsCsv,
+        OutputFile::CommandSvg,
+        OutputFile::SweepsCsv,
+        OutputFile::RobustnessSvg,
+        OutputFile::FrontierCsv,
+        OutputFile::FrontierSvg,
+        OutputFile::MonteCarloCsv,
+        OutputFile::MonteCarloSvg,
+        OutputFile::GridSvg,
+        OutputFile::Trajectory,
+    ];
+
+    /// The table name of a per-problem CSV (the binding's `to_dataframe(table=…)`).
+    pub fn table(self) -> Option<&'static str> {
+        match self {
+            OutputFile::DesignsCsv => Some("designs"),
+            OutputFile::SweepsCsv => Some("sweeps"),
+            OutputFile::FrontierCsv => Some("frontier"),
+            OutputFile::MonteCarloCsv => Some("monte_carlo"),
+            _ => None,
+        }
+    }
+
     /// Whether there is one file per design (named by its label).
     pub fn per_design(self) -> bool {
         matches!(self, OutputFile::GridSvg | OutputFile::Trajectory)
@@ -388,6 +415,14 @@ mod tests {
         plain.designs[2].export = None;
         assert_eq!(output_files(&plain), expected[..4]);
         assert!(planned_files(&plain).iter().all(|f| f.design.is_none()));
+        // ALL is the writing order, and every kind is planned for `everything`.
+        let kinds: Vec<OutputFile> = planned_files(&everything())
+            .iter()
+            .map(|f| f.kind)
+            .collect();
+        let mut deduped = kinds.clone();
+        deduped.dedup();
+        assert_eq!(deduped, OutputFile::ALL);
     }
 
     #[test]

@@ -7,9 +7,10 @@ use crate::{InternalError, json_loads};
 use numpy::PyArray1;
 use numpy::PyArray2;
 use numpy::ndarray::Array2;
-use psc_core::report::{csv, trajectory};
+use psc_core::report::trajectory;
 use psc_core::robustness::{RobustnessOut, SweepShape};
 use psc_core::run::ProblemRun;
+use psc_core::study::OutputFile;
 use pyo3::exceptions::{PyImportError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -29,8 +30,12 @@ const FRONTIER_COLUMNS: [&str; 7] = [
 /// The columns of `Result.monte_carlo['samples']`.
 const SAMPLE_COLUMNS: [&str; 3] = ["depth_factor", "cable_factor", "damping_ratio"];
 
-/// The tables of `to_dataframe`.
-const TABLES: [&str; 4] = ["designs", "sweeps", "frontier", "monte_carlo"];
+/// The tables of `to_dataframe`: the per-problem CSV files of the output registry.
+fn tables() -> impl Iterator<Item = (&'static str, OutputFile)> {
+    OutputFile::ALL
+        .into_iter()
+        .filter_map(|k| Some((k.table()?, k)))
+}
 
 /// The result of psc.solve(problem): `to_dict()` is psc.run's dict (the JSON contract, byte
 /// for byte `psc run`), and the series are numpy float64 arrays, first axis the samples:
@@ -262,19 +267,17 @@ impl SolveResult {
     /// dependency: ImportError without it); ValueError for a table this problem has not.
     #[pyo3(signature = (table="designs"))]
     fn to_dataframe<'py>(&self, py: Python<'py>, table: &str) -> PyResult<Bound<'py, PyAny>> {
-        let (setup, result) = (&self.run.setup, &self.run.result);
-        let text = match table {
-            "designs" => Some(csv::designs_csv(result)),
-            "sweeps" => csv::sweep_csv(result),
-            "frontier" => csv::frontier_csv(result),
-            "monte_carlo" => csv::monte_carlo_csv(setup, result),
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "table = {table:?}: must be one of {}",
-                    TABLES.map(|t| format!("'{t}'")).join(", ")
-                )));
-            }
+        let result = &self.run.result;
+        let Some((_, kind)) = tables().find(|(t, _)| *t == table) else {
+            let names: Vec<String> = tables().map(|(t, _)| format!("'{t}'")).collect();
+            return Err(PyValueError::new_err(format!(
+                "table = {table:?}: must be one of {}",
+                names.join(", ")
+            )));
         };
+        let text = psc_core::report::render(&self.run, kind, None, false)
+            .transpose()
+            .map_err(InternalError::new_err)?;
         let Some(text) = text else {
             return Err(PyValueError::new_err(format!(
                 "table = {table:?}: problem {:?} has none (no robustness sweep, frontier or Monte Carlo block for it)",

@@ -106,8 +106,8 @@ pub(crate) fn render_all(run: &ProblemRun, timings: bool) -> Result<Vec<(String,
 }
 
 /// One file of a problem (`design`: the design of a per-design kind); None where it does not
-/// apply (a study without data, a design without a command).
-fn render(
+/// apply (a study without data, a design without a command). An error is psc's.
+pub fn render(
     run: &ProblemRun,
     kind: OutputFile,
     design: Option<usize>,
