@@ -34,9 +34,20 @@
 //! Where a change goes: a new objective is a file in `design/objectives/` implementing
 //! `Objective` plus a variant of `problem::ObjectiveSpec`; a new plant kind is a `problem::PlantSpec`
 //! variant and a `plant::Plant` variant (M, C, K, B and, if it has one, its nonlinear
-//! right-hand side); a new shaper is a `command::shapers::ShaperKind`; a new report is a
-//! function in `report/` called from `report::write_all` (and its file name in
-//! `problem::output_files`, so that batches can refuse collisions).
+//! right-hand side); a new shaper is a `command::shapers::ShaperKind`. A new output format is
+//! 2 files: a variant of `study::OutputFile` (its file name, once: `report::render_all` writes
+//! it and batches refuse collisions from the same registry; a per-problem CSV names its
+//! `table` and so reaches the binding's `to_dataframe`) and its renderer in `report/` with its
+//! arm in `report::render` (`report/mod.rs`). A new study is about 6 files: its problem field
+//! and rules (`problem/mod.rs`, `problem/validate.rs`), an implementation of `study::Study`
+//! listed in `study::studies` (which commands it evaluates, how many work units each, how to
+//! evaluate them and assemble merged unit values, which `OutputFile`s it writes), where its
+//! output is held and written (`model.rs`, `result.rs`) and its renderers (`report/`); the
+//! run, shards, `psc merge`, the binding's tables and the batch's collision check loop over
+//! the studies and need no change. A new perturbation inside the robustness block (one more
+//! kind of sweep per command) is instead a part of `robustness::SweepShape` (its units and
+//! assembly, `robustness.rs`), its field of `RobustnessOut`, its caps in `bounds.rs` and its
+//! renderers.
 //!
 //! ```
 //! // The paper's Table 3 unsmooth command: n = 1, smallest manoeuvre time on the 0.01 s grid.

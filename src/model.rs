@@ -207,7 +207,7 @@ pub struct SolvedBaseline {
 /// ([`crate::frontier::commanded_points`]).
 #[derive(Debug, Clone)]
 pub struct SolvedFrontier {
-    /// Its result (widths and Pareto sets filled in by [`crate::frontier::complete`]).
+    /// Its result (widths and Pareto sets filled in by `frontier::complete`).
     pub out: FrontierOut,
     /// The commands of the points that have one.
     pub commands: Vec<Command>,

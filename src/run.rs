@@ -513,7 +513,7 @@ pub fn design(
     Ok(finish_design(setup, solve_design(setup, spec)?, None)?.0)
 }
 
-/// [`design`]'s result.
+/// [`design()`]'s result.
 pub fn run_design(
     setup: &Setup,
     spec: &crate::problem::DesignSpec,

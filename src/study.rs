@@ -6,8 +6,8 @@
 //! collision check reads.
 //!
 //! Work units are counted over the studies in order, command after command: the robustness
-//! block's commands × its layout ([`SweepShape::unit_count`]), then the frontier's commanded
-//! points × the 1-D sweep units ([`SweepShape::sweep_unit_count`]): the one layout a shard
+//! block's commands × its layout (`SweepShape::unit_count`), then the frontier's commanded
+//! points × the 1-D sweep units (`SweepShape::sweep_unit_count`): the one layout a shard
 //! computes by ([`Selection::takes`]) and merge gathers by.
 
 use crate::command::Command;
