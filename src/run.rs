@@ -1,7 +1,8 @@
 //! One problem from file to result: build the plants and references, design every command,
 //! simulate it (linear and nonlinear), apply the baselines and compute the selected robustness
-//! units. Orchestration only: the result contract is [`crate::result`], the references
-//! [`crate::reference`], the τ policy [`crate::search`], the work-unit slicing [`crate::shard`].
+//! units. Orchestration only: the typed model is [`crate::model`] (the result contract,
+//! [`crate::result`], is built from it), the references [`crate::reference`], the τ policy
+//! [`crate::search`], the studies and their work units [`crate::study`].
 
 use crate::command::shapers::{self, Shaper, ShaperKind};
 use crate::command::{self, Command};
