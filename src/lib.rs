@@ -22,8 +22,10 @@
 //! | [`result`] | the result JSON contract (plain data) |
 //! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
 //! | [`frontier`] | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
+//! | [`model`] | the typed model between the stages (`SolvedDesign`, `SolvedProblem`: the commands themselves, enums for objective and basis); the result contract is built from it at the edge |
 //! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
 //! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
+//! | [`study`] | studies as one trait (the robustness block, the frontier): work units, assembly, files; the one output-file registry |
 //! | [`run`] | one problem from spec to result and the simulated responses (orchestration only) |
 //! | [`identify`] | modes (free decay) and tank parameters (grey-box) from a measured record, with 95 % intervals; its own Levenberg–Marquardt (uses `plant`, `sim`, `command`, `problem`, and `run` to design a named command; nothing in the design path uses it) |
 //! | [`report`] | JSON, Markdown, CSV and SVG renderings of a run (figures draw its `run::Responses`); sampled trajectories (`export`) |
@@ -37,9 +39,20 @@
 //! parameters and perturbations, M, C, K, B (at t), its nonlinear right-hand side if it has one,
 //! amplitude weights, summary, labels, baselines' damping) and one line each in `plant/mod.rs`
 //! (the `Plant` variant, `each_kind!`, `into_plant!`, `Plant::from_spec`) — nothing outside `plant/` matches on
-//! the kind (`tests/architecture_plant.rs` checks it); a new shaper is a `command::shapers::ShaperKind`; a new report is a
-//! function in `report/` called from `report::write_all` (and its file name in
-//! `problem::output_files`, so that batches can refuse collisions).
+//! the kind (`tests/architecture_plant.rs` checks it); a new shaper is a `command::shapers::ShaperKind`. A new output format is
+//! 2 files: a variant of `study::OutputFile` (its file name, once: `report::render_all` writes
+//! it and batches refuse collisions from the same registry; a per-problem CSV names its
+//! `table` and so reaches the binding's `to_dataframe`) and its renderer in `report/` with its
+//! arm in `report::render` (`report/mod.rs`). A new study is about 6 files: its problem field
+//! and rules (`problem/mod.rs`, `problem/validate/`), an implementation of `study::Study`
+//! listed in `study::studies` (which commands it evaluates, how many work units each, how to
+//! evaluate them and assemble merged unit values, which `OutputFile`s it writes), where its
+//! output is held and written (`model.rs`, `result.rs`) and its renderers (`report/`); the
+//! run, shards, `psc merge`, the binding's tables and the batch's collision check loop over
+//! the studies and need no change. A new perturbation inside the robustness block (one more
+//! kind of sweep per command) is instead a part of `robustness::SweepShape` (its units and
+//! assembly, `robustness.rs`), its field of `RobustnessOut`, its caps in `bounds.rs` and its
+//! renderers.
 //!
 //! # Use from Rust
 //!
@@ -91,6 +104,7 @@ pub mod files;
 pub mod frontier;
 pub mod identify;
 pub mod interrupt;
+pub mod model;
 pub mod numeric;
 pub mod plant;
 pub mod problem;
@@ -102,6 +116,7 @@ pub mod run;
 pub mod search;
 pub mod shard;
 pub mod sim;
+pub mod study;
 
 /// What a Rust program needs: [`load_problem`](problem::load_problem) (parse and validate),
 /// [`ValidProblem`](problem::ValidProblem), [`run_problem`](run::run_problem), the result
