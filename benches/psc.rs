@@ -147,6 +147,69 @@ fn nonlinear_sim(c: &mut Criterion) {
     g.finish();
 }
 
+/// Floating-point operations (+, −, ×, ÷) of one DOP853 step attempt on the tank with `n`
+/// modes (state dimension 2(n + 1)) under a polynomial stage of degree `m`, counted from the
+/// code of `sim::stepper` and `plant::nonlinear` (max and |·| not counted; the per-lane step
+/// control, ~10 operations and one `powf`, neither).
+fn flops_per_attempt(n: usize, m: usize) -> usize {
+    let dim = 2 * (n + 1);
+    // Nonzero a_sj of the 12 stage rows of DOP853 (row 12: the eighth-order weights):
+    // out = y + Σ (h a_sj) k_j costs terms·(2 dim + 1).
+    let stage_terms = [1, 2, 2, 3, 3, 4, 5, 6, 7, 8, 9, 8];
+    let stage_sums: usize = stage_terms.iter().map(|t| t * (2 * dim + 1)).sum();
+    // The 12 stage times t + c h (11 ×, 12 +); per stage s = (t − t0)/τ, x = 2s − 1, Clenshaw
+    // b_j = c_j + α x b_{j+1} − β b_{j+2} over the m + 1 coefficients (5 each), and the sign.
+    let forcing = 23 + 12 * (2 + 2 + 5 * (m + 1) + 1);
+    // Eq. 18: sin, cos from fdlibm's kernels (34), θ̇² and g s − ü c (4), 15 per mode, r_θ
+    // (13) and θ̈ (3).
+    let rhs = 12 * (34 + 4 + 15 * n + 13 + 3);
+    // Error estimates: per coordinate 2 × 8 multiply-adds, the scale (2), two quotients and
+    // their squares summed (4).
+    let error = dim * (32 + 2 + 2 + 4);
+    stage_sums + forcing + rhs + error
+}
+
+/// The nonlinear end-state run of a sweep point (free steps, `sim::integrate_final`) on the
+/// n = 5 tank under the minimal smooth PSC: one run alone, and one run's share of a group run
+/// side by side (`sim::simulate_final_many`, one tank per lane of the register this CPU has),
+/// beside the arithmetic of one run.
+fn nonlinear_end_state(c: &mut Criterion) {
+    let (setup, sol) = min_tau_design(5, "smooth");
+    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+    let opts = SimOptions::default();
+    let (_, steps, rejected) =
+        sim::integrate_final_counted(&setup.plant, &setup.ss, &cmd, true, opts).unwrap();
+    let m = sol.coefficients.len() - 1;
+    let flops = (steps + rejected) * flops_per_attempt(5, m);
+    let (width, lanes) = sim::lane_width();
+    eprintln!(
+        "nonlinear_end_state n=5 smooth tau = {}: degree {m}, {steps} steps + {rejected} rejected, \
+         {} flops per attempt, {flops} flops per run; lanes: {width} ({lanes})",
+        sol.tau,
+        flops_per_attempt(5, m)
+    );
+    let mut g = c.benchmark_group("nonlinear_end_state");
+    g.bench_function("n5_smooth_one", |b| {
+        b.iter(|| {
+            sim::integrate_final(
+                black_box(&setup.plant),
+                &setup.ss,
+                black_box(&cmd),
+                true,
+                opts,
+            )
+        })
+    });
+    let points: Vec<_> = (0..lanes)
+        .map(|_| (&setup.plant, &setup.ss, true))
+        .collect();
+    g.throughput(criterion::Throughput::Elements(lanes as u64));
+    g.bench_function(format!("n5_smooth_side_by_side_{width}"), |b| {
+        b.iter(|| sim::simulate_final_many(black_box(&points), black_box(&cmd), opts))
+    });
+    g.finish();
+}
+
 /// `run_problem` on problems/paper-table3.json (three τ scans, checks, TORB, metrics).
 fn run_problem_table3(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
@@ -348,6 +411,7 @@ criterion_group!(
     tau_min_search,
     residual_rows,
     nonlinear_sim,
+    nonlinear_end_state,
     run_problem_table3,
     robust_objectives,
     figure11_sweep,

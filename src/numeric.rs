@@ -2,6 +2,8 @@
 
 use std::ops::{Add, Mul, Sub};
 
+pub(crate) mod lanes;
+
 /// Largest |x| of the values (0 for none); NaN entries are skipped, as `f64::max` does.
 ///
 /// ```

@@ -3,6 +3,8 @@
 //! All design computations use these coefficients; monomial coefficients in seconds
 //! (the paper's Eq. 5) are produced only as an output for comparison with Table 3.
 
+use std::ops::{Add, Mul, Sub};
+
 /// Human-readable name and interval of the basis, written into every result.
 pub(crate) const BASIS_NAME: &str = "legendre on s = t/tau in [0, 1]";
 
@@ -151,33 +153,47 @@ pub(crate) fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
 
 /// p(s_g) = Σ c_j P̃_j(s_g) at N points held on the stack: the arithmetic of [`eval`] point by
 /// point, the points in the inner loop so that the N recurrences run side by side (the
-/// integrator's stage accelerations; N is the number of stages).
-#[inline]
-pub(crate) fn eval_many<const N: usize>(c: &[f64], s: &[f64; N]) -> [f64; N] {
-    let mut out = [0.0; N];
+/// integrator's stage accelerations; N is the number of stages). `T` is `f64` or f64 lanes
+/// (`numeric::lanes`) whose operations are those of `f64` lane by lane, so each point of each
+/// lane is bit for bit [`eval`]'s arithmetic.
+#[inline(always)]
+pub(crate) fn eval_many<T, const N: usize>(c: &[f64], s: &[T; N]) -> [T; N]
+where
+    T: Copy + From<f64> + Add<Output = T> + Sub<Output = T> + Mul<Output = T>,
+{
+    let mut out = [T::from(0.0); N];
     let mut chunks = out.chunks_exact_mut(CHUNK);
     for (o, s) in (&mut chunks).zip(s.chunks_exact(CHUNK)) {
-        o.copy_from_slice(&eval_chunk::<CHUNK>(c, s.try_into().unwrap()));
+        o.copy_from_slice(&eval_chunk::<T, CHUNK>(c, s.try_into().unwrap()));
     }
     let o = chunks.into_remainder();
     let s = &s[N - o.len()..];
     for (o, &s) in o.iter_mut().zip(s) {
-        *o = eval_chunk::<1>(c, &[s])[0];
+        *o = eval_chunk::<T, 1>(c, &[s])[0];
     }
     out
 }
 
-/// Points per register block of [`eval_many`]: the block's recurrences stay in registers.
-const CHUNK: usize = 8;
+/// Points per register block of [`eval_many`]: the block's recurrences stay in registers
+/// (three values per point; the 12 stage times are two blocks).
+const CHUNK: usize = 6;
 
 /// [`eval_many`] of one block of M points.
 #[inline(always)]
-fn eval_chunk<const M: usize>(c: &[f64], s: &[f64; M]) -> [f64; M] {
-    let x: [f64; M] = std::array::from_fn(|k| 2.0 * s[k] - 1.0);
-    let (mut b1, mut b2) = ([0.0; M], [0.0; M]);
+fn eval_chunk<T, const M: usize>(c: &[f64], s: &[T; M]) -> [T; M]
+where
+    T: Copy + From<f64> + Add<Output = T> + Sub<Output = T> + Mul<Output = T>,
+{
+    // Loops rather than `array::from_fn`, whose closure would be compiled outside the caller's
+    // `#[target_feature]` (numeric::lanes).
+    let mut x = [T::from(0.0); M];
+    for k in 0..M {
+        x[k] = T::from(2.0) * s[k] - T::from(1.0);
+    }
+    let (mut b1, mut b2) = ([T::from(0.0); M], [T::from(0.0); M]);
     for j in (0..c.len()).rev() {
         let (alpha, beta) = clenshaw_coefficients(j);
-        let cj = c[j];
+        let (cj, alpha, beta) = (T::from(c[j]), T::from(alpha), T::from(beta));
         for k in 0..M {
             let b0 = cj + alpha * x[k] * b1[k] - beta * b2[k];
             b2[k] = b1[k];

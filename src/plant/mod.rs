@@ -10,8 +10,8 @@ use crate::problem::{PlantSpec, SimulationSpec};
 use nalgebra::{DMatrix, DVector};
 
 mod nonlinear;
+pub(crate) use nonlinear::TankLanes;
 use nonlinear::tank_rhs;
-pub(crate) use nonlinear::{LANES, Lanes, TankLanes};
 
 /// M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1).
 #[derive(Debug, Clone)]
