@@ -155,16 +155,17 @@ pub(crate) fn eval_at(c: &[f64], points: &[f64], out: &mut [f64]) {
 /// point, the points in the inner loop so that the N recurrences run side by side (the
 /// integrator's stage accelerations; N is the number of stages). `T` is `f64` or f64 lanes
 /// (`numeric::lanes`) whose operations are those of `f64` lane by lane, so each point of each
-/// lane is bit for bit [`eval`]'s arithmetic.
+/// lane is bit for bit [`eval`]'s arithmetic. The points go in blocks of B, whose three
+/// recurrence values per point should fit the registers (`Lane::BLOCK`), the rest one by one.
 #[inline(always)]
-pub(crate) fn eval_many<T, const N: usize>(c: &[f64], s: &[T; N]) -> [T; N]
+pub(crate) fn eval_many<T, const N: usize, const B: usize>(c: &[f64], s: &[T; N]) -> [T; N]
 where
     T: Copy + From<f64> + Add<Output = T> + Sub<Output = T> + Mul<Output = T>,
 {
     let mut out = [T::from(0.0); N];
-    let mut chunks = out.chunks_exact_mut(CHUNK);
-    for (o, s) in (&mut chunks).zip(s.chunks_exact(CHUNK)) {
-        o.copy_from_slice(&eval_chunk::<T, CHUNK>(c, s.try_into().unwrap()));
+    let mut chunks = out.chunks_exact_mut(B);
+    for (o, s) in (&mut chunks).zip(s.chunks_exact(B)) {
+        o.copy_from_slice(&eval_chunk::<T, B>(c, s.try_into().unwrap()));
     }
     let o = chunks.into_remainder();
     let s = &s[N - o.len()..];
@@ -173,10 +174,6 @@ where
     }
     out
 }
-
-/// Points per register block of [`eval_many`]: the block's recurrences stay in registers
-/// (three values per point; the 12 stage times are two blocks).
-const CHUNK: usize = 6;
 
 /// [`eval_many`] of one block of M points.
 #[inline(always)]
@@ -495,7 +492,7 @@ mod tests {
         let long: Vec<f64> = (0..140).map(|j| 1.0 / (1.0 + j as f64)).collect();
         let s12: [f64; 12] = std::array::from_fn(|k| points[k * 2]);
         for c in [&c[..], &long[..], &[]] {
-            let many = eval_many(c, &s12);
+            let many = eval_many::<f64, 12, 8>(c, &s12);
             for (o, &s) in many.iter().zip(&s12) {
                 assert_eq!(o.to_bits(), eval(c, s).to_bits());
             }

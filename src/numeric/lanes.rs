@@ -43,6 +43,9 @@ pub(crate) trait Lane:
 {
     /// Lanes per value.
     const WIDTH: usize;
+    /// Values per block of a recurrence run side by side (three live values each) that fit
+    /// the registers: 2, 4, 6 or 8.
+    const BLOCK: usize;
     /// |x| of every lane (`f64::abs`).
     fn abs(self) -> Self;
     /// `f64::max` of every lane (the other operand where one is NaN).
@@ -67,6 +70,7 @@ pub(crate) trait Lane:
 
 impl Lane for f64 {
     const WIDTH: usize = 1;
+    const BLOCK: usize = 8;
     #[inline(always)]
     fn abs(self) -> f64 {
         f64::abs(self)
@@ -94,6 +98,7 @@ impl Lane for f64 {
 /// The portable four lanes: `wide` picks SSE2, NEON or plain f64 when psc is compiled.
 impl Lane for wide::f64x4 {
     const WIDTH: usize = 4;
+    const BLOCK: usize = 2; // two SSE2 registers each, 16 registers
     #[inline(always)]
     fn abs(self) -> Self {
         wide::f64x4::abs(self)
@@ -284,6 +289,7 @@ mod x86 {
     // their feature, and the loads and stores touch arrays of exactly WIDTH (or more) f64.
     impl Lane for Avx4 {
         const WIDTH: usize = 4;
+        const BLOCK: usize = 4; // 16 ymm registers
         #[inline(always)]
         fn abs(self) -> Avx4 {
             Avx4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
@@ -312,6 +318,7 @@ mod x86 {
 
     impl Lane for Avx512x8 {
         const WIDTH: usize = 8;
+        const BLOCK: usize = 6; // 32 zmm registers
         #[inline(always)]
         fn abs(self) -> Avx512x8 {
             Avx512x8(unsafe { _mm512_abs_pd(self.0) })

@@ -56,7 +56,12 @@ fn piece_forcing<V: Lane, const N: usize>(piece: Option<&Piece>, times: &[V; N])
             for v in &mut s {
                 *v = (*v - t0) / tau;
             }
-            let mut u = basis::eval_many(coefficients, &s);
+            let mut u = match V::BLOCK {
+                2 => basis::eval_many::<V, N, 2>(coefficients, &s),
+                4 => basis::eval_many::<V, N, 4>(coefficients, &s),
+                6 => basis::eval_many::<V, N, 6>(coefficients, &s),
+                _ => basis::eval_many::<V, N, 8>(coefficients, &s),
+            };
             for v in &mut u {
                 *v = sign * *v;
             }
