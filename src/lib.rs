@@ -9,7 +9,7 @@
 //! | module | holds |
 //! |---|---|
 //! | [`interrupt`] | the process-wide cancel flag (Ctrl-C from Python) and progress counters |
-//! | [`numeric`] | small shared helpers (`max_abs`) and fdlibm's sin/cos kernels (`sin_cos`, one value or four lanes), so that the digits of a swing angle do not depend on the platform's libm |
+//! | [`numeric`] | small shared helpers (`max_abs`), fdlibm's sin/cos kernels (`sin_cos`, one value or a lane vector), so that the digits of a swing angle do not depend on the platform's libm, and `numeric/lanes.rs`: the SIMD lane types (AVX-512, AVX, portable) and their run-time dispatch, the one module that uses `std::arch` |
 //! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
 //! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
 //! | [`plant`] | everything that differs by plant kind (`PlantKind`, one file per kind): tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |

@@ -25,7 +25,7 @@ mod tank;
 pub(crate) use linear::linear_rhs;
 pub use linear::{LinearModel, StateSpace, UndampedModes};
 pub use modal::ModalPlant;
-pub(crate) use nonlinear::{LANES, Lanes, TankLanes};
+pub(crate) use nonlinear::TankLanes;
 pub use pendulum::PendulumPlant;
 pub use tank::{TankParams, TankPlant, perturbed_tank};
 
