@@ -7,6 +7,7 @@
 //! and the exact maximum from the roots of the snap polynomial), and an [`Objective`] spends
 //! the free coefficients.
 
+pub mod ltv_rows;
 pub mod objectives;
 pub mod program;
 pub mod rows;

@@ -9,6 +9,7 @@ use crate::error::InputError;
 use crate::problem::{PlantSpec, SimulationSpec};
 use nalgebra::{DMatrix, DVector};
 
+pub mod hoist;
 mod nonlinear;
 use nonlinear::tank_rhs;
 pub(crate) use nonlinear::{LANES, Lanes, TankLanes};

@@ -1,0 +1,493 @@
+//! Hoisting during the move (issue 22): a prescribed cable length l(t), and the linear
+//! time-varying (LTV) models of the plain pendulum and of the suspended tank with it.
+//!
+//! Sign convention (the tank's Eq. 15–18a): the jib is at u, the load at u − l sin θ, so a
+//! positive jib acceleration swings the load to positive θ. The Lagrangian of a point mass m
+//! at (u − l sin θ, −l cos θ) gives
+//!
+//!   l θ̈ + 2 l̇ θ̇ + g sin θ = +ü cos θ,        linear: l θ̈ + 2 l̇ θ̇ + g θ = +ü,
+//!
+//! the pendulum row of Eq. 19a (I_eq θ̈ + M_l g θ = +M_l ü) for one point mass. Damping is a
+//! ratio of the current frequency, c(t) = 2ζω(t), ω(t) = √(g/l(t)), acting on θ̇:
+//! θ̈ + (2 l̇/l + c) θ̇ + ω² θ = ü/l. The tank's equations with l(t) and the modelling
+//! assumptions are derived in `docs/hoisting.md`.
+//!
+//! Nothing here is wired into the problem schema yet: these are the building blocks.
+
+use super::{LinearModel, Plant, TankParams, TankPlant};
+use nalgebra::{DMatrix, DVector};
+
+/// The time law of the hoist in normalised phase σ ∈ [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HoistShape {
+    /// The quintic 10σ³ − 15σ⁴ + 6σ⁵: zero rate and zero acceleration at both ends.
+    Smooth,
+    /// σ: constant rate, kinks at both ends where l̈ is impulsive (stage boundaries).
+    Linear,
+}
+
+impl HoistShape {
+    /// shape(σ), shape'(σ), shape''(σ) for σ ∈ [0, 1] (the linear shape's regular part).
+    fn eval(self, s: f64) -> (f64, f64, f64) {
+        match self {
+            HoistShape::Smooth => (
+                s * s * s * (10.0 + s * (-15.0 + 6.0 * s)),
+                30.0 * s * s * (1.0 - s) * (1.0 - s),
+                60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
+            ),
+            HoistShape::Linear => (s, 1.0, 0.0),
+        }
+    }
+}
+
+/// The hoist as a problem file states it, before it meets a command: `to` (m, required),
+/// `start` and `duration` as fractions of the command's manoeuvre time T (defaults 0 and 1),
+/// `shape` (default smooth).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hoist {
+    /// End length l_end (m).
+    pub to: f64,
+    /// Start as a fraction of T.
+    pub start: f64,
+    /// Duration as a fraction of T.
+    pub duration: f64,
+    /// The time law.
+    pub shape: HoistShape,
+}
+
+impl Hoist {
+    /// A hoist to `to` over the whole manoeuvre, smooth.
+    pub fn to(to: f64) -> Hoist {
+        Hoist {
+            to,
+            start: 0.0,
+            duration: 1.0,
+            shape: HoistShape::Smooth,
+        }
+    }
+
+    /// The profile of one command: from the plant's cable length `from` over that command's
+    /// manoeuvre time `period` (s). Errors name the field and the allowed range.
+    pub fn profile(&self, from: f64, period: f64) -> Result<HoistProfile, String> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !positive(from) {
+            return Err(format!("cable_length: {from} must be finite and > 0"));
+        }
+        if !positive(self.to) {
+            return Err(format!("hoist.to: {} must be finite and > 0 m", self.to));
+        }
+        if !(self.start.is_finite() && (0.0..1.0).contains(&self.start)) {
+            return Err(format!("hoist.start: {} must be in [0, 1)", self.start));
+        }
+        if !(positive(self.duration) && self.start + self.duration <= 1.0) {
+            return Err(format!(
+                "hoist.duration: {} must be > 0 with start + duration <= 1 (start = {})",
+                self.duration, self.start
+            ));
+        }
+        if !positive(period) {
+            return Err(format!("manoeuvre time: {period} must be finite and > 0 s"));
+        }
+        Ok(HoistProfile {
+            from,
+            to: self.to,
+            start: self.start * period,
+            duration: self.duration * period,
+            shape: self.shape,
+        })
+    }
+}
+
+/// l(t) = l₀ + (l_end − l₀)·shape((t − t_s)/D), constant before t_s and after t_s + D (times in
+/// seconds from the command's start).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoistProfile {
+    /// l₀ (m).
+    pub from: f64,
+    /// l_end (m).
+    pub to: f64,
+    /// Start time t_s (s).
+    pub start: f64,
+    /// Duration D (s), > 0.
+    pub duration: f64,
+    /// The time law.
+    pub shape: HoistShape,
+}
+
+impl HoistProfile {
+    /// A constant length l (a zero-rate hoist).
+    pub fn constant(l: f64) -> HoistProfile {
+        HoistProfile {
+            from: l,
+            to: l,
+            start: 0.0,
+            duration: 1.0,
+            shape: HoistShape::Smooth,
+        }
+    }
+
+    /// (l, l̇, l̈) at t. At the linear shape's kinks the rate is the right limit and l̈ its
+    /// regular part (zero): the impulses are [`HoistProfile::rate_jump`].
+    pub fn state(&self, t: f64) -> (f64, f64, f64) {
+        let delta = self.to - self.from;
+        let s = (t - self.start) / self.duration;
+        if s < 0.0 || delta == 0.0 {
+            return (self.from, 0.0, 0.0);
+        }
+        if s >= 1.0 {
+            return (self.to, 0.0, 0.0);
+        }
+        let (f, df, ddf) = self.shape.eval(s);
+        let d = self.duration;
+        (self.from + delta * f, delta * df / d, delta * ddf / (d * d))
+    }
+
+    /// l(t) (m).
+    pub fn length(&self, t: f64) -> f64 {
+        self.state(t).0
+    }
+
+    /// l̇(t) (m/s).
+    pub fn rate(&self, t: f64) -> f64 {
+        self.state(t).1
+    }
+
+    /// l̈(t) (m/s²), its regular part (see [`HoistProfile::state`]).
+    pub fn acceleration(&self, t: f64) -> f64 {
+        self.state(t).2
+    }
+
+    /// The times where l(t) is not smooth, t_s and t_s + D (for both shapes: the quintic's
+    /// third derivative jumps there): the integrator's stage boundaries. None for a zero-rate
+    /// hoist.
+    pub fn kinks(&self) -> Vec<f64> {
+        if self.to == self.from {
+            Vec::new()
+        } else {
+            vec![self.start, self.start + self.duration]
+        }
+    }
+
+    /// l̇(t⁺) − l̇(t⁻) at a kink t: ±(l_end − l₀)/D for the linear shape, 0 for the smooth one
+    /// and away from the kinks. l̈ holds the impulse (this jump) δ(t − t_k) there.
+    pub fn rate_jump(&self, t: f64) -> f64 {
+        if self.shape != HoistShape::Linear {
+            return 0.0;
+        }
+        let v = (self.to - self.from) / self.duration;
+        if t == self.start {
+            v
+        } else if t == self.start + self.duration {
+            -v
+        } else {
+            0.0
+        }
+    }
+
+    /// max |l̇| (m/s): (15/8)|Δ|/D smooth, |Δ|/D linear.
+    pub fn max_rate(&self) -> f64 {
+        let v = (self.to - self.from).abs() / self.duration;
+        match self.shape {
+            HoistShape::Smooth => 1.875 * v,
+            HoistShape::Linear => v,
+        }
+    }
+
+    /// max |l̈| of the regular part (m/s²): (10/√3)|Δ|/D² smooth, 0 linear (whose l̈ is two
+    /// impulses, [`HoistProfile::rate_jump`]).
+    pub fn max_acceleration(&self) -> f64 {
+        match self.shape {
+            HoistShape::Smooth => {
+                10.0 / 3f64.sqrt() * (self.to - self.from).abs() / (self.duration * self.duration)
+            }
+            HoistShape::Linear => 0.0,
+        }
+    }
+
+    /// min l(t) over the command (both shapes are monotone): min(l₀, l_end).
+    pub fn min_length(&self) -> f64 {
+        self.from.min(self.to)
+    }
+}
+
+/// A linear time-varying plant ẋ = A(t) x + b(t) ü, x = [Θ; Θ̇], with jumps x⁺ = J x⁻ at
+/// isolated kinks (what the integrator of `design::ltv_rows` needs).
+pub trait LtvModel {
+    /// Number of states 2N.
+    fn states(&self) -> usize;
+    /// A(t) and b(t) at a time t that is not a kink.
+    fn state_space(&self, t: f64) -> (DMatrix<f64>, DVector<f64>);
+    /// The times where A(t) is not smooth (each a stage boundary of the integrator).
+    fn kinks(&self) -> Vec<f64>;
+    /// The jump x(t⁺) = J x(t⁻) at a kink t; None where the state is continuous.
+    fn jump(&self, t: f64) -> Option<DMatrix<f64>>;
+    /// An estimate of max |λ(A(t))| (1/s): sets the integrator's step.
+    fn rate_bound(&self, t: f64) -> f64;
+}
+
+/// The plain pendulum (a point mass on a cable) with a hoist:
+/// l θ̈ + 2 l̇ θ̇ + l c(t) θ̇ + g θ = ü, c(t) = 2ζω(t), x = [θ, θ̇].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoistedPendulum {
+    /// g (m/s²).
+    pub gravity: f64,
+    /// ζ: c(t) = 2ζω(t).
+    pub damping_ratio: f64,
+    /// l(t).
+    pub hoist: HoistProfile,
+}
+
+impl HoistedPendulum {
+    /// ω(t) = √(g/l(t)) (rad/s).
+    pub fn frequency(&self, t: f64) -> f64 {
+        (self.gravity / self.hoist.length(t)).sqrt()
+    }
+
+    /// c(t) = 2ζω(t) (1/s).
+    pub fn damping(&self, t: f64) -> f64 {
+        2.0 * self.damping_ratio * self.frequency(t)
+    }
+
+    /// The nonlinear model l θ̈ + 2 l̇ θ̇ + l c θ̇ + g sin θ = ü cos θ: dx = [θ̇, θ̈].
+    pub fn nonlinear_rhs(&self, t: f64, x: &[f64; 2], acc: f64) -> [f64; 2] {
+        let (l, dl, _) = self.hoist.state(t);
+        let (s, c) = x[0].sin_cos();
+        let ddth = (acc * c - self.gravity * s - 2.0 * dl * x[1]) / l - self.damping(t) * x[1];
+        [x[1], ddth]
+    }
+}
+
+impl LtvModel for HoistedPendulum {
+    fn states(&self) -> usize {
+        2
+    }
+
+    fn state_space(&self, t: f64) -> (DMatrix<f64>, DVector<f64>) {
+        let (l, dl, _) = self.hoist.state(t);
+        let a = DMatrix::from_row_slice(
+            2,
+            2,
+            &[
+                0.0,
+                1.0,
+                -self.gravity / l,
+                -(2.0 * dl / l + self.damping(t)),
+            ],
+        );
+        (a, DVector::from_vec(vec![0.0, 1.0 / l]))
+    }
+
+    fn kinks(&self) -> Vec<f64> {
+        self.hoist.kinks()
+    }
+
+    /// l̈ does not enter the pendulum's equation: the state is continuous at the kinks.
+    fn jump(&self, _t: f64) -> Option<DMatrix<f64>> {
+        None
+    }
+
+    fn rate_bound(&self, t: f64) -> f64 {
+        let (l, dl, _) = self.hoist.state(t);
+        self.frequency(t) + (2.0 * dl / l).abs() + self.damping(t).abs()
+    }
+}
+
+/// The suspended tank with a hoist: its linear model at l(t) (`docs/hoisting.md`, Eq. H7):
+///
+///   M(l) Θ̈ + (C + l̇ C_l(l)) Θ̇ + (K(l) + l̈ E) Θ = B(l) ü,
+///
+/// M(l), C, K(l), B(l) the tank's own Eq. 19 at cable length l (a [`TankPlant`] built at that
+/// length), C_l = the column [2 M_l(l), −2 m_1, …, −2 m_n] on θ̇ (the Coriolis-like l̇ terms)
+/// and E the row e_θ [0, m_1, …, m_n] on q (the moment of the axial inertial force
+/// −m_i l̈ on the offset sloshing masses). The sloshing stiffnesses k_i stay m_i ω_i² at
+/// gravity g (the modelling assumption of `docs/hoisting.md`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HoistedTank {
+    /// The tank at rest length l₀ (its `cable_length` is l₀ = `hoist.from`).
+    pub params: TankParams,
+    /// l(t).
+    pub hoist: HoistProfile,
+}
+
+impl HoistedTank {
+    /// The tank `params` hoisted by `hoist` over a manoeuvre of `period` s.
+    pub fn new(params: TankParams, hoist: &Hoist, period: f64) -> Result<HoistedTank, String> {
+        let hoist = hoist.profile(params.cable_length, period)?;
+        Ok(HoistedTank { params, hoist })
+    }
+
+    /// The tank with cable length l(t) (Eq. 26 and Eq. 19 at that length).
+    pub fn tank_at(&self, t: f64) -> TankPlant {
+        let mut p = self.params.clone();
+        p.cable_length = self.hoist.length(t);
+        TankPlant::new(p)
+    }
+
+    /// The linear model at t: M(l), C + l̇ C_l, K(l) + l̈ E, B(l) (see the type's docs). At
+    /// zero rate it is the tank's own Eq. 19 at l, entry for entry.
+    pub fn linear_at(&self, t: f64) -> LinearModel {
+        let (_, dl, ddl) = self.hoist.state(t);
+        let tank = self.tank_at(t);
+        let mut lin = Plant::Tank(tank.clone()).linear().clone();
+        if dl != 0.0 {
+            lin.c[(0, 0)] += 2.0 * tank.m_l * dl;
+            for (i, m) in tank.masses.iter().enumerate() {
+                lin.c[(i + 1, 0)] -= 2.0 * m * dl;
+            }
+        }
+        if ddl != 0.0 {
+            for (i, m) in tank.masses.iter().enumerate() {
+                lin.k[(0, i + 1)] += m * ddl;
+            }
+        }
+        lin
+    }
+}
+
+impl LtvModel for HoistedTank {
+    fn states(&self) -> usize {
+        2 * (self.params.modes + 1)
+    }
+
+    fn state_space(&self, t: f64) -> (DMatrix<f64>, DVector<f64>) {
+        let ss = self.linear_at(t).state_space();
+        (ss.a, ss.b)
+    }
+
+    fn kinks(&self) -> Vec<f64> {
+        self.hoist.kinks()
+    }
+
+    /// At a kink of the linear shape l̈ = [l̇] δ(t − t_k): M ΔΘ̇ = −[l̇] E Θ, so
+    /// J = I + [[0, 0], [−[l̇] M⁻¹E, 0]].
+    fn jump(&self, t: f64) -> Option<DMatrix<f64>> {
+        let jump = self.hoist.rate_jump(t);
+        if jump == 0.0 {
+            return None;
+        }
+        let tank = self.tank_at(t);
+        let n = self.params.modes + 1;
+        let mut e = DMatrix::zeros(n, n);
+        for (i, m) in tank.masses.iter().enumerate() {
+            e[(0, i + 1)] = *m;
+        }
+        let minv_e = Plant::Tank(tank)
+            .linear()
+            .m
+            .clone()
+            .cholesky()
+            .expect("the tank's M is positive definite")
+            .solve(&e);
+        let mut j = DMatrix::identity(2 * n, 2 * n);
+        j.view_mut((n, 0), (n, n)).copy_from(&(minv_e * -jump));
+        Some(j)
+    }
+
+    fn rate_bound(&self, t: f64) -> f64 {
+        self.linear_at(t).state_space().spectral_radius
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The profile's rate and acceleration are the derivatives of its length (central
+    /// differences), both shapes, lowering and raising, with start/duration fractions.
+    #[test]
+    fn profile_derivatives_match_differences() {
+        for shape in [HoistShape::Smooth, HoistShape::Linear] {
+            for (from, to) in [(0.3, 0.6), (0.6, 0.3)] {
+                let hoist = Hoist {
+                    to,
+                    start: 0.2,
+                    duration: 0.5,
+                    shape,
+                };
+                let p = hoist.profile(from, 3.0).unwrap();
+                let k = p.kinks();
+                assert!((k[0] - 0.6).abs() < 1e-15 && (k[1] - 2.1).abs() < 1e-15);
+                assert_eq!(p.length(0.0), from);
+                assert_eq!(p.length(k[0]), from);
+                assert_eq!(p.length(k[1]), to);
+                assert_eq!(p.length(3.0), to);
+                let h = 1e-5;
+                for k in 1..40 {
+                    let t = 0.6 + 1.5 * (k as f64 - 0.5) / 39.0;
+                    let d1 = (p.length(t + h) - p.length(t - h)) / (2.0 * h);
+                    let d2 = (p.rate(t + h) - p.rate(t - h)) / (2.0 * h);
+                    assert!((d1 - p.rate(t)).abs() < 1e-8, "{shape:?} t={t}");
+                    assert!((d2 - p.acceleration(t)).abs() < 1e-6, "{shape:?} t={t}");
+                    assert!(p.rate(t).abs() <= p.max_rate() * (1.0 + 1e-12));
+                    assert!(p.acceleration(t).abs() <= p.max_acceleration() * (1.0 + 1e-12));
+                }
+                // The smooth shape has zero rate and acceleration at both ends.
+                if shape == HoistShape::Smooth {
+                    for t in [0.6, 2.1 - 1e-12] {
+                        assert!(p.rate(t).abs() < 1e-9 && p.acceleration(t).abs() < 1e-9);
+                    }
+                    // Its peak rate 15/8 Δ/D sits at mid-phase.
+                    assert!((p.rate(1.35).abs() - 1.875 * 0.3 / 1.5).abs() < 1e-15);
+                } else {
+                    assert_eq!(p.rate_jump(k[0]), (to - from) / p.duration);
+                    assert_eq!(p.rate_jump(k[1]), -(to - from) / p.duration);
+                    assert_eq!(p.rate_jump(1.0), 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn profile_refuses_bad_fractions() {
+        let mut h = Hoist::to(0.6);
+        assert!(h.profile(0.3, 2.0).is_ok());
+        h.duration = 0.9;
+        h.start = 0.2;
+        assert!(
+            h.profile(0.3, 2.0)
+                .unwrap_err()
+                .starts_with("hoist.duration")
+        );
+        h.start = 1.0;
+        assert!(h.profile(0.3, 2.0).unwrap_err().starts_with("hoist.start"));
+        assert!(
+            Hoist::to(-0.1)
+                .profile(0.3, 2.0)
+                .unwrap_err()
+                .starts_with("hoist.to")
+        );
+    }
+
+    /// At zero rate the tank's LTV model is its Eq. 19 at that length, entry for entry.
+    #[test]
+    fn zero_rate_tank_is_eq19() {
+        let mut p = TankParams::paper(3);
+        p.damping_ratio = 0.03;
+        let tank = HoistedTank {
+            params: p.clone(),
+            hoist: HoistProfile::constant(p.cable_length),
+        };
+        let a = tank.linear_at(0.7);
+        let b = Plant::Tank(TankPlant::new(p)).linear().clone();
+        assert_eq!((a.m, a.c, a.k, a.b), (b.m, b.c, b.k, b.b));
+    }
+
+    /// The pendulum's linearisation: the nonlinear right-hand side at small θ, θ̇ is A x + b ü.
+    #[test]
+    fn pendulum_nonlinear_linearises_to_ltv() {
+        let pend = HoistedPendulum {
+            gravity: 9.81,
+            damping_ratio: 0.05,
+            hoist: Hoist::to(0.6).profile(0.3, 2.0).unwrap(),
+        };
+        let (a, b) = pend.state_space(0.8);
+        let x = [1e-7, -3e-7];
+        let dn = pend.nonlinear_rhs(0.8, &x, 0.4);
+        for i in 0..2 {
+            let dl = a[(i, 0)] * x[0] + a[(i, 1)] * x[1] + b[i] * 0.4;
+            assert!((dn[i] - dl).abs() < 1e-12 * (1.0 + dl.abs()), "{i}");
+        }
+        // Sign: a positive jib acceleration from rest drives θ̈ = ü/l > 0.
+        assert_eq!(dn[1].signum(), 1.0);
+    }
+}
