@@ -8,9 +8,9 @@
 //!
 //! with λ_i(t) = Φ(t₁, t)ᵀ e_i the adjoint λ̇ = −A(t)ᵀ λ run backwards from the unit end
 //! state e_i. Two routes compute R:
-//! - [`adjoint_rows`]: the 2N adjoint runs (side by side, the columns of one matrix ODE),
+//! - [`Route::Adjoint`]: the 2N adjoint runs (side by side, the columns of one matrix ODE),
 //!   the quadrature ∫ λᵀ b P̃_k carried as extra states of the same integration;
-//! - [`direct_rows`]: one forward run per basis function (again side by side).
+//! - [`Route::Direct`]: one forward run per basis function (again side by side).
 //!
 //! The integrator is Gauss–Legendre collocation (the s-stage implicit Runge–Kutta method of
 //! order 2s, s = 8 by default) on a mesh whose intervals end at the plant's kinks (where the
@@ -45,12 +45,36 @@ impl Default for LtvOptions {
 /// The rest rows R (2N × (m + 1)) of the stage [t₀, t₁] on `model`, by the adjoint route at
 /// the default resolution: what a design uses.
 pub fn stage_rows(model: &dyn LtvModel, t0: f64, t1: f64, m: usize) -> DMatrix<f64> {
-    adjoint_rows(model, t0, t1, m, LtvOptions::default())
+    rows(model, (t0, t1), m, Route::Adjoint, LtvOptions::default())
 }
 
-/// R by 2N backward adjoint runs λ̇ = −Aᵀλ, λ(t₁) = e_i, and the quadrature of
-/// λ(t)ᵀ b(t) P̃_k((t − t₀)/τ) carried along (see the module docs).
-pub fn adjoint_rows(
+/// Which of the two routes of the module docs computes R.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Route {
+    /// 2N backward adjoint runs λ̇ = −Aᵀλ, λ(t₁) = e_i, and the quadrature of
+    /// λ(t)ᵀ b(t) P̃_k((t − t₀)/τ) carried along.
+    Adjoint,
+    /// One forward run from rest per basis function: column k is x(t₁) for
+    /// ü = P̃_k((t − t₀)/τ).
+    Direct,
+}
+
+/// The rest rows R (2N × (m + 1)) of the stage [t₀, t₁] by `route` at resolution `opts`.
+pub fn rows(
+    model: &dyn LtvModel,
+    (t0, t1): (f64, f64),
+    m: usize,
+    route: Route,
+    opts: LtvOptions,
+) -> DMatrix<f64> {
+    match route {
+        Route::Adjoint => adjoint_rows(model, t0, t1, m, opts),
+        Route::Direct => direct_rows(model, t0, t1, m, opts),
+    }
+}
+
+/// [`Route::Adjoint`].
+fn adjoint_rows(
     model: &dyn LtvModel,
     t0: f64,
     t1: f64,
@@ -103,15 +127,8 @@ pub fn adjoint_rows(
     q.transpose()
 }
 
-/// R by one forward run from rest per basis function: column k is x(t₁) for
-/// ü = P̃_k((t − t₀)/τ).
-pub fn direct_rows(
-    model: &dyn LtvModel,
-    t0: f64,
-    t1: f64,
-    m: usize,
-    opts: LtvOptions,
-) -> DMatrix<f64> {
+/// [`Route::Direct`].
+fn direct_rows(model: &dyn LtvModel, t0: f64, t1: f64, m: usize, opts: LtvOptions) -> DMatrix<f64> {
     let tau = t1 - t0;
     let mut vals = vec![0.0; m + 1];
     let forcing = |t: f64, b: &DVector<f64>| {
@@ -340,30 +357,30 @@ mod tests {
     #[test]
     fn adjoint_rows_match_direct_rows() {
         let period = 3.2;
-        for shape in [HoistShape::Smooth, HoistShape::Linear] {
-            for (from, to) in [(0.3, 0.6), (0.6, 0.3)] {
-                let hoist = Hoist {
-                    to,
-                    start: 0.1,
-                    duration: 0.8,
-                    shape,
-                };
-                let mut p = TankParams::paper(2);
-                p.cable_length = from;
-                p.damping_ratio = 0.02;
-                let tank = HoistedTank::new(p, &hoist, period).unwrap();
-                let pend = HoistedPendulum {
-                    gravity: 9.81,
-                    damping_ratio: 0.03,
-                    hoist: hoist.profile(from, period).unwrap(),
-                };
-                let models: [&dyn LtvModel; 2] = [&tank, &pend];
-                for model in models {
-                    for (t0, t1, m) in [(0.0, 1.3, 10), (period - 1.3, period, 12)] {
-                        let adj = adjoint_rows(model, t0, t1, m, LtvOptions::default());
-                        let dir = direct_rows(model, t0, t1, m, COARSE);
-                        assert_rows_close(&adj, &dir, 1e-12, &format!("{shape:?} {from}->{to}"));
-                    }
+        let cases = [HoistShape::Smooth, HoistShape::Linear]
+            .into_iter()
+            .flat_map(|shape| [(0.3, 0.6, shape), (0.6, 0.3, shape)]);
+        for (from, to, shape) in cases {
+            let hoist = Hoist {
+                shape,
+                ..Hoist::to(to)
+            }
+            .with_window(0.1, 0.8);
+            let mut p = TankParams::paper(2);
+            p.cable_length = from;
+            p.damping_ratio = 0.02;
+            let tank = HoistedTank::new(p, &hoist, period).unwrap();
+            let pend = HoistedPendulum {
+                gravity: 9.81,
+                damping_ratio: 0.03,
+                hoist: hoist.profile(from, period).unwrap(),
+            };
+            let models: [&dyn LtvModel; 2] = [&tank, &pend];
+            for model in models {
+                for (stage, m) in [((0.0, 1.3), 10), ((period - 1.3, period), 12)] {
+                    let adj = rows(model, stage, m, Route::Adjoint, LtvOptions::default());
+                    let dir = rows(model, stage, m, Route::Direct, COARSE);
+                    assert_rows_close(&adj, &dir, 1e-12, &format!("{shape:?} {from}->{to}"));
                 }
             }
         }

@@ -66,6 +66,15 @@ impl Hoist {
         }
     }
 
+    /// The same hoist over the window [start, start + duration] (fractions of T).
+    pub fn with_window(self, start: f64, duration: f64) -> Hoist {
+        Hoist {
+            start,
+            duration,
+            ..self
+        }
+    }
+
     /// The profile of one command: from the plant's cable length `from` over that command's
     /// manoeuvre time `period` (s). Errors name the field and the allowed range.
     pub fn profile(&self, from: f64, period: f64) -> Result<HoistProfile, String> {
@@ -342,6 +351,42 @@ impl HoistedTank {
         }
         lin
     }
+
+    /// The nonlinear model with l(t) (`docs/hoisting.md`, H4/H5): the tank's Eq. 18 at l(t)
+    /// (`tank_rhs` of the tank built at that length) plus the hoist's generalised forces
+    /// f_θ = −2 M_l l̇ θ̇ − l̈ Σ m_i q_i and f_i = 2 m_i l̇ θ̇ through the same arrowhead mass
+    /// matrix: y_i = f_i/m_i + l_i y_θ, (I_eq + Σ m q² − Σ m l²) y_θ = f_θ + Σ l_i f_i. At
+    /// l̇ = l̈ = 0 it is Eq. 18 bit for bit. l̈ is the regular part (the linear shape's
+    /// impulses are [`LtvModel::jump`] of the linear model).
+    pub fn nonlinear_rhs(&self, t: f64, x: &[f64], acc: f64, dx: &mut [f64]) {
+        let (_, dl, ddl) = self.hoist.state(t);
+        let tank = self.tank_at(t);
+        super::tank_rhs(&tank, x, acc, dx);
+        if dl == 0.0 && ddl == 0.0 {
+            return;
+        }
+        let n = self.params.modes;
+        let (q, dth) = (&x[1..=n], x[n + 1]);
+        let (mut sum_mq, mut sum_mqq, mut sum_mll) = (0.0, 0.0, 0.0);
+        for ((m, l), q) in tank.masses.iter().zip(&tank.li).zip(q) {
+            sum_mq += m * q;
+            sum_mqq += m * q * q;
+            sum_mll += m * l * l;
+        }
+        let per_mass = 2.0 * dl * dth; // f_i / m_i
+        let f_th = -2.0 * tank.m_l * dl * dth - ddl * sum_mq;
+        let f_l: f64 = tank
+            .masses
+            .iter()
+            .zip(&tank.li)
+            .map(|(m, l)| l * m * per_mass)
+            .sum();
+        let y_th = (f_th + f_l) / (tank.i_eq + sum_mqq - sum_mll);
+        dx[n + 1] += y_th;
+        for (i, l) in tank.li.iter().enumerate() {
+            dx[n + 2 + i] += per_mass + l * y_th;
+        }
+    }
 }
 
 impl LtvModel for HoistedTank {
@@ -399,11 +444,10 @@ mod tests {
         for shape in [HoistShape::Smooth, HoistShape::Linear] {
             for (from, to) in [(0.3, 0.6), (0.6, 0.3)] {
                 let hoist = Hoist {
-                    to,
-                    start: 0.2,
-                    duration: 0.5,
                     shape,
-                };
+                    ..Hoist::to(to)
+                }
+                .with_window(0.2, 0.5);
                 let p = hoist.profile(from, 3.0).unwrap();
                 let k = p.kinks();
                 assert!((k[0] - 0.6).abs() < 1e-15 && (k[1] - 2.1).abs() < 1e-15);
@@ -470,6 +514,158 @@ mod tests {
         let a = tank.linear_at(0.7);
         let b = Plant::Tank(TankPlant::new(p)).linear().clone();
         assert_eq!((a.m, a.c, a.k, a.b), (b.m, b.c, b.k, b.b));
+    }
+
+    /// A tank lowering from 0.3 m to 0.6 m over 2.5 s (smooth), sampled where l̇ and l̈ are
+    /// both well away from zero.
+    fn lowering_tank(modes: usize) -> (HoistedTank, f64) {
+        let mut p = TankParams::paper(modes);
+        p.damping_ratio = 0.04;
+        (HoistedTank::new(p, &Hoist::to(0.6), 2.5).unwrap(), 0.6)
+    }
+
+    /// The nonlinear model obeys Lagrange's equations of the seed's Eq. 15–17 bodies with l(t),
+    /// computed here from the positions alone: L = Σ ½ m |Ṗ|² + ½ (I_c + I_0) θ̇² − V with Ṗ
+    /// from the analytic Jacobian of Eq. 15–17, ∂L/∂Θ̇ by central differences (exact: L is
+    /// quadratic in Θ̇), its time derivative along the model's own Θ̈ by central differences
+    /// in t, and −c_i q̇_i the dissipative force. Away from small angles (θ = 0.3).
+    #[test]
+    fn tank_nonlinear_obeys_lagrange_equations() {
+        let (tank, t) = lowering_tank(2);
+        let n = 2;
+        let (l, dl, ddl) = tank.hoist.state(t);
+        assert!(dl.abs() > 0.1 && ddl.abs() > 0.05, "{dl} {ddl}");
+        let x = [0.3, 0.012, -0.005, -0.4, 0.03, 0.02];
+        let (du, acc) = (0.2, 0.7);
+        let mut dx = [0.0; 6];
+        tank.nonlinear_rhs(t, &x, acc, &mut dx);
+        let base = tank.tank_at(0.0);
+        let p = &tank.params;
+        let (hh, big_h, g) = (p.depth, p.height, p.gravity);
+        // Lagrangian at coordinates c = [θ, q…], velocities v, length l, rate dl, jib speed du.
+        let lagrangian = |c: &[f64], v: &[f64], l: f64, dl: f64, du: f64| {
+            let (th, dth) = (c[0], v[0]);
+            let (s, co) = th.sin_cos();
+            // body: mass, lever beyond l, lateral offset q and its rate
+            let mut bodies = vec![
+                (p.container_mass, big_h / 2.0, 0.0, 0.0),
+                (base.m0, big_h - hh / 2.0 + base.h0, 0.0, 0.0),
+            ];
+            for i in 0..n {
+                bodies.push((
+                    base.masses[i],
+                    big_h - hh / 2.0 - base.heights[i],
+                    c[1 + i],
+                    v[1 + i],
+                ));
+            }
+            let mut lag = 0.5 * (p.container_inertia + base.i0) * dth * dth;
+            for (m, lever, q, dq) in bodies {
+                let r = l + lever;
+                // P = (u − r sin θ + q cos θ, −r cos θ − q sin θ)
+                let vx = du - dl * s - r * co * dth + dq * co - q * s * dth;
+                let vy = -dl * co + r * s * dth - dq * s - q * co * dth;
+                let py = -r * co - q * s;
+                lag += 0.5 * m * (vx * vx + vy * vy) - m * g * py;
+            }
+            for i in 0..n {
+                lag -= 0.5
+                    * base.masses[i]
+                    * base.lateral_frequencies[i].powi(2)
+                    * c[1 + i]
+                    * c[1 + i];
+            }
+            lag
+        };
+        let (c, v) = (&x[..=n], &x[n + 1..]);
+        let a = &dx[n + 1..];
+        let momentum = |tt: f64, j: usize| {
+            let h = tt - t;
+            let ct: Vec<f64> = (0..=n)
+                .map(|k| c[k] + h * v[k] + 0.5 * h * h * a[k])
+                .collect();
+            let vt: Vec<f64> = (0..=n).map(|k| v[k] + h * a[k]).collect();
+            let (lt, dlt, _) = tank.hoist.state(tt);
+            let d = 1e-3;
+            let (mut vp, mut vm) = (vt.clone(), vt.clone());
+            vp[j] += d;
+            vm[j] -= d;
+            (lagrangian(&ct, &vp, lt, dlt, du + h * acc)
+                - lagrangian(&ct, &vm, lt, dlt, du + h * acc))
+                / (2.0 * d)
+        };
+        for j in 0..=n {
+            let h = 1e-4;
+            let dp = (momentum(t + h, j) - momentum(t - h, j)) / (2.0 * h);
+            let d = 1e-5;
+            let (mut cp, mut cm) = (c.to_vec(), c.to_vec());
+            cp[j] += d;
+            cm[j] -= d;
+            let dl_dc = (lagrangian(&cp, v, l, dl, du) - lagrangian(&cm, v, l, dl, du)) / (2.0 * d);
+            let damping = if j == 0 {
+                0.0
+            } else {
+                2.0 * p.damping_ratio * base.lateral_frequencies[j - 1] * base.masses[j - 1] * v[j]
+            };
+            let residual = dp - dl_dc + damping;
+            let scale = if j == 0 {
+                base.m_l * g
+            } else {
+                base.masses[j - 1] * g
+            };
+            assert!(
+                residual.abs() < 1e-7 * scale,
+                "coordinate {j}: {residual:e} of {scale:e}"
+            );
+        }
+    }
+
+    /// The nonlinear model with l(t) linearises to the LTV model of `linear_at` (two
+    /// transcriptions of the same equations, H4/H5 and H7), where l̇ and l̈ are not zero.
+    #[test]
+    fn tank_nonlinear_linearises_to_ltv() {
+        let (tank, t) = lowering_tank(3);
+        let (a, b) = tank.state_space(t);
+        // Central differences of f(x, ü) at rest: ∂f/∂x_j against A's column j, ∂f/∂ü against b.
+        let f = |x: &[f64], acc: f64| {
+            let mut d = vec![0.0; 8];
+            tank.nonlinear_rhs(t, x, acc, &mut d);
+            DVector::from_vec(d)
+        };
+        let h = 1e-6;
+        for j in 0..=8 {
+            let (mut xp, mut xm) = (vec![0.0; 8], vec![0.0; 8]);
+            let (column, up, down) = if j < 8 {
+                xp[j] = h;
+                xm[j] = -h;
+                (a.column(j).into_owned(), f(&xp, 0.0), f(&xm, 0.0))
+            } else {
+                (b.clone(), f(&xp, h), f(&xm, -h))
+            };
+            let fd = (up - down) / (2.0 * h);
+            let err = (&fd - &column).amax();
+            assert!(
+                err < 1e-7 * (1.0 + column.amax()),
+                "column {j}: {fd} vs {column}"
+            );
+        }
+    }
+
+    /// At zero rate the hoisted nonlinear model is the tank's Eq. 18, bit for bit.
+    #[test]
+    fn zero_rate_nonlinear_is_eq18() {
+        let p = TankParams::paper(2);
+        let tank = HoistedTank {
+            params: p.clone(),
+            hoist: HoistProfile::constant(p.cable_length),
+        };
+        let plant = Plant::Tank(TankPlant::new(p));
+        let ss = plant.linear().state_space();
+        let x = [0.2, 0.01, -0.02, 0.3, -0.1, 0.05];
+        let (mut d1, mut d2) = ([0.0; 6], [0.0; 6]);
+        tank.nonlinear_rhs(0.4, &x, 0.6, &mut d1);
+        plant.nonlinear_rhs(&ss, &x, 0.6, &mut d2);
+        assert_eq!(d1, d2);
     }
 
     /// The pendulum's linearisation: the nonlinear right-hand side at small θ, θ̇ is A x + b ü.
