@@ -3,10 +3,12 @@
 //! θ = L^(−1/2) [C₁ J₁(z) + C₂ Y₁(z)], z = 2√(gL)/|v|; Bessel functions from `libm` (musl's
 //! j0/j1/y0/y1), independent of psc.
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use psc::command::basis;
 use psc::design::ltv_rows::{LtvOptions, propagate, stage_rows};
-use psc::plant::hoist::{Hoist, HoistShape, HoistedPendulum};
+use psc::design::rows::residual_rows;
+use psc::plant::hoist::{Hoist, HoistShape, HoistedPendulum, HoistedTank, LtvModel};
+use psc::plant::{Plant, TankParams, TankPlant};
 use std::f64::consts::PI;
 
 const G: f64 = 9.81;
@@ -134,6 +136,90 @@ fn ltv_rows_match_bessel_variation_of_parameters() {
                 theta[k],
                 dtheta[k]
             );
+        }
+    }
+}
+
+/// The minimal unsmooth PSC of one stage from its rest rows R (2N × (2N + 1)): R c = 0 (each
+/// row scaled by its largest entry) and ∫ü = Δv over the stage (c₀ = Δv/τ: ∫₀¹ P̃_j = δ_j0).
+fn square_design(rows: &DMatrix<f64>, tau: f64, dv: f64) -> Vec<f64> {
+    let n = rows.nrows();
+    let mut e = DMatrix::zeros(n + 1, n + 1);
+    let mut f = DVector::zeros(n + 1);
+    for i in 0..n {
+        e.set_row(i, &(rows.row(i) / rows.row(i).amax()));
+    }
+    e[(n, 0)] = 1.0;
+    f[n] = dv / tau;
+    e.lu().solve(&f).unwrap().iter().copied().collect()
+}
+
+/// ẋ = A(t) x + b(t) ü(t) from rest over [t₀, t₁] by classical RK4 with `steps` equal steps:
+/// a second integrator, independent of the Gauss collocation behind the rows.
+fn rk4(
+    model: &dyn LtvModel,
+    t0: f64,
+    t1: f64,
+    acc: &dyn Fn(f64) -> f64,
+    steps: usize,
+) -> DVector<f64> {
+    let f = |t: f64, x: &DVector<f64>| {
+        let (a, b) = model.state_space(t);
+        a * x + b * acc(t)
+    };
+    let h = (t1 - t0) / steps as f64;
+    let mut x = DVector::zeros(model.states());
+    for k in 0..steps {
+        let t = t0 + k as f64 * h;
+        let k1 = f(t, &x);
+        let k2 = f(t + h / 2.0, &(&x + &k1 * (h / 2.0)));
+        let k3 = f(t + h / 2.0, &(&x + &k2 * (h / 2.0)));
+        let k4 = f(t + h, &(&x + &k3 * h));
+        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+    }
+    x
+}
+
+/// The LTV rows as equality rows: a hoist-aware minimal PSC of each stage (acceleration on
+/// [0, τ], deceleration on [T − τ, T], each with its own coefficients), flown on the hoisted
+/// tank by RK4 (5 000 steps), ends at rest to ≤ 1e-8 of the residual that the same PSC designed at the fixed
+/// length l₀ (today's rows) leaves there, lowering and raising, smooth and linear hoists.
+#[test]
+fn hoist_aware_stages_end_at_rest() {
+    let (period, tau, v_f) = (3.0, 1.2, 0.3);
+    for shape in [HoistShape::Smooth, HoistShape::Linear] {
+        for (from, to) in [(0.3, 0.6), (0.6, 0.3)] {
+            let mut p = TankParams::paper(1);
+            p.cable_length = from;
+            let hoist = Hoist {
+                shape,
+                ..Hoist::to(to)
+            };
+            let tank = HoistedTank::new(p.clone(), &hoist, period).unwrap();
+            let fixed = residual_rows(
+                &Plant::Tank(TankPlant::new(p)).linear().state_space(),
+                tau,
+                tank.states(),
+            );
+            for (t0, dv) in [(0.0, v_f), (period - tau, -v_f)] {
+                let (t1, m) = (t0 + tau, tank.states());
+                let mut residual = [0.0; 2];
+                for (k, rows) in [stage_rows(&tank, t0, t1, m), fixed.clone()]
+                    .iter()
+                    .enumerate()
+                {
+                    let c = square_design(rows, tau, dv);
+                    let acc = |t: f64| basis::eval(&c, (t - t0) / tau);
+                    let x = rk4(&tank, t0, t1, &acc, 5_000);
+                    residual[k] = x.amax();
+                }
+                assert!(
+                    residual[0] <= 1e-8 * residual[1] && residual[1] > 1e-4,
+                    "{shape:?} {from}->{to}, stage at {t0}: aware {:e}, fixed-length {:e}",
+                    residual[0],
+                    residual[1]
+                );
+            }
         }
     }
 }

@@ -247,6 +247,22 @@ pub struct HoistedPendulum {
 }
 
 impl HoistedPendulum {
+    /// A pendulum of rest length `cable_length` hoisted by `hoist` over a manoeuvre of
+    /// `period` s.
+    pub fn new(
+        cable_length: f64,
+        gravity: f64,
+        damping_ratio: f64,
+        hoist: &Hoist,
+        period: f64,
+    ) -> Result<HoistedPendulum, String> {
+        Ok(HoistedPendulum {
+            gravity,
+            damping_ratio,
+            hoist: hoist.profile(cable_length, period)?,
+        })
+    }
+
     /// ω(t) = √(g/l(t)) (rad/s).
     pub fn frequency(&self, t: f64) -> f64 {
         (self.gravity / self.hoist.length(t)).sqrt()
@@ -671,11 +687,7 @@ mod tests {
     /// The pendulum's linearisation: the nonlinear right-hand side at small θ, θ̇ is A x + b ü.
     #[test]
     fn pendulum_nonlinear_linearises_to_ltv() {
-        let pend = HoistedPendulum {
-            gravity: 9.81,
-            damping_ratio: 0.05,
-            hoist: Hoist::to(0.6).profile(0.3, 2.0).unwrap(),
-        };
+        let pend = HoistedPendulum::new(0.3, 9.81, 0.05, &Hoist::to(0.6), 2.0).unwrap();
         let (a, b) = pend.state_space(0.8);
         let x = [1e-7, -3e-7];
         let dn = pend.nonlinear_rhs(0.8, &x, 0.4);
