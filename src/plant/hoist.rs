@@ -377,7 +377,7 @@ impl HoistedTank {
     pub fn nonlinear_rhs(&self, t: f64, x: &[f64], acc: f64, dx: &mut [f64]) {
         let (_, dl, ddl) = self.hoist.state(t);
         let tank = self.tank_at(t);
-        super::tank_rhs(&tank, x, acc, dx);
+        super::nonlinear::tank_rhs(&tank, x, acc, dx);
         if dl == 0.0 && ddl == 0.0 {
             return;
         }
