@@ -15,6 +15,7 @@
 use crate::problem::{PlantSpec, SimulationSpec};
 use std::borrow::Cow;
 
+pub mod hoist;
 mod linear;
 mod matrices;
 mod modal;
