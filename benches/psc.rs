@@ -7,14 +7,16 @@
 //! τ of each exact design is found once with `"tau": "min"` outside the timed loop.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use psc::command::Command;
-use psc::design::{self, DesignContext, DesignOutcome, DesignSolution, objective_from_spec, rows};
-use psc::plant::{Plant, TankParams, TankPlant};
-use psc::problem::{Smoothness, ValidProblem, load_problem};
-use psc::reference::Setup;
-use psc::run::{self, prepare};
-use psc::search::solve_spec;
-use psc::sim::{self, SimOptions};
+use psc::internals::command::Command;
+use psc::internals::design::{
+    self, DesignContext, DesignOutcome, DesignSolution, objective_from_spec, rows,
+};
+use psc::internals::plant::{Plant, TankParams, TankPlant};
+use psc::internals::problem::{Smoothness, ValidProblem, load_problem};
+use psc::internals::reference::Setup;
+use psc::internals::run::{self, prepare};
+use psc::internals::search::solve_spec;
+use psc::internals::sim::{self, SimOptions};
 use std::hint::black_box;
 
 const SMOOTHNESS: [(Smoothness, &str); 3] = [
@@ -69,7 +71,7 @@ fn exact_design(c: &mut Criterion) {
         for (smoothness, name) in SMOOTHNESS {
             let (setup, sol) = min_tau_design(modes, name);
             let spec = &setup.problem.designs[0];
-            let degree = psc::search::design_degree(&setup.plant, spec);
+            let degree = psc::internals::search::design_degree(&setup.plant, spec);
             let objective = objective_from_spec(None);
             let ctx = DesignContext {
                 plant: &setup.plant,
@@ -308,7 +310,8 @@ fn figure11_sweep(c: &mut Criterion) {
 /// (rayon, as the batch runs them), result JSON rendered.
 fn batch_problems(c: &mut Criterion) {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/problems");
-    let files = psc::batch::collect_files(&[std::path::PathBuf::from(dir)]).expect("problems/");
+    let files =
+        psc::internals::batch::collect_files(&[std::path::PathBuf::from(dir)]).expect("problems/");
     let problems: Vec<_> = files
         .iter()
         .map(|f| load_problem(&std::fs::read_to_string(f).unwrap()).expect("problems/ are valid"))
@@ -322,7 +325,7 @@ fn batch_problems(c: &mut Criterion) {
             problems
                 .par_iter()
                 .map(|p| {
-                    psc::report::to_json(&run::run_problem(p).unwrap(), false)
+                    psc::internals::report::to_json(&run::run_problem(p).unwrap(), false)
                         .unwrap()
                         .len()
                 })
@@ -349,7 +352,7 @@ fn frontier(c: &mut Criterion) {
         "frontier: {} families × {} τ, {} points with a command, on {} rayon threads",
         f.families.len(),
         f.taus.len(),
-        psc::frontier::commanded_points(f).len(),
+        psc::internals::frontier::commanded_points(f).len(),
         rayon::current_num_threads()
     );
     let mut g = c.benchmark_group("frontier");
@@ -384,7 +387,7 @@ fn monte_carlo(c: &mut Criterion) {
     };
     let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
     let spec = p.robustness.clone().unwrap();
-    let plan = psc::robustness::SweepPlan::new(&setup, &spec).unwrap();
+    let plan = psc::internals::robustness::SweepPlan::new(&setup, &spec).unwrap();
     let m = plan.evaluate(&cmd).unwrap().monte_carlo.unwrap();
     eprintln!(
         "monte_carlo: {} samples on {} rayon threads, within 5%: {} (p95 {:.2}%)",
@@ -396,7 +399,9 @@ fn monte_carlo(c: &mut Criterion) {
     let mut g = c.benchmark_group("monte_carlo");
     g.sample_size(10);
     g.bench_function("n5_smooth_2000/plan", |b| {
-        b.iter(|| psc::robustness::SweepPlan::new(black_box(&setup), black_box(&spec)).unwrap())
+        b.iter(|| {
+            psc::internals::robustness::SweepPlan::new(black_box(&setup), black_box(&spec)).unwrap()
+        })
     });
     g.bench_function("n5_smooth_2000/evaluate", |b| {
         b.iter(|| plan.evaluate(black_box(&cmd)).unwrap())

@@ -106,11 +106,11 @@ fn file_label(file: &Path) -> String {
 ///
 /// ```
 /// let dir = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/problems"));
-/// let loaded = psc::batch::load_all(&[dir]).unwrap();
+/// let loaded = psc::internals::batch::load_all(&[dir]).unwrap();
 /// assert!(loaded.iter().all(|l| l.problem.is_ok()), "every committed problem is valid");
 /// assert!(loaded.windows(2).all(|w| w[0].label < w[1].label), "sorted by file name");
 /// assert!(loaded.iter().any(|l| l.label == "paper-table3.json"));
-/// assert!(psc::batch::load_all(&["no/such/folder".into()]).is_err());
+/// assert!(psc::internals::batch::load_all(&["no/such/folder".into()]).is_err());
 /// ```
 pub fn load_all(inputs: &[PathBuf]) -> Result<Vec<Loaded>, String> {
     Ok(collect_files(inputs)?

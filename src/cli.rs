@@ -162,7 +162,7 @@ fn parse_shard(v: &str) -> Result<(usize, usize), String> {
 /// Entry point used by `main`; returns the exit code.
 ///
 /// ```
-/// use psc::cli::{Exit, main_with_args};
+/// use psc::internals::cli::{Exit, main_with_args};
 /// assert_eq!(main_with_args(&["schema"]), Exit::Ok as i32);
 /// assert_eq!(main_with_args(&["run", "no-such-file.json"]), Exit::BadInput as i32);
 /// assert_eq!(main_with_args(&["frobnicate"]), Exit::BadInput as i32);

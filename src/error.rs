@@ -31,9 +31,9 @@ impl InputError {
 /// `path = value: allowed`, or `path: allowed` without a value.
 ///
 /// ```
-/// let e = psc::error::InputError::new("limits.distance", "-1", "must be > 0");
+/// let e = psc::internals::error::InputError::new("limits.distance", "-1", "must be > 0");
 /// assert_eq!(e.to_string(), "limits.distance = -1: must be > 0");
-/// assert_eq!(psc::error::InputError::new("plant", "", "is missing").to_string(), "plant: is missing");
+/// assert_eq!(psc::internals::error::InputError::new("plant", "", "is missing").to_string(), "plant: is missing");
 /// ```
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -51,7 +51,7 @@ impl std::error::Error for InputError {}
 /// exponent form outside [1e-4, 1e6) (non-finite values as Rust spells them).
 ///
 /// ```
-/// use psc::error::message_number as n;
+/// use psc::internals::error::message_number as n;
 /// assert_eq!(n(1.7999999999999998), "1.8");
 /// assert_eq!(n(0.000123456789), "0.000123457");
 /// assert_eq!(n(-2.5e-9), "-2.5e-9");

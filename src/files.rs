@@ -100,10 +100,10 @@ fn create_folder(dir: &Path) -> Result<(), String> {
 /// ```
 /// let dir = std::env::temp_dir().join(format!("psc-doc-{}", std::process::id()));
 /// std::fs::create_dir_all(&dir).unwrap();
-/// psc::files::write_atomic(&dir.join("a.txt"), "one").unwrap();
-/// psc::files::write_atomic(&dir.join("a.txt"), "two").unwrap(); // replaces it whole
+/// psc::internals::files::write_atomic(&dir.join("a.txt"), "one").unwrap();
+/// psc::internals::files::write_atomic(&dir.join("a.txt"), "two").unwrap(); // replaces it whole
 /// assert_eq!(std::fs::read_to_string(dir.join("a.txt")).unwrap(), "two");
-/// let listed = psc::files::list_folder(&dir, |_| true).unwrap();
+/// let listed = psc::internals::files::list_folder(&dir, |_| true).unwrap();
 /// assert_eq!(listed, vec![dir.join("a.txt")], "no temporary file left behind");
 /// std::fs::remove_dir_all(&dir).unwrap();
 /// ```

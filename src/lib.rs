@@ -8,29 +8,29 @@
 //!
 //! | module | holds |
 //! |---|---|
-//! | [`interrupt`] | the process-wide cancel flag (Ctrl-C from Python) and progress counters |
-//! | [`numeric`] | small shared helpers (`max_abs`), fdlibm's sin/cos kernels (`sin_cos`, one value or a lane vector), so that the digits of a swing angle do not depend on the platform's libm, and `numeric/lanes.rs`: the SIMD lane types (AVX-512, AVX, portable) and their run-time dispatch, the one module that uses `std::arch` |
-//! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
-//! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
-//! | [`plant`] | everything that differs by plant kind (`PlantKind`, one file per kind): tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
-//! | [`command`] | the Legendre basis and its exact integrals, manoeuvre pieces (Eq. 24), TORB, classical shapers |
-//! | [`design`] | exact residual rows, `objectives/` (one file each), `program/` (clarabel and the warm-start active-set solver), the τ grid |
-//! | [`sim`] | DOP853 integrator, Eq. 25 and the envelope amplitude, metrics |
-//! | [`reference`](mod@reference) | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
-//! | [`robustness`] | sweeps and grids of Vib%, insensitivity widths, Monte Carlo statistics (`robustness/monte_carlo.rs`) |
-//! | [`bounds`] | input bounds that need the built plant (stiffness, dimensionless scales) |
-//! | [`result`] | the result JSON contract (plain data) |
-//! | [`search`] | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
-//! | [`frontier`] | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
-//! | [`model`] | the typed model between the stages (`SolvedDesign`, `SolvedProblem`: the commands themselves, enums for objective and basis); the result contract is built from it at the edge |
-//! | [`files`] | capped reads, durable atomic writes, the output folder's manifest |
-//! | [`shard`] | which work units a shard computes, the shard file, its fingerprint and merge checks |
-//! | [`study`] | studies as one trait (the robustness block, the frontier): work units, assembly, files; the one output-file registry |
-//! | [`run`] | one problem from spec to result and the simulated responses (orchestration only) |
-//! | [`identify`] | modes (free decay) and tank parameters (grey-box) from a measured record, with 95 % intervals; its own Levenberg–Marquardt (uses `plant`, `sim`, `command`, `problem`, and `run` to design a named command; nothing in the design path uses it) |
-//! | [`report`] | JSON, Markdown, CSV and SVG renderings of a run (figures draw its `run::Responses`); sampled trajectories (`export`) |
-//! | [`batch`] | many problem files: collisions, isolated runs, outputs, shard and merge |
-//! | [`cli`] | argument parsing (clap) and dispatch |
+//! | [`interrupt`](internals::interrupt) | the process-wide cancel flag (Ctrl-C from Python) and progress counters |
+//! | [`numeric`](internals::numeric) | small shared helpers (`max_abs`), fdlibm's sin/cos kernels (`sin_cos`, one value or a lane vector), so that the digits of a swing angle do not depend on the platform's libm, and `numeric/lanes.rs`: the SIMD lane types (AVX-512, AVX, portable) and their run-time dispatch, the one module that uses `std::arch` |
+//! | [`error`](internals::error) | `InputError`: the JSON path, the value found and what is allowed |
+//! | [`problem`](internals::problem) | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
+//! | [`plant`](internals::plant) | everything that differs by plant kind (`PlantKind`, one file per kind): tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
+//! | [`command`](internals::command) | the Legendre basis and its exact integrals, manoeuvre pieces (Eq. 24), TORB, classical shapers |
+//! | [`design`](internals::design) | exact residual rows, `objectives/` (one file each), `program/` (clarabel and the warm-start active-set solver), the τ grid |
+//! | [`sim`](internals::sim) | DOP853 integrator, Eq. 25 and the envelope amplitude, metrics |
+//! | [`reference`](internals::reference) | TORB and the step reference of every Vib%, perturbed plants, the per-problem `Setup` |
+//! | [`robustness`](internals::robustness) | sweeps and grids of Vib%, insensitivity widths, Monte Carlo statistics (`robustness/monte_carlo.rs`) |
+//! | [`bounds`](internals::bounds) | input bounds that need the built plant (stiffness, dimensionless scales) |
+//! | [`result`](internals::result) | the result JSON contract (plain data) |
+//! | [`search`](internals::search) | the τ policy: fixed, `"min"`, `"exact_min"` (bisection to 1e-9 s), `scan`, `width_target` |
+//! | [`frontier`](internals::frontier) | the time–robustness frontier: Pareto sets, shortest times, which points carry units |
+//! | [`model`](internals::model) | the typed model between the stages (`SolvedDesign`, `SolvedProblem`: the commands themselves, enums for objective and basis); the result contract is built from it at the edge |
+//! | [`files`](internals::files) | capped reads, durable atomic writes, the output folder's manifest |
+//! | [`shard`](internals::shard) | which work units a shard computes, the shard file, its fingerprint and merge checks |
+//! | [`study`](internals::study) | studies as one trait (the robustness block, the frontier): work units, assembly, files; the one output-file registry |
+//! | [`run`](internals::run) | one problem from spec to result and the simulated responses (orchestration only) |
+//! | [`identify`](internals::identify) | modes (free decay) and tank parameters (grey-box) from a measured record, with 95 % intervals; its own Levenberg–Marquardt (uses `plant`, `sim`, `command`, `problem`, and `run` to design a named command; nothing in the design path uses it) |
+//! | [`report`](internals::report) | JSON, Markdown, CSV and SVG renderings of a run (figures draw its `run::Responses`); sampled trajectories (`export`) |
+//! | [`batch`](internals::batch) | many problem files: collisions, isolated runs, outputs, shard and merge |
+//! | [`cli`](internals::cli) | argument parsing (clap) and dispatch |
 //!
 //! Where a change goes: a new objective is a file in `design/objectives/` implementing
 //! `Objective` plus a variant of `problem::ObjectiveSpec`; a new plant kind touches three files
@@ -94,28 +94,51 @@
 #![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
+#[doc(hidden)]
 pub mod batch;
+#[doc(hidden)]
 pub mod bounds;
+#[doc(hidden)]
 pub mod cli;
+#[doc(hidden)]
 pub mod command;
+#[doc(hidden)]
 pub mod design;
+#[doc(hidden)]
 pub mod error;
+#[doc(hidden)]
 pub mod files;
+#[doc(hidden)]
 pub mod frontier;
+#[doc(hidden)]
 pub mod identify;
+#[doc(hidden)]
 pub mod interrupt;
+#[doc(hidden)]
 pub mod model;
+#[doc(hidden)]
 pub mod numeric;
+#[doc(hidden)]
 pub mod plant;
+#[doc(hidden)]
 pub mod problem;
+#[doc(hidden)]
 pub mod reference;
+#[doc(hidden)]
 pub mod report;
+#[doc(hidden)]
 pub mod result;
+#[doc(hidden)]
 pub mod robustness;
+#[doc(hidden)]
 pub mod run;
+#[doc(hidden)]
 pub mod search;
+#[doc(hidden)]
 pub mod shard;
+#[doc(hidden)]
 pub mod sim;
+#[doc(hidden)]
 pub mod study;
 
 /// What a Rust program needs: [`load_problem`](problem::load_problem) (parse and validate),
@@ -128,4 +151,36 @@ pub mod prelude {
         BaselineResult, DesignResult, DesignStatus, MetricsOut, ProblemResult,
     };
     pub use crate::run::run_problem;
+}
+
+/// The modules themselves, for psc's own integration tests, benches and Python binding (and
+/// for anyone who needs more than [`prelude`]): not a stable interface. Each is the module of
+/// the table above, e.g. `psc::internals::plant`. (The modules are also declared at the crate
+/// root, hidden, because `crate::plant` is how psc's own code names them; code outside the
+/// crate goes through `psc::prelude` or this module, which `tests/architecture.rs` checks.)
+#[doc(hidden)]
+pub mod internals {
+    pub use crate::batch;
+    pub use crate::bounds;
+    pub use crate::cli;
+    pub use crate::command;
+    pub use crate::design;
+    pub use crate::error;
+    pub use crate::files;
+    pub use crate::frontier;
+    pub use crate::identify;
+    pub use crate::interrupt;
+    pub use crate::model;
+    pub use crate::numeric;
+    pub use crate::plant;
+    pub use crate::problem;
+    pub use crate::reference;
+    pub use crate::report;
+    pub use crate::result;
+    pub use crate::robustness;
+    pub use crate::run;
+    pub use crate::search;
+    pub use crate::shard;
+    pub use crate::sim;
+    pub use crate::study;
 }

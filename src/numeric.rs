@@ -7,8 +7,8 @@ pub(crate) mod lanes;
 /// Largest |x| of the values (0 for none); NaN entries are skipped, as `f64::max` does.
 ///
 /// ```
-/// assert_eq!(psc::numeric::max_abs(&[1.0, -3.5, 2.0]), 3.5);
-/// assert_eq!(psc::numeric::max_abs(&[f64::NAN, -2.0]), 2.0);
+/// assert_eq!(psc::internals::numeric::max_abs(&[1.0, -3.5, 2.0]), 3.5);
+/// assert_eq!(psc::internals::numeric::max_abs(&[f64::NAN, -2.0]), 2.0);
 /// ```
 pub fn max_abs<'a>(xs: impl IntoIterator<Item = &'a f64>) -> f64 {
     xs.into_iter().fold(0.0f64, |m, x| m.max(x.abs()))

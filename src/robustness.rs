@@ -270,7 +270,7 @@ fn lane_chunks(units: &[usize]) -> rayon::slice::Chunks<'_, usize> {
 /// `points` factors evenly spaced over `range`, with 0 (nominal) snapped exactly when it is on the grid.
 ///
 /// ```
-/// assert_eq!(psc::robustness::factors([-0.2, 0.2], 5), vec![-0.2, -0.1, 0.0, 0.1, 0.2]);
+/// assert_eq!(psc::internals::robustness::factors([-0.2, 0.2], 5), vec![-0.2, -0.1, 0.0, 0.1, 0.2]);
 /// ```
 pub fn factors(range: [f64; 2], points: usize) -> Vec<f64> {
     (0..points)
@@ -556,13 +556,13 @@ impl SweepPlan {
 ///
 /// ```
 /// // Vib% = 100 |f| on f = −0.2 … 0.2: the 5% band is |f| ≤ 0.05, width 0.1, inside the sweep.
-/// let points: Vec<[f64; 2]> = psc::robustness::factors([-0.2, 0.2], 9)
+/// let points: Vec<[f64; 2]> = psc::internals::robustness::factors([-0.2, 0.2], 9)
 ///     .into_iter().map(|f| [f, 100.0 * f.abs()]).collect();
-/// let (width, [lo, hi], open) = psc::robustness::band_width(&points, 5.0);
+/// let (width, [lo, hi], open) = psc::internals::robustness::band_width(&points, 5.0);
 /// assert!((width - 0.1).abs() < 1e-12 && (lo + 0.05).abs() < 1e-12 && (hi - 0.05).abs() < 1e-12);
 /// assert!(!open);
 /// // With a 50% band it reaches both ends of the sweep: open, width ≥ 0.4.
-/// assert_eq!(psc::robustness::band_width(&points, 50.0), (0.4, [-0.2, 0.2], true));
+/// assert_eq!(psc::internals::robustness::band_width(&points, 50.0), (0.4, [-0.2, 0.2], true));
 /// ```
 pub fn band_width(points: &[[f64; 2]], tol: f64) -> (f64, [f64; 2], bool) {
     let tol_in = tol * (1.0 + 1e-6);

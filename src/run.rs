@@ -136,8 +136,8 @@ fn baseline_plan(
 ///
 /// ```
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table4-n1.json")).unwrap();
-/// let problem = psc::problem::load_problem(&text).unwrap();
-/// let result = psc::run::run_problem(&problem).unwrap();
+/// let problem = psc::internals::problem::load_problem(&text).unwrap();
+/// let result = psc::internals::run::run_problem(&problem).unwrap();
 /// // Table 4, n = 1: the feasible manoeuvre times on the 0.01 s grid start at 3.32 s (unsmooth).
 /// let unsmooth = result.designs.iter().find(|d| d.smoothness == "unsmooth").unwrap();
 /// assert_eq!(unsmooth.feasible_range.unwrap()[0], 3.32);

@@ -45,12 +45,12 @@ pub struct SpecSolve {
 /// simulation of the `width_target` sweep fails.
 ///
 /// ```
-/// use psc::design::DesignOutcome;
+/// use psc::internals::design::DesignOutcome;
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
-/// let problem = psc::problem::load_problem(&text).unwrap();
-/// let setup = psc::run::prepare(&problem).unwrap();
+/// let problem = psc::internals::problem::load_problem(&text).unwrap();
+/// let setup = psc::internals::run::prepare(&problem).unwrap();
 /// // "unsmooth", τ = "min": Table 3's smallest manoeuvre time on the 0.01 s grid is 3.32 s.
-/// let solved = psc::search::solve_spec(&setup, &problem.designs[0]).unwrap();
+/// let solved = psc::internals::search::solve_spec(&setup, &problem.designs[0]).unwrap();
 /// let DesignOutcome::Ok(sol) = solved.outcome else { panic!() };
 /// assert!((sol.manoeuvre_time(problem.limits.max_velocity) - 3.32).abs() < 1e-9);
 /// ```

@@ -36,7 +36,7 @@ impl Selection {
     /// Whether unit `unit` (counted over all commands) of problem `index` is computed.
     ///
     /// ```
-    /// use psc::shard::Selection;
+    /// use psc::internals::shard::Selection;
     /// // Every unit of every problem is taken by exactly one of N shards.
     /// for (index, unit) in [(0, 0), (0, 5), (3, 7)] {
     ///     let takers = (1..=3).filter(|&k| Selection::Shard { k, n: 3 }.takes(index, unit)).count();

@@ -424,3 +424,63 @@ fn the_readme_rust_example_is_the_crate_doc_test() {
         "the README's one Rust example is the one checked"
     );
 }
+
+/// Where `text` names `psc::X` (not as part of a longer path such as `mpsc::`), the X.
+fn crate_roots_named(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(at) = rest.find("psc::") {
+        let before = rest[..at].chars().next_back();
+        let after = &rest[at + 5..];
+        if !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
+            let name: String = after
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == '{')
+                .collect();
+            out.push(name);
+        }
+        rest = after;
+    }
+    out
+}
+
+/// Code outside the crate (integration tests, benches, the binding, doc tests, the README)
+/// reaches psc through `psc::prelude` or the hidden `psc::internals`, never a module at the
+/// root: the facade stays small while the internals stay reachable.
+#[test]
+fn outside_code_uses_the_prelude_or_internals() {
+    assert_eq!(
+        crate_roots_named("use psc::prelude::*; std::sync::mpsc::channel; psc::run::x"),
+        ["prelude", "run"]
+    );
+    let mut files: Vec<String> = ["tests", "benches", "python/src"]
+        .iter()
+        .flat_map(|d| rust_files(d))
+        .collect();
+    files.push("README.md".into());
+    files.retain(|f| f != "tests/architecture.rs"); // this file's own examples
+    let mut bad = Vec::new();
+    for f in &files {
+        for (i, line) in read(f).lines().enumerate() {
+            for name in crate_roots_named(line) {
+                if name != "prelude" && name != "internals" {
+                    bad.push(format!("{f}:{}: psc::{name}", i + 1));
+                }
+            }
+        }
+    }
+    for f in rust_files("src") {
+        for (i, line) in read(&f).lines().enumerate() {
+            let t = line.trim_start();
+            if !(t.starts_with("///") || t.starts_with("//!")) {
+                continue;
+            }
+            for name in crate_roots_named(t) {
+                if name != "prelude" && name != "internals" {
+                    bad.push(format!("{f}:{}: psc::{name} (doc test)", i + 1));
+                }
+            }
+        }
+    }
+    assert!(bad.is_empty(), "paths past the facade: {bad:?}");
+}

@@ -41,8 +41,8 @@ fn every_bad_input_is_rejected_with_its_message() {
         let expect = expect.trim_end_matches(['\n', '\r']);
         assert!(!expect.is_empty(), "{name}: empty .expect file");
         // Rules that need the built plant (stiffness, scales) are checked by `prepare`.
-        let checked =
-            psc::problem::load_problem(&text).and_then(|p| psc::run::prepare(&p).map(|_| p));
+        let checked = psc::internals::problem::load_problem(&text)
+            .and_then(|p| psc::internals::run::prepare(&p).map(|_| p));
         match checked {
             Ok(_) => failures.push(format!(
                 "{name}: accepted, expected an error containing `{expect}`"
@@ -87,7 +87,7 @@ fn every_expect_file_has_its_json() {
 fn shipped_problems_load() {
     for file in json_files(&repo_dir("problems")) {
         let text = fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-        if let Err(e) = psc::problem::load_problem(&text) {
+        if let Err(e) = psc::internals::problem::load_problem(&text) {
             panic!("{}: {e}", file.display());
         }
     }
@@ -99,7 +99,7 @@ fn shipped_problems_load() {
 fn integral_floats_are_counts_and_type_errors_have_no_position() {
     let text = fs::read_to_string(repo_dir("problems/paper-table3.json")).unwrap();
     let canonical = |t: &str| {
-        let p = psc::problem::load_problem(t).unwrap_or_else(|e| panic!("{e}"));
+        let p = psc::internals::problem::load_problem(t).unwrap_or_else(|e| panic!("{e}"));
         serde_json::to_value(&p).unwrap()
     };
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -110,7 +110,7 @@ fn integral_floats_are_counts_and_type_errors_have_no_position() {
     assert!(floats.contains("\"modes\":1.0"));
     assert_eq!(canonical(&floats), canonical(&text));
     v["plant"]["modes"] = serde_json::json!(1.5);
-    let e = psc::problem::load_problem(&serde_json::to_string(&v).unwrap()).unwrap_err();
+    let e = psc::internals::problem::load_problem(&serde_json::to_string(&v).unwrap()).unwrap_err();
     assert_eq!((e.path.as_str(), e.value.as_str()), ("plant.modes", "1.5"));
     assert!(e.allowed.contains("a whole number"), "{e}");
     assert!(!e.to_string().contains(" at line "), "{e}");
@@ -120,17 +120,20 @@ fn integral_floats_are_counts_and_type_errors_have_no_position() {
 /// The schema enumerates exactly the shaper names `baselines` accepts.
 #[test]
 fn schema_enumerates_the_baselines() {
-    let names: Vec<&str> = psc::command::shapers::ShaperKind::ALL
+    let names: Vec<&str> = psc::internals::command::shapers::ShaperKind::ALL
         .iter()
         .map(|k| k.name())
         .collect();
-    let mut listed = psc::problem::BASELINE_NAMES.to_vec();
+    let mut listed = psc::internals::problem::BASELINE_NAMES.to_vec();
     let mut parsed = names.clone();
     listed.sort();
     parsed.sort();
     assert_eq!(listed, parsed);
-    for n in psc::problem::BASELINE_NAMES {
-        assert!(psc::command::shapers::ShaperKind::parse(n).is_some(), "{n}");
+    for n in psc::internals::problem::BASELINE_NAMES {
+        assert!(
+            psc::internals::command::shapers::ShaperKind::parse(n).is_some(),
+            "{n}"
+        );
     }
 }
 
@@ -142,7 +145,7 @@ fn readme_quick_start_problem_loads() {
     let section = &readme[readme.find("## Your own study").expect("the quick start")..];
     let start = section.find("```json\n").unwrap() + 8;
     let text = &section[start..start + section[start..].find("```").unwrap()];
-    let p = psc::problem::load_problem(text).unwrap_or_else(|e| panic!("{e}"));
+    let p = psc::internals::problem::load_problem(text).unwrap_or_else(|e| panic!("{e}"));
     let v = serde_json::to_value(&p).unwrap();
     let (depth, width) = (
         v["plant"]["liquid"]["depth"].as_f64().unwrap(),

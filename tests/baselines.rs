@@ -45,9 +45,9 @@ fn residual(impulses: &[[f64; 2]], w: f64, z: f64) -> f64 {
 }
 
 fn error_of(text: &str) -> String {
-    match psc::problem::load_problem(text) {
+    match psc::internals::problem::load_problem(text) {
         Err(e) => e.to_string(),
-        Ok(p) => match psc::run::run_problem(&p) {
+        Ok(p) => match psc::internals::run::run_problem(&p) {
             Err(e) => e.to_string(),
             Ok(_) => "accepted".into(),
         },
@@ -61,8 +61,8 @@ fn a_baseline_on_chosen_modes_has_its_label_and_modes() {
         0.05,
         r#"["zvd", {"kind": "zvd", "modes": [0], "label": "zvd-swing"}, {"kind": "ei", "modes": [2, 0]}]"#,
     );
-    let p = psc::problem::load_problem(&text).unwrap();
-    let r = psc::run::run_problem(&p).unwrap();
+    let p = psc::internals::problem::load_problem(&text).unwrap();
+    let r = psc::internals::run::run_problem(&p).unwrap();
     let w = &r.plant.natural_frequencies;
     assert_eq!(w.len(), 3);
     let all = &r.baselines[0];
@@ -145,12 +145,18 @@ fn ei_family_damping_range() {
         "{e}"
     );
     // The pendulum mode of a tank is undamped: a 2-hump EI on it alone is accepted.
-    let p = psc::problem::load_problem(&tank(1, 0.45, r#"[{"kind": "2hump_ei", "modes": [0]}]"#))
-        .unwrap();
-    assert!(psc::run::run_problem(&p).is_ok());
+    let p = psc::internals::problem::load_problem(&tank(
+        1,
+        0.45,
+        r#"[{"kind": "2hump_ei", "modes": [0]}]"#,
+    ))
+    .unwrap();
+    assert!(psc::internals::run::run_problem(&p).is_ok());
 
     let text = modal(r#"[{"kind": "3hump_ei", "modes": [0]}, "ei"]"#);
-    let r = psc::run::run_problem(&psc::problem::load_problem(&text).unwrap()).unwrap();
+    let r =
+        psc::internals::run::run_problem(&psc::internals::problem::load_problem(&text).unwrap())
+            .unwrap();
     let h3 = &r.baselines[0];
     assert_eq!(h3.impulses.len(), 5);
     let v = residual(&h3.impulses, 3.0, 0.1);
@@ -194,8 +200,8 @@ fn impulse_cap_refuses_huge_convolutions_quickly() {
 /// the six closed-form ZVDs (3^6 = 729 terms, coincident times summed).
 #[test]
 fn five_mode_zvd_is_the_full_product() {
-    let p = psc::problem::load_problem(&tank(5, 0.0, r#"["zvd"]"#)).unwrap();
-    let r = psc::run::run_problem(&p).unwrap();
+    let p = psc::internals::problem::load_problem(&tank(5, 0.0, r#"["zvd"]"#)).unwrap();
+    let r = psc::internals::run::run_problem(&p).unwrap();
     let w = &r.plant.natural_frequencies;
     let mut terms: Vec<(f64, f64)> = vec![(0.0, 1.0)];
     for &wk in w {

@@ -214,14 +214,14 @@ fn infeasible_objectives_are_results() {
 /// cover v_f τ = 0.36 m > d.
 #[test]
 fn failed_tau_search_explains_both_ends() {
-    let p = psc::problem::load_problem(
+    let p = psc::internals::problem::load_problem(
         r#"{"name":"long-cable","plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
             "liquid":{"depth":0.04,"density":1000.0,"damping_ratio":0.05},"cable_length":1.5,"modes":6},
             "limits":{"distance":0.3,"max_velocity":0.3,"max_acceleration":0.9},
             "designs":[{"label":"s","smoothness":"smooth","tau":"min"},{"label":"c","smoothness":"smooth","tau":1.2}]}"#,
     )
     .unwrap();
-    let r = psc::run::run_problem(&p).unwrap();
+    let r = psc::internals::run::run_problem(&p).unwrap();
     let d = &r.designs[0];
     assert_eq!(d.status, "infeasible");
     let reason = d.reason.as_deref().unwrap();

@@ -243,15 +243,18 @@ fn vib_pct_stays_meaningful_where_torb_leaves_no_residual() {
         "designs": [{"label": "smooth", "smoothness": "smooth", "tau": "min"}],
         "robustness": {"frequency": {"range": [-0.3, 0.3], "points": 61}},
         "baselines": ["zv", "zvd", "ei", "mzv", "2hump_ei", "3hump_ei"]}"#;
-    let p = psc::problem::load_problem(text).unwrap();
-    let r = psc::run::run_problem(&p).unwrap();
+    let p = psc::internals::problem::load_problem(text).unwrap();
+    let r = psc::internals::run::run_problem(&p).unwrap();
     let torb = &r.torb.metrics;
     assert!(
         torb.vib_amp < 1e-11,
         "TORB leaves no residual: {}",
         torb.vib_amp
     );
-    assert_eq!(torb.reference, Some(psc::reference::ReferenceKind::Step));
+    assert_eq!(
+        torb.reference,
+        Some(psc::internals::reference::ReferenceKind::Step)
+    );
     let d = &r.designs[0];
     assert_eq!(d.status, "ok", "{:?}", d.reason);
     let check = d.check.as_ref().unwrap();
@@ -274,7 +277,7 @@ fn vib_pct_stays_meaningful_where_torb_leaves_no_residual() {
         }
     }
     // The same number through the closed form: ZV's residual on the mode is zero, so is its Vib%.
-    let json = psc::report::to_json(&r, false).unwrap();
+    let json = psc::internals::report::to_json(&r, false).unwrap();
     assert!(json.contains("\"reference\": \"step\""));
 }
 
@@ -298,8 +301,13 @@ fn envelope_amplitude_equals_eq25_on_undamped_plants() {
     )
     .unwrap();
     let envelope = base.replacen('{', r#"{"amplitude": "envelope", "#, 1);
-    let a = psc::run::run_problem(&psc::problem::load_problem(&base).unwrap()).unwrap();
-    let b = psc::run::run_problem(&psc::problem::load_problem(&envelope).unwrap()).unwrap();
+    let a =
+        psc::internals::run::run_problem(&psc::internals::problem::load_problem(&base).unwrap())
+            .unwrap();
+    let b = psc::internals::run::run_problem(
+        &psc::internals::problem::load_problem(&envelope).unwrap(),
+    )
+    .unwrap();
     for (x, y) in a.designs.iter().zip(&b.designs) {
         let (mx, my) = (x.metrics.as_ref().unwrap(), y.metrics.as_ref().unwrap());
         assert_eq!(mx.vib_amp, my.vib_amp);
@@ -311,10 +319,10 @@ fn envelope_amplitude_equals_eq25_on_undamped_plants() {
 /// up to sqrt((1+ζ)/(1−ζ)).
 #[test]
 fn envelope_amplitude_is_phase_independent_on_a_damped_mode() {
-    use psc::plant::Plant;
-    use psc::sim::Amplitude;
+    use psc::internals::plant::Plant;
+    use psc::internals::sim::Amplitude;
     let (w, z) = (3.0f64, 0.2f64);
-    let plant = Plant::from_spec(&psc::problem::PlantSpec::Modal {
+    let plant = Plant::from_spec(&psc::internals::problem::PlantSpec::Modal {
         frequencies: vec![w],
         damping_ratios: Some(vec![z]),
         participation: None,
@@ -353,8 +361,8 @@ fn output_files_list_every_file_a_batch_writes() {
         .filter(|f| f.ends_with(".json"))
     {
         let text = std::fs::read_to_string(root.join("problems").join(f)).unwrap();
-        known.extend(psc::study::output_files(
-            &psc::problem::load_problem(&text).unwrap(),
+        known.extend(psc::internals::study::output_files(
+            &psc::internals::problem::load_problem(&text).unwrap(),
         ));
     }
     for f in names(&root.join("results")) {
@@ -390,8 +398,8 @@ fn minimax_problem(modes: usize, points: usize, extra: usize, tau: &str, grid: f
 #[test]
 fn design_work_cap_sits_between_its_neighbours() {
     let prepare = |text: &str| {
-        let p = psc::problem::load_problem(text).unwrap_or_else(|e| panic!("{e}"));
-        psc::run::prepare(&p).map(|_| ())
+        let p = psc::internals::problem::load_problem(text).unwrap_or_else(|e| panic!("{e}"));
+        psc::internals::run::prepare(&p).map(|_| ())
     };
     assert!(prepare(&minimax_problem(20, 41, 20, "1.6", 0.01)).is_ok());
     let e = prepare(&minimax_problem(20, 41, 21, "1.6", 0.01)).unwrap_err();
@@ -417,10 +425,10 @@ fn design_work_cap_sits_between_its_neighbours() {
 /// of a 41² minimax on N = 6 with 8 free coefficients (167 × 645504 units) would not fit.
 #[test]
 fn a_fixed_tau_skips_an_unaffordable_fallback_search_and_says_so() {
-    let p = psc::problem::load_problem(&minimax_problem(5, 41, 8, "0.2", 0.01)).unwrap();
-    let r = psc::run::run_problem(&p).unwrap();
+    let p = psc::internals::problem::load_problem(&minimax_problem(5, 41, 8, "0.2", 0.01)).unwrap();
+    let r = psc::internals::run::run_problem(&p).unwrap();
     let d = &r.designs[0];
-    assert_eq!(d.status, psc::result::DesignStatus::Infeasible);
+    assert_eq!(d.status, psc::internals::result::DesignStatus::Infeasible);
     assert_eq!(d.smallest_feasible_tau, None);
     let reason = d.reason.as_deref().unwrap_or_default();
     assert!(

@@ -1,10 +1,10 @@
 //! `"tau": "exact_min"`: the smallest feasible τ to 1e-9 s, bracketed on the grid and refined by
 //! bisection on feasibility (paper Table 3, n = 1, and Table 4, n = 3).
 
-use psc::design::DesignOutcome;
-use psc::problem::{DesignSpec, ValidProblem, load_problem};
-use psc::run::{ProblemResult, prepare, run_problem};
-use psc::search::solve_spec;
+use psc::internals::design::DesignOutcome;
+use psc::internals::problem::{DesignSpec, ValidProblem, load_problem};
+use psc::internals::run::{ProblemResult, prepare, run_problem};
+use psc::internals::search::solve_spec;
 use serde_json::Value;
 
 /// The problem file with every `"tau": "min"` design switched to `tau`.
@@ -71,7 +71,7 @@ fn check(file: &str) {
             matches!(out, DesignOutcome::Infeasible { .. }),
             "{label} at {lo}"
         );
-        let json = psc::report::to_json(&exact, false).unwrap();
+        let json = psc::internals::report::to_json(&exact, false).unwrap();
         assert!(json.contains("\"bracket\"") && json.contains("\"active_constraint\""));
         eprintln!(
             "{file} {label}: T_grid = {tg}, T_exact = {t:.12}, bracket [{lo:.12}, {hi:.12}], {active}, max|ü| = {peak}"

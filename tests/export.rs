@@ -1,18 +1,18 @@
 //! `export`: the sampled command of every design with a solution, for the experiment.
 
-use psc::command::Command;
-use psc::problem::load_problem;
-use psc::run::run_problem_with;
-use psc::shard::Selection;
-use psc::sim::{self, SimOptions};
-use psc::study::output_files;
+use psc::internals::command::Command;
+use psc::internals::problem::load_problem;
+use psc::internals::run::run_problem_with;
+use psc::internals::shard::Selection;
+use psc::internals::sim::{self, SimOptions};
+use psc::internals::study::output_files;
 use serde_json::{Value, json};
 use std::path::PathBuf;
 
 mod common;
 use common::tmp;
 
-fn table3(edit: impl FnOnce(&mut Value)) -> psc::problem::ValidProblem {
+fn table3(edit: impl FnOnce(&mut Value)) -> psc::internals::problem::ValidProblem {
     let text = std::fs::read_to_string(format!(
         "{}/problems/paper-table3.json",
         env!("CARGO_MANIFEST_DIR")
@@ -45,7 +45,7 @@ fn trajectories_are_sampled_exactly_and_end_at_rest() {
     });
     let run = run_problem_with(&problem, 0, Selection::All).unwrap();
     let dir = tmp("table3");
-    let written = psc::report::write_all(&dir, &run, false).unwrap();
+    let written = psc::internals::report::write_all(&dir, &run, false).unwrap();
     let listed = output_files(&problem);
     let d = problem.limits.distance;
     let mut seen = 0;
@@ -151,7 +151,7 @@ fn generic_plants_name_their_coordinates() {
     let problem = load_problem(text).unwrap();
     let run = run_problem_with(&problem, 0, Selection::All).unwrap();
     let dir = tmp("modal");
-    psc::report::write_all(&dir, &run, false).unwrap();
+    psc::internals::report::write_all(&dir, &run, false).unwrap();
     let text = std::fs::read_to_string(dir.join("modal-export-s-trajectory.csv")).unwrap();
     let (header, rows) = rows(&text);
     assert_eq!(
@@ -178,22 +178,23 @@ fn batches_refuse_a_trajectory_file_another_problem_writes() {
         ))
         .unwrap()
     };
-    let loaded = |ps: Vec<psc::problem::ValidProblem>| -> Vec<psc::batch::Loaded> {
-        ps.into_iter()
-            .enumerate()
-            .map(|(i, p)| psc::batch::Loaded {
-                label: format!("{i}.json"),
-                path: PathBuf::from(format!("{i}.json")),
-                problem: Ok(p),
-            })
-            .collect()
-    };
+    let loaded =
+        |ps: Vec<psc::internals::problem::ValidProblem>| -> Vec<psc::internals::batch::Loaded> {
+            ps.into_iter()
+                .enumerate()
+                .map(|(i, p)| psc::internals::batch::Loaded {
+                    label: format!("{i}.json"),
+                    path: PathBuf::from(format!("{i}.json")),
+                    problem: Ok(p),
+                })
+                .collect()
+        };
     let clash = loaded(vec![problem("a", true), problem("A-b-trajectory", false)]);
-    let err = psc::batch::check_collisions(&clash).unwrap_err();
+    let err = psc::internals::batch::check_collisions(&clash).unwrap_err();
     assert!(err.to_lowercase().contains("a-b-trajectory.csv"), "{err}");
     // without export the names do not meet
     let apart = loaded(vec![problem("a", false), problem("A-b-trajectory", false)]);
-    psc::batch::check_collisions(&apart).unwrap();
+    psc::internals::batch::check_collisions(&apart).unwrap();
 }
 
 #[test]

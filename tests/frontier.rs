@@ -4,8 +4,8 @@
 //! ü, the widths against the full sweeps (psc grows each band from nominal), the Pareto sets
 //! by brute force; and sharded + merged runs against the unsharded one, byte for byte.
 
-use psc::frontier::PARAMETERS;
-use psc::result::{DesignStatus, FrontierOut, ParetoPoint};
+use psc::internals::frontier::PARAMETERS;
+use psc::internals::result::{DesignStatus, FrontierOut, ParetoPoint};
 use std::path::PathBuf;
 
 mod common;
@@ -72,17 +72,18 @@ fn gauss(f: impl Fn(f64) -> f64, panels: usize) -> f64 {
         .sum()
 }
 
-fn frontier(result: &psc::result::ProblemResult) -> &FrontierOut {
+fn frontier(result: &psc::internals::result::ProblemResult) -> &FrontierOut {
     result.frontier.as_ref().expect("a frontier")
 }
 
 #[test]
 fn every_frontier_point_meets_its_rows_bound_distance_and_widths() {
-    let problem = psc::problem::load_problem(PROBLEM).unwrap();
-    let result = psc::run::run_problem(&problem).unwrap();
-    let setup = psc::run::prepare(&problem).unwrap();
+    let problem = psc::internals::problem::load_problem(PROBLEM).unwrap();
+    let result = psc::internals::run::run_problem(&problem).unwrap();
+    let setup = psc::internals::run::prepare(&problem).unwrap();
     let plan =
-        psc::robustness::SweepPlan::new(&setup, problem.robustness.as_ref().unwrap()).unwrap();
+        psc::internals::robustness::SweepPlan::new(&setup, problem.robustness.as_ref().unwrap())
+            .unwrap();
     let f = frontier(&result);
     assert_eq!(f.taus, [1.2, 1.35, 1.5, 1.65, 1.8, 1.95]);
     let (d, v_f, a_max) = (0.6, 0.3, 0.9);
@@ -131,16 +132,16 @@ fn every_frontier_point_meets_its_rows_bound_distance_and_widths() {
             assert!(end.end_velocity.abs() < 1e-12, "{} τ {tau}", fam.label);
             // The rows: the integrated linear model at rest at T (relative to TORB's residual),
             // of the command the point's coefficients, τ and T give.
-            let cmd = psc::command::Command::psc(c, tau, t_c);
-            let x = psc::sim::integrate_final(
+            let cmd = psc::internals::command::Command::psc(c, tau, t_c);
+            let x = psc::internals::sim::integrate_final(
                 &setup.plant,
                 &setup.ss,
                 &cmd,
                 false,
-                psc::sim::SimOptions::default(),
+                psc::internals::sim::SimOptions::default(),
             )
             .unwrap();
-            let lin = psc::reference::max_abs(&x) / setup.torb_linear_residual;
+            let lin = psc::internals::reference::max_abs(&x) / setup.torb_linear_residual;
             assert!(lin < 1e-6, "{} τ {tau}: linear residual {lin:e}", fam.label);
             // The widths: the full sweeps give what the grown bands gave.
             let full = plan.evaluate(&cmd).unwrap();
@@ -171,12 +172,12 @@ fn beats(q: &ParetoPoint, p: &ParetoPoint) -> bool {
 
 #[test]
 fn pareto_sets_are_the_undominated_points() {
-    let problem = psc::problem::load_problem(PROBLEM).unwrap();
-    let result = psc::run::run_problem(&problem).unwrap();
+    let problem = psc::internals::problem::load_problem(PROBLEM).unwrap();
+    let result = psc::internals::run::run_problem(&problem).unwrap();
     let f = frontier(&result);
     for p in PARAMETERS {
         let Some(set) = f.pareto.get(p) else {
-            assert_eq!(p, psc::reference::Parameter::Frequency);
+            assert_eq!(p, psc::internals::reference::Parameter::Frequency);
             continue;
         };
         // Every ok point and every baseline, collected here from the points themselves.
@@ -360,8 +361,8 @@ fn feasible_intervals_are_the_runs_of_the_feasible_taus() {
   "robustness": {"depth": {"range": [-0.2, 0.2], "points": 5}},
   "frontier": {"tau": {"range": [1.96, 2.0], "points": 5}}
 }"#;
-    let problem = psc::problem::load_problem(text).unwrap();
-    let result = psc::run::run_problem(&problem).unwrap();
+    let problem = psc::internals::problem::load_problem(text).unwrap();
+    let result = psc::internals::run::run_problem(&problem).unwrap();
     let d = &result.designs[0];
     let search = d.tau_search.as_ref().unwrap();
     let taus = search.feasible_taus.as_ref().unwrap();
@@ -479,8 +480,8 @@ fn max_abs_jerk_is_the_peak_of_the_derivative_and_steps_are_flagged() {
     {"label": "unsmooth", "smoothness": "unsmooth", "tau": 1.6},
     {"label": "semismooth", "smoothness": "semismooth", "tau": 1.6},"#,
     );
-    let problem = psc::problem::load_problem(&text).unwrap();
-    let result = psc::run::run_problem(&problem).unwrap();
+    let problem = psc::internals::problem::load_problem(&text).unwrap();
+    let result = psc::internals::run::run_problem(&problem).unwrap();
     let check = |what: &str, c: &[f64], tau: f64, jerk: f64| {
         let dense = dense_max_abs_slope(c) / tau;
         assert!(

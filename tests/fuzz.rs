@@ -5,7 +5,7 @@
 //! --release --test fuzz` runs a long campaign (see the README for how long it was run).
 
 use proptest::prelude::*;
-use psc::problem::load_problem;
+use psc::internals::problem::load_problem;
 use std::io::Read as _;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -226,7 +226,7 @@ proptest! {
         ], 0..6)) {
         // Keep the fuzzer away from real work and real folders: no existing paths.
         prop_assume!(!args.iter().any(|a| std::path::Path::new(a).exists() && !a.is_empty()));
-        let code = psc::cli::main_with_args(&args);
+        let code = psc::internals::cli::main_with_args(&args);
         prop_assert!(code == 0 || code == 2, "exit {code} for {args:?}");
     }
 }

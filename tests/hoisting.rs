@@ -4,11 +4,11 @@
 //! j0/j1/y0/y1), independent of psc.
 
 use nalgebra::{DMatrix, DVector};
-use psc::command::basis;
-use psc::design::ltv_rows::{LtvOptions, propagate, stage_rows};
-use psc::design::rows::residual_rows;
-use psc::plant::hoist::{Hoist, HoistShape, HoistedPendulum, HoistedTank, LtvModel};
-use psc::plant::{Plant, TankParams, TankPlant};
+use psc::internals::command::basis;
+use psc::internals::design::ltv_rows::{LtvOptions, propagate, stage_rows};
+use psc::internals::design::rows::residual_rows;
+use psc::internals::plant::hoist::{Hoist, HoistShape, HoistedPendulum, HoistedTank, LtvModel};
+use psc::internals::plant::{Plant, TankParams, TankPlant};
 use std::f64::consts::PI;
 
 const G: f64 = 9.81;

@@ -2,13 +2,13 @@
 //! of a two-mode modal plant (frequencies, damping, amplitudes, coverage of the 95 %
 //! intervals), and the grey-box fit of the paper's tank after a TORB move.
 
-use psc::command::{Command, torb};
-use psc::identify::decay::fit_decay;
-use psc::identify::greybox::identify_grey_box;
-use psc::identify::{DecayOptions, identify_free_decay};
-use psc::plant::Plant;
-use psc::problem::PlantSpec;
-use psc::sim::{self, SimOptions};
+use psc::internals::command::{Command, torb};
+use psc::internals::identify::decay::fit_decay;
+use psc::internals::identify::greybox::identify_grey_box;
+use psc::internals::identify::{DecayOptions, identify_free_decay};
+use psc::internals::plant::Plant;
+use psc::internals::problem::PlantSpec;
+use psc::internals::sim::{self, SimOptions};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -157,12 +157,13 @@ fn five_seconds(truth: &Plant, cmd: &Command, dt: f64) -> Vec<(f64, Vec<f64>)> {
 /// at 200 Hz after a TORB move, 1 % noise. Returns the record and the true (h, l).
 fn table3_torb_record() -> (String, f64, f64) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
-    let problem = psc::problem::load_problem(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let problem =
+        psc::internals::problem::load_problem(&std::fs::read_to_string(path).unwrap()).unwrap();
     let Plant::Tank(tank) = Plant::from_spec(&problem.plant) else {
         panic!()
     };
     let (h, l) = (tank.params.depth * 1.06, tank.params.cable_length * 0.96);
-    let truth = psc::plant::perturbed_tank(&tank, 0.06, -0.04);
+    let truth = psc::internals::plant::perturbed_tank(&tank, 0.06, -0.04);
     let cmd = torb(&problem.limits);
     let dt = 0.005;
     let samples = five_seconds(&truth, &cmd, dt);
@@ -188,7 +189,7 @@ fn table3_torb_record() -> (String, f64, f64) {
 fn grey_box_recovers_depth_and_cable_length() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
     let text = std::fs::read_to_string(path).unwrap();
-    let problem = psc::problem::load_problem(&text).unwrap();
+    let problem = psc::internals::problem::load_problem(&text).unwrap();
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     let (rec, h, l) = table3_torb_record();
     let fit = ["depth".to_string(), "cable_length".to_string()];
@@ -205,7 +206,7 @@ fn grey_box_recovers_depth_and_cable_length() {
     }
     // the written problem carries the fitted plant and the band, and is a valid problem
     let out = serde_json::to_string(&g.identified_problem).unwrap();
-    let p2 = psc::problem::load_problem(&out).unwrap();
+    let p2 = psc::internals::problem::load_problem(&out).unwrap();
     let PlantSpec::SuspendedTank { cable_length, .. } = p2.plant else {
         panic!()
     };
@@ -294,7 +295,7 @@ fn bad_records_are_refused_and_nothing_is_written() {
         let mut args: Vec<String> = vec!["identify".into(), rec.display().to_string()];
         args.extend(extra.iter().map(|s| s.to_string()));
         args.extend(["--out".into(), out.display().to_string()]);
-        assert_eq!(psc::cli::main_with_args(&args), 2, "case {k}");
+        assert_eq!(psc::internals::cli::main_with_args(&args), 2, "case {k}");
         assert!(!out.exists(), "case {k}: nothing written");
         // the message names the place: run the library for the text
         let text = std::fs::read_to_string(&rec).unwrap();
@@ -311,7 +312,10 @@ fn bad_records_are_refused_and_nothing_is_written() {
         std::fs::remove_dir_all(&dir).unwrap();
     }
     // the size cap is checked before reading
-    assert_eq!(psc::identify::record::MAX_RECORD_BYTES, 256 << 20);
+    assert_eq!(
+        psc::internals::identify::record::MAX_RECORD_BYTES,
+        256 << 20
+    );
 }
 
 /// A good record through the command line: JSON, Markdown and SVG in --out.
@@ -331,7 +335,7 @@ fn cli_writes_json_markdown_and_the_plot() {
         "--out".into(),
         out.display().to_string(),
     ];
-    assert_eq!(psc::cli::main_with_args(&args), 0);
+    assert_eq!(psc::internals::cli::main_with_args(&args), 0);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("decay-identify.json")).unwrap())
             .unwrap();
@@ -355,9 +359,9 @@ fn cli_writes_json_markdown_and_the_plot() {
 fn grey_box_from_a_named_design() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json");
     let text = std::fs::read_to_string(path).unwrap();
-    let problem = psc::problem::load_problem(&text).unwrap();
+    let problem = psc::internals::problem::load_problem(&text).unwrap();
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let r = psc::run::run_problem(&problem).unwrap();
+    let r = psc::internals::run::run_problem(&problem).unwrap();
     let d = r.designs.iter().find(|d| d.label == "smooth").unwrap();
     let cmd = Command::psc(
         d.basis_coefficients.as_ref().unwrap(),
@@ -367,7 +371,7 @@ fn grey_box_from_a_named_design() {
     let Plant::Tank(tank) = Plant::from_spec(&problem.plant) else {
         panic!()
     };
-    let truth = psc::plant::perturbed_tank(&tank, 0.0, 0.03);
+    let truth = psc::internals::plant::perturbed_tank(&tank, 0.0, 0.03);
     let dt = 0.005;
     let samples = five_seconds(&truth, &cmd, dt);
     let theta = noisy(&samples.iter().map(|s| s.1[0]).collect::<Vec<_>>(), 11);

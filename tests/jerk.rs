@@ -2,9 +2,9 @@
 //! fixed-τ designs, the τ searches and the frontier. Every jerk is re-checked here by dense
 //! sampling of dü/ds through Legendre's derivative recurrence (not psc's coefficient route).
 
-use psc::problem::load_problem;
-use psc::result::{DesignResult, DesignStatus, ProblemResult};
-use psc::run::run_problem;
+use psc::internals::problem::load_problem;
+use psc::internals::result::{DesignResult, DesignStatus, ProblemResult};
+use psc::internals::run::run_problem;
 
 mod common;
 use common::dense_max_abs_slope;

@@ -2,11 +2,11 @@
 //! within tolerance (another generator, another simulation route), and the binary's output
 //! byte-identical across thread counts and across a sharded run merged.
 
-use psc::command::Command;
-use psc::plant::StateSpace;
-use psc::plant::{Plant, TankPlant, perturbed_tank};
-use psc::robustness::monte_carlo::{samples, wilson};
-use psc::sim::{Amplitude, SimOptions, simulate};
+use psc::internals::command::Command;
+use psc::internals::plant::StateSpace;
+use psc::internals::plant::{Plant, TankPlant, perturbed_tank};
+use psc::internals::robustness::monte_carlo::{samples, wilson};
+use psc::internals::sim::{Amplitude, SimOptions, simulate};
 
 mod common;
 use common::{files, run_ok, tmp};
@@ -94,8 +94,8 @@ fn vib_pcts(plant: &Plant, ss: &StateSpace, torb: &Command, cmds: &[&Command]) -
 #[test]
 fn within_tolerance_agrees_with_an_independent_estimate() {
     let n = 400;
-    let p = psc::problem::load_problem(&problem("mc-independent", n, 5)).unwrap();
-    let result = psc::run::run_problem(&p).unwrap();
+    let p = psc::internals::problem::load_problem(&problem("mc-independent", n, 5)).unwrap();
+    let result = psc::internals::run::run_problem(&p).unwrap();
     let d = &result.designs[0];
     let minimal = Command::psc(
         d.basis_coefficients.as_ref().unwrap(),
@@ -103,7 +103,7 @@ fn within_tolerance_agrees_with_an_independent_estimate() {
         d.cruise_time.unwrap(),
     );
     let zv = Command::from_steps(&result.baselines[0].steps);
-    let torb = psc::command::torb(&p.limits);
+    let torb = psc::internals::command::torb(&p.limits);
     let Plant::Tank(nominal) = Plant::from_spec(&p.plant) else {
         unreachable!()
     };
@@ -277,8 +277,10 @@ fn a_point_distribution_reproduces_the_nominal_metrics() {
                 "robustness": {{"monte_carlo": {{"samples": 4, "seed": 3, "damping_ratio": {{"uniform": [{z}, {z}]}}}}}}}}"#
             )
         };
-        let result =
-            psc::run::run_problem(&psc::problem::load_problem(&text(zeta)).unwrap()).unwrap();
+        let result = psc::internals::run::run_problem(
+            &psc::internals::problem::load_problem(&text(zeta)).unwrap(),
+        )
+        .unwrap();
         let owners = [
             (
                 &result.designs[0].metrics.as_ref().unwrap().vib_pct_of_torb,
@@ -300,8 +302,10 @@ fn a_point_distribution_reproduces_the_nominal_metrics() {
             }
             assert_eq!((m.p50, m.max), (m.vib_pct[0], m.vib_pct[0]));
         }
-        let other =
-            psc::run::run_problem(&psc::problem::load_problem(&text(4.0 * zeta)).unwrap()).unwrap();
+        let other = psc::internals::run::run_problem(
+            &psc::internals::problem::load_problem(&text(4.0 * zeta)).unwrap(),
+        )
+        .unwrap();
         let m = other.baselines[0]
             .robustness
             .as_ref()

@@ -1,12 +1,12 @@
 //! The paper's reproduction targets (Tables 3 and 4), the symmetry invariant of undamped exact
 //! PSCs, and the simulated checks, all through the same code path as `psc run`.
 
-use psc::command::{Command, basis};
-use psc::design::rows;
-use psc::plant::Plant;
-use psc::problem::load_problem;
-use psc::run::{DesignResult, ProblemResult, run_problem};
-use psc::sim::{self, SimOptions};
+use psc::internals::command::{Command, basis};
+use psc::internals::design::rows;
+use psc::internals::plant::Plant;
+use psc::internals::problem::load_problem;
+use psc::internals::run::{DesignResult, ProblemResult, run_problem};
+use psc::internals::sim::{self, SimOptions};
 
 fn run(file: &str) -> ProblemResult {
     let text =
@@ -175,9 +175,9 @@ fn table4_q_within_ten_percent() {
     let mut p = load_problem(&text).unwrap().into_inner();
     p.designs.retain(|d| d.label.ends_with("-max"));
     for d in &mut p.designs {
-        d.tau = psc::problem::TauSpec::Seconds(1.99);
+        d.tau = psc::internals::problem::TauSpec::Seconds(1.99);
     }
-    let r = run_problem(&psc::problem::ValidProblem::new(p).unwrap()).unwrap();
+    let r = run_problem(&psc::internals::problem::ValidProblem::new(p).unwrap()).unwrap();
     for (label, paper) in [
         ("unsmooth-max", 1.036),
         ("semismooth-max", 0.938),
@@ -248,10 +248,10 @@ fn residual_rows_match_linear_simulation() {
     let r = rows::residual_rows(&ss, tau, c.len() - 1);
     let x_rows = &r * nalgebra::DVector::from_column_slice(&c);
     let cmd = Command {
-        pieces: vec![psc::command::Piece {
+        pieces: vec![psc::internals::command::Piece {
             t0: 0.0,
             t1: tau,
-            shape: psc::command::Shape::Polynomial {
+            shape: psc::internals::command::Shape::Polynomial {
                 coefficients: c.to_vec(),
                 tau,
                 sign: 1.0,

@@ -3,17 +3,17 @@
 //! of the command for the distance, a fixed-step RK4 of l θ̈ + 2ζω l θ̇ + g θ = ü (linear) and
 //! of l θ̈ + 2ζω l θ̇ + g sin θ = ü cos θ (nonlinear) for the rest state and Vib%.
 
-use psc::command::Command;
-use psc::problem::load_problem;
-use psc::result::DesignStatus;
-use psc::run::run_problem;
+use psc::internals::command::Command;
+use psc::internals::problem::load_problem;
+use psc::internals::result::DesignStatus;
+use psc::internals::run::run_problem;
 
 const L: f64 = 0.3;
 const G: f64 = 9.81;
 const ZETA: f64 = 0.02;
 
 /// The intervals of `cmd` with their ü: gaps between pieces (ü = 0) and the pieces.
-fn stages(cmd: &Command) -> Vec<(f64, f64, Option<&psc::command::Piece>)> {
+fn stages(cmd: &Command) -> Vec<(f64, f64, Option<&psc::internals::command::Piece>)> {
     let mut out = Vec::new();
     let mut t = 0.0f64;
     for p in &cmd.pieces {
@@ -99,7 +99,7 @@ fn pendulum_designs_move_exactly_d_and_end_at_rest() {
     assert!((r.plant.pendulum_frequency.unwrap() - w).abs() < 1e-14 * w);
     assert!((r.plant.natural_frequencies[0] - w).abs() < 1e-14 * w);
 
-    let torb = psc::command::torb(&problem.limits);
+    let torb = psc::internals::command::torb(&problem.limits);
     let torb_lin = amplitude(swing_at_end(&torb, false));
     let torb_nl = amplitude(swing_at_end(&torb, true));
     // TORB leaves a real swing (so the ratios below mean something).

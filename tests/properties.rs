@@ -7,12 +7,12 @@
 
 use nalgebra::DVector;
 use proptest::prelude::*;
-use psc::command::{Command, basis};
-use psc::design::objectives::{Derivative, Energy, Minimax, Objective, PeakElevation};
-use psc::design::{DesignContext, DesignOutcome, rows, solve_at};
-use psc::plant::{Plant, TankParams, TankPlant};
-use psc::problem::{Limits, Smoothness};
-use psc::sim::{self, SimOptions};
+use psc::internals::command::{Command, basis};
+use psc::internals::design::objectives::{Derivative, Energy, Minimax, Objective, PeakElevation};
+use psc::internals::design::{DesignContext, DesignOutcome, rows, solve_at};
+use psc::internals::plant::{Plant, TankParams, TankPlant};
+use psc::internals::problem::{Limits, Smoothness};
+use psc::internals::sim::{self, SimOptions};
 use serde_json::{Value, json};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -50,7 +50,7 @@ fn check(
     sm: Smoothness,
     extra: usize,
     lim: &Limits,
-) -> Option<psc::design::DesignSolution> {
+) -> Option<psc::internals::design::DesignSolution> {
     let ss = plant.linear().state_space();
     let degree = rows::minimal_coefficients(plant.coordinates(), sm) + extra - 1;
     let ctx = DesignContext {
@@ -136,7 +136,7 @@ fn random_tanks() {
                 let torb = sim::simulate(
                     &plant,
                     &ss,
-                    &psc::command::torb(&lim),
+                    &psc::internals::command::torb(&lim),
                     false,
                     SimOptions::default(),
                 )
@@ -168,7 +168,7 @@ proptest! {
     fn random_modal_plants(freqs in proptest::collection::vec(0.5f64..60.0, 1..8),
                            zeta in 0.0f64..0.3, tau in 0.4f64..3.0, sm in 0u8..3, extra in 0usize..3) {
         let n = freqs.len();
-        let spec = psc::problem::PlantSpec::Modal {
+        let spec = psc::internals::problem::PlantSpec::Modal {
             frequencies: freqs.clone(),
             damping_ratios: Some(vec![zeta; n]),
             participation: Some((0..n).map(|i| 1.0 / (1.0 + i as f64)).collect()),
@@ -236,7 +236,11 @@ proptest! {
 }
 
 /// A one-design problem on a tank as `psc run` reads it, with `export` at `rate_hz`.
-fn export_problem(tank: Value, design: Value, rate_hz: f64) -> psc::problem::ValidProblem {
+fn export_problem(
+    tank: Value,
+    design: Value,
+    rate_hz: f64,
+) -> psc::internals::problem::ValidProblem {
     let v = json!({
         "name": "distance",
         "plant": tank,
@@ -245,7 +249,7 @@ fn export_problem(tank: Value, design: Value, rate_hz: f64) -> psc::problem::Val
         "designs": [design],
         "export": {"rate_hz": rate_hz},
     });
-    psc::problem::load_problem(&v.to_string()).unwrap()
+    psc::internals::problem::load_problem(&v.to_string()).unwrap()
 }
 
 /// The plant block of a tank 0.25 m wide (as [`random_tank`]).
@@ -278,12 +282,14 @@ fn objective_json(k: u8) -> Option<Value> {
 /// u(T) = d to 1e-9·d and u̇(T) = 0 to 1e-12, and so does the quadrature of ü (the design's
 /// `check` and [`Command::end_state`]). Returns how many designs had a command.
 fn ends_at_the_distance(
-    problem: &psc::problem::ValidProblem,
+    problem: &psc::internals::problem::ValidProblem,
     tag: &str,
 ) -> Result<usize, TestCaseError> {
-    let run = psc::run::run_problem_with(problem, 0, psc::shard::Selection::All).unwrap();
+    let run =
+        psc::internals::run::run_problem_with(problem, 0, psc::internals::shard::Selection::All)
+            .unwrap();
     let dir = common::tmp(tag);
-    psc::report::write_all(&dir, &run, false).unwrap();
+    psc::internals::report::write_all(&dir, &run, false).unwrap();
     let (d, v_f) = (problem.limits.distance, problem.limits.max_velocity);
     let mut with_command = 0;
     for design in &run.result.designs {
@@ -416,11 +422,11 @@ fn robust_designs_of_the_paper_tank_move_exactly_d() {
     for design in designs {
         let label = design["label"].as_str().unwrap().to_string();
         let problem = export_problem(tank.clone(), design, 1000.0);
-        let run = psc::run::run_problem(&problem).unwrap();
+        let run = psc::internals::run::run_problem(&problem).unwrap();
         let r = &run.designs[0];
         assert_eq!(
             r.status,
-            psc::result::DesignStatus::Ok,
+            psc::internals::result::DesignStatus::Ok,
             "{label}: {:?}",
             r.reason
         );

@@ -10,15 +10,15 @@
 //! Run with `--nocapture` to see the numbers.
 
 use nalgebra::{DMatrix, DVector};
-use psc::command::{Command, basis};
-use psc::design::objectives::{self, Energy, Objective, PeakElevation};
-use psc::design::{DesignContext, DesignOutcome, DesignSolution, program, rows};
-use psc::plant::Plant;
-use psc::problem::{DesignSpec, Smoothness, ValidProblem, load_problem};
-use psc::reference::Setup;
-use psc::run::{prepare, run_design, run_problem};
-use psc::search::solve_spec;
-use psc::sim;
+use psc::internals::command::{Command, basis};
+use psc::internals::design::objectives::{self, Energy, Objective, PeakElevation};
+use psc::internals::design::{DesignContext, DesignOutcome, DesignSolution, program, rows};
+use psc::internals::plant::Plant;
+use psc::internals::problem::{DesignSpec, Smoothness, ValidProblem, load_problem};
+use psc::internals::reference::Setup;
+use psc::internals::run::{prepare, run_design, run_problem};
+use psc::internals::search::solve_spec;
+use psc::internals::sim;
 
 const TAU: f64 = 1.6;
 const EXTRA: usize = 8;
@@ -371,10 +371,10 @@ fn zero_derivative_rows_make_the_residual_quadratic_in_the_detuning() {
     // Residual amplitude on the plant with every frequency scaled by (1 + e).
     let residual = |c: &[f64], e: f64| -> f64 {
         let freqs = [5.5 * (1.0 + e), 15.0 * (1.0 + e)];
-        let plant = Plant::Modal(psc::plant::ModalPlant {
+        let plant = Plant::Modal(psc::internals::plant::ModalPlant {
             frequencies: freqs.to_vec(),
             damping_ratios: vec![0.0; 2],
-            linear: psc::plant::LinearModel {
+            linear: psc::internals::plant::LinearModel {
                 m: DMatrix::identity(2, 2),
                 c: DMatrix::zeros(2, 2),
                 k: DMatrix::from_diagonal(&DVector::from_vec(

@@ -1,12 +1,12 @@
 //! Sweeps and classical-shaper baselines against published numbers and an independent
 //! re-simulation of the reported coefficients.
 
-use psc::command::Command;
-use psc::plant::{Plant, TankPlant};
-use psc::problem::load_problem;
-use psc::robustness::band_width;
-use psc::run::run_problem;
-use psc::sim::{self, SimOptions};
+use psc::internals::command::Command;
+use psc::internals::plant::{Plant, TankPlant};
+use psc::internals::problem::load_problem;
+use psc::internals::robustness::band_width;
+use psc::internals::run::run_problem;
+use psc::internals::sim::{self, SimOptions};
 
 /// A frequency sweep on one undamped modal plant reproduces the published 5% insensitivity of
 /// the classical shapers (Singhose's published I(5%): ZV 0.064, MZV 0.104, ZVD 0.287, EI 0.399,
@@ -65,7 +65,7 @@ fn reported_widths_match_independent_resimulation() {
     };
     let opts = SimOptions::default();
     let lim = &p.limits;
-    let torb = psc::command::torb(lim);
+    let torb = psc::internals::command::torb(lim);
     for d in json["designs"].as_array().unwrap() {
         let c: Vec<f64> = d["basis_coefficients"]
             .as_array()
@@ -179,7 +179,7 @@ fn width_target_picks_the_shortest_tau_that_reaches_it() {
 /// and cable sweeps whose nominal point is not on the grid, and on a modal frequency sweep.
 #[test]
 fn grown_band_is_the_full_sweeps_band() {
-    use psc::robustness::SweepPlan;
+    use psc::internals::robustness::SweepPlan;
     let tank = r#""plant":{"kind":"suspended_tank","container":{"width":0.25,"height":0.5,"mass":10.0,"inertia":0.01},
         "liquid":{"depth":0.025,"density":1000.0},"cable_length":0.3,"modes":3},
         "limits":{"distance":0.6,"max_velocity":0.3,"max_acceleration":0.9},
@@ -197,7 +197,7 @@ fn grown_band_is_the_full_sweeps_band() {
         ))
         .unwrap();
         let r = run_problem(&p).unwrap();
-        let setup = psc::run::prepare(&p).unwrap();
+        let setup = psc::internals::run::prepare(&p).unwrap();
         let plan = SweepPlan::new(&setup, p.robustness.as_ref().unwrap()).unwrap();
         let mut cmds: Vec<Command> = r
             .designs

@@ -3,7 +3,7 @@
 //! temporary files, non-UTF-8 paths, tampered shard values and shard counts. Each test failed
 //! on the code before the fix.
 
-use psc::shard::ShardFile;
+use psc::internals::shard::ShardFile;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
@@ -347,13 +347,14 @@ fn merge(dir: &Path, tag: &str) -> (Output, PathBuf) {
 /// edits a shard on purpose would).
 fn rewrite(path: &Path, mut f: ShardFile, digest: bool) {
     if digest {
-        f.payload_digest = psc::shard::payload_digest(f.problems.iter().map(|p| &p.units));
-        let sources: Vec<psc::shard::Source> = f
+        f.payload_digest =
+            psc::internals::shard::payload_digest(f.problems.iter().map(|p| &p.units));
+        let sources: Vec<psc::internals::shard::Source> = f
             .problems
             .iter()
             .map(|p| (p.file.as_str(), Ok(p.problem.as_ref().unwrap())))
             .collect();
-        f.fingerprint = psc::shard::fingerprint(f.shard[1], &sources);
+        f.fingerprint = psc::internals::shard::fingerprint(f.shard[1], &sources);
     }
     std::fs::write(path, serde_json::to_string(&f).unwrap()).unwrap();
 }
@@ -424,8 +425,8 @@ fn edited(edit: impl FnOnce(&mut serde_json::Value)) -> String {
     v.to_string()
 }
 
-fn refusal(text: &str) -> psc::error::InputError {
-    psc::problem::load_problem(text).expect_err("refused")
+fn refusal(text: &str) -> psc::internals::error::InputError {
+    psc::internals::problem::load_problem(text).expect_err("refused")
 }
 
 #[test]
@@ -435,8 +436,8 @@ fn a_tau_grid_coarser_than_the_search_range_says_so() {
         v["designs"][0]["tau"] = "min".into();
         v["designs"][0]["tau_grid"] = 10.0.into();
     });
-    let p = psc::problem::load_problem(&text).unwrap();
-    let r = psc::run::run_problem(&p).unwrap();
+    let p = psc::internals::problem::load_problem(&text).unwrap();
+    let r = psc::internals::run::run_problem(&p).unwrap();
     let reason = r.designs[0].reason.clone().unwrap_or_default();
     assert!(reason.contains("coarser than the range"), "{reason}");
     assert!(
@@ -473,11 +474,11 @@ fn a_frontier_narrower_than_its_resolution_is_refused() {
         "{e}"
     );
     // 200 steps of 1.5e-6 s: above the resolution, accepted; 201 distinct τ.
-    let ok = psc::problem::load_problem(&frontier([1.6, 1.6003], 201)).unwrap();
+    let ok = psc::internals::problem::load_problem(&frontier([1.6, 1.6003], 201)).unwrap();
     let mut taus = ok.frontier.as_ref().unwrap().tau.taus();
     taus.dedup();
     assert_eq!(taus.len(), 201);
-    assert!(psc::problem::load_problem(&frontier([1.6, 1.6 + 1.9e-4], 201)).is_err());
+    assert!(psc::internals::problem::load_problem(&frontier([1.6, 1.6 + 1.9e-4], 201)).is_err());
 }
 
 #[test]
@@ -496,7 +497,7 @@ fn labels_that_break_tables_or_columns_are_refused() {
         assert!(e.to_string().contains("designs[0].label"), "{label:?}: {e}");
     }
     let text = edited(|v| v["designs"][0]["label"] = "sample size 3 (shaped)".into());
-    assert!(psc::problem::load_problem(&text).is_ok());
+    assert!(psc::internals::problem::load_problem(&text).is_ok());
 }
 
 #[test]

@@ -5,13 +5,15 @@
 //!
 //! Run with `--nocapture` to see the differences.
 
-use psc::design::{
+use psc::internals::design::{
     self, ACCEL_TOLERANCE, DesignContext, DesignOutcome, DesignSolution, SolveOptions,
     objective_from_spec,
 };
-use psc::plant::Plant;
-use psc::problem::{DEFAULT_TAU_GRID, DesignSpec, Problem, TauSpec, ValidProblem, load_problem};
-use psc::search::design_degree;
+use psc::internals::plant::Plant;
+use psc::internals::problem::{
+    DEFAULT_TAU_GRID, DesignSpec, Problem, TauSpec, ValidProblem, load_problem,
+};
+use psc::internals::search::design_degree;
 
 /// Relative agreement of the objective values. The paths differ in more than rounding: each
 /// round's solution picks the next exchange points, so different paths end on slightly

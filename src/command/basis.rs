@@ -111,7 +111,7 @@ fn clenshaw_coefficients(j: usize) -> (f64, f64) {
 /// p(s) = Σ c_j P̃_j(s) (Clenshaw, with the recurrence coefficients from a table).
 ///
 /// ```
-/// use psc::command::basis;
+/// use psc::internals::command::basis;
 /// // P̃₁(s) = 2s − 1, P̃₂(s) = 6s² − 6s + 1
 /// let s = 0.3;
 /// let p = basis::eval(&[0.5, 2.0, -1.0], s);

@@ -72,7 +72,7 @@ impl Command {
     /// v_f τ − s_a), so a move of d has t_c = d/v_f − τ and T = τ + d/v_f for any ü.
     ///
     /// ```
-    /// use psc::command::Command;
+    /// use psc::internals::command::Command;
     /// // A constant stage ü = v/τ (the Legendre P̃₀ alone): τ = 0.5 s, v = 0.3 m/s, cruise 1.5 s.
     /// let cmd = Command::psc(&[0.6], 0.5, 1.5);
     /// assert_eq!(cmd.duration(), 2.5);
@@ -185,7 +185,7 @@ impl Command {
     /// check that a command moves exactly d and ends at rest.
     ///
     /// ```
-    /// use psc::command::Command;
+    /// use psc::internals::command::Command;
     /// // ü = 0.6 on [0, 0.5] s, cruise 1.5 s, −0.6 on [2, 2.5] s: d = 0.3 · (0.5 + 1.5) = 0.6 m.
     /// let (u, v) = Command::psc(&[0.6], 0.5, 1.5).end_state();
     /// assert!((u - 0.6).abs() < 1e-15 && v.abs() < 1e-15);

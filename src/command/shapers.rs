@@ -157,7 +157,7 @@ impl Shaper {
     /// [`Shaper::try_design`]).
     ///
     /// ```
-    /// use psc::command::shapers::{Shaper, ShaperKind, insensitivity_band};
+    /// use psc::internals::command::shapers::{Shaper, ShaperKind, insensitivity_band};
     /// // ZV on ω = 2 rad/s, ζ = 0.1: amplitudes 1/(1+K), K/(1+K) at 0 and half the damped period.
     /// let (w, z) = (2.0f64, 0.1f64);
     /// let s = Shaper::design(ShaperKind::Zv, w, z, 0.05);

@@ -135,16 +135,16 @@ impl InfeasibleKind {
 /// Solves one design at a fixed τ (with warm starts and polishing, [`SolveOptions::DEFAULT`]).
 ///
 /// ```
-/// use psc::design::{DesignContext, DesignOutcome, objective_from_spec, solve_at};
-/// use psc::plant::Plant;
+/// use psc::internals::design::{DesignContext, DesignOutcome, objective_from_spec, solve_at};
+/// use psc::internals::plant::Plant;
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
-/// let problem = psc::problem::load_problem(&text).unwrap();
+/// let problem = psc::internals::problem::load_problem(&text).unwrap();
 /// let spec = &problem.designs[2]; // "smooth"
 /// let plant = Plant::from_spec(&problem.plant);
 /// let ss = plant.linear().state_space();
 /// let ctx = DesignContext {
 ///     plant: &plant, ss: &ss, tau: 1.27,
-///     degree: psc::search::design_degree(&plant, spec),
+///     degree: psc::internals::search::design_degree(&plant, spec),
 ///     smoothness: spec.smoothness, limits: &problem.limits,
 /// };
 /// let DesignOutcome::Ok(sol) = solve_at(&ctx, objective_from_spec(None).as_ref()) else { panic!() };

@@ -81,7 +81,7 @@ impl LmFit {
 ///
 /// ```
 /// use nalgebra::{DMatrix, DVector};
-/// use psc::identify::lm::{levenberg_marquardt, LmOptions, Residuals};
+/// use psc::internals::identify::lm::{levenberg_marquardt, LmOptions, Residuals};
 /// // Rosenbrock as least squares: r = (10 (p1 − p0²), 1 − p0); minimum at (1, 1).
 /// struct Rosen;
 /// impl Residuals for Rosen {

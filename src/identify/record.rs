@@ -96,9 +96,9 @@ fn at(line: usize, column: &str) -> String {
 /// Parses and checks a record; `required` are the columns that must be present.
 ///
 /// ```
-/// let r = psc::identify::record::parse_record("t_s,y\n0,1\n0.5,2\n", &["y"], 2).unwrap();
+/// let r = psc::internals::identify::record::parse_record("t_s,y\n0,1\n0.5,2\n", &["y"], 2).unwrap();
 /// assert_eq!(r.t, vec![0.0, 0.5]);
-/// let e = psc::identify::record::parse_record("t_s,y\n0,1\n0.5,NaN\n", &["y"], 2).unwrap_err();
+/// let e = psc::internals::identify::record::parse_record("t_s,y\n0,1\n0.5,NaN\n", &["y"], 2).unwrap_err();
 /// assert_eq!(e.path, "row 3, column y");
 /// ```
 pub fn parse_record(text: &str, required: &[&str], min_rows: usize) -> Result<Record, InputError> {

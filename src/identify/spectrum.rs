@@ -37,7 +37,7 @@ pub fn power_spectrum(t: &[f64], y: &[f64], omegas: &[f64]) -> Vec<f64> {
 /// out about 35 % low (a true ζ = 0.05 reads 0.032), the error of helpers that mix the two.
 ///
 /// ```
-/// use psc::identify::spectrum::half_power_damping;
+/// use psc::internals::identify::spectrum::half_power_damping;
 /// let (wn, z) = (2.0_f64, 0.03);
 /// let w: Vec<f64> = (0..20001).map(|i| 1.5 + i as f64 * 1e-4).collect();
 /// let p: Vec<f64> = w.iter().map(|x| 1.0 / ((wn * wn - x * x).powi(2) + (2.0 * z * wn * x).powi(2))).collect();

@@ -106,7 +106,7 @@ impl LinearModel {
     /// Undamped natural frequencies ω_n,i (rad/s, ascending) from (K − ω² M) Φ = 0 (Eq. 2).
     ///
     /// ```
-    /// use psc::{plant::Plant, problem::PlantSpec};
+    /// use psc::internals::{plant::Plant, problem::PlantSpec};
     /// // Two unit masses, springs 1–1–1: K = [[2, −1], [−1, 2]], ω² = 1 and 3.
     /// let plant = Plant::from_spec(&PlantSpec::Matrices {
     ///     m: vec![vec![1.0, 0.0], vec![0.0, 1.0]],

@@ -284,9 +284,9 @@ impl Plant {
     /// every rule the model relies on, e.g. a positive definite M, is checked there).
     ///
     /// ```
-    /// use psc::plant::Plant;
+    /// use psc::internals::plant::Plant;
     /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
-    /// let problem = psc::problem::load_problem(&text).unwrap();
+    /// let problem = psc::internals::problem::load_problem(&text).unwrap();
     /// let plant = Plant::from_spec(&problem.plant);
     /// let tank = plant.as_tank().unwrap();
     /// // First lateral sloshing mode of the rectangular tank: ω² = g k tanh(k h), k = π/W.
@@ -443,7 +443,7 @@ impl Plant {
     /// where the kind has them, else unchanged; frequency: every plant).
     ///
     /// ```
-    /// use psc::{plant::{Parameter, Plant}, problem::PlantSpec};
+    /// use psc::internals::{plant::{Parameter, Plant}, problem::PlantSpec};
     /// let plant = Plant::from_spec(&PlantSpec::Modal {
     ///     frequencies: vec![2.0, 5.0], damping_ratios: None, participation: None });
     /// let w = plant.perturbed(Parameter::Frequency, 0.1).vib_frequencies();

@@ -22,7 +22,7 @@ const ROOT: &str = "(root)";
 ///   "plant": {"kind": "modal", "frequencies": [4.0, -9.0]},
 ///   "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
 ///   "designs": [{"label": "a", "smoothness": "smooth", "tau": "min"}]}"#;
-/// let e = psc::problem::load_problem(bad).unwrap_err();
+/// let e = psc::internals::problem::load_problem(bad).unwrap_err();
 /// assert_eq!(e.path, "plant.frequencies[1]");
 /// assert_eq!(e.value, "-9");
 /// ```

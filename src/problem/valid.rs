@@ -14,9 +14,9 @@ use serde::Serialize;
 /// [`into_inner`](ValidProblem::into_inner) and validate the edit again.
 ///
 /// ```
-/// use psc::problem::ValidProblem;
+/// use psc::internals::problem::ValidProblem;
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
-/// let valid = psc::problem::load_problem(&text).unwrap();
+/// let valid = psc::internals::problem::load_problem(&text).unwrap();
 /// assert_eq!(valid.limits.distance, 0.6); // read through Deref
 /// let mut p = valid.into_inner();
 /// p.limits.distance = 0.09; // shorter than v_f²/a_max = 0.1 m

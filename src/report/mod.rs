@@ -21,14 +21,14 @@ use std::path::Path;
 ///
 /// ```
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
-/// let problem = psc::problem::load_problem(&text).unwrap();
-/// let result = psc::run::run_problem(&problem).unwrap();
-/// let text = psc::report::to_json(&result, false).unwrap();
+/// let problem = psc::internals::problem::load_problem(&text).unwrap();
+/// let result = psc::internals::run::run_problem(&problem).unwrap();
+/// let text = psc::internals::report::to_json(&result, false).unwrap();
 /// assert!(!text.contains("solve_time_s"), "timings only on request");
 /// let back: serde_json::Value = serde_json::from_str(&text).unwrap();
 /// assert_eq!(back["torb"]["manoeuvre_time"], 0.6 / 0.3 + 0.3 / 0.9); // TORB: d/v + v/a
 /// // Table 3's designs are square (the rows fix every coefficient): no solver, nothing timed.
-/// assert_eq!(psc::report::to_json(&result, true).unwrap(), text);
+/// assert_eq!(psc::internals::report::to_json(&result, true).unwrap(), text);
 /// ```
 pub fn to_json(result: &ProblemResult, timings: bool) -> Result<String, String> {
     let mut v =

@@ -7,7 +7,7 @@ impl Amplitude {
     /// The vibration amplitude of the state x = [Θ; Θ̇].
     ///
     /// ```
-    /// use psc::{plant::Plant, problem::PlantSpec, sim::Amplitude};
+    /// use psc::internals::{plant::Plant, problem::PlantSpec, sim::Amplitude};
     /// let plant = Plant::from_spec(&PlantSpec::Modal {
     ///     frequencies: vec![2.0], damping_ratios: None, participation: None });
     /// // ψ = 0.3, ψ̇ = 0.8: sqrt(0.3² + (0.8/2)²) = 0.5 either way on an undamped mode.

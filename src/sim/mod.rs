@@ -49,7 +49,7 @@ use stepper::{PlantRhs, Stepper};
 /// (`"avx512"`: eight lanes, `"avx"` or `"portable"`: four; `PSC_SIMD` caps it) and its lanes.
 ///
 /// ```
-/// let (name, lanes) = psc::sim::lane_width();
+/// let (name, lanes) = psc::internals::sim::lane_width();
 /// assert!(["avx512", "avx", "portable"].contains(&name) && (lanes == 4 || lanes == 8));
 /// ```
 pub fn lane_width() -> (&'static str, usize) {

@@ -122,7 +122,7 @@ impl<'a> Sampler<'a> {
 /// `nonlinear` selects Eq. 18 (tank) instead of Eq. 19.
 ///
 /// ```
-/// use psc::{command::Command, plant::Plant, problem::PlantSpec, sim};
+/// use psc::internals::{command::Command, plant::Plant, problem::PlantSpec, sim};
 /// // ψ̈ + ω²ψ = ü with ü = 1 on [0, 1): ψ(t) = (1 − cos ωt)/ω² while it lasts.
 /// let plant = Plant::from_spec(&PlantSpec::Modal {
 ///     frequencies: vec![2.0], damping_ratios: None, participation: None });
@@ -204,7 +204,7 @@ pub(crate) fn thinned_indices(len: usize, most: usize) -> Vec<usize> {
 /// integration instead of two.
 ///
 /// ```
-/// use psc::{command::Command, plant::Plant, problem::PlantSpec, sim};
+/// use psc::internals::{command::Command, plant::Plant, problem::PlantSpec, sim};
 /// let plant = Plant::from_spec(&PlantSpec::Modal {
 ///     frequencies: vec![2.0], damping_ratios: None, participation: None });
 /// let ss = plant.linear().state_space();

@@ -26,12 +26,12 @@ const MAX_LABEL_LEN: usize = 64;
 ///
 /// ```
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
-/// let problem = psc::problem::load_problem(&text).unwrap();
+/// let problem = psc::internals::problem::load_problem(&text).unwrap();
 /// let mut p = problem.into_inner();
-/// assert!(psc::problem::validate_problem(&p).is_ok());
+/// assert!(psc::internals::problem::validate_problem(&p).is_ok());
 /// // A PSC cruises at v_f: v_f²/a_max = 0.3²/0.9 = 0.1 m must fit in the move.
 /// p.limits.distance = 0.09;
-/// let e = psc::problem::validate_problem(&p).unwrap_err();
+/// let e = psc::internals::problem::validate_problem(&p).unwrap_err();
 /// assert_eq!((e.path.as_str(), e.value.as_str()), ("limits.max_velocity", "0.3"));
 /// ```
 pub fn validate_problem(p: &Problem) -> Check {

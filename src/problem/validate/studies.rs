@@ -227,12 +227,12 @@ fn relative_range(path: &str, [a, b]: [f64; 2]) -> Check {
 ///
 /// ```
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
-/// let p = psc::problem::load_problem(&text).unwrap();
-/// assert!(psc::problem::validate_factors(&p, "depth", &[-0.5, 0.0, 3.0]).is_ok());
-/// let e = psc::problem::validate_factors(&p, "frequency", &[0.1, 1e8]).unwrap_err();
+/// let p = psc::internals::problem::load_problem(&text).unwrap();
+/// assert!(psc::internals::problem::validate_factors(&p, "depth", &[-0.5, 0.0, 3.0]).is_ok());
+/// let e = psc::internals::problem::validate_factors(&p, "frequency", &[0.1, 1e8]).unwrap_err();
 /// assert_eq!(e.path, "factors[1]");
 /// assert_eq!(e.value.parse::<f64>().unwrap(), 1e8);
-/// assert!(psc::problem::validate_factors(&p, "depth", &[f64::NAN]).is_err());
+/// assert!(psc::internals::problem::validate_factors(&p, "depth", &[f64::NAN]).is_err());
 /// ```
 pub fn validate_factors(p: &Problem, parameter: &str, factors: &[f64]) -> Check {
     let plant = validate_plant(&p.plant)?;
