@@ -32,14 +32,16 @@
 //! | [`batch`](internals::batch) | many problem files: collisions, isolated runs, outputs, shard and merge |
 //! | [`cli`](internals::cli) | argument parsing (clap) and dispatch |
 //!
-//! Where a change goes: a new objective is a file in `design/objectives/` implementing
-//! `Objective` plus a variant of `problem::ObjectiveSpec`; a new plant kind touches three files
+//! Where a change goes: a new objective adds one file in `design/objectives/` implementing
+//! `Objective` and touches three: its `problem::ObjectiveSpec` variant (`problem/mod.rs`), its
+//! rules (`problem/validate/designs.rs`) and its arm in `objective_from_spec`
+//! (`design/objectives/mod.rs`), plus `bounds.rs` if it costs more than one solve; a new plant kind touches three files
 //! and adds one: its `problem::PlantSpec` variant (`problem/mod.rs`), its validation
 //! (`problem/validate/plant.rs`), one new file under `plant/` implementing `plant::PlantKind` (its
 //! parameters and perturbations, M, C, K, B (at t), its nonlinear right-hand side if it has one,
 //! amplitude weights, summary, labels, baselines' damping) and one line each in `plant/mod.rs`
 //! (the `Plant` variant, `each_kind!`, `into_plant!`, `Plant::from_spec`) — nothing outside `plant/` matches on
-//! the kind (`tests/architecture_plant.rs` checks it); a new shaper is a `command::shapers::ShaperKind`. A new output format is
+//! the kind (`tests/architecture_plant.rs` checks it); a new shaper touches two files: its `command::shapers::ShaperKind` variant with its impulses (`command/shapers.rs`) and its name in `problem::BASELINE_NAMES` (`problem/mod.rs`). A new output format is
 //! 2 files: a variant of `study::OutputFile` (its file name, once: `report::render_all` writes
 //! it and batches refuse collisions from the same registry; a per-problem CSV names its
 //! `table` and so reaches the binding's `to_dataframe`) and its renderer in `report/` with its
