@@ -223,3 +223,39 @@ fn hoist_aware_stages_end_at_rest() {
         }
     }
 }
+
+/// `plant.hoist` with `to` equal to the cable length is no hoist: the whole result, every
+/// number of every design, baseline and sweep, is bit for bit the plant's without the field
+/// (the result JSON as `results/` holds it, compared as text), on a tank and a pendulum,
+/// whatever the window and the shape.
+#[test]
+fn a_hoist_to_the_cable_length_is_no_hoist() {
+    let tank = r#""kind": "suspended_tank",
+        "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+        "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 2"#;
+    let pendulum = r#""kind": "pendulum", "cable_length": 0.45, "damping_ratio": 0.02"#;
+    let rest = r#""limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+        "designs": [{"label": "min", "smoothness": "smooth", "tau": "min"},
+                    {"label": "robust", "smoothness": "semismooth", "extra_degrees": 2,
+                     "tau": 1.4, "objective": {"kind": "derivative"}}],
+        "baselines": ["zv", "ei"],
+        "robustness": {"frequency": {"range": [-0.2, 0.2], "points": 5}}"#;
+    let run = |plant: &str, hoist: &str| {
+        let text = format!(r#"{{"name": "h", "plant": {{{plant}{hoist}}}, {rest}}}"#);
+        let problem = psc::problem::load_problem(&text).unwrap();
+        let result = psc::run::run_problem(&problem).unwrap();
+        assert!(result.designs.iter().all(|d| d.coefficients.is_some()));
+        psc::report::to_json(&result, false).unwrap()
+    };
+    for (plant, l) in [(tank, "0.3"), (pendulum, "0.45")] {
+        let plain = run(plant, "");
+        for hoist in [
+            format!(r#", "hoist": {{"to": {l}}}"#),
+            format!(
+                r#", "hoist": {{"to": {l}, "start": 0.25, "duration": 0.5, "shape": "linear"}}"#
+            ),
+        ] {
+            assert_eq!(run(plant, &hoist), plain, "{plant} with {hoist}");
+        }
+    }
+}

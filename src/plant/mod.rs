@@ -304,6 +304,7 @@ impl Plant {
                 cable_length,
                 gravity,
                 modes,
+                hoist: _,
             } => TankPlant::new(TankParams::from_spec(
                 container,
                 liquid,
@@ -327,6 +328,7 @@ impl Plant {
                 cable_length,
                 gravity,
                 damping_ratio,
+                hoist: _,
             } => PendulumPlant::new(*cable_length, *gravity, *damping_ratio).into(),
         }
     }

@@ -304,6 +304,9 @@ pub enum PlantSpec {
         #[serde(default = "default_modes", deserialize_with = "count::count")]
         #[schemars(range(min = 1, max = MAX_MODES))]
         modes: usize,
+        /// The hoist during each command (issue 22), none by default.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        hoist: Option<HoistSpec>,
     },
     /// Generic M Θ̈ + C Θ̇ + K Θ = B ü (Eq. 1).
     Matrices {
@@ -342,7 +345,44 @@ pub enum PlantSpec {
         /// Damping ratio ζ of the swing, default zero (c = 2ζω).
         #[serde(default)]
         damping_ratio: f64,
+        /// The hoist during each command (issue 22), none by default.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        hoist: Option<HoistSpec>,
     },
+}
+
+/// A hoist of the cable during each command (`plant.hoist`): the length goes from the plant's
+/// `cable_length` l₀ to `to` as l(t) = l₀ + (to − l₀)·shape((t/T − start)/duration), with
+/// `start` and `duration` fractions of that command's manoeuvre time T.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HoistSpec {
+    /// End length l_end (m), > 0 and inside the plant's bounds for its cable length.
+    pub to: f64,
+    /// Start as a fraction of T, in [0, 1), default 0.
+    #[serde(default)]
+    pub start: f64,
+    /// Duration as a fraction of T, in (0, 1] with start + duration ≤ 1, default 1.
+    #[serde(default = "default_hoist_duration")]
+    pub duration: f64,
+    /// The time law, default smooth.
+    #[serde(default)]
+    pub shape: HoistShapeSpec,
+}
+
+/// The time law of a hoist (`plant.hoist.shape`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum HoistShapeSpec {
+    /// The quintic 10σ³ − 15σ⁴ + 6σ⁵: zero rate and acceleration at both ends.
+    #[default]
+    Smooth,
+    /// Constant rate: kinks at both ends where l̈ is impulsive.
+    Linear,
+}
+
+fn default_hoist_duration() -> f64 {
+    1.0
 }
 
 /// The container of a suspended tank.

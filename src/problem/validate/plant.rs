@@ -1,7 +1,7 @@
 //! The plant's rules: dimensions and ratios of a tank, modal frequencies and participation,
 //! and M, C, K, B of a `matrices` plant (square, symmetric, positive definite).
 
-use super::super::{MAX_COORDINATES, MAX_MODES, PlantSpec};
+use super::super::{HoistSpec, MAX_COORDINATES, MAX_MODES, PlantSpec};
 use crate::error::InputError;
 
 use super::super::checks::*;
@@ -65,6 +65,7 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
             cable_length,
             gravity,
             modes,
+            hoist,
         } => {
             positive("plant.container.width", container.width)?;
             positive("plant.container.height", container.height)?;
@@ -84,6 +85,11 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
             length_ratio("plant.container.height", container.height, w, LENGTH_RATIO)?;
             length_ratio("plant.liquid.depth", depth, w, DEPTH_RATIO)?;
             length_ratio("plant.cable_length", *cable_length, w, LENGTH_RATIO)?;
+            if let Some(h) = hoist {
+                validate_hoist(h)?;
+                length_ratio("plant.hoist.to", h.to, w, LENGTH_RATIO)?;
+                wired_hoist(h, *cable_length)?;
+            }
             // Liquid mass per unit depth ρ W h (kg/m, the model's m_f).
             let mf = liquid.density * w * depth;
             ratio(
@@ -177,10 +183,15 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
             cable_length,
             gravity,
             damping_ratio,
+            hoist,
         } => {
             positive("plant.cable_length", *cable_length)?;
             positive("plant.gravity", *gravity)?;
             check_in("plant.damping_ratio", *damping_ratio, FRACTION)?;
+            if let Some(h) = hoist {
+                validate_hoist(h)?;
+                wired_hoist(h, *cable_length)?;
+            }
             Ok(PlantInfo {
                 kind: "pendulum",
                 tank: None,
@@ -188,6 +199,45 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
             })
         }
     }
+}
+
+/// `plant.hoist`: a positive end length, and a window [start, start + duration] inside the
+/// command's [0, 1] (fractions of its T) with a positive duration. The plant's own bounds on
+/// the end length (a tank's cable/W) are its kind's. `Hoist::profile` relies on these rules.
+fn validate_hoist(h: &HoistSpec) -> Check {
+    positive("plant.hoist.to", h.to)?;
+    check_in("plant.hoist.start", h.start, FRACTION)?;
+    check_in("plant.hoist.duration", h.duration, HOIST_DURATION)?;
+    if h.start + h.duration > 1.0 {
+        let allowed = format!(
+            "plant.hoist.start + plant.hoist.duration must be ≤ 1 (the hoist ends by the \
+             command's end; start = {})",
+            num(h.start)
+        );
+        return fail("plant.hoist.duration", num(h.duration), allowed);
+    }
+    Ok(())
+}
+
+/// Fractions of T a hoist may last: (0, 1].
+const HOIST_DURATION: Interval = interval(0.0, false, 1.0, true);
+
+/// A hoist that changes the length is not flown yet: the plant and the simulator are still
+/// the fixed-length ones, and accepting it would report a fixed-length plant's numbers. A hoist
+/// to the plant's own cable length is no hoist and runs as today's plant.
+fn wired_hoist(h: &HoistSpec, from: f64) -> Check {
+    if h.to == from {
+        return Ok(());
+    }
+    fail(
+        "plant.hoist.to",
+        num(h.to),
+        format!(
+            "must equal plant.cable_length ({}) for now: a hoist that changes the length is \
+             not yet wired into the plant and the simulator (issue 22)",
+            num(from)
+        ),
+    )
 }
 
 /// An N×N matrix with finite entries.
