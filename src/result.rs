@@ -133,7 +133,7 @@ pub struct MetricsOut {
     /// Peak |Σ q_i| over [0, T] (mm) (tanks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub peak_surface_mm: Option<f64>,
-    /// Peak |θ| over [0, T] (rad) (tanks).
+    /// Peak |θ| over [0, T] (rad) (tanks and pendulums).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub peak_swing: Option<f64>,
     /// Vib.Amp at T (Eq. 25 or the envelope).

@@ -54,6 +54,11 @@ fn end_motion(cmd: &Command) -> [f64; 2] {
 
 /// [θ, θ̇] at T from rest by RK4 with 4 000 steps per stage.
 fn swing_at_end(cmd: &Command, nonlinear: bool) -> [f64; 2] {
+    swing(cmd, nonlinear).0
+}
+
+/// [θ, θ̇] at T from rest by RK4 with 4 000 steps per stage, and max |θ| over those steps.
+fn swing(cmd: &Command, nonlinear: bool) -> ([f64; 2], f64) {
     let w = (G / L).sqrt();
     let f = |y: [f64; 2], acc: f64| -> [f64; 2] {
         let restoring = if nonlinear {
@@ -64,6 +69,7 @@ fn swing_at_end(cmd: &Command, nonlinear: bool) -> [f64; 2] {
         [y[1], restoring / L - 2.0 * ZETA * w * y[1]]
     };
     let mut y = [0.0, 0.0];
+    let mut peak = 0.0f64;
     for (a, b, p) in stages(cmd) {
         let acc = |t: f64| p.map_or(0.0, |p| p.acceleration(t));
         let n = 4000;
@@ -78,9 +84,10 @@ fn swing_at_end(cmd: &Command, nonlinear: bool) -> [f64; 2] {
             for i in 0..2 {
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
+            peak = peak.max(y[0].abs());
         }
     }
-    y
+    (y, peak)
 }
 
 /// Eq. 25 on the one coordinate: sqrt(θ² + (θ̇/ω)²).
@@ -134,6 +141,17 @@ fn pendulum_designs_move_exactly_d_and_end_at_rest() {
         );
         // The swing is small, so the nonlinear residual stays well under 1 % of TORB's.
         assert!(pct < 1.0, "{}: {pct}", d.label);
+        // The peak swing over the dt samples is this RK4's max |θ| over [0, T], less at most
+        // what sampling can miss near the peak: |θ̈| (dt/2)²/2 with |θ̈| ≤ ω²|θ| + a_max/l.
+        let (_, peak) = swing(&cmd, true);
+        let reported = d.metrics.as_ref().unwrap().peak_swing.unwrap();
+        let dt = r.simulation.dt;
+        let miss = (w * w * peak + 0.9 / L) * dt * dt / 8.0;
+        assert!(
+            reported <= peak + 1e-9 && reported >= peak - miss - 1e-9 && peak > 1e-3,
+            "{}: peak swing {reported} reported, {peak} here (sampling may miss {miss})",
+            d.label
+        );
     }
     // The ZV baseline, designed at ω with ζ = 0.02, also ends (almost) at rest on the linear plant.
     let zv = &r.baselines[0];

@@ -184,6 +184,12 @@ pub trait PlantKind: Clone + Into<Plant> {
         None
     }
 
+    /// The coordinate that is the swing angle θ, where the kind has one (the tank's 0, the
+    /// pendulum's 0): its metrics report the peak swing.
+    fn swing_coordinate(&self) -> Option<usize> {
+        self.sloshing_modes().map(|_| 0)
+    }
+
     /// The response columns of a trajectory file (after t, u, u̇, ü).
     fn response_labels(&self) -> String {
         generic_response_labels(self.linear().coordinates())
@@ -486,6 +492,11 @@ impl Plant {
     /// `Some(n)`: coordinate 0 is θ and 1..=n are sloshing modes ([`PlantKind::sloshing_modes`]).
     pub fn sloshing_modes(&self) -> Option<usize> {
         each_kind!(self, p => p.sloshing_modes())
+    }
+
+    /// The swing angle's coordinate ([`PlantKind::swing_coordinate`]).
+    pub fn swing_coordinate(&self) -> Option<usize> {
+        each_kind!(self, p => p.swing_coordinate())
     }
 
     /// The response columns of a trajectory file ([`PlantKind::response_labels`]).

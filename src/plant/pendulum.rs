@@ -73,6 +73,11 @@ impl PlantKind for PendulumPlant {
         dx[1] = (acc * c - self.gravity * s) / self.cable_length - self.zeta2_omega * dth;
     }
 
+    /// θ, its one coordinate.
+    fn swing_coordinate(&self) -> Option<usize> {
+        Some(0)
+    }
+
     /// ω = sqrt(g / l) (also what the linear model's eigenproblem gives, to rounding).
     fn vib_frequencies(&self) -> Vec<f64> {
         vec![self.frequency()]

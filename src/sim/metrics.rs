@@ -57,7 +57,7 @@ pub struct Metrics {
     pub q_rms_mm: Option<f64>,
     /// Peak |Σ q_i| over the samples (mm): surface motion at the wall; tanks only.
     pub peak_surface_mm: Option<f64>,
-    /// Peak |θ| over the samples (rad); tanks only.
+    /// Peak |θ| over the samples (rad); plants with a swing angle (tanks, pendulums).
     pub peak_swing: Option<f64>,
     /// Eq. 25 at T.
     pub vib_amp: f64,
@@ -74,6 +74,9 @@ pub fn metrics(plant: &Plant, traj: &Trajectory) -> Metrics {
 pub(crate) fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitude) -> Metrics {
     let vib = amplitude.measure(plant, &traj.final_state);
     let residual_state = crate::numeric::max_abs(&traj.final_state);
+    let peak_swing = plant
+        .swing_coordinate()
+        .map(|k| traj.states.iter().fold(0.0f64, |a, x| a.max(x[k].abs())));
     match plant.sloshing_modes() {
         Some(n) => {
             let surf: Vec<f64> = traj
@@ -83,11 +86,10 @@ pub(crate) fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitud
                 .collect();
             let q = (surf.iter().map(|s| s * s).sum::<f64>() / surf.len() as f64).sqrt();
             let peak = crate::numeric::max_abs(&surf);
-            let swing = traj.states.iter().fold(0.0f64, |a, x| a.max(x[0].abs()));
             Metrics {
                 q_rms_mm: Some(q * 1e3),
                 peak_surface_mm: Some(peak * 1e3),
-                peak_swing: Some(swing),
+                peak_swing,
                 vib_amp: vib,
                 residual_state,
             }
@@ -95,7 +97,7 @@ pub(crate) fn metrics_with(plant: &Plant, traj: &Trajectory, amplitude: Amplitud
         None => Metrics {
             q_rms_mm: None,
             peak_surface_mm: None,
-            peak_swing: None,
+            peak_swing,
             vib_amp: vib,
             residual_state,
         },
