@@ -242,10 +242,10 @@ fn a_hoist_to_the_cable_length_is_no_hoist() {
         "robustness": {"frequency": {"range": [-0.2, 0.2], "points": 5}}"#;
     let run = |plant: &str, hoist: &str| {
         let text = format!(r#"{{"name": "h", "plant": {{{plant}{hoist}}}, {rest}}}"#);
-        let problem = psc::problem::load_problem(&text).unwrap();
-        let result = psc::run::run_problem(&problem).unwrap();
+        let problem = psc::internals::problem::load_problem(&text).unwrap();
+        let result = psc::internals::run::run_problem(&problem).unwrap();
         assert!(result.designs.iter().all(|d| d.coefficients.is_some()));
-        psc::report::to_json(&result, false).unwrap()
+        psc::internals::report::to_json(&result, false).unwrap()
     };
     for (plant, l) in [(tank, "0.3"), (pendulum, "0.45")] {
         let plain = run(plant, "");
