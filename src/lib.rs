@@ -96,52 +96,48 @@
 #![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
-#[doc(hidden)]
-pub mod batch;
-#[doc(hidden)]
-pub mod bounds;
-#[doc(hidden)]
-pub mod cli;
-#[doc(hidden)]
-pub mod command;
-#[doc(hidden)]
-pub mod design;
-#[doc(hidden)]
-pub mod error;
-#[doc(hidden)]
-pub mod files;
-#[doc(hidden)]
-pub mod frontier;
-#[doc(hidden)]
-pub mod identify;
-#[doc(hidden)]
-pub mod interrupt;
-#[doc(hidden)]
-pub mod model;
-#[doc(hidden)]
-pub mod numeric;
-#[doc(hidden)]
-pub mod plant;
-#[doc(hidden)]
-pub mod problem;
-#[doc(hidden)]
-pub mod reference;
-#[doc(hidden)]
-pub mod report;
-#[doc(hidden)]
-pub mod result;
-#[doc(hidden)]
-pub mod robustness;
-#[doc(hidden)]
-pub mod run;
-#[doc(hidden)]
-pub mod search;
-#[doc(hidden)]
-pub mod shard;
-#[doc(hidden)]
-pub mod sim;
-#[doc(hidden)]
-pub mod study;
+/// Declares psc's modules (those of the table above, in name order), hidden at the crate root
+/// where psc's own code names them (`crate::plant`), and re-exports each in `internals`.
+macro_rules! modules {
+    ($($name:ident),* $(,)?) => {
+        $(#[doc(hidden)] pub mod $name;)*
+        /// The modules themselves, for psc's own integration tests, benches and Python binding (and
+        /// for anyone who needs more than [`prelude`]): not a stable interface. Each is the module of
+        /// the table above, e.g. `psc::internals::plant`. (The modules are also declared at the crate
+        /// root, hidden, because `crate::plant` is how psc's own code names them; code outside the
+        /// crate goes through `psc::prelude` or this module, which `tests/architecture.rs` checks.)
+        #[doc(hidden)]
+        pub mod internals {
+            $(pub use crate::$name;)*
+        }
+    };
+}
+
+modules!(
+    batch,
+    bounds,
+    cli,
+    command,
+    design,
+    error,
+    files,
+    frontier,
+    identify,
+    interrupt,
+    model,
+    numeric,
+    plant,
+    problem,
+    reference,
+    report,
+    result,
+    robustness,
+    run,
+    search,
+    shard,
+    sim,
+    study,
+);
 
 /// What a Rust program needs: [`load_problem`](problem::load_problem) (parse and validate),
 /// [`ValidProblem`](problem::ValidProblem), [`run_problem`](run::run_problem), the result
@@ -155,34 +151,3 @@ pub mod prelude {
     pub use crate::run::run_problem;
 }
 
-/// The modules themselves, for psc's own integration tests, benches and Python binding (and
-/// for anyone who needs more than [`prelude`]): not a stable interface. Each is the module of
-/// the table above, e.g. `psc::internals::plant`. (The modules are also declared at the crate
-/// root, hidden, because `crate::plant` is how psc's own code names them; code outside the
-/// crate goes through `psc::prelude` or this module, which `tests/architecture.rs` checks.)
-#[doc(hidden)]
-pub mod internals {
-    pub use crate::batch;
-    pub use crate::bounds;
-    pub use crate::cli;
-    pub use crate::command;
-    pub use crate::design;
-    pub use crate::error;
-    pub use crate::files;
-    pub use crate::frontier;
-    pub use crate::identify;
-    pub use crate::interrupt;
-    pub use crate::model;
-    pub use crate::numeric;
-    pub use crate::plant;
-    pub use crate::problem;
-    pub use crate::reference;
-    pub use crate::report;
-    pub use crate::result;
-    pub use crate::robustness;
-    pub use crate::run;
-    pub use crate::search;
-    pub use crate::shard;
-    pub use crate::sim;
-    pub use crate::study;
-}

@@ -259,11 +259,17 @@ fn the_module_graph_has_no_cycle_and_follows_the_table() {
         panic!("the module graph has a cycle: {}", cycle.join(" → "));
     }
     let order = table_order();
-    let declared: BTreeSet<String> = read("src/lib.rs")
-        .lines()
-        .filter_map(|l| l.strip_prefix("pub mod "))
-        .filter_map(|l| l.strip_suffix(';'))
-        .map(str::to_string)
+    // lib.rs declares its modules in one `modules!(a, b, …);` list.
+    let lib = read("src/lib.rs");
+    let list = lib
+        .split_once("\nmodules!(")
+        .and_then(|(_, rest)| rest.split_once(");"))
+        .expect("lib.rs's modules!(…) list")
+        .0;
+    let declared: BTreeSet<String> = list
+        .split(',')
+        .map(|m| m.trim().to_string())
+        .filter(|m| !m.is_empty())
         .collect();
     let listed: BTreeSet<String> = order.iter().cloned().collect();
     assert_eq!(
@@ -271,7 +277,7 @@ fn the_module_graph_has_no_cycle_and_follows_the_table() {
         order.len(),
         "a module listed twice: {order:?}"
     );
-    assert_eq!(listed, declared, "lib.rs's table and its `pub mod`s");
+    assert_eq!(listed, declared, "lib.rs's table and its modules!(…) list");
     let files: BTreeSet<String> = graph.keys().cloned().collect();
     assert_eq!(listed, files, "lib.rs's table and the modules of src/");
     let rank = |m: &str| order.iter().position(|x| x == m).unwrap();
