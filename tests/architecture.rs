@@ -10,10 +10,10 @@ use std::path::{Path, PathBuf};
 /// Most lines of a source file before its `#[cfg(test)] mod tests`.
 const MAX_LINES: usize = 800;
 
-/// The files still over [`MAX_LINES`] on this branch, each split by another part of issue 21.
-/// Removed by the coordinator after the merge of issue 21. The list is exact: a new offender
-/// fails, and so does an entry that is no longer one (remove it).
-const KNOWN_LONG: &[&str] = &["python/src/lib.rs"];
+/// The files allowed over [`MAX_LINES`] for a while (a split under way elsewhere); none now.
+/// The list is exact: a new offender fails, and so does an entry that is no longer one
+/// (remove it).
+const KNOWN_LONG: &[&str] = &[];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

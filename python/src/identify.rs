@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyString};
 use std::path::PathBuf;
 
 fn input_error(py: Python<'_>, e: CoreInputError, file: Option<String>) -> PyErr {
-    let err = crate::InputError::new_err(e.to_string());
+    let err = crate::errors::InputError::new_err(e.to_string());
     let v = err.value(py);
     let _ = v.setattr("path", e.path);
     let _ = v.setattr("value", e.value);
@@ -74,90 +74,95 @@ pub fn identify<'py>(
     fit: Option<Vec<String>>,
     design: Option<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (text, file) = match &y {
-        Some(y) => {
-            let t: PyReadonlyArray1<'py, f64> = record.extract().map_err(|_| {
-                PyTypeError::new_err(
-                    "with y, the first argument must be the 1-D array of times t (s)",
-                )
-            })?;
-            let (t, y) = (t.as_slice()?, y.as_slice()?);
-            if t.len() != y.len() {
-                return Err(PyValueError::new_err(format!(
-                    "t has {} samples, y {}",
-                    t.len(),
-                    y.len()
-                )));
+    crate::errors::guard("identify", || {
+        let (text, file) = match &y {
+            Some(y) => {
+                let t: PyReadonlyArray1<'py, f64> = record.extract().map_err(|_| {
+                    PyTypeError::new_err(
+                        "with y, the first argument must be the 1-D array of times t (s)",
+                    )
+                })?;
+                let (t, y) = (t.as_slice()?, y.as_slice()?);
+                if t.len() != y.len() {
+                    return Err(PyValueError::new_err(format!(
+                        "t has {} samples, y {}",
+                        t.len(),
+                        y.len()
+                    )));
+                }
+                let mut s = String::from("t_s,y\n");
+                for (a, b) in t.iter().zip(y) {
+                    s.push_str(&format!("{a},{b}\n"));
+                }
+                (s, None)
             }
-            let mut s = String::from("t_s,y\n");
-            for (a, b) in t.iter().zip(y) {
-                s.push_str(&format!("{a},{b}\n"));
+            None => text_of(record, MAX_RECORD_BYTES, "record")?,
+        };
+        let found = match plant {
+            None => {
+                if fit.is_some() {
+                    return Err(PyValueError::new_err(
+                        "fit= needs plant= (the problem whose tank is fitted)",
+                    ));
+                }
+                let opts = DecayOptions {
+                    signals: signals.unwrap_or_default(),
+                    from: t_from,
+                    to: t_to,
+                    modes,
+                };
+                py.detach(|| identify_free_decay(&text, &opts))
+                    .map(Identified::FreeDecay)
+                    .map_err(|e| input_error(py, e, file.clone()))?
             }
-            (s, None)
-        }
-        None => text_of(record, MAX_RECORD_BYTES, "record")?,
-    };
-    let found = match plant {
-        None => {
-            if fit.is_some() {
-                return Err(PyValueError::new_err(
-                    "fit= needs plant= (the problem whose tank is fitted)",
-                ));
-            }
-            let opts = DecayOptions {
-                signals: signals.unwrap_or_default(),
-                from: t_from,
-                to: t_to,
-                modes,
-            };
-            py.detach(|| identify_free_decay(&text, &opts))
-                .map(Identified::FreeDecay)
-                .map_err(|e| input_error(py, e, file.clone()))?
-        }
-        Some(p) => {
-            let fit = fit.ok_or_else(|| {
-                PyValueError::new_err("plant= needs fit= (the parameters to fit)")
-            })?;
-            if modes.is_some() || signals.is_some() || t_from.is_some() {
-                return Err(PyValueError::new_err(
-                    "modes=, signals= and t_from= are for free decays; a grey-box record starts at t = 0",
-                ));
-            }
-            let ptext = if p.is_instance_of::<PyDict>() {
-                py.import("json")?
-                    .call_method1("dumps", (p,))?
-                    .extract::<String>()?
-            } else {
-                text_of(p, 4 << 20, "plant")?.0
-            };
-            let problem =
-                psc_core::problem::load_problem(&ptext).map_err(|e| input_error(py, e, None))?;
-            let json: serde_json::Value =
-                serde_json::from_str(&ptext).map_err(|e| PyValueError::new_err(e.to_string()))?;
-            py.detach(|| identify_grey_box(&text, &problem, &json, &fit, t_to, design.as_deref()))
+            Some(p) => {
+                let fit = fit.ok_or_else(|| {
+                    PyValueError::new_err("plant= needs fit= (the parameters to fit)")
+                })?;
+                if modes.is_some() || signals.is_some() || t_from.is_some() {
+                    return Err(PyValueError::new_err(
+                        "modes=, signals= and t_from= are for free decays; a grey-box record starts at t = 0",
+                    ));
+                }
+                let ptext = if p.is_instance_of::<PyDict>() {
+                    py.import("json")?
+                        .call_method1("dumps", (p,))?
+                        .extract::<String>()?
+                } else {
+                    text_of(p, 4 << 20, "plant")?.0
+                };
+                let problem = psc_core::problem::load_problem(&ptext)
+                    .map_err(|e| input_error(py, e, None))?;
+                let json: serde_json::Value = serde_json::from_str(&ptext)
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                py.detach(|| {
+                    identify_grey_box(&text, &problem, &json, &fit, t_to, design.as_deref())
+                })
                 .map(Identified::GreyBox)
                 .map_err(|e| input_error(py, e, file.clone()))?
-        }
-    };
-    let out = psc_core::report::identify::identify_json(&found).map_err(PyRuntimeError::new_err)?;
-    let d = py.import("json")?.call_method1("loads", (out,))?;
-    match &found {
-        Identified::FreeDecay(f) => {
-            d.set_item("t", f.t.clone().into_pyarray(py))?;
-            for (k, s) in f.signals.iter().enumerate() {
-                d.get_item("signals")?
-                    .get_item(k)?
-                    .set_item("fitted", s.fit.fitted.clone().into_pyarray(py))?;
+            }
+        };
+        let out =
+            psc_core::report::identify::identify_json(&found).map_err(PyRuntimeError::new_err)?;
+        let d = py.import("json")?.call_method1("loads", (out,))?;
+        match &found {
+            Identified::FreeDecay(f) => {
+                d.set_item("t", f.t.clone().into_pyarray(py))?;
+                for (k, s) in f.signals.iter().enumerate() {
+                    d.get_item("signals")?
+                        .get_item(k)?
+                        .set_item("fitted", s.fit.fitted.clone().into_pyarray(py))?;
+                }
+            }
+            Identified::GreyBox(g) => {
+                d.set_item("t", g.t.clone().into_pyarray(py))?;
+                let fitted = PyDict::new(py);
+                for (c, (_, m)) in g.columns.iter().zip(&g.curves) {
+                    fitted.set_item(c, m.clone().into_pyarray(py))?;
+                }
+                d.set_item("fitted", fitted)?;
             }
         }
-        Identified::GreyBox(g) => {
-            d.set_item("t", g.t.clone().into_pyarray(py))?;
-            let fitted = PyDict::new(py);
-            for (c, (_, m)) in g.columns.iter().zip(&g.curves) {
-                fitted.set_item(c, m.clone().into_pyarray(py))?;
-            }
-            d.set_item("fitted", fitted)?;
-        }
-    }
-    Ok(d)
+        Ok(d)
+    })
 }

@@ -3,7 +3,8 @@
 //! library's own (the run's result and its export simulations); the tables of `to_dataframe`
 //! are the library's CSV renderings (round-trip digits), parsed by pandas.
 
-use crate::{InternalError, json_loads};
+use crate::convert::json_loads;
+use crate::errors::InternalError;
 use numpy::PyArray1;
 use numpy::PyArray2;
 use numpy::ndarray::Array2;
@@ -78,86 +79,95 @@ impl SolveResult {
 impl SolveResult {
     /// The problem's name.
     #[getter]
-    fn name(&self) -> &str {
-        &self.run.result.name
+    fn name(&self) -> PyResult<&str> {
+        crate::errors::guard("Result.name", || Ok(self.run.result.name.as_str()))
     }
 
     /// The design labels, in the problem's order.
     #[getter]
-    fn labels(&self) -> Vec<String> {
-        self.run
-            .result
-            .designs
-            .iter()
-            .map(|d| d.label.clone())
-            .collect()
+    fn labels(&self) -> PyResult<Vec<String>> {
+        crate::errors::guard("Result.labels", || {
+            Ok(self
+                .run
+                .result
+                .designs
+                .iter()
+                .map(|d| d.label.clone())
+                .collect())
+        })
     }
 
     /// The result contract as a dict: exactly psc.run(problem).
     pub(crate) fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_loads(py, &self.json)
+        crate::errors::guard("Result.to_dict", || json_loads(py, &self.json))
     }
 
     /// The result JSON text: exactly psc.run_json(problem).
-    fn to_json(&self) -> &str {
-        &self.json
+    fn to_json(&self) -> PyResult<&str> {
+        crate::errors::guard("Result.to_json", || Ok(self.json.as_str()))
     }
 
     /// {label: ndarray (k,)}: the basis (scaled Legendre) coefficients of every design with a
     /// command (`basis_coefficients` of the result).
     #[getter]
     fn coefficients<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for r in &self.run.result.designs {
-            if let Some(c) = &r.basis_coefficients {
-                d.set_item(&r.label, PyArray1::from_slice(py, c))?;
+        crate::errors::guard("Result.coefficients", || {
+            let d = PyDict::new(py);
+            for r in &self.run.result.designs {
+                if let Some(c) = &r.basis_coefficients {
+                    d.set_item(&r.label, PyArray1::from_slice(py, c))?;
+                }
             }
-        }
-        Ok(d)
+            Ok(d)
+        })
     }
 
     /// {command: {parameter: ndarray (points, 2)}}: each robustness sweep's [relative factor,
     /// Vib% of TORB] rows (parameters 'depth', 'cable_length', 'frequency').
     #[getter]
     fn sweeps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let out = PyDict::new(py);
-        for (key, r) in self.owners() {
-            let d = PyDict::new(py);
-            let sweeps = [
-                ("depth", &r.depth),
-                ("cable_length", &r.cable_length),
-                ("frequency", &r.frequency),
-            ];
-            for (name, s) in sweeps {
-                if let Some(s) = s {
-                    let pts = s.points.iter().map(|p| p.to_vec()).collect();
-                    d.set_item(name, rows(py, pts, 2)?)?;
+        crate::errors::guard("Result.sweeps", || {
+            let out = PyDict::new(py);
+            for (key, r) in self.owners() {
+                let d = PyDict::new(py);
+                let sweeps = [
+                    ("depth", &r.depth),
+                    ("cable_length", &r.cable_length),
+                    ("frequency", &r.frequency),
+                ];
+                for (name, s) in sweeps {
+                    if let Some(s) = s {
+                        let pts = s.points.iter().map(|p| p.to_vec()).collect();
+                        d.set_item(name, rows(py, pts, 2)?)?;
+                    }
+                }
+                if !d.is_empty() {
+                    out.set_item(key, d)?;
                 }
             }
-            if !d.is_empty() {
-                out.set_item(key, d)?;
-            }
-        }
-        Ok(out)
+            Ok(out)
+        })
     }
 
     /// {command: {'depth_factors': (m,), 'cable_factors': (k,), 'vib_pct': (k, m)}}: the
     /// depth × cable-length grid, rows the cable factors.
     #[getter]
     fn grids<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let out = PyDict::new(py);
-        for (key, r) in self.owners() {
-            let Some(g) = &r.grid else { continue };
-            let d = PyDict::new(py);
-            d.set_item("depth_factors", PyArray1::from_slice(py, &g.depth_factors))?;
-            d.set_item("cable_factors", PyArray1::from_slice(py, &g.cable_factors))?;
-            d.set_item(
-                "vib_pct",
-                rows(py, g.vib_pct.clone(), g.depth_factors.len())?,
-            )?;
-            out.set_item(key, d)?;
-        }
-        Ok(out)
+        crate::errors::guard("Result.grids", || {
+            let out = PyDict::new(py);
+            for (key, r) in self.owners() {
+                let Some(g) = &r.grid else { continue };
+                let d = PyDict::new(py);
+                d.set_item("depth_factors", PyArray1::from_slice(py, &g.depth_factors))?;
+                d.set_item("cable_factors", PyArray1::from_slice(py, &g.cable_factors))?;
+                d.set_item(
+                    "vib_pct",
+                    rows(py, g.vib_pct.clone(), g.depth_factors.len())?,
+                )?;
+                out.set_item(key, d)?;
+            }
+            Ok(out)
+        })
     }
 
     /// None, or {'samples': ndarray (N, 3) of the drawn [depth_factor, cable_factor,
@@ -165,34 +175,36 @@ impl SolveResult {
     /// 'vib_pct': {command: ndarray (N,)}}: every Monte Carlo sample, in index order.
     #[getter]
     fn monte_carlo<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(spec) = &self.run.setup.problem.robustness else {
-            return Ok(None);
-        };
-        let Some((seed, samples)) = SweepShape::new(spec).monte_carlo else {
-            return Ok(None);
-        };
-        let d = PyDict::new(py);
-        let drawn = samples
-            .iter()
-            .map(|s| {
-                vec![
-                    s.depth_factor,
-                    s.cable_factor,
-                    s.damping_ratio.unwrap_or(f64::NAN),
-                ]
-            })
-            .collect();
-        d.set_item("samples", rows(py, drawn, 3)?)?;
-        d.set_item("columns", SAMPLE_COLUMNS.to_vec())?;
-        d.set_item("seed", seed)?;
-        let values = PyDict::new(py);
-        for (key, r) in self.owners() {
-            if let Some(m) = &r.monte_carlo {
-                values.set_item(key, PyArray1::from_slice(py, &m.vib_pct))?;
+        crate::errors::guard("Result.monte_carlo", || {
+            let Some(spec) = &self.run.setup.problem.robustness else {
+                return Ok(None);
+            };
+            let Some((seed, samples)) = SweepShape::new(spec).monte_carlo else {
+                return Ok(None);
+            };
+            let d = PyDict::new(py);
+            let drawn = samples
+                .iter()
+                .map(|s| {
+                    vec![
+                        s.depth_factor,
+                        s.cable_factor,
+                        s.damping_ratio.unwrap_or(f64::NAN),
+                    ]
+                })
+                .collect();
+            d.set_item("samples", rows(py, drawn, 3)?)?;
+            d.set_item("columns", SAMPLE_COLUMNS.to_vec())?;
+            d.set_item("seed", seed)?;
+            let values = PyDict::new(py);
+            for (key, r) in self.owners() {
+                if let Some(m) = &r.monte_carlo {
+                    values.set_item(key, PyArray1::from_slice(py, &m.vib_pct))?;
+                }
             }
-        }
-        d.set_item("vib_pct", values)?;
-        Ok(Some(d))
+            d.set_item("vib_pct", values)?;
+            Ok(Some(d))
+        })
     }
 
     /// None, or {family label: ndarray (points, 7)}: each frontier point's [τ, T, max |ü|,
@@ -200,38 +212,40 @@ impl SolveResult {
     /// columns in `frontier_columns`).
     #[getter]
     fn frontier<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(f) = &self.run.result.frontier else {
-            return Ok(None);
-        };
-        let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
-        let d = PyDict::new(py);
-        for fam in &f.families {
-            let pts = fam
-                .points
-                .iter()
-                .map(|p| {
-                    let w = p.widths.as_ref();
-                    vec![
-                        p.tau,
-                        // the JSON's and the CSV's T: binary noise removed
-                        nan(p.manoeuvre_time.map(psc_core::result::time_out)),
-                        nan(p.max_abs_acceleration),
-                        nan(p.vib_pct_of_torb),
-                        nan(w.and_then(|w| w.depth)),
-                        nan(w.and_then(|w| w.cable_length)),
-                        nan(w.and_then(|w| w.frequency)),
-                    ]
-                })
-                .collect();
-            d.set_item(&fam.label, rows(py, pts, FRONTIER_COLUMNS.len())?)?;
-        }
-        Ok(Some(d))
+        crate::errors::guard("Result.frontier", || {
+            let Some(f) = &self.run.result.frontier else {
+                return Ok(None);
+            };
+            let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+            let d = PyDict::new(py);
+            for fam in &f.families {
+                let pts = fam
+                    .points
+                    .iter()
+                    .map(|p| {
+                        let w = p.widths.as_ref();
+                        vec![
+                            p.tau,
+                            // the JSON's and the CSV's T: binary noise removed
+                            nan(p.manoeuvre_time.map(psc_core::result::time_out)),
+                            nan(p.max_abs_acceleration),
+                            nan(p.vib_pct_of_torb),
+                            nan(w.and_then(|w| w.depth)),
+                            nan(w.and_then(|w| w.cable_length)),
+                            nan(w.and_then(|w| w.frequency)),
+                        ]
+                    })
+                    .collect();
+                d.set_item(&fam.label, rows(py, pts, FRONTIER_COLUMNS.len())?)?;
+            }
+            Ok(Some(d))
+        })
     }
 
     /// The column names of `frontier`'s arrays.
     #[getter]
-    fn frontier_columns(&self) -> Vec<&'static str> {
-        FRONTIER_COLUMNS.to_vec()
+    fn frontier_columns(&self) -> PyResult<Vec<&'static str>> {
+        crate::errors::guard("Result.frontier_columns", || Ok(FRONTIER_COLUMNS.to_vec()))
     }
 
     /// {label: ndarray (len, k)}: the sampled trajectory of every design with an `export` and
@@ -239,24 +253,28 @@ impl SolveResult {
     /// ü, then the response), the last row at T.
     #[getter]
     fn trajectories<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        let width = self.trajectory_columns().len();
-        for (i, r) in self.run.result.designs.iter().enumerate() {
-            if let Some(t) = trajectory::trajectory_rows(&self.run, i) {
-                let t = t.map_err(InternalError::new_err)?;
-                d.set_item(&r.label, rows(py, t, width)?)?;
+        crate::errors::guard("Result.trajectories", || {
+            let d = PyDict::new(py);
+            let width = self.trajectory_columns()?.len();
+            for (i, r) in self.run.result.designs.iter().enumerate() {
+                if let Some(t) = trajectory::trajectory_rows(&self.run, i) {
+                    let t = t.map_err(InternalError::new_err)?;
+                    d.set_item(&r.label, rows(py, t, width)?)?;
+                }
             }
-        }
-        Ok(d)
+            Ok(d)
+        })
     }
 
     /// The column names of `trajectories`' arrays (the trajectory CSV's header).
     #[getter]
-    fn trajectory_columns(&self) -> Vec<String> {
-        trajectory::trajectory_header(&self.run.setup.sim_plant)
-            .split(',')
-            .map(String::from)
-            .collect()
+    fn trajectory_columns(&self) -> PyResult<Vec<String>> {
+        crate::errors::guard("Result.trajectory_columns", || {
+            Ok(trajectory::trajectory_header(&self.run.setup.sim_plant)
+                .split(',')
+                .map(String::from)
+                .collect())
+        })
     }
 
     /// to_dataframe(table='designs') -> pandas.DataFrame
@@ -267,37 +285,41 @@ impl SolveResult {
     /// dependency: ImportError without it); ValueError for a table this problem has not.
     #[pyo3(signature = (table="designs"))]
     fn to_dataframe<'py>(&self, py: Python<'py>, table: &str) -> PyResult<Bound<'py, PyAny>> {
-        let result = &self.run.result;
-        let Some((_, kind)) = tables().find(|(t, _)| *t == table) else {
-            let names: Vec<String> = tables().map(|(t, _)| format!("'{t}'")).collect();
-            return Err(PyValueError::new_err(format!(
-                "table = {table:?}: must be one of {}",
-                names.join(", ")
-            )));
-        };
-        let text = psc_core::report::render(&self.run, kind, None, false)
-            .transpose()
-            .map_err(InternalError::new_err)?;
-        let Some(text) = text else {
-            return Err(PyValueError::new_err(format!(
-                "table = {table:?}: problem {:?} has none (no robustness sweep, frontier or Monte Carlo block for it)",
-                result.name
-            )));
-        };
-        let pandas = py.import("pandas").map_err(|_| {
-            PyImportError::new_err(
-                "to_dataframe needs pandas (pip install pandas); the arrays need only numpy",
-            )
-        })?;
-        let buf = py.import("io")?.getattr("StringIO")?.call1((text,))?;
-        pandas.call_method1("read_csv", (buf,))
+        crate::errors::guard("Result.to_dataframe", || {
+            let result = &self.run.result;
+            let Some((_, kind)) = tables().find(|(t, _)| *t == table) else {
+                let names: Vec<String> = tables().map(|(t, _)| format!("'{t}'")).collect();
+                return Err(PyValueError::new_err(format!(
+                    "table = {table:?}: must be one of {}",
+                    names.join(", ")
+                )));
+            };
+            let text = psc_core::report::render(&self.run, kind, None, false)
+                .transpose()
+                .map_err(InternalError::new_err)?;
+            let Some(text) = text else {
+                return Err(PyValueError::new_err(format!(
+                    "table = {table:?}: problem {:?} has none (no robustness sweep, frontier or Monte Carlo block for it)",
+                    result.name
+                )));
+            };
+            let pandas = py.import("pandas").map_err(|_| {
+                PyImportError::new_err(
+                    "to_dataframe needs pandas (pip install pandas); the arrays need only numpy",
+                )
+            })?;
+            let buf = py.import("io")?.getattr("StringIO")?.call1((text,))?;
+            pandas.call_method1("read_csv", (buf,))
+        })
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "<psc.Result {:?}: {} designs>",
-            self.run.result.name,
-            self.run.result.designs.len()
-        )
+    fn __repr__(&self) -> PyResult<String> {
+        crate::errors::guard("Result.__repr__", || {
+            Ok(format!(
+                "<psc.Result {:?}: {} designs>",
+                self.run.result.name,
+                self.run.result.designs.len()
+            ))
+        })
     }
 }
