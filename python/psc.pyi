@@ -385,7 +385,8 @@ class Design:
     def simulate(
         self, dt: Optional[float] = None, nonlinear: bool = True, t_end: Optional[float] = None
     ) -> Simulation:
-        """Simulation from rest on the problem's simulation plant (SI units), at rest after T to t_end."""
+        """Simulation from rest on the problem's simulation plant (SI units), at rest after T to t_end
+        (dt 1e-6 to 1 s, at most 1e6 outputs t_end/dt: psc.InputError otherwise)."""
     def sweep(self, parameter: SweepParameter, factors: ArrayLike) -> FloatArray:
         """Vib% of TORB with parameter × (1 + factor), one value per factor in (−0.95, 3]."""
 

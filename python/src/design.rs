@@ -252,7 +252,9 @@ impl Design {
     /// same grid, the last exactly at t_end) to show the residual vibration. Returns numpy
     /// float64 arrays, time first: 't' (len), 'theta' (the first coordinate, rad, len), 'q'
     /// (the other coordinates, len × n: sloshing modes in m), 'q_sum' (Σ q_i, m, len) and 'x'
-    /// (the whole state [θ, q, θ̇, q̇], len × 2N).
+    /// (the whole state [θ, q, θ̇, q̇], len × 2N). dt must be 1e-6 to 1 s (as simulation.dt)
+    /// and t_end/dt at most 1e6 outputs (as an export's rows): psc.InputError naming `dt` or
+    /// `t_end` otherwise.
     #[pyo3(signature = (dt=None, nonlinear=true, t_end=None))]
     fn simulate<'py>(
         &self,
@@ -265,11 +267,6 @@ impl Design {
             let cmd = self.command()?;
             let mut opts: SimOptions = self.setup.opts;
             if let Some(dt) = dt {
-                if !(dt.is_finite() && dt > 0.0) {
-                    return Err(PyValueError::new_err(format!(
-                        "dt = {dt}: must be a positive number of seconds"
-                    )));
-                }
                 opts.dt = dt;
             }
             let duration = cmd.duration();
@@ -279,6 +276,9 @@ impl Design {
                     "t_end = {t_end}: must be a number of seconds ≥ T = {duration} s (the manoeuvre time)"
                 )));
             }
+            // Bounded output: the step of `simulation.dt`, at most as many rows as an export.
+            psc_core::problem::validate_sampling(opts.dt, t_end)
+                .map_err(|e| Fail::Input(e, None))?;
             let setup = &self.setup;
             let samples = compute(py, &Progress::None, || {
                 let (plant, ss) = (&setup.sim_plant, &setup.sim_ss);

@@ -336,3 +336,33 @@ def test_sweep_depth_must_stay_below_the_container_height():
 
 def test_internal_error_is_an_exception():
     assert issubclass(psc.InternalError, Exception)
+
+
+# --- Design.simulate: a problem file's output step, and bounded output ---------------------
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.01, math.nan, math.inf, 1e-9, 2.0])
+def test_simulate_dt_has_the_problem_file_bounds(dt):
+    d = psc.design(TABLE3, "unsmooth")
+    with pytest.raises(psc.InputError) as e:
+        d.simulate(dt=dt)
+    assert e.value.path == "dt"
+
+
+def test_simulate_output_is_bounded_like_an_export():
+    d = psc.design(TABLE3, "unsmooth")
+    T = d.manoeuvre_time
+    # 1e6 outputs is the cap (an export's rows): dt = 1e-6 s over T > 1 s is more.
+    assert T > 1.0
+    with pytest.raises(psc.InputError, match="at most 1e6") as e:
+        d.simulate(dt=1e-6)
+    assert e.value.path == "t_end"
+    with pytest.raises(psc.InputError) as e:
+        d.simulate(dt=1.0, t_end=2e6)
+    assert e.value.path == "t_end"
+    # Just under the cap is simulated: outputs on the dt grid, the last exactly at T.
+    dt = T / (1e6 - 10)
+    s = d.simulate(dt=dt, nonlinear=False)
+    t = s["t"]
+    assert t[0] == 0.0 and t[-1] == T and abs(len(t) - (1e6 - 9)) <= 1
+    assert np.diff(t).max() <= dt * (1 + 1e-9) and np.isfinite(s["x"]).all()

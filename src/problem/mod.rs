@@ -684,4 +684,4 @@ mod valid;
 mod validate;
 pub use parse::load_problem;
 pub use valid::ValidProblem;
-pub use validate::{validate_factors, validate_problem};
+pub use validate::{validate_factors, validate_problem, validate_sampling};

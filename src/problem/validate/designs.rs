@@ -24,7 +24,7 @@ pub(super) fn validate_simulation(
         count_in("simulation.modes", m, 1, MAX_MODES)?;
     }
     let dt = s.dt.unwrap_or(DEFAULT_DT);
-    check_in("simulation.dt", dt, interval(1e-6, true, 1.0, true))?;
+    check_dt("simulation.dt", dt)?;
     check_opt("simulation.rtol", s.rtol, RTOL)?;
     check_opt("simulation.atol", s.atol, ATOL)?;
     if let Some(z) = s.damping_ratio {
@@ -32,6 +32,31 @@ pub(super) fn validate_simulation(
         check_in("simulation.damping_ratio", z, FRACTION)?;
     }
     Ok(dt)
+}
+
+/// An output step: 1 µs to 1 s.
+fn check_dt(path: &str, dt: f64) -> Check {
+    check_in(path, dt, interval(1e-6, true, 1.0, true))
+}
+
+/// The output step `dt` and end time `t_end` (s) of a simulation asked for outside a problem
+/// file (the Python binding's `Design.simulate`): `dt` as `simulation.dt`, and at most
+/// [`MAX_EXPORT_SAMPLES`] outputs t_end/dt, as an exported trajectory.
+pub fn validate_sampling(dt: f64, t_end: f64) -> Check {
+    check_dt("dt", dt)?;
+    finite("t_end", t_end)?;
+    let outputs = t_end / dt;
+    if outputs > MAX_EXPORT_SAMPLES {
+        return fail(
+            "t_end",
+            num(t_end),
+            format!(
+                "t_end/dt = {} outputs: at most {MAX_EXPORT_SAMPLES:e} (raise dt or lower t_end)",
+                num(outputs)
+            ),
+        );
+    }
+    Ok(())
 }
 
 pub(super) fn validate_designs(designs: &[DesignSpec], plant: &PlantInfo, dt: f64) -> Check {

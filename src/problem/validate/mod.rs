@@ -10,6 +10,7 @@ mod plant;
 mod studies;
 
 use super::{Problem, Smoothness};
+pub use designs::validate_sampling;
 use designs::{validate_designs, validate_exports, validate_simulation};
 use plant::validate_plant;
 pub use studies::validate_factors;
