@@ -392,10 +392,17 @@ impl Given {
         let bad = |path: String, value: String, allowed: &str| {
             PyErr::from(Fail::Input(CoreInputError::new(path, value, allowed), None))
         };
-        let designs = result.get_item("designs")?;
-        for (i, d) in designs.try_iter()?.enumerate() {
-            let d = d?;
-            if d.get_item("label")?.extract::<String>()? != label {
+        let shape = "result= must be what run(problem) returned: a dict whose 'designs' is a \
+                     list of dicts, each with a 'label'";
+        let designs = result
+            .get_item("designs")
+            .and_then(|ds| ds.try_iter()?.collect::<PyResult<Vec<_>>>())
+            .map_err(|_| bad("result.designs".into(), String::new(), shape))?;
+        for (i, d) in designs.into_iter().enumerate() {
+            let own = d.get_item("label").and_then(|l| l.extract::<String>());
+            if own.map_err(|_| bad(format!("result.designs[{i}].label"), String::new(), shape))?
+                != label
+            {
                 continue;
             }
             let at = format!("result.designs[{i}]");

@@ -366,3 +366,20 @@ def test_simulate_output_is_bounded_like_an_export():
     t = s["t"]
     assert t[0] == 0.0 and t[-1] == T and abs(len(t) - (1e6 - 9)) <= 1
     assert np.diff(t).max() <= dt * (1 + 1e-9) and np.isfinite(s["x"]).all()
+
+
+@pytest.mark.parametrize(
+    "result, path",
+    [
+        ({}, "result.designs"),
+        ([], "result.designs"),
+        ({"designs": 3}, "result.designs"),
+        ({"designs": [{"tau": 1.0}]}, "result.designs[0].label"),
+        ({"designs": [{"label": 7}]}, "result.designs[0].label"),
+        ({"designs": ["unsmooth"]}, "result.designs[0].label"),
+    ],
+)
+def test_result_of_the_wrong_shape_is_an_input_error(result, path):
+    with pytest.raises(psc.InputError) as e:
+        psc.design(TABLE3, "unsmooth", result=result)
+    assert e.value.path == path
