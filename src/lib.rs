@@ -114,29 +114,8 @@ macro_rules! modules {
 }
 
 modules!(
-    batch,
-    bounds,
-    cli,
-    command,
-    design,
-    error,
-    files,
-    frontier,
-    identify,
-    interrupt,
-    model,
-    numeric,
-    plant,
-    problem,
-    reference,
-    report,
-    result,
-    robustness,
-    run,
-    search,
-    shard,
-    sim,
-    study,
+    batch, bounds, cli, command, design, error, files, frontier, identify, interrupt, model,
+    numeric, plant, problem, reference, report, result, robustness, run, search, shard, sim, study,
 );
 
 /// What a Rust program needs: [`load_problem`](problem::load_problem) (parse and validate),
@@ -150,4 +129,3 @@ pub mod prelude {
     };
     pub use crate::run::run_problem;
 }
-

@@ -435,9 +435,15 @@ fn the_readme_rust_example_is_the_crate_doc_test() {
 fn crate_roots_named(text: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut rest = text;
-    while let Some(at) = rest.find("psc::") {
+    // The binding names the crate psc_core (its extension module is called psc).
+    let rest_of = |s: &str| {
+        let a = s.find("psc::").map(|i| (i, 5));
+        let b = s.find("psc_core::").map(|i| (i, 10));
+        [a, b].into_iter().flatten().min()
+    };
+    while let Some((at, len)) = rest_of(rest) {
         let before = rest[..at].chars().next_back();
-        let after = &rest[at + 5..];
+        let after = &rest[at + len..];
         if !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
             let name: String = after
                 .chars()
@@ -456,8 +462,10 @@ fn crate_roots_named(text: &str) -> Vec<String> {
 #[test]
 fn outside_code_uses_the_prelude_or_internals() {
     assert_eq!(
-        crate_roots_named("use psc::prelude::*; std::sync::mpsc::channel; psc::run::x"),
-        ["prelude", "run"]
+        crate_roots_named(
+            "use psc::prelude::*; std::sync::mpsc::channel; psc::run::x psc_core::sim"
+        ),
+        ["prelude", "run", "sim"]
     );
     let mut files: Vec<String> = ["tests", "benches", "python/src"]
         .iter()

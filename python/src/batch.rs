@@ -3,8 +3,8 @@
 use crate::compute::{Progress, compute, in_pool};
 use crate::convert::{paths, shard_arg};
 use crate::errors::Fail;
-use psc_core::batch::{self as core_batch, Failure, Loaded, Outcome};
-use psc_core::shard::{Selection, ShardFile};
+use psc_core::internals::batch::{self as core_batch, Failure, Loaded, Outcome};
+use psc_core::internals::shard::{Selection, ShardFile};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;

@@ -9,7 +9,7 @@ use std::sync::mpsc::{RecvTimeoutError, channel};
 use std::time::Duration;
 
 /// Most worker threads `threads=` may ask for (as `psc batch --threads`).
-const MAX_THREADS: usize = psc_core::cli::MAX_THREADS;
+const MAX_THREADS: usize = psc_core::internals::cli::MAX_THREADS;
 
 /// Runs `f` on a pool of `threads` workers (rayon), or on the global pool (one per core).
 pub(crate) fn in_pool<R: Send>(
@@ -107,7 +107,7 @@ impl<'py> Progress<'py> {
 /// Runs `work` on a worker thread while the calling thread, with the GIL released between
 /// checks, watches for Ctrl-C (`Python::check_signals`) and reports progress every 50 ms. On
 /// an interrupt (or an exception from the progress callback) it sets the library's cancel
-/// flag (`psc_core::interrupt`), which the integrator and clarabel poll, waits for the worker
+/// flag (`psc_core::internals::interrupt`), which the integrator and clarabel poll, waits for the worker
 /// to stop and raises the exception (KeyboardInterrupt). A panic inside psc is raised as
 /// psc.InternalError. The cancel flag is process-wide: Ctrl-C stops every psc call running.
 pub(crate) fn compute<'py, R: Send>(
@@ -115,7 +115,7 @@ pub(crate) fn compute<'py, R: Send>(
     progress: &Progress<'py>,
     work: impl FnOnce() -> Result<R, Fail> + Send,
 ) -> PyResult<R> {
-    psc_core::interrupt::reset();
+    psc_core::internals::interrupt::reset();
     let (tx, rx) = channel();
     // A Receiver is Send but not Sync: the closures that wait on it without the GIL borrow it.
     let rx = std::sync::Mutex::new(rx);
@@ -138,7 +138,7 @@ pub(crate) fn compute<'py, R: Send>(
         loop {
             match py.detach(|| wait(Some(POLL))) {
                 Ok(r) => {
-                    let now = psc_core::interrupt::progress();
+                    let now = psc_core::internals::interrupt::progress();
                     if now != shown && r.is_ok() {
                         let _ = progress.report(py, now);
                     }
@@ -149,7 +149,7 @@ pub(crate) fn compute<'py, R: Send>(
                 }
                 Err(RecvTimeoutError::Timeout) => {}
             }
-            let now = psc_core::interrupt::progress();
+            let now = psc_core::internals::interrupt::progress();
             let reported = if now != shown {
                 shown = now;
                 progress.report(py, now)
@@ -157,14 +157,14 @@ pub(crate) fn compute<'py, R: Send>(
                 Ok(())
             };
             if let Err(e) = py.check_signals().and(reported) {
-                psc_core::interrupt::request();
+                psc_core::internals::interrupt::request();
                 let _ = py.detach(|| wait(None));
                 return Err(e);
             }
         }
     });
     progress.close(py);
-    psc_core::interrupt::reset();
+    psc_core::internals::interrupt::reset();
     match outcome? {
         Ok(r) => r.map_err(PyErr::from),
         Err(payload) => Err(InternalError::new_err(panic_message(payload.as_ref()))),

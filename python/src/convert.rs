@@ -3,8 +3,8 @@
 
 use crate::errors::Fail;
 use numpy::PyReadonlyArrayDyn;
-use psc_core::batch as core_batch;
-use psc_core::problem::{ValidProblem, load_problem};
+use psc_core::internals::batch as core_batch;
+use psc_core::internals::problem::{ValidProblem, load_problem};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyCFunction, PyDict, PyString, PyTuple};

@@ -6,12 +6,12 @@ use crate::convert::{field, file_of, json_loads, load, source, strip_timings, ti
 use crate::errors::{Fail, InternalError};
 use numpy::ndarray::{Array2, ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn};
-use psc_core::command::Command;
-use psc_core::error::InputError as CoreInputError;
-use psc_core::problem::{RobustnessSpec, SweepSpec};
-use psc_core::reference::{Parameter, Setup};
-use psc_core::robustness::{SweepPlan, factors as sweep_factors};
-use psc_core::sim::{SimOptions, simulate};
+use psc_core::internals::command::Command;
+use psc_core::internals::error::InputError as CoreInputError;
+use psc_core::internals::problem::{RobustnessSpec, SweepSpec};
+use psc_core::internals::reference::{Parameter, Setup};
+use psc_core::internals::robustness::{SweepPlan, factors as sweep_factors};
+use psc_core::internals::sim::{SimOptions, simulate};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -36,9 +36,9 @@ pub(crate) struct Design {
 /// each with its end state appended where the grid missed the end (so T, and t_end, are
 /// always the last time of their part).
 fn with_ends(
-    own: psc_core::sim::Trajectory,
+    own: psc_core::internals::sim::Trajectory,
     duration: f64,
-    rest: Option<psc_core::sim::Trajectory>,
+    rest: Option<psc_core::internals::sim::Trajectory>,
     t_end: f64,
 ) -> Vec<(f64, Vec<f64>)> {
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
@@ -140,7 +140,7 @@ fn sweep_values(
                 none()
             },
             grid: None,
-            tolerance_pct: psc_core::run::DEFAULT_CHECK_VIB_PCT,
+            tolerance_pct: psc_core::internals::run::DEFAULT_CHECK_VIB_PCT,
             monte_carlo: None,
         }
     };
@@ -277,16 +277,17 @@ impl Design {
                 )));
             }
             // Bounded output: the step of `simulation.dt`, at most as many rows as an export.
-            psc_core::problem::validate_sampling(opts.dt, t_end)
+            psc_core::internals::problem::validate_sampling(opts.dt, t_end)
                 .map_err(|e| Fail::Input(e, None))?;
             let setup = &self.setup;
             let samples = compute(py, &Progress::None, || {
                 let (plant, ss) = (&setup.sim_plant, &setup.sim_ss);
-                let sim_err = |e: psc_core::sim::SimError| Fail::Input(e.into(), None);
+                let sim_err = |e: psc_core::internals::sim::SimError| Fail::Input(e.into(), None);
                 let own = if t_end > duration {
-                    let c =
-                        psc_core::sim::simulate_continued(plant, ss, cmd, t_end, nonlinear, opts)
-                            .map_err(sim_err)?;
+                    let c = psc_core::internals::sim::simulate_continued(
+                        plant, ss, cmd, t_end, nonlinear, opts,
+                    )
+                    .map_err(sim_err)?;
                     let rest = c.rest.map_err(sim_err)?;
                     (c.manoeuvre, Some(rest))
                 } else {
@@ -341,11 +342,11 @@ impl Design {
             }
             let setup = &self.setup;
             // A problem file's sweep bounds, and positive stiffness of every perturbed plant.
-            psc_core::problem::validate_factors(&setup.problem, parameter, &fs)
+            psc_core::internals::problem::validate_factors(&setup.problem, parameter, &fs)
                 .map_err(|e| Fail::Input(e, None))?;
             let cmd = self.command()?;
             let v = compute(py, &Progress::None, || {
-                psc_core::bounds::check_factor_plants(&setup.sim_plant, param, &fs)
+                psc_core::internals::bounds::check_factor_plants(&setup.sim_plant, param, &fs)
                     .map_err(|e| Fail::Input(e, None))?;
                 sweep_values(setup, cmd, param, &fs)
             })?;
@@ -462,9 +463,9 @@ impl Given {
     fn check(
         &self,
         setup: &Setup,
-        spec: &psc_core::problem::DesignSpec,
+        spec: &psc_core::internals::problem::DesignSpec,
     ) -> Result<(), CoreInputError> {
-        use psc_core::problem::TauSpec;
+        use psc_core::internals::problem::TauSpec;
         let p = &setup.problem;
         let elsewhere = "result= must be what run(problem) returned for this problem";
         if self.name.as_deref() != Some(p.name.as_str()) {
@@ -494,7 +495,7 @@ impl Given {
             TauSpec::Seconds(t) => (t, t),
             TauSpec::Keyword(_) => (
                 l.max_velocity / l.max_acceleration,
-                psc_core::design::tau_upper(l),
+                psc_core::internals::design::tau_upper(l),
             ),
         };
         if tau < lo * (1.0 - 1e-9) || tau > hi * (1.0 + 1e-9) {
@@ -554,18 +555,19 @@ pub(crate) fn design(
                         file.clone(),
                     ));
                 };
-                let setup = psc_core::run::prepare(&p).map_err(|e| Fail::Input(e, file.clone()))?;
+                let setup = psc_core::internals::run::prepare(&p)
+                    .map_err(|e| Fail::Input(e, file.clone()))?;
                 let (text, command) = match given {
                     Some(g) => {
                         g.check(&setup, &spec).map_err(|e| Fail::Input(e, None))?;
                         // The one way back from a result handed in: its design entry's command.
                         let v: serde_json::Value = serde_json::from_str(&g.text)
                             .map_err(|e| Fail::Internal(e.to_string()))?;
-                        let command = psc_core::model::command_from_json(&v);
+                        let command = psc_core::internals::model::command_from_json(&v);
                         (g.text, command)
                     }
                     None => {
-                        let d = psc_core::run::design(&setup, &spec)
+                        let d = psc_core::internals::run::design(&setup, &spec)
                             .map_err(|e| Fail::Input(e, file.clone()))?;
                         let mut v = serde_json::to_value(d.result())
                             .map_err(|e| Fail::Internal(e.to_string()))?;

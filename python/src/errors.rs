@@ -2,7 +2,7 @@
 //! of them, and the one guard every entry point runs its body in, so that a panic inside psc
 //! surfaces as psc.InternalError (an Exception), never as pyo3's PanicException.
 
-use psc_core::error::InputError as CoreInputError;
+use psc_core::internals::error::InputError as CoreInputError;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;

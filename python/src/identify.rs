@@ -3,10 +3,10 @@
 //! numbers, so they pass exactly the checks a CSV record passes.
 
 use numpy::{IntoPyArray, PyReadonlyArray1};
-use psc_core::error::InputError as CoreInputError;
-use psc_core::identify::greybox::identify_grey_box;
-use psc_core::identify::record::MAX_RECORD_BYTES;
-use psc_core::identify::{DecayOptions, Identified, identify_free_decay};
+use psc_core::internals::error::InputError as CoreInputError;
+use psc_core::internals::identify::greybox::identify_grey_box;
+use psc_core::internals::identify::record::MAX_RECORD_BYTES;
+use psc_core::internals::identify::{DecayOptions, Identified, identify_free_decay};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -131,7 +131,7 @@ pub fn identify<'py>(
                 } else {
                     text_of(p, 4 << 20, "plant")?.0
                 };
-                let problem = psc_core::problem::load_problem(&ptext)
+                let problem = psc_core::internals::problem::load_problem(&ptext)
                     .map_err(|e| input_error(py, e, None))?;
                 let json: serde_json::Value = serde_json::from_str(&ptext)
                     .map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -142,8 +142,8 @@ pub fn identify<'py>(
                 .map_err(|e| input_error(py, e, file.clone()))?
             }
         };
-        let out =
-            psc_core::report::identify::identify_json(&found).map_err(PyRuntimeError::new_err)?;
+        let out = psc_core::internals::report::identify::identify_json(&found)
+            .map_err(PyRuntimeError::new_err)?;
         let d = py.import("json")?.call_method1("loads", (out,))?;
         match &found {
             Identified::FreeDecay(f) => {

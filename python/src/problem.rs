@@ -4,9 +4,9 @@ use crate::compute::{Progress, compute, in_pool};
 use crate::convert::{file_of, load, source};
 use crate::errors::{Fail, InternalError};
 use crate::result::SolveResult;
-use psc_core::batch::{self as core_batch, Failure};
-use psc_core::run::ProblemRun;
-use psc_core::shard::Selection;
+use psc_core::internals::batch::{self as core_batch, Failure};
+use psc_core::internals::run::ProblemRun;
+use psc_core::internals::shard::Selection;
 use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -32,7 +32,7 @@ fn run_problem(
             },
         )?;
         if let Some(dir) = &out {
-            psc_core::report::write_all(dir, &run, timings).map_err(Fail::Internal)?;
+            psc_core::internals::report::write_all(dir, &run, timings).map_err(Fail::Internal)?;
         }
         Ok(run)
     })
@@ -112,8 +112,8 @@ pub(crate) fn solve(
 ) -> PyResult<SolveResult> {
     crate::errors::guard("solve", || {
         let run = run_problem(py, problem, threads, timings, out, progress)?;
-        let json =
-            psc_core::report::to_json(&run.result, timings).map_err(InternalError::new_err)?;
+        let json = psc_core::internals::report::to_json(&run.result, timings)
+            .map_err(InternalError::new_err)?;
         Ok(SolveResult {
             run: Arc::new(run),
             json,

@@ -8,10 +8,10 @@ use crate::errors::InternalError;
 use numpy::PyArray1;
 use numpy::PyArray2;
 use numpy::ndarray::Array2;
-use psc_core::report::trajectory;
-use psc_core::robustness::{RobustnessOut, SweepShape};
-use psc_core::run::ProblemRun;
-use psc_core::study::OutputFile;
+use psc_core::internals::report::trajectory;
+use psc_core::internals::robustness::{RobustnessOut, SweepShape};
+use psc_core::internals::run::ProblemRun;
+use psc_core::internals::study::OutputFile;
 use pyo3::exceptions::{PyImportError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -227,7 +227,7 @@ impl SolveResult {
                         vec![
                             p.tau,
                             // the JSON's and the CSV's T: binary noise removed
-                            nan(p.manoeuvre_time.map(psc_core::result::time_out)),
+                            nan(p.manoeuvre_time.map(psc_core::internals::result::time_out)),
                             nan(p.max_abs_acceleration),
                             nan(p.vib_pct_of_torb),
                             nan(w.and_then(|w| w.depth)),
@@ -294,7 +294,7 @@ impl SolveResult {
                     names.join(", ")
                 )));
             };
-            let text = psc_core::report::render(&self.run, kind, None, false)
+            let text = psc_core::internals::report::render(&self.run, kind, None, false)
                 .transpose()
                 .map_err(InternalError::new_err)?;
             let Some(text) = text else {
