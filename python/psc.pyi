@@ -24,7 +24,7 @@ FloatArray = npt.NDArray[np.float64]
 ProgressArg = Union[None, bool, Callable[[int, int], Any]]
 
 DesignStatus = Literal["ok", "infeasible", "check_failed"]
-FileStatusName = Literal["ok", "bad_input", "internal"]
+FileStatusName = Literal["ok", "bad_input", "simulation", "internal"]
 SweepParameter = Literal["depth", "cable_length", "frequency"]
 Table = Literal["designs", "sweeps", "frontier", "monte_carlo"]
 Smoothness = Literal["unsmooth", "semismooth", "smooth"]
@@ -43,6 +43,9 @@ class InputError(ValueError):
     """What is allowed."""
     file: Optional[str]
     """The problem file, or None for a dict or JSON text."""
+
+class SimulationError(InputError):
+    """A simulation of an accepted problem that could not be completed (exit 2); path '(problem)'."""
 
 class InternalError(RuntimeError):
     """An internal failure of psc (a bug; the command line's exit 1); panics are raised as this."""
@@ -258,6 +261,7 @@ class Summary(TypedDict):
     total: int
     ok: int
     bad_input: int
+    simulation: int
     internal: int
     out: str
     files: List[FileStatus]

@@ -3,7 +3,7 @@
 //! write each problem's files, SUMMARY.md and the folder's manifest; or one shard of the work;
 //! or the merge of a shard set.
 
-use crate::error::InputError;
+use crate::error::{Error, InputError, SimError};
 use crate::files::{self, MANIFEST, write_atomic};
 use crate::problem::{MAX_FILE_BYTES, ValidProblem, load_problem};
 use crate::report;
@@ -38,6 +38,9 @@ pub struct Loaded {
 pub enum Failure {
     /// The input is at fault (exit 2): the structured error, its JSON path kept.
     BadInput(InputError),
+    /// A simulation of the accepted problem could not be completed (exit 2, as bad input:
+    /// validation bounds the scales that make it happen; see the README's input bounds).
+    Simulation(SimError),
     /// psc is at fault (exit 1): a panic or an output that cannot be written.
     Internal(String),
 }
@@ -46,7 +49,7 @@ pub enum Failure {
 pub enum Outcome {
     /// The run, with its result and the responses its figures draw.
     Done(Box<ProblemRun>),
-    /// No result: bad input or an internal failure.
+    /// No result: bad input, a simulation that failed or an internal failure.
     Failed(Failure),
 }
 
@@ -170,11 +173,34 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "panic".into())
 }
 
+impl Failure {
+    /// The failure of a run's [`Error`]: bad input and simulations keep their data; the file
+    /// system's and psc's own errors are internal failures (a run writes no file).
+    pub fn of(e: Error) -> Failure {
+        match e {
+            Error::Input(e) => Failure::BadInput(e),
+            Error::Simulation(e) => Failure::Simulation(e),
+            e @ (Error::Io { .. } | Error::Internal(_)) => Failure::Internal(e.to_string()),
+        }
+    }
+
+    /// The message a batch's SUMMARY.md and the command line print: `bad input: …`,
+    /// `cannot be simulated: …`, or the internal error's text.
+    pub fn message(&self) -> String {
+        match self {
+            Failure::BadInput(e) => format!("bad input: {e}"),
+            Failure::Simulation(e) => Error::Simulation(e.clone()).to_string(),
+            Failure::Internal(e) => e.clone(),
+        }
+    }
+}
+
 /// Runs `work`, catching a panic inside: the run, or why there is none (its bad input, the
-/// structured error for callers such as the Python binding, or an internal failure).
-fn caught(work: impl FnOnce() -> Result<ProblemRun, InputError>) -> Result<ProblemRun, Failure> {
+/// structured error for callers such as the Python binding, a simulation that failed, or an
+/// internal failure).
+fn caught(work: impl FnOnce() -> Result<ProblemRun, Error>) -> Result<ProblemRun, Failure> {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
-        Ok(run) => run.map_err(Failure::BadInput),
+        Ok(run) => run.map_err(Failure::of),
         Err(p) => Err(Failure::Internal(format!(
             "internal error (a bug in psc, please report it): {}",
             panic_text(p.as_ref())
@@ -198,7 +224,7 @@ pub(crate) fn run_isolated(problem: &ValidProblem, index: usize, selection: Sele
 
 /// The outcome of `work`, with a panic caught and reported as an internal failure.
 #[cfg(test)]
-fn isolated(work: impl FnOnce() -> Result<ProblemRun, InputError>) -> Outcome {
+fn isolated(work: impl FnOnce() -> Result<ProblemRun, Error>) -> Outcome {
     outcome(caught(work))
 }
 
@@ -231,6 +257,7 @@ pub fn run_all<F: Fn() + Sync>(loaded: &[Loaded], selection: Selection, tick: F)
 pub(crate) struct Tally {
     pub total: usize,
     pub bad_input: usize,
+    pub simulation: usize,
     pub internal: usize,
 }
 
@@ -281,12 +308,7 @@ pub fn write_outputs(
             Outcome::Done(r) => {
                 report::SummaryRow::Done(l.label.clone(), Box::new(r.result.clone()))
             }
-            Outcome::Failed(Failure::BadInput(e)) => {
-                report::SummaryRow::Failed(l.label.clone(), format!("bad input: {e}"))
-            }
-            Outcome::Failed(Failure::Internal(e)) => {
-                report::SummaryRow::Failed(l.label.clone(), e.clone())
-            }
+            Outcome::Failed(f) => report::SummaryRow::Failed(l.label.clone(), f.message()),
         })
         .collect();
     report::write_summary(out, &rows)?;
@@ -305,6 +327,7 @@ pub(crate) fn tally(outcomes: &[Outcome]) -> Tally {
     for o in outcomes {
         match o {
             Outcome::Failed(Failure::BadInput(_)) => t.bad_input += 1,
+            Outcome::Failed(Failure::Simulation(_)) => t.simulation += 1,
             Outcome::Failed(Failure::Internal(_)) => t.internal += 1,
             Outcome::Done(_) => {}
         }
@@ -395,7 +418,7 @@ mod tests {
             Outcome::Failed(Failure::Internal(m)) => assert!(m.contains("boom 7"), "{m}"),
             _ => panic!("expected an internal failure"),
         }
-        let o = isolated(|| Err(InputError::new("plant", "", "bad")));
+        let o = isolated(|| Err(InputError::new("plant", "", "bad").into()));
         let Outcome::Failed(Failure::BadInput(e)) = o else {
             panic!("expected bad input")
         };
@@ -403,5 +426,63 @@ mod tests {
             (e.path.as_str(), e.to_string()),
             ("plant", "plant: bad".into())
         );
+    }
+
+    #[test]
+    fn a_simulation_failure_is_its_own_failure_not_bad_input() {
+        let o = isolated(|| Err(SimError::TooManySteps { t: 1.25 }.into()));
+        let Outcome::Failed(f) = o else {
+            panic!("expected a failure")
+        };
+        assert!(matches!(f, Failure::Simulation(SimError::TooManySteps { t }) if t == 1.25));
+        let t = tally(&[Outcome::Failed(f.clone())]);
+        assert_eq!((t.bad_input, t.simulation, t.internal), (0, 1, 0));
+        assert_eq!(
+            f.message(),
+            format!(
+                "cannot be simulated: the simulation needed more than {} integrator steps (stopped at t = 1.25 s): the plant is too stiff for this manoeuvre; see the README's input bounds",
+                crate::error::MAX_STEPS
+            )
+        );
+        // SUMMARY.md's row says so, and the bad input beside it keeps its own words.
+        let dir = std::env::temp_dir().join(format!("psc-batch-sim-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let bad = InputError::new("limits.distance", "-1", "must be > 0");
+        let loaded: Vec<Loaded> = ["s.json", "b.json"]
+            .iter()
+            .map(|n| Loaded {
+                label: n.to_string(),
+                path: PathBuf::from(n),
+                problem: Err(bad.clone()),
+            })
+            .collect();
+        let mut outcomes = vec![
+            Outcome::Failed(f.clone()),
+            Outcome::Failed(Failure::BadInput(bad)),
+        ];
+        write_outputs(&dir, &loaded, &mut outcomes, false).unwrap();
+        let summary = std::fs::read_to_string(dir.join("SUMMARY.md")).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let row = |file: &str| {
+            summary
+                .lines()
+                .find(|l| l.starts_with(&format!("| {file} ")))
+                .unwrap()
+                .to_string()
+        };
+        assert!(
+            row("s.json")
+                .starts_with("| s.json | – | cannot be simulated: the simulation needed more than"),
+            "{summary}"
+        );
+        assert!(!row("s.json").contains("bad input"), "{summary}");
+        assert!(
+            row("b.json").contains("| bad input: limits.distance = -1: must be > 0 |"),
+            "{summary}"
+        );
+        // Neither the file system's nor psc's own errors are bad input; both keep their text.
+        let io = std::io::Error::other("disk full");
+        let f = Failure::of(Error::io("out/p.json", "cannot write", &io));
+        assert!(matches!(&f, Failure::Internal(m) if m == "out/p.json: cannot write: disk full"));
     }
 }

@@ -277,6 +277,12 @@ fn run_cmd(
                 format!("{}: bad input\n  {e}", file.display()),
             ));
         }
+        Outcome::Failed(f @ Failure::Simulation(_)) => {
+            return Err((
+                Exit::BadInput,
+                format!("{}: {}", file.display(), f.message()),
+            ));
+        }
         Outcome::Failed(Failure::Internal(e)) => {
             return Err((Exit::Internal, format!("{}: {e}", file.display())));
         }
@@ -451,6 +457,9 @@ fn report_outcomes(loaded: &[Loaded], outcomes: &[Outcome], quiet: bool) {
             }
             Outcome::Done(_) => {}
             Outcome::Failed(Failure::BadInput(e)) => eprintln!("{}: bad input\n  {e}", l.label),
+            Outcome::Failed(f @ Failure::Simulation(_)) => {
+                eprintln!("{}: {}", l.label, f.message())
+            }
             Outcome::Failed(Failure::Internal(e)) => eprintln!("{}: {e}", l.label),
         }
     }
@@ -462,15 +471,18 @@ fn finish(t: Tally) -> Result<Exit, Failed> {
             Exit::Internal,
             format!(
                 "psc: {} of {} problem files failed inside psc, {} had bad input (see SUMMARY.md)",
-                t.internal, t.total, t.bad_input
+                t.internal,
+                t.total,
+                t.bad_input + t.simulation
             ),
         ))
-    } else if t.bad_input > 0 {
+    } else if t.bad_input + t.simulation > 0 {
         Err((
             Exit::BadInput,
             format!(
                 "psc: {} of {} problem files failed (see SUMMARY.md)",
-                t.bad_input, t.total
+                t.bad_input + t.simulation,
+                t.total
             ),
         ))
     } else {

@@ -10,7 +10,7 @@
 //! |---|---|
 //! | [`interrupt`] | the process-wide cancel flag (Ctrl-C from Python) and progress counters |
 //! | [`numeric`] | small shared helpers (`max_abs`), fdlibm's sin/cos kernels (`sin_cos`, one value or a lane vector), so that the digits of a swing angle do not depend on the platform's libm, and `numeric/lanes.rs`: the SIMD lane types (AVX-512, AVX, portable) and their run-time dispatch, the one module that uses `std::arch` |
-//! | [`error`] | `InputError`: the JSON path, the value found and what is allowed |
+//! | [`error`] | `Error`, what a run fails with: `Input` (`InputError`: the JSON path, the value found and what is allowed), `Simulation` (`SimError`), `Io` (the path and the OS error), `Internal` |
 //! | [`problem`] | the problem-file schema (SI units), strict parsing with JSON paths, the rules |
 //! | [`plant`] | everything that differs by plant kind (`PlantKind`, one file per kind): tank model (Eq. 26), M, C, K, B (Eq. 19), modes (Eq. 2), the nonlinear Eq. 18 |
 //! | [`command`] | the Legendre basis and its exact integrals, manoeuvre pieces (Eq. 24), TORB, classical shapers |
@@ -62,7 +62,7 @@
 //! ```rust
 //! use psc::prelude::*;
 //!
-//! fn main() -> Result<(), InputError> {
+//! fn main() -> Result<(), Error> {
 //!     // The paper's Table 3 unsmooth command: n = 1, smallest manoeuvre time on the 0.01 s grid.
 //!     let problem: ValidProblem = load_problem(
 //!         r#"{
@@ -122,7 +122,7 @@ pub mod study;
 /// [`ValidProblem`](problem::ValidProblem), [`run_problem`](run::run_problem), the result
 /// types it reads and the input error. Everything else stays in its module.
 pub mod prelude {
-    pub use crate::error::InputError;
+    pub use crate::error::{Error, InputError};
     pub use crate::problem::{Problem, ValidProblem, load_problem};
     pub use crate::result::{
         BaselineResult, DesignResult, DesignStatus, MetricsOut, ProblemResult,

@@ -5,7 +5,7 @@
 //! statistics of Vib% over them in [`monte_carlo`] (issue 12).
 
 use crate::command::Command;
-use crate::error::InputError;
+use crate::error::Error;
 use crate::plant::{Plant, StateSpace};
 use crate::problem::{RobustnessSpec, SweepSpec};
 pub use crate::reference::{Parameter, perturbed};
@@ -379,7 +379,7 @@ impl SweepPlan {
     /// `sim::LANES` at a time per thread, so memory holds the sweep and grid plants and only
     /// the samples (not one plant per sample). Their stiffness was checked by `run::prepare`
     /// (`bounds`).
-    pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, InputError> {
+    pub fn new(setup: &Setup, spec: &RobustnessSpec) -> Result<SweepPlan, Error> {
         let shape = SweepShape::new(spec);
         let fixed = shape.fixed_unit_count();
         let jobs: Vec<UnitPlant> = shape.unit_plants(&setup.sim_plant).take(fixed).collect();

@@ -7,7 +7,7 @@
 use crate::command::shapers::{self, Shaper, ShaperKind};
 use crate::command::{self, Command};
 use crate::design::{self, DesignOutcome, DesignSolution};
-use crate::error::InputError;
+use crate::error::{Error, InputError};
 use crate::model::{
     Basis, Commanded, DesignObjective, SolvedBaseline, SolvedDesign, SolvedFrontier, SolvedProblem,
 };
@@ -56,7 +56,7 @@ fn metrics_and_response(
 }
 
 /// Builds the design plant of a validated problem and checks its physics and scales.
-pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, InputError> {
+pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, Error> {
     let plant = Plant::from_spec(&problem.plant);
     crate::bounds::check_scales(problem, &plant)?;
     let sim_plant = plant.simulation_plant(&problem.simulation);
@@ -142,7 +142,7 @@ fn baseline_plan(
 /// let unsmooth = result.designs.iter().find(|d| d.smoothness == "unsmooth").unwrap();
 /// assert_eq!(unsmooth.feasible_range.unwrap()[0], 3.32);
 /// ```
-pub fn run_problem(problem: &crate::problem::ValidProblem) -> Result<ProblemResult, InputError> {
+pub fn run_problem(problem: &crate::problem::ValidProblem) -> Result<ProblemResult, Error> {
     run_problem_with(problem, 0, Selection::All).map(|r| r.result)
 }
 
@@ -236,7 +236,7 @@ pub fn run_problem_with(
     problem: &crate::problem::ValidProblem,
     index: usize,
     selection: Selection,
-) -> Result<ProblemRun, InputError> {
+) -> Result<ProblemRun, Error> {
     use rayon::prelude::*;
     let setup = prepare(problem)?;
     crate::interrupt::plan(problem.designs.len());
@@ -493,18 +493,12 @@ fn check_design(
 
 /// Designs one command of a problem (τ policy, solve, simulated check); its simulation ends at
 /// T. The typed model: [`SolvedDesign::result`] is its result.
-pub fn design(
-    setup: &Setup,
-    spec: &crate::problem::DesignSpec,
-) -> Result<SolvedDesign, InputError> {
+pub fn design(setup: &Setup, spec: &crate::problem::DesignSpec) -> Result<SolvedDesign, Error> {
     Ok(finish_design(setup, solve_design(setup, spec)?, None)?.0)
 }
 
 /// [`design()`]'s result.
-pub fn run_design(
-    setup: &Setup,
-    spec: &crate::problem::DesignSpec,
-) -> Result<DesignResult, InputError> {
+pub fn run_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> Result<DesignResult, Error> {
     Ok(design(setup, spec)?.result())
 }
 
@@ -515,7 +509,7 @@ struct Pending {
 }
 
 /// The τ policy and the solve of one design (an infeasible one is complete here).
-fn solve_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> Result<Pending, InputError> {
+fn solve_design(setup: &Setup, spec: &crate::problem::DesignSpec) -> Result<Pending, Error> {
     let s = solve_spec(setup, spec)?;
     Ok(pending(setup, unsolved(setup, spec, s.search), s.outcome))
 }
@@ -599,7 +593,7 @@ fn finish_design(
 fn run_frontier(
     setup: &Setup,
     spec: &crate::problem::FrontierSpec,
-) -> Result<SolvedFrontier, InputError> {
+) -> Result<SolvedFrontier, Error> {
     use rayon::prelude::*;
     let taus = spec.tau.taus();
     let designs = &setup.problem.designs;
@@ -618,7 +612,7 @@ fn run_frontier(
                 solved.commanded.map(|c| c.command),
             ))
         })
-        .collect::<Result<_, InputError>>()?;
+        .collect::<Result<_, Error>>()?;
     let (points, commands): (Vec<FrontierPoint>, Vec<Option<Command>>) = points.into_iter().unzip();
     let mut points = points.into_iter();
     let families = designs

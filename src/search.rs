@@ -7,7 +7,7 @@ use crate::command::Command;
 use crate::design::{
     self, DesignContext, DesignOutcome, InfeasibleKind, objective_from_spec, rows,
 };
-use crate::error::InputError;
+use crate::error::{Error, InputError};
 use crate::plant::Plant;
 use crate::problem::{
     DEFAULT_TAU_GRID, DesignSpec, Limits, MAX_DESIGN_WORK, ObjectiveSpec, Problem, TauKeyword,
@@ -54,7 +54,7 @@ pub struct SpecSolve {
 /// let DesignOutcome::Ok(sol) = solved.outcome else { panic!() };
 /// assert!((sol.manoeuvre_time(problem.limits.max_velocity) - 3.32).abs() < 1e-9);
 /// ```
-pub fn solve_spec(setup: &Setup, spec: &DesignSpec) -> Result<SpecSolve, InputError> {
+pub fn solve_spec(setup: &Setup, spec: &DesignSpec) -> Result<SpecSolve, Error> {
     match spec.tau {
         TauSpec::Seconds(tau) => Ok(solve_fixed_tau(setup, spec, tau)),
         TauSpec::Keyword(keyword) => solve_keyword(setup, spec, keyword),
@@ -179,7 +179,7 @@ fn solve_keyword(
     setup: &Setup,
     spec: &DesignSpec,
     keyword: TauKeyword,
-) -> Result<SpecSolve, InputError> {
+) -> Result<SpecSolve, Error> {
     let objective = objective_from_spec(spec.objective.as_ref());
     let limits = &setup.problem.limits;
     let solve = |tau: f64| solve_with(setup, spec, objective.as_ref(), tau);
@@ -534,7 +534,7 @@ where
 
 /// The sweep behind `width_target`: the problem's own depth (tank) or frequency sweep and
 /// tolerance where given, else ±30% on 61 points at 5%.
-fn width_plan(setup: &Setup) -> Result<(SweepPlan, Parameter), InputError> {
+fn width_plan(setup: &Setup) -> Result<(SweepPlan, Parameter), Error> {
     use crate::problem::{RobustnessSpec, SweepSpec};
     let given = setup.problem.robustness.as_ref();
     let tank = setup.plant.has_parameter(Parameter::Depth);

@@ -41,8 +41,9 @@ fn every_bad_input_is_rejected_with_its_message() {
         let expect = expect.trim_end_matches(['\n', '\r']);
         assert!(!expect.is_empty(), "{name}: empty .expect file");
         // Rules that need the built plant (stiffness, scales) are checked by `prepare`.
-        let checked =
-            psc::problem::load_problem(&text).and_then(|p| psc::run::prepare(&p).map(|_| p));
+        let checked = psc::problem::load_problem(&text)
+            .map_err(psc::error::Error::from)
+            .and_then(|p| psc::run::prepare(&p).map(|_| p));
         match checked {
             Ok(_) => failures.push(format!(
                 "{name}: accepted, expected an error containing `{expect}`"
@@ -50,6 +51,9 @@ fn every_bad_input_is_rejected_with_its_message() {
             Err(e) => {
                 let message = e.to_string();
                 println!("{name}: {message}");
+                if !matches!(e, psc::error::Error::Input(_)) {
+                    failures.push(format!("{name}: not bad input: {message}"));
+                }
                 if !message.contains(expect) {
                     failures.push(format!(
                         "{name}:\n  expected: {expect}\n  actual:   {message}"

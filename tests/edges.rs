@@ -391,7 +391,10 @@ fn minimax_problem(modes: usize, points: usize, extra: usize, tau: &str, grid: f
 fn design_work_cap_sits_between_its_neighbours() {
     let prepare = |text: &str| {
         let p = psc::problem::load_problem(text).unwrap_or_else(|e| panic!("{e}"));
-        psc::run::prepare(&p).map(|_| ())
+        psc::run::prepare(&p).map(|_| ()).map_err(|e| match e {
+            psc::error::Error::Input(e) => e,
+            e => panic!("not bad input: {e}"),
+        })
     };
     assert!(prepare(&minimax_problem(20, 41, 20, "1.6", 0.01)).is_ok());
     let e = prepare(&minimax_problem(20, 41, 21, "1.6", 0.01)).unwrap_err();

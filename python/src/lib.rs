@@ -6,7 +6,7 @@ use numpy::ndarray::{Array2, ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn};
 use psc_core::batch::{self as core_batch, Failure, Loaded, Outcome};
 use psc_core::command::Command;
-use psc_core::error::InputError as CoreInputError;
+use psc_core::error::{Error as CoreError, InputError as CoreInputError};
 use psc_core::problem::{RobustnessSpec, SweepSpec, ValidProblem, load_problem};
 use psc_core::reference::{Parameter, Setup};
 use psc_core::run::ProblemRun;
@@ -38,6 +38,14 @@ create_exception!(
 );
 create_exception!(
     psc,
+    SimulationError,
+    InputError,
+    "A simulation of an accepted problem that could not be completed (the command line's exit \
+     2): an InputError (path '(problem)', `allowed` the message) so that code catching \
+     InputError still catches it."
+);
+create_exception!(
+    psc,
     InternalError,
     PyRuntimeError,
     "An internal failure of psc (a bug: no input may cause it; the command line's exit 1). A \
@@ -59,6 +67,8 @@ const MAX_SWEEP_FACTORS: usize = 10_001;
 /// A failure on the Rust side, turned into a Python exception once the GIL is held again.
 enum Fail {
     Input(CoreInputError, Option<String>),
+    /// A simulation that failed: its message and the problem file.
+    Simulation(String, Option<String>),
     Internal(String),
     Value(String),
     Batch(String),
@@ -67,26 +77,52 @@ enum Fail {
 impl From<Fail> for PyErr {
     fn from(f: Fail) -> PyErr {
         match f {
-            Fail::Input(e, file) => Python::attach(|py| {
-                let err = InputError::new_err(e.to_string());
-                let v = err.value(py);
-                let set = || -> PyResult<()> {
-                    v.setattr("path", &e.path)?;
-                    v.setattr("value", &e.value)?;
-                    v.setattr("allowed", &e.allowed)?;
-                    v.setattr("file", file)?;
-                    Ok(())
-                };
-                match set() {
-                    Ok(()) => err,
-                    Err(e) => e,
-                }
-            }),
+            Fail::Input(e, file) => with_fields(InputError::new_err(e.to_string()), &e, file),
+            Fail::Simulation(m, file) => {
+                let e = CoreInputError::new("(problem)", "", m.clone());
+                with_fields(SimulationError::new_err(m), &e, file)
+            }
             Fail::Internal(m) => InternalError::new_err(m),
             Fail::Value(m) => PyValueError::new_err(m),
             Fail::Batch(m) => BatchError::new_err(m),
         }
     }
+}
+
+impl Fail {
+    /// A run's error as its exception: psc.InputError, psc.SimulationError or
+    /// psc.InternalError (the file system's errors too: a run writes no file).
+    fn run(e: CoreError, file: Option<String>) -> Fail {
+        match e {
+            CoreError::Input(e) => Fail::Input(e, file),
+            e @ CoreError::Simulation(_) => Fail::Simulation(e.to_string(), file),
+            e => Fail::Internal(e.to_string()),
+        }
+    }
+}
+
+impl From<CoreError> for Fail {
+    fn from(e: CoreError) -> Fail {
+        Fail::run(e, None)
+    }
+}
+
+/// `err` with InputError's attributes: path, value, allowed and file.
+fn with_fields(err: PyErr, e: &CoreInputError, file: Option<String>) -> PyErr {
+    Python::attach(|py| {
+        let v = err.value(py);
+        let set = || -> PyResult<()> {
+            v.setattr("path", &e.path)?;
+            v.setattr("value", &e.value)?;
+            v.setattr("allowed", &e.allowed)?;
+            v.setattr("file", file)?;
+            Ok(())
+        };
+        match set() {
+            Ok(()) => err,
+            Err(e) => e,
+        }
+    })
 }
 
 /// Where a problem comes from.
@@ -351,6 +387,7 @@ fn run_problem(
         let run = in_pool(threads, || core_batch::run_caught(&p, 0, Selection::All))?.map_err(
             |f| match f {
                 Failure::BadInput(e) => Fail::Input(e, file_of(&src)),
+                Failure::Simulation(e) => Fail::run(e.into(), file_of(&src)),
                 Failure::Internal(m) => Fail::Internal(m),
             },
         )?;
@@ -509,6 +546,9 @@ fn summarise(
                 Outcome::Failed(Failure::BadInput(e)) => {
                     ("bad_input", None, Some(e.to_string()), Some(e.path.clone()))
                 }
+                Outcome::Failed(f @ Failure::Simulation(_)) => {
+                    ("simulation", None, Some(f.message()), None)
+                }
                 Outcome::Failed(Failure::Internal(e)) => ("internal", None, Some(e.clone()), None),
             };
             (
@@ -534,6 +574,7 @@ fn summary_dict<'py>(py: Python<'py>, s: Summary) -> PyResult<Bound<'py, PyDict>
     d.set_item("total", s.files.len())?;
     d.set_item("ok", count("ok"))?;
     d.set_item("bad_input", count("bad_input"))?;
+    d.set_item("simulation", count("simulation"))?;
     d.set_item("internal", count("internal"))?;
     d.set_item("out", &s.out)?;
     let files = PyList::empty(py);
@@ -559,8 +600,8 @@ fn summary_dict<'py>(py: Python<'py>, s: Summary) -> PyResult<Bound<'py, PyDict>
 /// into `out` — or, with shard='K/N' (or (K, N)), only the K-th of N parts of the work,
 /// written to out/SHARD-K-of-N.json for `merge`.
 ///
-/// Returns a summary: {'total', 'ok', 'bad_input', 'internal': counts, 'out': str,
-/// 'files': [{'file', 'path', 'status' ('ok' | 'bad_input' | 'internal'), 'designs' (count or
+/// Returns a summary: {'total', 'ok', 'bad_input', 'simulation', 'internal': counts, 'out': str,
+/// 'files': [{'file', 'path', 'status' ('ok' | 'bad_input' | 'simulation' | 'internal'), 'designs' (count or
 /// None), 'error' (message or None), 'error_path' (a bad input's JSON path, as
 /// psc.InputError.path, or None)}], 'written': [file names]}. A bad or failing problem file
 /// is reported there (the others still run), as the command line does in SUMMARY.md.
@@ -780,11 +821,10 @@ fn sweep_values(
         }
     };
     let points = |range: [f64; 2], points: usize| -> Result<Vec<[f64; 2]>, Fail> {
-        let plan =
-            SweepPlan::new(setup, &plan_spec(range, points)).map_err(|e| Fail::Input(e, None))?;
+        let plan = SweepPlan::new(setup, &plan_spec(range, points)).map_err(Fail::from)?;
         let out = plan
             .evaluate(cmd)
-            .map_err(|e| Fail::Input(e.into(), None))?;
+            .map_err(|e| Fail::from(CoreError::from(e)))?;
         let s = match param {
             Parameter::Depth => out.depth,
             Parameter::CableLength => out.cable_length,
@@ -908,7 +948,7 @@ impl Design {
         let setup = &self.setup;
         let samples = compute(py, &Progress::None, || {
             let (plant, ss) = (&setup.sim_plant, &setup.sim_ss);
-            let sim_err = |e: psc_core::sim::SimError| Fail::Input(e.into(), None);
+            let sim_err = |e: psc_core::sim::SimError| Fail::from(CoreError::from(e));
             let own = if t_end > duration {
                 let c = psc_core::sim::simulate_continued(plant, ss, cmd, t_end, nonlinear, opts)
                     .map_err(sim_err)?;
@@ -1175,7 +1215,7 @@ fn design(
                     file.clone(),
                 ));
             };
-            let setup = psc_core::run::prepare(&p).map_err(|e| Fail::Input(e, file.clone()))?;
+            let setup = psc_core::run::prepare(&p).map_err(|e| Fail::run(e, file.clone()))?;
             let (text, command) = match given {
                 Some(g) => {
                     g.check(&setup, &spec).map_err(|e| Fail::Input(e, None))?;
@@ -1187,7 +1227,7 @@ fn design(
                 }
                 None => {
                     let d = psc_core::run::design(&setup, &spec)
-                        .map_err(|e| Fail::Input(e, file.clone()))?;
+                        .map_err(|e| Fail::run(e, file.clone()))?;
                     let mut v = serde_json::to_value(d.result())
                         .map_err(|e| Fail::Internal(e.to_string()))?;
                     strip_timings(&mut v);
@@ -1224,12 +1264,14 @@ fn sweep<'py>(
 /// plant), from Python: a thin layer over the Rust library, the same numbers as the `psc`
 /// command line. run/run_json (one problem, the result contract of `psc run`), batch/merge
 /// (`psc batch`, `psc merge`), design (a design as functions of time, simulate, sweep).
-/// Errors: InputError (ValueError), BatchError (ValueError), InternalError (RuntimeError).
+/// Errors: InputError (ValueError; SimulationError is one), BatchError (ValueError),
+/// InternalError (RuntimeError).
 #[pymodule]
 fn psc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("InputError", py.get_type::<InputError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
     m.add("BatchError", py.get_type::<BatchError>())?;
     m.add_class::<Design>()?;

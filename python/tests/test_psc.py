@@ -158,6 +158,9 @@ def test_wrong_argument_types():
     assert "unsmooth" in e.value.allowed
     assert issubclass(psc.InternalError, RuntimeError)
     assert issubclass(psc.BatchError, ValueError)
+    # A failed simulation has its own class, still caught as bad input (as before it had one).
+    assert issubclass(psc.SimulationError, psc.InputError)
+    assert not issubclass(psc.SimulationError, psc.InternalError)
 
 
 # --- designs as functions -------------------------------------------------------------------

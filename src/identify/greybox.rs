@@ -183,13 +183,19 @@ fn design_command(problem: &ValidProblem, label: &str) -> Result<Command, InputE
             ),
         ));
     }
-    let setup = crate::run::prepare(problem)?;
+    // A design that cannot be prepared or simulated is refused at the flag that asked for it
+    // (its message says which kind of failure).
+    let at_flag = |e: crate::error::Error| match e {
+        crate::error::Error::Input(e) => e,
+        e => InputError::new("--design", label, e.to_string()),
+    };
+    let setup = crate::run::prepare(problem).map_err(at_flag)?;
     let spec = problem
         .designs
         .iter()
         .find(|d| d.label == label)
         .ok_or_else(|| InputError::new("--design", label, "was not designed"))?;
-    let d = crate::run::design(&setup, spec)?;
+    let d = crate::run::design(&setup, spec).map_err(at_flag)?;
     match d.command() {
         Some(cmd) => Ok(cmd.clone()),
         None => Err(InputError::new(

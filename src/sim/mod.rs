@@ -159,67 +159,8 @@ pub fn integrate_final_counted(
     Ok((y, integ.steps[0], integ.rejected[0]))
 }
 
-/// Most integrator steps (accepted and rejected) of one simulation. Validation bounds
-/// ρ̄·T (the stiffness of the manoeuvre) so that accepted problems stay far below it.
-pub(crate) const MAX_STEPS: usize = 2_000_000;
-
-/// Most output samples T/dt of one simulation (validation keeps TORB's T/dt ≤
-/// `problem::MAX_TORB_SAMPLES`, far below this even for the longest shaper).
-pub(crate) const MAX_SAMPLES: usize = 10_000_000;
-
-/// Why a simulation stopped.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SimError {
-    /// More than `MAX_STEPS` steps before the end of the command.
-    TooManySteps {
-        /// Where it stopped (s).
-        t: f64,
-    },
-    /// The state or the step size stopped being finite.
-    NonFinite {
-        /// Where it stopped (s).
-        t: f64,
-    },
-    /// T/dt output samples exceed `MAX_SAMPLES`.
-    TooManySamples {
-        /// T/dt.
-        samples: f64,
-    },
-}
-
-impl std::fmt::Display for SimError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SimError::TooManySteps { t } => write!(
-                f,
-                "the simulation needed more than {MAX_STEPS} integrator steps (stopped at t = {t} s): the plant is too stiff for this manoeuvre"
-            ),
-            SimError::TooManySamples { samples } => write!(
-                f,
-                "the command needs {samples} output samples T/dt, more than {MAX_SAMPLES}"
-            ),
-            SimError::NonFinite { t } => write!(
-                f,
-                "the simulation stopped being finite at t = {t} s (the plant's scales overflow f64)"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for SimError {}
-
-/// A simulation that could not be completed is reported as bad input: validation bounds the
-/// scales that make it happen, so reaching it means the input sits outside what psc can
-/// integrate.
-impl From<SimError> for crate::error::InputError {
-    fn from(e: SimError) -> Self {
-        crate::error::InputError::new(
-            "(problem)",
-            "",
-            format!("cannot be simulated: {e}; see the README's input bounds"),
-        )
-    }
-}
+pub use crate::error::SimError;
+pub(crate) use crate::error::{MAX_SAMPLES, MAX_STEPS};
 
 #[cfg(test)]
 mod tests {
