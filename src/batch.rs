@@ -58,9 +58,10 @@ pub fn collect_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     let mut found = Vec::new();
     for p in paths {
         if p.is_dir() {
-            found.extend(files::list_folder(p, |f| {
-                f.extension().is_some_and(|x| x == "json")
-            })?);
+            found.extend(
+                files::list_folder(p, |f| f.extension().is_some_and(|x| x == "json"))
+                    .map_err(|e| e.to_string())?,
+            );
         } else if p.is_file() {
             found.push(p.clone());
         } else if p.exists() {
@@ -289,7 +290,7 @@ pub fn write_outputs(
     loaded: &[Loaded],
     outcomes: &mut [Outcome],
     timings: bool,
-) -> Result<Vec<String>, String> {
+) -> Result<Vec<String>, Error> {
     let _lock = files::lock_folder(out)?;
     files::begin_manifest(out, &planned_outputs(loaded))?;
     let mut written = Vec::new();
@@ -342,7 +343,7 @@ pub fn write_shard(
     n: usize,
     loaded: &[Loaded],
     outcomes: &[Outcome],
-) -> Result<(), String> {
+) -> Result<(), Error> {
     let sources: Vec<shard::Source> = loaded
         .iter()
         .map(|l| {
@@ -363,7 +364,7 @@ pub fn write_shard(
         })
         .collect();
     let file = ShardFile::new(k, n, &sources, units);
-    let text = serde_json::to_string(&file).map_err(|e| e.to_string())?;
+    let text = serde_json::to_string(&file).map_err(|e| Error::Internal(e.to_string()))?;
     let _lock = files::lock_folder(out)?;
     write_atomic(&out.join(ShardFile::file_name(k, n)), &text)
 }

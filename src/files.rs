@@ -14,6 +14,7 @@
 //!   folder removes the files the old manifest lists and the new run does not write (never any
 //!   other file), so no stale result survives beside a new SUMMARY.md.
 
+use crate::error::Error;
 use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -44,9 +45,9 @@ pub(crate) fn read_capped(path: &Path, cap: u64) -> Result<String, String> {
 }
 
 /// The files of a folder whose name `keep` accepts, sorted (not recursive).
-pub fn list_folder(dir: &Path, keep: impl Fn(&Path) -> bool) -> Result<Vec<PathBuf>, String> {
+pub fn list_folder(dir: &Path, keep: impl Fn(&Path) -> bool) -> Result<Vec<PathBuf>, Error> {
     let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| format!("{}: cannot list folder: {e}", dir.display()))?
+        .map_err(|e| Error::io(dir, "cannot list folder", &e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|f| f.is_file() && keep(f))
         .collect();
@@ -78,17 +79,17 @@ fn temporary_name(name: &str) -> bool {
 }
 
 /// Creates `dir` (with its parents), naming the folder and the OS error when it cannot.
-fn create_folder(dir: &Path) -> Result<(), String> {
+fn create_folder(dir: &Path) -> Result<(), Error> {
     if let Ok(meta) = std::fs::metadata(dir)
         && !meta.is_dir()
     {
-        return Err(format!(
-            "{}: is not a folder (the output must be a folder)",
-            dir.display()
-        ));
+        return Err(Error::Io {
+            path: dir.to_path_buf(),
+            message: "is not a folder (the output must be a folder)".into(),
+            kind: None,
+        });
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", &e))
 }
 
 /// Writes `text` to `path` atomically and durably.
@@ -107,7 +108,7 @@ fn create_folder(dir: &Path) -> Result<(), String> {
 /// assert_eq!(listed, vec![dir.join("a.txt")], "no temporary file left behind");
 /// std::fs::remove_dir_all(&dir).unwrap();
 /// ```
-pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+pub fn write_atomic(path: &Path, text: &str) -> Result<(), Error> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -124,13 +125,13 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
     }
     let mut tmp = builder
         .tempfile_in(dir)
-        .map_err(|e| format!("{}: cannot create a file: {e}", dir.display()))?;
+        .map_err(|e| Error::io(dir, "cannot create a file", &e))?;
     tmp.write_all(text.as_bytes())
         .and_then(|_| tmp.as_file().sync_all())
-        .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+        .map_err(|e| Error::io(path, "cannot write", &e))?;
     tmp.persist(path)
-        .map_err(|e| format!("{}: cannot rename into place: {}", path.display(), e.error))?;
-    sync_dir(dir).map_err(|e| format!("{}: cannot sync folder: {e}", dir.display()))
+        .map_err(|e| Error::io(path, "cannot rename into place", &e.error))?;
+    sync_dir(dir).map_err(|e| Error::io(dir, "cannot sync folder", &e))
 }
 
 /// An advisory lock on an output folder (`flock` on the folder itself, so no lock file is
@@ -142,10 +143,9 @@ pub struct FolderLock {
 /// Creates `dir` if needed and locks it for writing. When another psc (another process, or
 /// another thread of the Python binding) holds the lock, says so on stderr and waits for it.
 /// Under the lock, removes psc's own stale temporary files left in `dir` by a killed run.
-pub fn lock_folder(dir: &Path) -> Result<FolderLock, String> {
+pub fn lock_folder(dir: &Path) -> Result<FolderLock, Error> {
     create_folder(dir)?;
-    let handle =
-        File::open(dir).map_err(|e| format!("{}: cannot open folder: {e}", dir.display()))?;
+    let handle = File::open(dir).map_err(|e| Error::io(dir, "cannot open folder", &e))?;
     match handle.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {
@@ -155,10 +155,10 @@ pub fn lock_folder(dir: &Path) -> Result<FolderLock, String> {
             );
             handle
                 .lock()
-                .map_err(|e| format!("{}: cannot lock folder: {e}", dir.display()))?;
+                .map_err(|e| Error::io(dir, "cannot lock folder", &e))?;
         }
         Err(std::fs::TryLockError::Error(e)) => {
-            return Err(format!("{}: cannot lock folder: {e}", dir.display()));
+            return Err(Error::io(dir, "cannot lock folder", &e));
         }
     }
     sweep_temporaries(dir)?;
@@ -167,9 +167,8 @@ pub fn lock_folder(dir: &Path) -> Result<FolderLock, String> {
 
 /// Removes psc's own temporary files (or symlinks of that name) from `dir`: only called
 /// under the folder's lock, when no psc is writing there.
-fn sweep_temporaries(dir: &Path) -> Result<(), String> {
-    let entries = std::fs::read_dir(dir)
-        .map_err(|e| format!("{}: cannot list folder: {e}", dir.display()))?;
+fn sweep_temporaries(dir: &Path) -> Result<(), Error> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, "cannot list folder", &e))?;
     for e in entries.flatten() {
         let name = e.file_name();
         let is_temp = name.to_str().is_some_and(temporary_name);
@@ -177,7 +176,7 @@ fn sweep_temporaries(dir: &Path) -> Result<(), String> {
         if is_temp && plain {
             let p = e.path();
             std::fs::remove_file(&p)
-                .map_err(|e| format!("{}: cannot remove stale temporary file: {e}", p.display()))?;
+                .map_err(|e| Error::io(&p, "cannot remove stale temporary file", &e))?;
         }
     }
     Ok(())
@@ -226,7 +225,7 @@ fn manifest_text(header: &str, names: &[String]) -> String {
 /// Before a batch writes anything into `dir`: a manifest listing the old manifest's files and
 /// every file the batch may write (`planned`), so that a batch that stops half way (a full
 /// disk, a kill) leaves no file that a later batch would not clean up.
-pub(crate) fn begin_manifest(dir: &Path, planned: &[String]) -> Result<(), String> {
+pub(crate) fn begin_manifest(dir: &Path, planned: &[String]) -> Result<(), Error> {
     let mut names = manifest_entries(dir);
     names.retain(|n| plain_name(n));
     names.extend(planned.iter().cloned());
@@ -295,14 +294,14 @@ fn file_id(p: &Path, follow: bool) -> Option<FileId> {
 
 /// Removes the files the old manifest of `dir` lists that are not in `written`, then writes
 /// the new manifest (sorted). Returns the removed files.
-pub(crate) fn replace_manifest(dir: &Path, written: &[String]) -> Result<Vec<PathBuf>, String> {
+pub(crate) fn replace_manifest(dir: &Path, written: &[String]) -> Result<Vec<PathBuf>, Error> {
     let mut removed = Vec::new();
     for old in manifest_entries(dir) {
         if plain_name(&old) && !written.contains(&old) && old != MANIFEST {
             let p = dir.join(&old);
             if p.is_file() {
                 std::fs::remove_file(&p)
-                    .map_err(|e| format!("{}: cannot remove stale file: {e}", p.display()))?;
+                    .map_err(|e| Error::io(&p, "cannot remove stale file", &e))?;
                 removed.push(p);
             }
         }
@@ -349,7 +348,35 @@ mod tests {
         assert_eq!(std::fs::read_to_string(d.join("x.txt")).unwrap(), "two");
         // A folder where the file should go: the rename fails, the temporary file is removed.
         std::fs::create_dir_all(d.join("y.txt")).unwrap();
-        assert!(write_atomic(&d.join("y.txt"), "z").is_err());
+        let e = write_atomic(&d.join("y.txt"), "z").unwrap_err();
+        let Error::Io {
+            path,
+            message,
+            kind,
+        } = &e
+        else {
+            panic!("not a file-system error: {e}")
+        };
+        assert_eq!(path, &d.join("y.txt"));
+        assert!(
+            message.starts_with("cannot rename into place: ") && kind.is_some(),
+            "{e}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with(&format!("{}: cannot rename", path.display()))
+        );
+        // A folder under a regular file cannot be created: the error names that folder.
+        let under = d.join("x.txt").join("sub");
+        let e = lock_folder(&under).err().expect("refused");
+        assert!(
+            matches!(&e, Error::Io { path, .. } if *path == under),
+            "{e}"
+        );
+        assert!(
+            e.to_string().starts_with(&format!("{}: ", under.display())),
+            "{e}"
+        );
         assert!(!std::fs::read_dir(&d).unwrap().any(|e| {
             e.unwrap()
                 .file_name()

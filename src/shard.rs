@@ -197,7 +197,8 @@ pub(crate) fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
             let inner = crate::files::list_folder(p, |f| {
                 f.file_name()
                     .is_some_and(|n| n.to_string_lossy().starts_with("SHARD-"))
-            })?;
+            })
+            .map_err(|e| e.to_string())?;
             if inner.is_empty() {
                 return Err(format!("{}: holds no SHARD-*.json file", p.display()));
             }

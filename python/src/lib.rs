@@ -392,7 +392,7 @@ fn run_problem(
             },
         )?;
         if let Some(dir) = &out {
-            psc_core::report::write_all(dir, &run, timings).map_err(Fail::Internal)?;
+            psc_core::report::write_all(dir, &run, timings).map_err(Fail::from)?;
         }
         Ok(run)
     })
@@ -633,9 +633,9 @@ fn batch<'py>(
         let mut outcomes = in_pool(threads, || core_batch::run_all(&loaded, selection, || {}))?;
         let written = match shard {
             None => core_batch::write_outputs(&out, &loaded, &mut outcomes, timings)
-                .map_err(Fail::Internal)?,
+                .map_err(Fail::from)?,
             Some((k, n)) => {
-                core_batch::write_shard(&out, k, n, &loaded, &outcomes).map_err(Fail::Internal)?;
+                core_batch::write_shard(&out, k, n, &loaded, &outcomes).map_err(Fail::from)?;
                 vec![ShardFile::file_name(k, n)]
             }
         };
@@ -661,8 +661,8 @@ fn merge<'py>(
     let inputs = paths(shard_dirs)?;
     let summary = compute(py, &Progress::None, || -> Result<Summary, Fail> {
         let (loaded, mut outcomes) = core_batch::merge(&inputs).map_err(Fail::Batch)?;
-        let written = core_batch::write_outputs(&out, &loaded, &mut outcomes, timings)
-            .map_err(Fail::Internal)?;
+        let written =
+            core_batch::write_outputs(&out, &loaded, &mut outcomes, timings).map_err(Fail::from)?;
         Ok(summarise(&out, &loaded, &outcomes, written))
     })?;
     summary_dict(py, summary)

@@ -239,9 +239,17 @@ fn markdown(r: &Identified, stem: &str) -> String {
 
 /// Renders every file of an identification (named from the record's `stem`) and writes them
 /// into `dir`; nothing is written when any rendering fails. Returns the names written.
-pub fn write_identification(dir: &Path, stem: &str, r: &Identified) -> Result<Vec<String>, String> {
+pub fn write_identification(
+    dir: &Path,
+    stem: &str,
+    r: &Identified,
+) -> Result<Vec<String>, crate::error::Error> {
+    use crate::error::Error;
     let mut files = vec![
-        (format!("{stem}-identify.json"), identify_json(r)?),
+        (
+            format!("{stem}-identify.json"),
+            identify_json(r).map_err(Error::Internal)?,
+        ),
         (format!("{stem}-identify.md"), markdown(r, stem)),
     ];
     match r {
@@ -250,8 +258,8 @@ pub fn write_identification(dir: &Path, stem: &str, r: &Identified) -> Result<Ve
         }
         Identified::GreyBox(g) => {
             files.push((format!("{stem}-identify.svg"), grey_figure(g, stem)));
-            let mut p =
-                serde_json::to_string_pretty(&g.identified_problem).map_err(|e| e.to_string())?;
+            let mut p = serde_json::to_string_pretty(&g.identified_problem)
+                .map_err(|e| Error::Internal(e.to_string()))?;
             p.push('\n');
             files.push((format!("{}-identified.json", g.problem), p));
         }

@@ -77,8 +77,12 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
 /// trajectories), each where it applies. Everything is rendered before the first file is
 /// written; the figures draw the run's own simulations ([`crate::run::Responses`]). Returns
 /// the names written.
-pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<String>, String> {
-    let files = render_all(run, timings)?;
+pub fn write_all(
+    dir: &Path,
+    run: &ProblemRun,
+    timings: bool,
+) -> Result<Vec<String>, crate::error::Error> {
+    let files = render_all(run, timings).map_err(crate::error::Error::Internal)?;
     write_rendered(dir, files)
 }
 
@@ -87,7 +91,7 @@ pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<Stri
 pub(crate) fn write_rendered(
     dir: &Path,
     files: Vec<(String, String)>,
-) -> Result<Vec<String>, String> {
+) -> Result<Vec<String>, crate::error::Error> {
     for (file, text) in &files {
         write_atomic(&dir.join(file), text)?;
     }
@@ -480,7 +484,7 @@ pub enum SummaryRow {
     Failed(String, String),
 }
 
-pub(crate) fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), String> {
+pub(crate) fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), crate::error::Error> {
     let mut s = String::from(
         "# psc batch summary\n\n| problem | design | status | τ (s) | T (s) | max abs ü (m/s²) | Q (mm) | Vib% of TORB |\n|---|---|---|---|---|---|---|---|\n",
     );
