@@ -42,6 +42,7 @@ fn every_bad_input_is_rejected_with_its_message() {
         assert!(!expect.is_empty(), "{name}: empty .expect file");
         // Rules that need the built plant (stiffness, scales) are checked by `prepare`.
         let checked = psc::internals::problem::load_problem(&text)
+            .map_err(psc::internals::error::Error::from)
             .and_then(|p| psc::internals::run::prepare(&p).map(|_| p));
         match checked {
             Ok(_) => failures.push(format!(
@@ -50,6 +51,9 @@ fn every_bad_input_is_rejected_with_its_message() {
             Err(e) => {
                 let message = e.to_string();
                 println!("{name}: {message}");
+                if !matches!(e, psc::internals::error::Error::Input(_)) {
+                    failures.push(format!("{name}: not bad input: {message}"));
+                }
                 if !message.contains(expect) {
                     failures.push(format!(
                         "{name}:\n  expected: {expect}\n  actual:   {message}"

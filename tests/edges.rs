@@ -399,7 +399,12 @@ fn minimax_problem(modes: usize, points: usize, extra: usize, tau: &str, grid: f
 fn design_work_cap_sits_between_its_neighbours() {
     let prepare = |text: &str| {
         let p = psc::internals::problem::load_problem(text).unwrap_or_else(|e| panic!("{e}"));
-        psc::internals::run::prepare(&p).map(|_| ())
+        psc::internals::run::prepare(&p)
+            .map(|_| ())
+            .map_err(|e| match e {
+                psc::internals::error::Error::Input(e) => e,
+                e => panic!("not bad input: {e}"),
+            })
     };
     assert!(prepare(&minimax_problem(20, 41, 20, "1.6", 0.01)).is_ok());
     let e = prepare(&minimax_problem(20, 41, 21, "1.6", 0.01)).unwrap_err();

@@ -42,6 +42,9 @@ fn summarise(
                 Outcome::Failed(Failure::BadInput(e)) => {
                     ("bad_input", None, Some(e.to_string()), Some(e.path.clone()))
                 }
+                Outcome::Failed(f @ Failure::Simulation(_)) => {
+                    ("simulation", None, Some(f.message()), None)
+                }
                 Outcome::Failed(Failure::Internal(e)) => ("internal", None, Some(e.clone()), None),
             };
             (
@@ -67,6 +70,7 @@ fn summary_dict<'py>(py: Python<'py>, s: Summary) -> PyResult<Bound<'py, PyDict>
     d.set_item("total", s.files.len())?;
     d.set_item("ok", count("ok"))?;
     d.set_item("bad_input", count("bad_input"))?;
+    d.set_item("simulation", count("simulation"))?;
     d.set_item("internal", count("internal"))?;
     d.set_item("out", &s.out)?;
     let files = PyList::empty(py);
@@ -92,8 +96,8 @@ fn summary_dict<'py>(py: Python<'py>, s: Summary) -> PyResult<Bound<'py, PyDict>
 /// into `out` — or, with shard='K/N' (or (K, N)), only the K-th of N parts of the work,
 /// written to out/SHARD-K-of-N.json for `merge`.
 ///
-/// Returns a summary: {'total', 'ok', 'bad_input', 'internal': counts, 'out': str,
-/// 'files': [{'file', 'path', 'status' ('ok' | 'bad_input' | 'internal'), 'designs' (count or
+/// Returns a summary: {'total', 'ok', 'bad_input', 'simulation', 'internal': counts, 'out': str,
+/// 'files': [{'file', 'path', 'status' ('ok' | 'bad_input' | 'simulation' | 'internal'), 'designs' (count or
 /// None), 'error' (message or None), 'error_path' (a bad input's JSON path, as
 /// psc.InputError.path, or None)}], 'written': [file names]}. A bad or failing problem file
 /// is reported there (the others still run), as the command line does in SUMMARY.md.
@@ -126,10 +130,9 @@ pub(crate) fn batch<'py>(
             let mut outcomes = in_pool(threads, || core_batch::run_all(&loaded, selection, || {}))?;
             let written = match shard {
                 None => core_batch::write_outputs(&out, &loaded, &mut outcomes, timings)
-                    .map_err(Fail::Internal)?,
+                    .map_err(Fail::from)?,
                 Some((k, n)) => {
-                    core_batch::write_shard(&out, k, n, &loaded, &outcomes)
-                        .map_err(Fail::Internal)?;
+                    core_batch::write_shard(&out, k, n, &loaded, &outcomes).map_err(Fail::from)?;
                     vec![ShardFile::file_name(k, n)]
                 }
             };
@@ -158,7 +161,7 @@ pub(crate) fn merge<'py>(
         let summary = compute(py, &Progress::None, || -> Result<Summary, Fail> {
             let (loaded, mut outcomes) = core_batch::merge(&inputs).map_err(Fail::Batch)?;
             let written = core_batch::write_outputs(&out, &loaded, &mut outcomes, timings)
-                .map_err(Fail::Internal)?;
+                .map_err(Fail::from)?;
             Ok(summarise(&out, &loaded, &outcomes, written))
         })?;
         summary_dict(py, summary)

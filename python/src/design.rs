@@ -7,7 +7,7 @@ use crate::errors::{Fail, InternalError};
 use numpy::ndarray::{Array2, ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn};
 use psc_core::internals::command::Command;
-use psc_core::internals::error::InputError as CoreInputError;
+use psc_core::internals::error::{Error as CoreError, InputError as CoreInputError};
 use psc_core::internals::problem::{RobustnessSpec, SweepSpec};
 use psc_core::internals::reference::{Parameter, Setup};
 use psc_core::internals::robustness::{SweepPlan, factors as sweep_factors};
@@ -145,11 +145,10 @@ fn sweep_values(
         }
     };
     let points = |range: [f64; 2], points: usize| -> Result<Vec<[f64; 2]>, Fail> {
-        let plan =
-            SweepPlan::new(setup, &plan_spec(range, points)).map_err(|e| Fail::Input(e, None))?;
+        let plan = SweepPlan::new(setup, &plan_spec(range, points)).map_err(Fail::from)?;
         let out = plan
             .evaluate(cmd)
-            .map_err(|e| Fail::Input(e.into(), None))?;
+            .map_err(|e| Fail::from(CoreError::from(e)))?;
         let s = match param {
             Parameter::Depth => out.depth,
             Parameter::CableLength => out.cable_length,
@@ -282,7 +281,8 @@ impl Design {
             let setup = &self.setup;
             let samples = compute(py, &Progress::None, || {
                 let (plant, ss) = (&setup.sim_plant, &setup.sim_ss);
-                let sim_err = |e: psc_core::internals::sim::SimError| Fail::Input(e.into(), None);
+                let sim_err =
+                    |e: psc_core::internals::sim::SimError| Fail::from(CoreError::from(e));
                 let own = if t_end > duration {
                     let c = psc_core::internals::sim::simulate_continued(
                         plant, ss, cmd, t_end, nonlinear, opts,
@@ -556,7 +556,7 @@ pub(crate) fn design(
                     ));
                 };
                 let setup = psc_core::internals::run::prepare(&p)
-                    .map_err(|e| Fail::Input(e, file.clone()))?;
+                    .map_err(|e| Fail::run(e, file.clone()))?;
                 let (text, command) = match given {
                     Some(g) => {
                         g.check(&setup, &spec).map_err(|e| Fail::Input(e, None))?;
@@ -568,7 +568,7 @@ pub(crate) fn design(
                     }
                     None => {
                         let d = psc_core::internals::run::design(&setup, &spec)
-                            .map_err(|e| Fail::Input(e, file.clone()))?;
+                            .map_err(|e| Fail::run(e, file.clone()))?;
                         let mut v = serde_json::to_value(d.result())
                             .map_err(|e| Fail::Internal(e.to_string()))?;
                         strip_timings(&mut v);

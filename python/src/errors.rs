@@ -1,8 +1,8 @@
-//! The binding's errors: psc's three exception types, the Rust-side failure that becomes one
+//! The binding's errors: psc's four exception types, the Rust-side failure that becomes one
 //! of them, and the one guard every entry point runs its body in, so that a panic inside psc
 //! surfaces as psc.InternalError (an Exception), never as pyo3's PanicException.
 
-use psc_core::internals::error::InputError as CoreInputError;
+use psc_core::internals::error::{Error as CoreError, InputError as CoreInputError};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -15,6 +15,14 @@ create_exception!(
      path, e.g. 'plant.liquid.depth'), `value` (the offending value as JSON text, '' when \
      missing), `allowed` (what is allowed) and `file` (the problem file, or None). str(e) is the \
      library's message, `path = value: allowed`."
+);
+create_exception!(
+    psc,
+    SimulationError,
+    InputError,
+    "A simulation of an accepted problem that could not be completed (the command line's exit \
+     2): an InputError (path '(problem)', `allowed` the message) so that code catching \
+     InputError still catches it."
 );
 create_exception!(
     psc,
@@ -34,6 +42,8 @@ create_exception!(
 /// A failure on the Rust side, turned into a Python exception once the GIL is held again.
 pub(crate) enum Fail {
     Input(CoreInputError, Option<String>),
+    /// A simulation that failed: its message and the problem file.
+    Simulation(String, Option<String>),
     Internal(String),
     Value(String),
     Batch(String),
@@ -42,26 +52,52 @@ pub(crate) enum Fail {
 impl From<Fail> for PyErr {
     fn from(f: Fail) -> PyErr {
         match f {
-            Fail::Input(e, file) => Python::attach(|py| {
-                let err = InputError::new_err(e.to_string());
-                let v = err.value(py);
-                let set = || -> PyResult<()> {
-                    v.setattr("path", &e.path)?;
-                    v.setattr("value", &e.value)?;
-                    v.setattr("allowed", &e.allowed)?;
-                    v.setattr("file", file)?;
-                    Ok(())
-                };
-                match set() {
-                    Ok(()) => err,
-                    Err(e) => e,
-                }
-            }),
+            Fail::Input(e, file) => with_fields(InputError::new_err(e.to_string()), &e, file),
+            Fail::Simulation(m, file) => {
+                let e = CoreInputError::new("(problem)", "", m.clone());
+                with_fields(SimulationError::new_err(m), &e, file)
+            }
             Fail::Internal(m) => InternalError::new_err(m),
             Fail::Value(m) => PyValueError::new_err(m),
             Fail::Batch(m) => BatchError::new_err(m),
         }
     }
+}
+
+impl Fail {
+    /// A run's error as its exception: psc.InputError, psc.SimulationError or
+    /// psc.InternalError (the file system's errors too: a run writes no file).
+    pub(crate) fn run(e: CoreError, file: Option<String>) -> Fail {
+        match e {
+            CoreError::Input(e) => Fail::Input(e, file),
+            e @ CoreError::Simulation(_) => Fail::Simulation(e.to_string(), file),
+            e => Fail::Internal(e.to_string()),
+        }
+    }
+}
+
+impl From<CoreError> for Fail {
+    fn from(e: CoreError) -> Fail {
+        Fail::run(e, None)
+    }
+}
+
+/// `err` with InputError's attributes: path, value, allowed and file.
+fn with_fields(err: PyErr, e: &CoreInputError, file: Option<String>) -> PyErr {
+    Python::attach(|py| {
+        let v = err.value(py);
+        let set = || -> PyResult<()> {
+            v.setattr("path", &e.path)?;
+            v.setattr("value", &e.value)?;
+            v.setattr("allowed", &e.allowed)?;
+            v.setattr("file", file)?;
+            Ok(())
+        };
+        match set() {
+            Ok(()) => err,
+            Err(e) => e,
+        }
+    })
 }
 
 /// The message of a panic payload.

@@ -18,19 +18,21 @@ mod identify;
 mod problem;
 mod result;
 
-use errors::{BatchError, InputError, InternalError};
+use errors::{BatchError, InputError, InternalError, SimulationError};
 use pyo3::prelude::*;
 
 /// psc — polynomial shaped commands for a suspended liquid container (or any multi-mode linear
 /// plant), from Python: a thin layer over the Rust library, the same numbers as the `psc`
 /// command line. run/run_json (one problem, the result contract of `psc run`), batch/merge
 /// (`psc batch`, `psc merge`), design (a design as functions of time, simulate, sweep).
-/// Errors: InputError (ValueError), BatchError (ValueError), InternalError (RuntimeError).
+/// Errors: InputError (ValueError; SimulationError is one), BatchError (ValueError),
+/// InternalError (RuntimeError).
 #[pymodule]
 fn psc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("InputError", py.get_type::<InputError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
     m.add("BatchError", py.get_type::<BatchError>())?;
     m.add_class::<design::Design>()?;

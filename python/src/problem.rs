@@ -28,11 +28,12 @@ fn run_problem(
         let run = in_pool(threads, || core_batch::run_caught(&p, 0, Selection::All))?.map_err(
             |f| match f {
                 Failure::BadInput(e) => Fail::Input(e, file_of(&src)),
+                Failure::Simulation(e) => Fail::run(e.into(), file_of(&src)),
                 Failure::Internal(m) => Fail::Internal(m),
             },
         )?;
         if let Some(dir) = &out {
-            psc_core::internals::report::write_all(dir, &run, timings).map_err(Fail::Internal)?;
+            psc_core::internals::report::write_all(dir, &run, timings).map_err(Fail::from)?;
         }
         Ok(run)
     })
