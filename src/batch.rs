@@ -268,9 +268,10 @@ pub fn write_outputs(
     let mut written = Vec::new();
     for o in outcomes.iter_mut() {
         if let Outcome::Done(run) = o {
-            match report::render_all(run, timings) {
-                Ok(rendered) => written.extend(report::write_rendered(out, rendered)?),
-                Err(e) => *o = Outcome::Failed(Failure::Internal(e)),
+            match report::write_problem(out, run, timings) {
+                Ok(names) => written.extend(names),
+                Err(report::WriteError::Render(e)) => *o = Outcome::Failed(Failure::Internal(e)),
+                Err(report::WriteError::Io(e)) => return Err(e),
             }
         }
     }

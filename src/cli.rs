@@ -304,9 +304,11 @@ fn run_cmd(
             Ok(Exit::Ok)
         }
         Some(dir) => {
-            let rendered = report::render_all(&run, timings).map_err(internal)?;
             let _lock = crate::files::lock_folder(&dir).map_err(bad)?;
-            report::write_rendered(&dir, rendered).map_err(bad)?;
+            report::write_problem(&dir, &run, timings).map_err(|e| match e {
+                report::WriteError::Render(e) => internal(e),
+                report::WriteError::Io(e) => bad(e),
+            })?;
             eprintln!(
                 "{}: ok ({} designs) → {}",
                 file.display(),

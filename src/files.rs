@@ -124,13 +124,26 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
     }
     let mut tmp = builder
         .tempfile_in(dir)
-        .map_err(|e| format!("{}: cannot create a file: {e}", dir.display()))?;
-    tmp.write_all(text.as_bytes())
+        .map_err(|e| format!("{}: cannot create a file: {}", dir.display(), os_error(&e)))?;
+    // Through the plain file: `NamedTempFile`'s own writes name the temporary file in their
+    // errors, a name the user never sees (it is removed on the way out).
+    tmp.as_file_mut()
+        .write_all(text.as_bytes())
         .and_then(|_| tmp.as_file().sync_all())
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
     tmp.persist(path)
         .map_err(|e| format!("{}: cannot rename into place: {}", path.display(), e.error))?;
     sync_dir(dir).map_err(|e| format!("{}: cannot sync folder: {e}", dir.display()))
+}
+
+/// The OS error of a `tempfile` error, without the temporary file's name that `tempfile`
+/// appends (`… at path ".psc-tmp-…"`): the message names the folder or file instead.
+fn os_error(e: &std::io::Error) -> String {
+    let text = e.to_string();
+    match text.find(" at path ") {
+        Some(i) => text[..i].to_string(),
+        None => text,
+    }
 }
 
 /// An advisory lock on an output folder (`flock` on the folder itself, so no lock file is

@@ -179,9 +179,6 @@ pub struct Responses {
     pub torb: ResponsePoints,
     /// One per design of the result, in its order; `None` where the design has no command.
     pub designs: Vec<Option<ResponsePoints>>,
-    /// The sampled trajectory (to T, on the export rate's grid) of every design with a command
-    /// and an `export`, or why it could not be simulated; aligned with `designs`.
-    pub exports: Vec<Option<Result<ExportPoints, SimError>>>,
 }
 
 /// The response columns of an exported trajectory: per sample, and at T, the first
@@ -207,28 +204,28 @@ impl ExportPoints {
     }
 }
 
-/// The trajectory a design's `export` asks for: its response when the export rate is the
-/// simulation's dt, else its own simulation at that rate.
-fn export_trajectory(
+/// The trajectory a design's `export` asks for (`None` without an export or a command): its
+/// own simulation at the export rate, the same samples as its response when the rate is the
+/// simulation's dt ([`crate::sim::Continued::manoeuvre`] is exactly what
+/// [`crate::sim::simulate`] returns). Simulated when its file is written, one design at a
+/// time, so a run never holds more than one export (up to 10⁶ rows each).
+pub fn export_points(
     setup: &Setup,
-    spec: &crate::problem::DesignSpec,
-    design: &SolvedDesign,
-    response: Option<&Continued>,
+    design: usize,
+    solved: &SolvedDesign,
 ) -> Option<Result<ExportPoints, SimError>> {
+    let spec = setup.problem.designs.get(design)?;
     let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
-    let response = response?;
-    let cmd = design.command()?;
+    let cmd = solved.command()?;
     let opts = SimOptions {
         dt: 1.0 / rate_hz,
         ..setup.opts
     };
     let n = setup.sim_plant.coordinates();
-    Some(if opts.dt == setup.opts.dt {
-        Ok(ExportPoints::of(&response.manoeuvre, n))
-    } else {
+    Some(
         crate::sim::simulate(&setup.sim_plant, &setup.sim_ss, cmd, true, opts)
-            .map(|tr| ExportPoints::of(&tr, n))
-    })
+            .map(|tr| ExportPoints::of(&tr, n)),
+    )
 }
 
 /// Runs one validated problem (batch index `index`), computing the selected robustness units.
@@ -272,13 +269,6 @@ pub fn run_problem_with(
     if let Some(f) = &problem.frontier {
         model.frontier = Some(run_frontier(&setup, f)?);
     }
-    let exports = (problem
-        .designs
-        .iter()
-        .zip(&model.designs)
-        .zip(&design_responses))
-    .map(|((spec, d), r)| export_trajectory(&setup, spec, d, r.as_ref()))
-    .collect();
     let responses = Responses {
         horizon,
         torb: torb_response.thinned(DRAWN_POINTS),
@@ -286,7 +276,6 @@ pub fn run_problem_with(
             .iter()
             .map(|r| r.as_ref().map(|c| c.thinned(DRAWN_POINTS)))
             .collect(),
-        exports,
     };
     let mut units = Vec::new();
     if let Some(spec) = &problem.robustness

@@ -535,3 +535,135 @@ fn summary_says_bad_input_once_and_run_takes_threads() {
     ]);
     assert_eq!(code(&r), 2);
 }
+
+/// A tiny tmpfs mounted on a fresh folder (`opts`: e.g. `size=12k`), unmounted on drop; `None`
+/// where mounting is not permitted (not root, or a container without CAP_SYS_ADMIN): the
+/// cases that need a real full or read-only file system are skipped there.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    fn mount(tag: &str, opts: &str) -> Option<Tmpfs> {
+        let d = tmp(tag);
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", opts, "tmpfs"])
+            .arg(&d)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !ok {
+            eprintln!("skipped: cannot mount a tmpfs on {}", d.display());
+        }
+        ok.then_some(Tmpfs(d))
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+fn run_out(file: &Path, out: &Path) -> Output {
+    psc(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ])
+}
+
+/// A refusal by the file system: exit 2, the message names `path` and the OS error, and
+/// never one of psc's temporary files (removed on the way out, so never the user's business).
+fn refused_naming(r: &Output, path: &Path, os: &str) {
+    let e = stderr(r);
+    assert_eq!(code(r), 2, "{e}");
+    assert!(e.contains(&path.display().to_string()), "{e}");
+    assert!(e.contains(os), "{e}");
+    assert!(!e.contains(".psc-tmp"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+/// A full disk, for `psc run --out` and `psc batch`: exit 2 naming the file and "No space left
+/// on device", no temporary file left, and no half-written problem: `run` leaves none of its
+/// files, a batch only files its manifest lists.
+#[test]
+fn a_full_disk_is_exit_2_naming_the_path_and_leaves_no_partial_problem() {
+    let Some(fs) = Tmpfs::mount("full-disk", "size=12k") else {
+        return;
+    };
+    let inp = input("full-in");
+    let out = fs.0.join("run");
+    let r = run_out(&inp.join("p.json"), &out);
+    refused_naming(&r, &out, "No space left on device");
+    assert_eq!(
+        names(&out),
+        Vec::<String>::new(),
+        "all of a problem or none"
+    );
+
+    let out = fs.0.join("batch");
+    let r = batch(&inp, &out);
+    refused_naming(&r, &out, "No space left on device");
+    let listed = manifest(&out);
+    for n in names(&out) {
+        assert!(
+            n == "MANIFEST.txt" || listed.contains(&n),
+            "{n} in no manifest"
+        );
+    }
+    assert!(
+        !names(&out).iter().any(|n| n.starts_with("p")),
+        "{:?}",
+        names(&out)
+    );
+    assert_eq!(
+        std::fs::read_to_string(inp.join("p.json")).unwrap(),
+        small("p")
+    );
+}
+
+/// A read-only output folder: a read-only file system (a tmpfs remounted `ro`, where mounting
+/// is permitted) and a folder without write permission (where the permission bits bind: not
+/// for root). Exit 2 naming the folder, nothing written.
+#[test]
+fn a_read_only_output_folder_is_exit_2_naming_it() {
+    let inp = input("ro-in");
+    if let Some(fs) = Tmpfs::mount("ro-fs", "size=1m") {
+        std::fs::create_dir(fs.0.join("out")).unwrap();
+        let remounted = Command::new("mount")
+            .args(["-o", "remount,ro"])
+            .arg(&fs.0)
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(remounted, "a tmpfs we mounted can be remounted read-only");
+        let out = fs.0.join("out");
+        refused_naming(
+            &run_out(&inp.join("p.json"), &out),
+            &out,
+            "Read-only file system",
+        );
+        refused_naming(&batch(&inp, &out), &out, "Read-only file system");
+        let new = fs.0.join("new");
+        refused_naming(&batch(&inp, &new), &new, "Read-only file system");
+        assert_eq!(names(&out), Vec::<String>::new());
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let out = tmp("ro-perm");
+        std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o555)).unwrap();
+        let binding = std::fs::write(out.join("probe"), "x").is_err();
+        if binding {
+            refused_naming(
+                &run_out(&inp.join("p.json"), &out),
+                &out,
+                "Permission denied",
+            );
+            refused_naming(&batch(&inp, &out), &out, "Permission denied");
+            assert_eq!(names(&out), Vec::<String>::new());
+        } else {
+            eprintln!("skipped: permission bits do not bind here (root)");
+        }
+        std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+}

@@ -74,35 +74,51 @@ fn first_null(v: &serde_json::Value, path: String) -> Option<String> {
 
 /// All files of one problem, as [`crate::study::planned_files`] lists them (`<name>.json`,
 /// `<name>.md`, `<name>.csv`, `<name>-command.svg`, every study's files, the exported
-/// trajectories), each where it applies. Everything is rendered before the first file is
-/// written; the figures draw the run's own simulations ([`crate::run::Responses`]). Returns
-/// the names written.
+/// trajectories), each where it applies; the figures draw the run's own simulations
+/// ([`crate::run::Responses`]). Returns the names written; an error is psc's or the file
+/// system's ([`write_problem`] tells them apart).
 pub fn write_all(dir: &Path, run: &ProblemRun, timings: bool) -> Result<Vec<String>, String> {
-    let files = render_all(run, timings)?;
-    write_rendered(dir, files)
+    write_problem(dir, run, timings).map_err(|e| match e {
+        WriteError::Render(e) | WriteError::Io(e) => e,
+    })
 }
 
-/// Writes rendered files into `dir`; returns their names. An error is the file system's
-/// (the path and the OS error).
-pub(crate) fn write_rendered(
+/// Why the files of a problem were not all written.
+#[derive(Debug)]
+pub(crate) enum WriteError {
+    /// psc could not render one (an internal failure).
+    Render(String),
+    /// The file system refused one: the path and the OS error.
+    Io(String),
+}
+
+/// [`write_all`]: each file is rendered and written before the next is rendered (an
+/// exported trajectory is simulated only then), so the memory peak holds one file, not a
+/// problem's exports (up to 10⁶ rows each). On an error (a render that fails, a full disk)
+/// the files this call wrote are removed again: a problem's files are all written or none
+/// (an older file it replaced is gone too, as it would be after a success).
+pub(crate) fn write_problem(
     dir: &Path,
-    files: Vec<(String, String)>,
-) -> Result<Vec<String>, String> {
-    for (file, text) in &files {
-        write_atomic(&dir.join(file), text)?;
-    }
-    Ok(files.into_iter().map(|f| f.0).collect())
-}
-
-/// Every file of one problem (name, text), as [`write_all`] writes them; an error is psc's.
-pub(crate) fn render_all(run: &ProblemRun, timings: bool) -> Result<Vec<(String, String)>, String> {
-    let mut files = Vec::new();
+    run: &ProblemRun,
+    timings: bool,
+) -> Result<Vec<String>, WriteError> {
+    let mut written = Vec::new();
     for f in planned_files(&run.setup.problem) {
-        if let Some(text) = render(run, f.kind, f.design, timings) {
-            files.push((f.name, text?));
+        let Some(text) = render(run, f.kind, f.design, timings) else {
+            continue;
+        };
+        let done = text
+            .map_err(WriteError::Render)
+            .and_then(|text| write_atomic(&dir.join(&f.name), &text).map_err(WriteError::Io));
+        if let Err(e) = done {
+            for name in &written {
+                let _ = std::fs::remove_file(dir.join(name));
+            }
+            return Err(e);
         }
+        written.push(f.name);
     }
-    Ok(files)
+    Ok(written)
 }
 
 /// One file of a problem (`design`: the design of a per-design kind); None where it does not
@@ -129,9 +145,10 @@ pub fn render(
         OutputFile::GridSvg => Ok(plots::grid_figure(result, design)?),
         OutputFile::Trajectory => {
             let spec = setup.problem.designs.get(design)?;
-            let simulated = run.responses.exports.get(design).and_then(Option::as_ref);
             let e = export_of(&setup.problem, spec)?;
-            trajectory::trajectory_csv(setup, run.model.designs.get(design)?, e.rate_hz, simulated)?
+            let solved = run.model.designs.get(design)?;
+            let simulated = crate::run::export_points(setup, design, solved);
+            trajectory::trajectory_csv(setup, solved, e.rate_hz, simulated.as_ref())?
         }
     })
 }

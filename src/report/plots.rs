@@ -628,9 +628,10 @@ mod tests {
         );
     }
 
-    /// A run simulates each command once (TORB, every solved design, every baseline; an export
-    /// at another rate than dt once more) and hands the responses to the report, which
-    /// simulates nothing; a merge (`Selection::Nothing`) draws the same figure.
+    /// A run simulates each command once (TORB, every solved design, every baseline) and hands
+    /// the responses to the report, which simulates only the exports, once each, when their
+    /// files are written (so no run holds them all); a merge (`Selection::Nothing`) draws the
+    /// same figure.
     #[test]
     fn one_simulation_per_command_none_in_the_report() {
         let mut v: serde_json::Value =
@@ -661,15 +662,16 @@ mod tests {
             .filter(|d| d.basis_coefficients.is_some())
             .count();
         assert_eq!((solved, r.designs.len(), r.baselines.len()), (3, 4, 1));
-        assert_eq!(sims, 1 + solved + r.baselines.len() + 1);
+        assert_eq!(sims, 1 + solved + r.baselines.len());
         assert!(
             run.responses.designs[3].is_none(),
             "infeasible: no response"
         );
-        assert!(run.responses.exports[3].is_none());
+        assert!(crate::run::export_points(&run.setup, 3, &run.model.designs[3]).is_none());
         // the 1/dt export is the design's own response (not thinned at this length) to T
         let drawn = run.responses.designs[0].as_ref().unwrap().as_ref().unwrap();
-        let export = run.responses.exports[0].as_ref().unwrap().as_ref().unwrap();
+        let export = crate::run::export_points(&run.setup, 0, &run.model.designs[0]);
+        let export = export.unwrap().unwrap();
         assert!(drawn.len() < crate::run::DRAWN_POINTS);
         assert!(export.samples.len() < drawn.len());
         for ((t, x), (te, xe)) in drawn.iter().zip(export.times.iter().zip(&export.samples)) {
@@ -677,9 +679,18 @@ mod tests {
         }
         let dir = std::env::temp_dir().join(format!("psc-plots-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let before = count();
-        super::super::write_all(&dir, &run, false).unwrap();
-        assert_eq!(count(), before, "the report simulates nothing");
+        let (written, sims) = pool.install(|| {
+            let before = count();
+            let written = super::super::write_all(&dir, &run, false).unwrap();
+            (written, count() - before)
+        });
+        let trajectories = written.iter().filter(|f| f.ends_with("-trajectory.csv"));
+        assert_eq!(
+            trajectories.count(),
+            solved,
+            "design 1 at 333 Hz, the others at 1/dt"
+        );
+        assert_eq!(sims, solved, "the report simulates each export once");
         let figure = std::fs::read_to_string(dir.join("paper-table3-command.svg")).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
         let all = super::fixtures::table3_run();

@@ -43,7 +43,7 @@ pub(crate) fn sample_times(duration: f64, rate_hz: f64) -> (Vec<f64>, Vec<f64>) 
 }
 
 /// The trajectory file of a design with a solution (None without one), its response from
-/// the run ([`crate::run::Responses::exports`]).
+/// its own simulation ([`crate::run::export_points`]).
 pub(crate) fn trajectory_csv(
     setup: &Setup,
     design: &SolvedDesign,
@@ -64,14 +64,15 @@ pub(crate) fn trajectory_csv(
 }
 
 /// The rows of a design's trajectory file as numbers (columns as [`trajectory_header`]), from
-/// the run's export simulation: what the file prints, for callers that want arrays (the Python
+/// the design's export simulation: what the file prints, for callers that want arrays (the Python
 /// binding). `None` where the design has no command or no `export`.
 pub fn trajectory_rows(run: &ProblemRun, design: usize) -> Option<Result<Vec<Vec<f64>>, String>> {
     let setup = &run.setup;
     let spec = setup.problem.designs.get(design)?;
     let rate_hz = crate::problem::export_of(&setup.problem, spec)?.rate_hz;
-    let simulated = run.responses.exports.get(design).and_then(Option::as_ref);
-    design_rows(setup, run.model.designs.get(design)?, rate_hz, simulated)
+    let solved = run.model.designs.get(design)?;
+    let simulated = crate::run::export_points(setup, design, solved);
+    design_rows(setup, solved, rate_hz, simulated.as_ref())
 }
 
 /// The rows of a design with a solution (None without one).
