@@ -14,13 +14,14 @@
 //! | ω_min·T_TORB | ≥ `MIN_SLOWNESS_NUMBER` | a slower mode is a rigid-body motion to the command; ψ̇/ω overflows |
 //! | static deflection max \|K⁻¹B\|·a_max | in [1e-100, 1e100] | residuals and references stay normal doubles |
 //! | (designs + baselines) × robustness units | ≤ `MAX_ROBUSTNESS_UNITS` | time of the sweeps |
+//! | (designs + baselines + 1) × robustness units × simulated coordinates | ≤ `MAX_SIMULATION_WORK` | the same, on large plants |
 
 use crate::design::tau_upper;
 use crate::error::InputError;
 use crate::plant::{Factors, Parameter, Plant};
 use crate::problem::{
-    DEFAULT_DT, DEFAULT_TAU_GRID, MAX_ROBUSTNESS_UNITS, MAX_STIFFNESS_NUMBER, MAX_TAU_CANDIDATES,
-    MAX_TORB_SAMPLES, MIN_SLOWNESS_NUMBER, ObjectiveSpec, Problem, TauSpec,
+    DEFAULT_DT, DEFAULT_TAU_GRID, MAX_ROBUSTNESS_UNITS, MAX_SIMULATION_WORK, MAX_STIFFNESS_NUMBER,
+    MAX_TAU_CANDIDATES, MAX_TORB_SAMPLES, MIN_SLOWNESS_NUMBER, ObjectiveSpec, Problem, TauSpec,
 };
 use crate::reference::{max_abs, step_state};
 use crate::robustness::SweepShape;
@@ -64,7 +65,7 @@ pub(crate) fn check_perturbations(
     plant: &Plant,
     sim_plant: &Plant,
 ) -> Result<(), InputError> {
-    check_work(p)?;
+    check_work(p, sim_plant.coordinates())?;
     check_bands(p, plant)?;
     check_units(p, sim_plant)
 }
@@ -318,7 +319,12 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
     Ok(())
 }
 
-fn check_work(p: &Problem) -> Result<(), InputError> {
+/// Bounds the robustness block's simulations: their count (commands × units, and the
+/// frontier's sweep points, ≤ [`MAX_ROBUSTNESS_UNITS`]) and their time, in coordinate
+/// simulations: (commands + 1) × units × N, the `+ 1` TORB's reference on each perturbed
+/// plant and N the simulation plant's coordinates (one simulation's cost grows about
+/// linearly with N), at most [`MAX_SIMULATION_WORK`]. Counted from the problem alone.
+fn check_work(p: &Problem, coordinates: usize) -> Result<(), InputError> {
     let Some(r) = &p.robustness else {
         return Ok(());
     };
@@ -326,6 +332,22 @@ fn check_work(p: &Problem) -> Result<(), InputError> {
     let units = shape.unit_count();
     let commands = p.designs.len() + p.baselines.len();
     let work = units * commands;
+    let simulations = (commands + 1) as f64 * units as f64;
+    let weighted = simulations * coordinates as f64;
+    if weighted > MAX_SIMULATION_WORK {
+        let (path, value) = match &r.monte_carlo {
+            Some(m) => ("robustness.monte_carlo.samples", m.samples.to_string()),
+            None => ("robustness", String::new()),
+        };
+        return Err(fail(
+            path,
+            value,
+            format!(
+                "({commands} commands + TORB's reference) × {units} sweep, grid and Monte Carlo units × {coordinates} simulated coordinates = {} coordinate simulations; at most {MAX_SIMULATION_WORK:e} per problem (≈ 60 s on one core: fewer samples or points, fewer simulation.modes, or split the problem: README, \"What each option costs\")",
+                num(weighted)
+            ),
+        ));
+    }
     if work > MAX_ROBUSTNESS_UNITS
         && let Some(m) = &r.monte_carlo
     {

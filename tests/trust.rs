@@ -667,3 +667,37 @@ fn a_read_only_output_folder_is_exit_2_naming_it() {
         std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o755)).unwrap();
     }
 }
+
+/// One design on `modes` tank modes, simulated on as many, with `samples` Monte Carlo samples.
+fn monte_carlo_on(modes: usize, samples: usize) -> psc::problem::ValidProblem {
+    let text = edited(|v| {
+        v["plant"]["modes"] = modes.into();
+        v["simulation"] = serde_json::json!({"modes": modes});
+        v["robustness"] = serde_json::json!({"monte_carlo":
+            {"samples": samples, "seed": 7, "depth": {"normal": 0.1}}});
+    });
+    psc::problem::load_problem(&text).expect("valid by the file's own rules")
+}
+
+/// The robustness block's time is bounded by its simulations weighted by the simulated
+/// coordinates (README: (commands + 1) × units × N ≤ 2.4·10⁶): one design (+ TORB's reference
+/// on each sample) on n = 20 (N = 21) accepts ⌊2.4·10⁶ / (2 · 21)⌋ = 57 142 samples and refuses
+/// one more and the 10⁵ that took ~110 s, naming `samples`; on n = 5 (N = 6) 10⁵ samples,
+/// 1.2·10⁶ coordinate simulations, are accepted. Each failed before (only the count, 10⁵, was
+/// capped).
+#[test]
+fn monte_carlo_time_is_capped_by_simulated_coordinates() {
+    let cap = 2.4e6_f64;
+    let most = (cap / (2.0 * 21.0)).floor() as usize;
+    assert_eq!(most, 57_142);
+    for samples in [most + 1, 100_000] {
+        let e = psc::run::prepare(&monte_carlo_on(20, samples))
+            .err()
+            .expect("refused");
+        assert_eq!(e.path, "robustness.monte_carlo.samples", "{e}");
+        assert_eq!(e.value, samples.to_string());
+        assert!(e.allowed.contains("21 simulated coordinates"), "{e}");
+    }
+    assert!(psc::run::prepare(&monte_carlo_on(20, most)).is_ok());
+    assert!(psc::run::prepare(&monte_carlo_on(5, 100_000)).is_ok());
+}

@@ -35,6 +35,13 @@ pub(crate) const MAX_STIFFNESS_NUMBER: f64 = 1e5;
 pub(crate) const MIN_SLOWNESS_NUMBER: f64 = 1e-2;
 /// Largest robustness work per problem: (designs + baselines) × sweep and grid points.
 pub(crate) const MAX_ROBUSTNESS_UNITS: usize = 100_000;
+/// Largest robustness time per problem in coordinate simulations (`bounds::check_work`:
+/// (commands + 1) × units × simulated coordinates): one nonlinear simulation costs 17–26 µs
+/// per coordinate on n = 20 (N = 21: 1000 Monte Carlo samples of one design, 2000
+/// simulations, 0.70 s of CPU with `--threads 1` here, 1.1 s on a loaded machine) and ~19 µs
+/// at N = 6, so the cap is 40–60 s on one core (README, "What each option costs"). n = 20 with
+/// 10⁵ Monte Carlo samples of one design (~110 s) is refused.
+pub(crate) const MAX_SIMULATION_WORK: f64 = 2.4e6;
 /// Largest design work per problem in solve units (`search::solve_cost`: band samples ×
 /// coordinates × free coefficients² per solve, summed over every solve the τ policies and the
 /// frontier may make): about 60 s on one core at the ≤ 4 µs per unit measured on minimax
