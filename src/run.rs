@@ -67,7 +67,7 @@ pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, InputErr
             e.allowed,
         )
     })?;
-    crate::search::check_design_work(problem, &plant)?;
+    crate::search::check_design_work(problem, &plant, &sim_plant)?;
     crate::bounds::check_perturbations(problem, &plant, &sim_plant)?;
     let n = plant.vib_frequencies().len();
     let baselines = problem

@@ -391,16 +391,48 @@ fn policy_solves(limits: &Limits, spec: &DesignSpec) -> usize {
     }
 }
 
-/// Bounds the design work of a problem: Σ over designs of [`policy_solves`] × [`solve_cost`],
-/// plus every frontier point's solve (τ points × that design's cost), at most
-/// [`MAX_DESIGN_WORK`]. Refused as bad input naming the field that dominates.
-pub(crate) fn check_design_work(p: &Problem, plant: &Plant) -> Result<(), InputError> {
+/// Solve units of one nonlinear simulation per simulated coordinate: ~20 µs per coordinate
+/// (README, "What each option costs": Monte Carlo on n = 5 and n = 20) at ~3.3 µs per solve
+/// unit.
+const SIMULATION_UNITS_PER_COORDINATE: f64 = 6.0;
+
+/// What `width_target` adds to each candidate of a design's τ search, in solve units: its
+/// band's simulations (every point in the worst case: [`width_plan`]'s sweep, the problem's
+/// depth or frequency sweep, else 61 points) on the simulation plant.
+fn width_band_cost(p: &Problem, plant: &Plant, sim_plant: &Plant) -> f64 {
+    let given = p.robustness.as_ref().and_then(|r| {
+        if plant.has_parameter(Parameter::Depth) {
+            r.depth.as_ref()
+        } else {
+            r.frequency.as_ref()
+        }
+    });
+    let points = given.map_or(61, |s| s.points);
+    points as f64 * sim_plant.coordinates() as f64 * SIMULATION_UNITS_PER_COORDINATE
+}
+
+/// Bounds the design work of a problem: Σ over designs of [`policy_solves`] × ([`solve_cost`]
+/// plus, with `width_target`, its band's simulations: [`width_band_cost`]), plus every
+/// frontier point's solve (τ points × that design's cost), at most [`MAX_DESIGN_WORK`].
+/// Refused as bad input naming the field that dominates.
+pub(crate) fn check_design_work(
+    p: &Problem,
+    plant: &Plant,
+    sim_plant: &Plant,
+) -> Result<(), InputError> {
     use crate::error::message_number as n;
+    let band = width_band_cost(p, plant, sim_plant);
     let costs: Vec<f64> = p.designs.iter().map(|d| solve_cost(plant, d)).collect();
-    let works: Vec<f64> = p
+    let per_candidate: Vec<f64> = p
         .designs
         .iter()
         .zip(&costs)
+        .map(|(d, c)| c + if d.width_target.is_some() { band } else { 0.0 })
+        .collect();
+    let works: Vec<f64> = p
+        .designs
+        .iter()
+        .zip(&per_candidate)
         .map(|(d, c)| policy_solves(&p.limits, d) as f64 * c)
         .collect();
     let designs: f64 = works.iter().sum();
@@ -431,7 +463,7 @@ pub(crate) fn check_design_work(p: &Problem, plant: &Plant) -> Result<(), InputE
         .max_by(|a, b| works[a.0].total_cmp(&works[b.0]))
         .expect("a problem has designs");
     let solves = policy_solves(&p.limits, d);
-    let field = if solves > 1 && costs[i] * 2.0 <= cap {
+    let field = if solves > 1 && per_candidate[i] * 2.0 <= cap {
         format!("designs[{i}].tau_grid")
     } else if matches!(d.objective, Some(ObjectiveSpec::Minimax { .. })) {
         format!("designs[{i}].objective.points")
@@ -450,9 +482,17 @@ pub(crate) fn check_design_work(p: &Problem, plant: &Plant) -> Result<(), InputE
         field,
         value,
         format!(
-            "the designs' solves cost {} solve units (design {i} alone: {solves} solves × {} units, units = band samples × coordinates × free coefficients²); at most {cap:e} per problem (≈ 60 s on one core: a coarser tau_grid, fewer minimax points or extra degrees, or fewer designs: README, \"What each option costs\")",
+            "the designs' solves cost {} solve units (design {i} alone: {solves} solves × {} units, units = band samples × coordinates × free coefficients²{}); at most {cap:e} per problem (≈ 60 s on one core: a coarser tau_grid, fewer minimax points or extra degrees, or fewer designs: README, \"What each option costs\")",
             n(designs),
-            n(costs[i])
+            n(per_candidate[i]),
+            if d.width_target.is_some() {
+                format!(
+                    ", of which width_target's band {} (points × simulated coordinates × {SIMULATION_UNITS_PER_COORDINATE} per simulation)",
+                    n(band)
+                )
+            } else {
+                String::new()
+            }
         ),
     ))
 }

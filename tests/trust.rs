@@ -701,3 +701,34 @@ fn monte_carlo_time_is_capped_by_simulated_coordinates() {
     assert!(psc::run::prepare(&monte_carlo_on(20, most)).is_ok());
     assert!(psc::run::prepare(&monte_carlo_on(5, 100_000)).is_ok());
 }
+
+/// `width_target`'s band simulations count in the design work (README: each candidate of the
+/// τ search adds points × simulated coordinates × 6 solve units to its solve): on n = 20
+/// (N = 21) with the default 61-point band, a 1e-4 s grid gives
+/// about (2 − 1/3)/1e-4 ≈ 16 700 candidates × (21 + 61 · 21 · 6) ≈ 1.28·10⁸ units > 1.5·10⁷,
+/// refused naming the grid; the same search without `width_target` (3.5·10⁵ units) and with
+/// it on the default 0.01 s grid (1.3·10⁶) are accepted. The band was in no cap before.
+#[test]
+fn width_target_band_simulations_count_in_the_design_work() {
+    let on = |grid: f64, target: bool| {
+        let text = edited(|v| {
+            v["plant"]["modes"] = 20.into();
+            v["simulation"] = serde_json::json!({"modes": 20});
+            v["robustness"] = serde_json::Value::Null;
+            v["designs"][0]["tau"] = "min".into();
+            v["designs"][0]["tau_grid"] = grid.into();
+            if target {
+                v["designs"][0]["width_target"] = 0.2.into();
+            }
+        });
+        let text = text.replace(",\"robustness\":null", "");
+        psc::run::prepare(&psc::problem::load_problem(&text).expect("valid"))
+    };
+    let candidates = ((2.0 - 1.0 / 3.0) / 1e-4_f64).floor() + 1.0;
+    assert!(candidates * (21.0 + 61.0 * 21.0 * 6.0) > 1.5e7);
+    let e = on(1e-4, true).err().expect("refused");
+    assert_eq!(e.path, "designs[0].tau_grid", "{e}");
+    assert!(e.allowed.contains("width_target's band"), "{e}");
+    assert!(on(1e-4, false).is_ok());
+    assert!(on(0.01, true).is_ok());
+}
