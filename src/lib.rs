@@ -42,7 +42,7 @@
 //! amplitude weights, summary, labels, baselines' damping) and one line each in `plant/mod.rs`
 //! (the `Plant` variant, `each_kind!`, `into_plant!`, `Plant::from_spec`) — nothing outside `plant/` matches on
 //! the kind (`tests/architecture_plant.rs` checks it); a new shaper touches two files: its `command::shapers::ShaperKind` variant with its impulses (`command/shapers.rs`) and its name in `problem::BASELINE_NAMES` (`problem/mod.rs`). A new output format is
-//! 2 files: a variant of `study::OutputFile` (its file name, once: `report::render_all` writes
+//! 2 files: a variant of `study::OutputFile` (its file name, once: `report::write_all` writes
 //! it and batches refuse collisions from the same registry; a per-problem CSV names its
 //! `table` and so reaches the binding's `to_dataframe`) and its renderer in `report/` with its
 //! arm in `report::render` (`report/mod.rs`). A new study is about 6 files: its problem field

@@ -2,7 +2,7 @@
 //! designs and baselines; the frontier's widths over its commanded points) lists its work
 //! units, assembles its output into the model and names its files. The run, a shard, `psc
 //! merge` and the reports loop over [`studies`]; the output files of a problem are one registry
-//! ([`OutputFile`], [`planned_files`]) that `report::render_all` writes and the batch's
+//! ([`OutputFile`], [`planned_files`]) that `report::write_all` writes and the batch's
 //! collision check reads.
 //!
 //! Work units are counted over the studies in order, command after command: the robustness

@@ -536,3 +536,204 @@ fn summary_says_bad_input_once_and_run_takes_threads() {
     ]);
     assert_eq!(code(&r), 2);
 }
+
+/// A tiny tmpfs mounted on a fresh folder (`opts`: e.g. `size=12k`), unmounted on drop; `None`
+/// where mounting is not permitted (not root, or a container without CAP_SYS_ADMIN): the
+/// cases that need a real full or read-only file system are skipped there.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    fn mount(tag: &str, opts: &str) -> Option<Tmpfs> {
+        let d = tmp(tag);
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", opts, "tmpfs"])
+            .arg(&d)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !ok {
+            eprintln!("skipped: cannot mount a tmpfs on {}", d.display());
+        }
+        ok.then_some(Tmpfs(d))
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+fn run_out(file: &Path, out: &Path) -> Output {
+    psc(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ])
+}
+
+/// A refusal by the file system: exit 2, the message names `path` and the OS error, and
+/// never one of psc's temporary files (removed on the way out, so never the user's business).
+fn refused_naming(r: &Output, path: &Path, os: &str) {
+    let e = stderr(r);
+    assert_eq!(code(r), 2, "{e}");
+    assert!(e.contains(&path.display().to_string()), "{e}");
+    assert!(e.contains(os), "{e}");
+    assert!(!e.contains(".psc-tmp"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+/// A full disk, for `psc run --out` and `psc batch`: exit 2 naming the file and "No space left
+/// on device", no temporary file left, and no half-written problem: `run` leaves none of its
+/// files, a batch only files its manifest lists.
+#[test]
+fn a_full_disk_is_exit_2_naming_the_path_and_leaves_no_partial_problem() {
+    let Some(fs) = Tmpfs::mount("full-disk", "size=12k") else {
+        return;
+    };
+    let inp = input("full-in");
+    let out = fs.0.join("run");
+    let r = run_out(&inp.join("p.json"), &out);
+    refused_naming(&r, &out, "No space left on device");
+    assert_eq!(
+        names(&out),
+        Vec::<String>::new(),
+        "all of a problem or none"
+    );
+
+    let out = fs.0.join("batch");
+    let r = batch(&inp, &out);
+    refused_naming(&r, &out, "No space left on device");
+    let listed = manifest(&out);
+    for n in names(&out) {
+        assert!(
+            n == "MANIFEST.txt" || listed.contains(&n),
+            "{n} in no manifest"
+        );
+    }
+    assert!(
+        !names(&out).iter().any(|n| n.starts_with("p")),
+        "{:?}",
+        names(&out)
+    );
+    assert_eq!(
+        std::fs::read_to_string(inp.join("p.json")).unwrap(),
+        small("p")
+    );
+}
+
+/// A read-only output folder: a read-only file system (a tmpfs remounted `ro`, where mounting
+/// is permitted) and a folder without write permission (where the permission bits bind: not
+/// for root). Exit 2 naming the folder, nothing written.
+#[test]
+fn a_read_only_output_folder_is_exit_2_naming_it() {
+    let inp = input("ro-in");
+    if let Some(fs) = Tmpfs::mount("ro-fs", "size=1m") {
+        std::fs::create_dir(fs.0.join("out")).unwrap();
+        let remounted = Command::new("mount")
+            .args(["-o", "remount,ro"])
+            .arg(&fs.0)
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(remounted, "a tmpfs we mounted can be remounted read-only");
+        let out = fs.0.join("out");
+        refused_naming(
+            &run_out(&inp.join("p.json"), &out),
+            &out,
+            "Read-only file system",
+        );
+        refused_naming(&batch(&inp, &out), &out, "Read-only file system");
+        let new = fs.0.join("new");
+        refused_naming(&batch(&inp, &new), &new, "Read-only file system");
+        assert_eq!(names(&out), Vec::<String>::new());
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let out = tmp("ro-perm");
+        std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o555)).unwrap();
+        let binding = std::fs::write(out.join("probe"), "x").is_err();
+        if binding {
+            refused_naming(
+                &run_out(&inp.join("p.json"), &out),
+                &out,
+                "Permission denied",
+            );
+            refused_naming(&batch(&inp, &out), &out, "Permission denied");
+            assert_eq!(names(&out), Vec::<String>::new());
+        } else {
+            eprintln!("skipped: permission bits do not bind here (root)");
+        }
+        std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+}
+
+/// One design on `modes` tank modes, simulated on as many, with `samples` Monte Carlo samples.
+fn monte_carlo_on(modes: usize, samples: usize) -> psc::internals::problem::ValidProblem {
+    let text = edited(|v| {
+        v["plant"]["modes"] = modes.into();
+        v["simulation"] = serde_json::json!({"modes": modes});
+        v["robustness"] = serde_json::json!({"monte_carlo":
+            {"samples": samples, "seed": 7, "depth": {"normal": 0.1}}});
+    });
+    psc::internals::problem::load_problem(&text).expect("valid by the file's own rules")
+}
+
+/// The robustness block's time is bounded by its simulations weighted by the simulated
+/// coordinates (README: (commands + 1) × units × N ≤ 2.4·10⁶): one design (+ TORB's reference
+/// on each sample) on n = 20 (N = 21) accepts ⌊2.4·10⁶ / (2 · 21)⌋ = 57 142 samples and refuses
+/// one more and the 10⁵ that took ~110 s, naming `samples`; on n = 5 (N = 6) 10⁵ samples,
+/// 1.2·10⁶ coordinate simulations, are accepted. Each failed before (only the count, 10⁵, was
+/// capped).
+#[test]
+fn monte_carlo_time_is_capped_by_simulated_coordinates() {
+    let cap = 2.4e6_f64;
+    let most = (cap / (2.0 * 21.0)).floor() as usize;
+    assert_eq!(most, 57_142);
+    for samples in [most + 1, 100_000] {
+        let Some(psc::internals::error::Error::Input(e)) =
+            psc::internals::run::prepare(&monte_carlo_on(20, samples)).err()
+        else {
+            panic!("not refused as bad input")
+        };
+        assert_eq!(e.path, "robustness.monte_carlo.samples", "{e}");
+        assert_eq!(e.value, samples.to_string());
+        assert!(e.allowed.contains("21 simulated coordinates"), "{e}");
+    }
+    assert!(psc::internals::run::prepare(&monte_carlo_on(20, most)).is_ok());
+    assert!(psc::internals::run::prepare(&monte_carlo_on(5, 100_000)).is_ok());
+}
+
+/// `width_target`'s band simulations count in the design work (README: each candidate of the
+/// τ search adds points × simulated coordinates × 6 solve units to its solve): on n = 20
+/// (N = 21) with the default 61-point band, a 1e-4 s grid gives
+/// about (2 − 1/3)/1e-4 ≈ 16 700 candidates × (21 + 61 · 21 · 6) ≈ 1.28·10⁸ units > 1.5·10⁷,
+/// refused naming the grid; the same search without `width_target` (3.5·10⁵ units) and with
+/// it on the default 0.01 s grid (1.3·10⁶) are accepted. The band was in no cap before.
+#[test]
+fn width_target_band_simulations_count_in_the_design_work() {
+    let on = |grid: f64, target: bool| {
+        let text = edited(|v| {
+            v["plant"]["modes"] = 20.into();
+            v["simulation"] = serde_json::json!({"modes": 20});
+            v["robustness"] = serde_json::Value::Null;
+            v["designs"][0]["tau"] = "min".into();
+            v["designs"][0]["tau_grid"] = grid.into();
+            if target {
+                v["designs"][0]["width_target"] = 0.2.into();
+            }
+        });
+        let text = text.replace(",\"robustness\":null", "");
+        psc::internals::run::prepare(&psc::internals::problem::load_problem(&text).expect("valid"))
+    };
+    let candidates = ((2.0 - 1.0 / 3.0) / 1e-4_f64).floor() + 1.0;
+    assert!(candidates * (21.0 + 61.0 * 21.0 * 6.0) > 1.5e7);
+    let Some(psc::internals::error::Error::Input(e)) = on(1e-4, true).err() else {
+        panic!("not refused as bad input")
+    };
+    assert_eq!(e.path, "designs[0].tau_grid", "{e}");
+    assert!(e.allowed.contains("width_target's band"), "{e}");
+    assert!(on(1e-4, false).is_ok());
+    assert!(on(0.01, true).is_ok());
+}
