@@ -239,20 +239,30 @@ def test_sweep_matches_the_robustness_block(robust_hw01_text):
 
 
 def test_gil_is_released(robust_hw01_text):
-    # While psc computes (about a second) in one thread, Python code keeps running in another;
-    # with the GIL held the loop could not tick at all.
+    # While psc computes in one thread, Python code keeps running in another. The main loop
+    # records when it ran; with the GIL held no tick could fall strictly inside the call
+    # (at most one, between the worker's clock read and its entry into Rust). Counting ticks
+    # inside the call, not ticks in all, keeps the test independent of how fast psc is.
     import threading
+    import time
 
     out = {}
-    worker = threading.Thread(target=lambda: out.setdefault("text", psc.run_json(ROBUST_HW01)))
-    ticks = 0
+
+    def work():
+        out["start"] = time.perf_counter()
+        out["text"] = psc.run_json(ROBUST_HW01)
+        out["end"] = time.perf_counter()
+
+    worker = threading.Thread(target=work)
+    ticks = []
     worker.start()
     while worker.is_alive():
-        ticks += 1
-        threading.Event().wait(0.005)
+        ticks.append(time.perf_counter())
+        threading.Event().wait(0.001)
     worker.join()
     assert out["text"] == robust_hw01_text
-    assert ticks >= 10
+    inside = [t for t in ticks if out["start"] < t < out["end"]]
+    assert len(inside) >= 2, (len(inside), out["end"] - out["start"])
 
 
 # --- batch, shard, merge --------------------------------------------------------------------
