@@ -12,7 +12,8 @@
 //! θ̈ + (2 l̇/l + c) θ̇ + ω² θ = ü/l. The tank's equations with l(t) and the modelling
 //! assumptions are derived in `docs/hoisting.md`.
 //!
-//! Nothing here is wired into the problem schema yet: these are the building blocks.
+//! The pendulum flies its hoist (`PendulumPlant::hoisted`, the simulator's time-aware path);
+//! the tank's `HoistedTank` is not wired into the simulator yet.
 
 use super::{LinearModel, Plant, TankParams, TankPlant};
 use nalgebra::{DMatrix, DVector};
@@ -63,6 +64,19 @@ impl Hoist {
             start: 0.0,
             duration: 1.0,
             shape: HoistShape::Smooth,
+        }
+    }
+
+    /// The hoist of a problem file's `plant.hoist`.
+    pub fn from_spec(h: &crate::problem::HoistSpec) -> Hoist {
+        Hoist {
+            to: h.to,
+            start: h.start,
+            duration: h.duration,
+            shape: match h.shape {
+                crate::problem::HoistShapeSpec::Smooth => HoistShape::Smooth,
+                crate::problem::HoistShapeSpec::Linear => HoistShape::Linear,
+            },
         }
     }
 
@@ -147,6 +161,23 @@ impl HoistProfile {
             return (self.to, 0.0, 0.0);
         }
         let (f, df, ddf) = self.shape.eval(s);
+        let d = self.duration;
+        (self.from + delta * f, delta * df / d, delta * ddf / (d * d))
+    }
+
+    /// (l, l̇, l̈) at t on the smooth piece of the profile that holds `inside` (a time of the
+    /// integrator's current stage, which never crosses a kink): at a kink the one-sided limit
+    /// from that piece's side, elsewhere [`HoistProfile::state`].
+    pub fn state_on(&self, t: f64, inside: f64) -> (f64, f64, f64) {
+        let delta = self.to - self.from;
+        let (s, si) = (
+            (t - self.start) / self.duration,
+            (inside - self.start) / self.duration,
+        );
+        if delta == 0.0 || si <= 0.0 || si >= 1.0 {
+            return self.state(t);
+        }
+        let (f, df, ddf) = self.shape.eval(s.clamp(0.0, 1.0));
         let d = self.duration;
         (self.from + delta * f, delta * df / d, delta * ddf / (d * d))
     }
@@ -279,6 +310,24 @@ impl HoistedPendulum {
         let (s, c) = x[0].sin_cos();
         let ddth = (acc * c - self.gravity * s - 2.0 * dl * x[1]) / l - self.damping(t) * x[1];
         [x[1], ddth]
+    }
+}
+
+impl HoistedPendulum {
+    /// ẋ at time t, l(t) on the profile's piece that holds `inside`
+    /// ([`HoistProfile::state_on`]): the nonlinear model (`nonlinear`, as
+    /// [`HoistedPendulum::nonlinear_rhs`]) or the linear one l θ̈ + 2 l̇ θ̇ + l c θ̇ + g θ = ü,
+    /// for the simulator.
+    pub fn rhs(&self, t: f64, inside: f64, nonlinear: bool, x: &[f64], acc: f64, dx: &mut [f64]) {
+        let (l, dl, _) = self.hoist.state_on(t, inside);
+        let (s, c) = if nonlinear {
+            x[0].sin_cos()
+        } else {
+            (x[0], 1.0)
+        };
+        let damping = 2.0 * self.damping_ratio * (self.gravity / l).sqrt();
+        dx[0] = x[1];
+        dx[1] = (acc * c - self.gravity * s - 2.0 * dl * x[1]) / l - damping * x[1];
     }
 }
 

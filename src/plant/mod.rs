@@ -113,6 +113,12 @@ pub trait PlantKind: Clone + Into<Plant> {
         true
     }
 
+    /// The time-varying plant a command of duration `duration` flies, where the plant hoists
+    /// and the simulator can fly it (the pendulum so far); `None`: time-invariant.
+    fn hoisted(&self, _duration: f64) -> Option<hoist::HoistedPendulum> {
+        None
+    }
+
     /// The simulated plant: this one with `simulation.modes` / `damping_ratio` applied where
     /// the kind has them.
     fn simulation_plant(&self, _sim: &SimulationSpec) -> Plant {
@@ -334,8 +340,10 @@ impl Plant {
                 cable_length,
                 gravity,
                 damping_ratio,
-                hoist: _,
-            } => PendulumPlant::new(*cable_length, *gravity, *damping_ratio).into(),
+                hoist,
+            } => PendulumPlant::new(*cable_length, *gravity, *damping_ratio)
+                .with_hoist(hoist.as_ref().map(hoist::Hoist::from_spec))
+                .into(),
         }
     }
 
@@ -376,6 +384,11 @@ impl Plant {
     /// Whether the model is the same at every t ([`PlantKind::is_time_invariant`]).
     pub fn is_time_invariant(&self) -> bool {
         each_kind!(self, p => p.is_time_invariant())
+    }
+
+    /// The hoisted plant of a command of duration `duration` ([`PlantKind::hoisted`]).
+    pub fn hoisted(&self, duration: f64) -> Option<hoist::HoistedPendulum> {
+        each_kind!(self, p => p.hoisted(duration))
     }
 
     /// Number of coordinates N.

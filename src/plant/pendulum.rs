@@ -8,6 +8,7 @@
 //! θ̈ = (ü cos θ − g sin θ)/l − 2ζω θ̇. Linearised, l θ̈ + 2ζω l θ̇ + g θ = ü: M = [l],
 //! C = [2ζω l], K = [g], B = [1] (the tank's I_eq = m l², M_l = m l divided by m l).
 
+use super::hoist::{Hoist, HoistShape, HoistedPendulum};
 use super::{Factors, KindSummary, LinearModel, Parameter, Plant, PlantKey, PlantKind, StateSpace};
 use nalgebra::{DMatrix, DVector};
 
@@ -23,6 +24,9 @@ pub struct PendulumPlant {
     /// 2ζω, formed once.
     zeta2_omega: f64,
     linear: LinearModel,
+    /// The hoist it flies (`None`: a fixed length; a zero-rate hoist is `None`, so it is bit
+    /// for bit the fixed pendulum).
+    hoist: Option<Hoist>,
 }
 
 impl PendulumPlant {
@@ -42,7 +46,20 @@ impl PendulumPlant {
                 k: one(gravity),
                 b: DVector::from_element(1, 1.0),
             },
+            hoist: None,
         }
+    }
+
+    /// This pendulum hoisted by `hoist` during each command (l(0) = `cable_length`); a hoist
+    /// to its own length (zero rate) leaves it as it is.
+    pub fn with_hoist(mut self, hoist: Option<Hoist>) -> PendulumPlant {
+        self.hoist = hoist.filter(|h| h.to != self.cable_length);
+        self
+    }
+
+    /// The hoist it flies, if any.
+    pub fn hoist(&self) -> Option<&Hoist> {
+        self.hoist.as_ref()
     }
 
     /// ω = sqrt(g / l) (rad/s).
@@ -64,6 +81,29 @@ impl PlantKind for PendulumPlant {
         true
     }
 
+    fn is_time_invariant(&self) -> bool {
+        self.hoist.is_none()
+    }
+
+    /// The hoisted pendulum of a command of duration `duration` (validation keeps the profile
+    /// valid for every positive duration).
+    fn hoisted(&self, duration: f64) -> Option<HoistedPendulum> {
+        let h = self.hoist.as_ref()?;
+        HoistedPendulum::new(
+            self.cable_length,
+            self.gravity,
+            self.damping_ratio,
+            h,
+            duration,
+        )
+        .ok()
+    }
+
+    fn model_kinks(&self, duration: f64) -> Vec<f64> {
+        self.hoisted(duration)
+            .map_or_else(Vec::new, |h| h.hoist.kinks())
+    }
+
     /// θ̈ = (ü cos θ − g sin θ)/l − 2ζω θ̇ (scalar; the side-by-side lanes carry tanks only).
     #[inline]
     fn nonlinear_rhs(&self, _ss: &StateSpace, x: &[f64], acc: f64, dx: &mut [f64]) {
@@ -79,8 +119,12 @@ impl PlantKind for PendulumPlant {
     }
 
     /// ω = sqrt(g / l) (also what the linear model's eigenproblem gives, to rounding).
+    /// On a hoisting pendulum: ω at the end length.
     fn vib_frequencies(&self) -> Vec<f64> {
-        vec![self.frequency()]
+        match &self.hoist {
+            Some(h) => vec![(self.gravity / h.to).sqrt()],
+            None => vec![self.frequency()],
+        }
     }
 
     fn vib_damping_ratios(&self) -> Vec<f64> {
@@ -93,17 +137,34 @@ impl PlantKind for PendulumPlant {
 
     fn with_factors(&self, f: Factors) -> Plant {
         let l = self.cable_length * (1.0 + f.cable_length);
-        PendulumPlant::new(l, self.gravity, self.damping_ratio).into()
+        // A cable-length perturbation scales the whole profile (issue 22 item 7).
+        let hoist = self.hoist.map(|h| Hoist {
+            to: h.to * (1.0 + f.cable_length),
+            ..h
+        });
+        PendulumPlant::new(l, self.gravity, self.damping_ratio)
+            .with_hoist(hoist)
+            .into()
     }
 
     fn with_damping_ratio(&self, zeta: f64) -> Plant {
-        PendulumPlant::new(self.cable_length, self.gravity, zeta).into()
+        PendulumPlant::new(self.cable_length, self.gravity, zeta)
+            .with_hoist(self.hoist)
+            .into()
     }
 
     fn key(&self) -> PlantKey {
+        let mut values = vec![self.cable_length, self.gravity, self.damping_ratio];
+        if let Some(h) = &self.hoist {
+            let shape = match h.shape {
+                HoistShape::Smooth => 0.0,
+                HoistShape::Linear => 1.0,
+            };
+            values.extend([h.to, h.start, h.duration, shape]);
+        }
         PlantKey {
             kind: self.kind(),
-            values: vec![self.cable_length, self.gravity, self.damping_ratio],
+            values,
         }
     }
 

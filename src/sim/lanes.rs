@@ -86,9 +86,9 @@ fn simulate_final_many_at(
         simulate_final(plant, ss, cmd, nonlinear, opts)
     };
     let lanes_ok = points.len() > 1
-        && points
-            .iter()
-            .all(|(p, _, nonlinear)| *nonlinear && p.has_nonlinear_model());
+        && points.iter().all(|(p, _, nonlinear)| {
+            *nonlinear && p.has_nonlinear_model() && p.is_time_invariant()
+        });
     if !lanes_ok {
         return points.iter().map(one).collect();
     }

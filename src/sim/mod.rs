@@ -105,9 +105,30 @@ pub(crate) fn simulate_final(
 ) -> Result<Vec<f64>, SimError> {
     if nonlinear && plant.has_nonlinear_model() {
         integrate_final(plant, ss, cmd, true, opts)
+    } else if let Some(h) = plant.hoisted(cmd.duration()) {
+        Ok(hoisted_linear_final(&h, cmd))
     } else {
         linear_final(ss, cmd)
     }
+}
+
+/// The linear end state of a hoisting plant: the LTV integrator of `design::ltv_rows`, piece by
+/// piece of the command (ü smooth inside each; it cuts at the hoist's kinks itself).
+fn hoisted_linear_final(h: &crate::plant::hoist::HoistedPendulum, cmd: &Command) -> Vec<f64> {
+    use crate::design::ltv_rows::{LtvOptions, propagate};
+    let mut x = nalgebra::DVector::zeros(2);
+    let mut t = 0.0f64;
+    for p in &cmd.pieces {
+        if p.t0 > t {
+            x = propagate(h, t, p.t0, &x, &|_| 0.0, LtvOptions::default());
+        }
+        let (a, b) = (t.max(p.t0), p.t1);
+        if b > a {
+            x = propagate(h, a, b, &x, &|s| p.acceleration(s), LtvOptions::default());
+        }
+        t = t.max(p.t1);
+    }
+    x.as_slice().to_vec()
 }
 
 /// The state at the end of the command by DOP853 with free step sizes: steps stop only at the
@@ -144,15 +165,20 @@ pub fn integrate_final_counted(
     if !nonlinear {
         integ.h_max = opts.dt;
     }
-    let rhs = PlantRhs {
-        plant,
-        ss,
-        nonlinear,
-    };
+    let hoisted = plant.hoisted(cmd.duration());
+    let kinks = plant.model_kinks(cmd.duration());
     let mut t = 0.0f64;
     for p in &cmd.pieces {
         for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
-            integ.advance(&rhs, piece, t0, t1, &mut y)?;
+            for (a, b) in stepper::spans(t0, t1, &kinks) {
+                let rhs = PlantRhs {
+                    plant,
+                    ss,
+                    nonlinear,
+                    hoisted: hoisted.map(|h| (h, 0.5 * (a + b))),
+                };
+                integ.advance(&rhs, piece, a, b, &mut y)?;
+            }
         }
         t = t.max(p.t1);
     }
@@ -372,6 +398,47 @@ mod tests {
         }
     }
 
+    /// A hoisting pendulum's linear end state comes from the LTV integrator, and the free-step
+    /// DOP853 on the time-aware path agrees with it (smooth and kinked hoists).
+    #[test]
+    fn hoisted_linear_end_state_matches_the_integrator() {
+        use crate::plant::PendulumPlant;
+        use crate::plant::hoist::{Hoist, HoistShape};
+        let tight = SimOptions {
+            rtol: 1e-13,
+            atol: 1e-16,
+            ..SimOptions::default()
+        };
+        for (to, shape, start, dur) in [
+            (0.6, HoistShape::Smooth, 0.0, 1.0),
+            (0.2, HoistShape::Linear, 0.2, 0.5),
+        ] {
+            let hoist = Hoist {
+                to,
+                start,
+                duration: dur,
+                shape,
+            };
+            let plant: Plant = PendulumPlant::new(0.35, 9.81, 0.02)
+                .with_hoist(Some(hoist))
+                .into();
+            let ss = plant.linear().state_space();
+            let cmd = Command::psc(&[0.4, -0.3, 0.2, 0.1], 1.3, 0.7);
+            let exact = simulate_final(&plant, &ss, &cmd, false, tight).unwrap();
+            let num = integrate_final(&plant, &ss, &cmd, false, tight).unwrap();
+            let closed = linear_final(&ss, &cmd).unwrap();
+            let scale = num.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for i in 0..2 {
+                assert!(
+                    (exact[i] - num[i]).abs() < 1e-10 * scale,
+                    "{exact:?} {num:?}"
+                );
+            }
+            // not the fixed-length closed form
+            assert!((exact[0] - closed[0]).abs() > 1e-4 * scale);
+        }
+    }
+
     /// Free steps agree with the sample-landing integration of the same command.
     #[test]
     fn free_steps_match_the_sampled_path() {
@@ -511,6 +578,7 @@ mod tests {
             plant: &plant,
             ss: &ss,
             nonlinear: true,
+            hoisted: None,
         };
         let mut integ = Stepper::<f64>::new(8, SimOptions::default());
         for k in 0..50 {

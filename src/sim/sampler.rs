@@ -17,8 +17,9 @@ fn sample_times(t_end: f64, dt: f64) -> Result<Vec<f64>, SimError> {
 
 /// Where the integrator stops: every sample, piece boundary and the end of `cmd`, sorted,
 /// stops within 1e-12 s of the one before merged into it.
-fn stops_of(cmd: &Command, samples: &[f64]) -> Vec<f64> {
+fn stops_of(cmd: &Command, samples: &[f64], kinks: &[f64]) -> Vec<f64> {
     let mut stops: Vec<f64> = samples.to_vec();
+    stops.extend_from_slice(kinks);
     for p in &cmd.pieces {
         stops.push(p.t0);
         stops.push(p.t1);
@@ -42,6 +43,8 @@ struct Sampler<'a> {
     plant: &'a Plant,
     ss: &'a StateSpace,
     nonlinear: bool,
+    /// The hoisted plant of the manoeuvre (`Plant::hoisted`), where the plant hoists.
+    hoisted: Option<crate::plant::hoist::HoistedPendulum>,
     samples: Vec<f64>,
     integ: Stepper<f64>,
     y: Vec<f64>,
@@ -57,6 +60,7 @@ impl<'a> Sampler<'a> {
         nonlinear: bool,
         opts: SimOptions,
         samples: Vec<f64>,
+        period: f64,
     ) -> Sampler<'a> {
         #[cfg(test)]
         SAMPLED_RUNS.with(|c| c.set(c.get() + 1));
@@ -65,6 +69,7 @@ impl<'a> Sampler<'a> {
             plant,
             ss,
             nonlinear,
+            hoisted: plant.hoisted(period),
             states: Vec::with_capacity(samples.len()),
             samples,
             integ: Stepper::new(dim, opts),
@@ -92,6 +97,7 @@ impl<'a> Sampler<'a> {
                     plant: self.plant,
                     ss: self.ss,
                     nonlinear: self.nonlinear,
+                    hoisted: self.hoisted.map(|h| (h, 0.5 * (t + stop))),
                 };
                 self.integ.advance(&rhs, piece, t, stop, &mut self.y)?;
                 self.t = stop;
@@ -143,8 +149,8 @@ pub fn simulate(
     opts: SimOptions,
 ) -> Result<Trajectory, SimError> {
     let samples = sample_times(cmd.duration(), opts.dt)?;
-    let stops = stops_of(cmd, &samples);
-    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples);
+    let stops = stops_of(cmd, &samples, &plant.model_kinks(cmd.duration()));
+    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples, cmd.duration());
     s.run(cmd, &stops)?;
     Ok(s.trajectory(0, s.states.len()))
 }
@@ -227,7 +233,8 @@ pub fn simulate_continued(
     opts: SimOptions,
 ) -> Result<Continued, SimError> {
     let own = sample_times(cmd.duration(), opts.dt)?;
-    let own_stops = stops_of(cmd, &own);
+    let kinks = plant.model_kinks(cmd.duration());
+    let own_stops = stops_of(cmd, &own, &kinks);
     let longer = cmd.followed_by_rest(horizon);
     let samples = match sample_times(longer.duration(), opts.dt) {
         Ok(s) => s,
@@ -238,7 +245,7 @@ pub fn simulate_continued(
             });
         }
     };
-    let stops = stops_of(&longer, &samples);
+    let stops = stops_of(&longer, &samples, &kinks);
     if !stops.starts_with(&own_stops) {
         // not one integration (never seen): simulate both, as if apart
         return Ok(Continued {
@@ -250,7 +257,7 @@ pub fn simulate_continued(
             }),
         });
     }
-    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples);
+    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples, cmd.duration());
     s.run(cmd, &own_stops)?;
     let k = s.states.len().min(own.len());
     let manoeuvre = s.trajectory(0, k);

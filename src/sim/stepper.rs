@@ -7,12 +7,19 @@ use super::tableau::{A, C, E3, E5, ERROR_TERMS, STAGE_TERMS};
 use super::{MAX_STEPS, SimError, SimOptions};
 use crate::command::Piece;
 use crate::numeric::lanes::{Lane, MAX_WIDTH};
+use crate::plant::hoist::HoistedPendulum;
 use crate::plant::{Plant, StateSpace};
 
 /// A right-hand side ẋ = f(u, x) under a forcing value u, on values of the lane type `V`.
 pub(crate) trait Rhs<V> {
     /// ẋ at the state x under the forcing value u.
     fn eval(&self, u: V, x: &[V], dx: &mut [V]);
+
+    /// ẋ at time t (a time-varying plant's); by default [`Rhs::eval`], which ignores t.
+    #[inline(always)]
+    fn eval_at(&self, _t: V, u: V, x: &[V], dx: &mut [V]) {
+        self.eval(u, x, dx)
+    }
 }
 
 /// A plant's right-hand side: Eq. 18 (`nonlinear`, where the plant has it) or the linear model.
@@ -20,6 +27,10 @@ pub(super) struct PlantRhs<'a> {
     pub(super) plant: &'a Plant,
     pub(super) ss: &'a StateSpace,
     pub(super) nonlinear: bool,
+    /// The hoisted plant of this command (`Plant::hoisted`), flown instead where present, and
+    /// a time inside the span being integrated (which holds no kink of the hoist): at the
+    /// span's ends l̇ is the limit from inside.
+    pub(super) hoisted: Option<(HoistedPendulum, f64)>,
 }
 
 impl Rhs<f64> for PlantRhs<'_> {
@@ -31,6 +42,28 @@ impl Rhs<f64> for PlantRhs<'_> {
             crate::plant::linear_rhs(self.ss, x, u, dx);
         }
     }
+
+    #[inline]
+    fn eval_at(&self, t: f64, u: f64, x: &[f64], dx: &mut [f64]) {
+        match &self.hoisted {
+            Some((h, inside)) => h.rhs(t, *inside, self.nonlinear, x, u, dx),
+            None => self.eval(u, x, dx),
+        }
+    }
+}
+
+/// [t0, t1] cut at the `kinks` inside it (stage boundaries of the integrator).
+pub(super) fn spans(t0: f64, t1: f64, kinks: &[f64]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(1 + kinks.len());
+    let mut a = t0;
+    for &k in kinks {
+        if k > a && k < t1 {
+            out.push((a, k));
+            a = k;
+        }
+    }
+    out.push((a, t1));
+    out
 }
 
 /// ü of one piece (0 outside every piece) at the times: [`Piece::acceleration`]'s arithmetic,
@@ -205,7 +238,12 @@ impl<V: Lane> Stepper<V> {
             }
         }
         let mut t = [t0; MAX_WIDTH];
-        f.eval(piece_forcing(piece, &[V::from(t0)])[0], y, &mut self.k[..n]);
+        f.eval_at(
+            V::from(t0),
+            piece_forcing(piece, &[V::from(t0)])[0],
+            y,
+            &mut self.k[..n],
+        );
         let mut active = [false; MAX_WIDTH];
         active[..w].fill(true);
         let mut last = [false; MAX_WIDTH];
@@ -258,7 +296,7 @@ impl<V: Lane> Stepper<V> {
                         &mut self.tmp
                     };
                     stage_sum::<V, $s>(y, done, h, out);
-                    f.eval(u[$s - 1], out, &mut rest[..n]);
+                    f.eval_at(times[$s - 1], u[$s - 1], out, &mut rest[..n]);
                 }};
             }
             stage!(1);

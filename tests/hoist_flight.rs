@@ -1,0 +1,271 @@
+//! The simulator flies a pendulum's hoist (issue 22 item 5): psc's nonlinear and linear runs on
+//! a hoisting pendulum against a classical RK4 written here, of
+//! l θ̈ + 2 l̇ θ̇ + 2ζ√(g/l) l θ̇ + g sin θ = ü cos θ with l(t) the quintic or the linear ramp
+//! written out below (not psc's profile); a zero-rate hoist is no hoist, bit for bit; and an
+//! exact fixed-length command flown on the hoisted pendulum leaves a residual, measured
+//! against TORB's.
+
+use psc::internals::command::{Command, Piece};
+use psc::internals::plant::hoist::{Hoist, HoistShape};
+use psc::internals::plant::{PendulumPlant, Plant};
+use psc::internals::sim::{SimOptions, integrate_final, simulate, vib_amp};
+use std::f64::consts::PI;
+
+const G: f64 = 9.81;
+
+/// l, l̇ of a hoist from l0 to l1 over [ts, ts + d] (s), outside it constant; `inside`: the
+/// RK4 span holding t lies in the window (l̇ at the span's ends is the limit from its side).
+fn length(l0: f64, l1: f64, ts: f64, d: f64, smooth: bool, t: f64, inside: bool) -> (f64, f64) {
+    let s = ((t - ts) / d).clamp(0.0, 1.0);
+    let (f, df) = if smooth {
+        (
+            10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
+            30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4),
+        )
+    } else {
+        (s, 1.0)
+    };
+    let dl = if inside { (l1 - l0) * df / d } else { 0.0 };
+    (l0 + (l1 - l0) * f, dl)
+}
+
+struct Case {
+    l0: f64,
+    l1: f64,
+    zeta: f64,
+    start: f64,
+    duration: f64,
+    smooth: bool,
+}
+
+impl Case {
+    fn plant(&self) -> Plant {
+        let shape = if self.smooth {
+            HoistShape::Smooth
+        } else {
+            HoistShape::Linear
+        };
+        let hoist = Hoist {
+            to: self.l1,
+            start: self.start,
+            duration: self.duration,
+            shape,
+        };
+        PendulumPlant::new(self.l0, G, self.zeta)
+            .with_hoist(Some(hoist))
+            .into()
+    }
+
+    /// θ̈ of the nonlinear (or linear) model at t.
+    fn accel(&self, period: f64, nonlinear: bool, t: f64, mid: f64, x: [f64; 2], u: f64) -> f64 {
+        let (ts, d) = (self.start * period, self.duration * period);
+        let inside = mid > ts && mid < ts + d;
+        let (l, dl) = length(self.l0, self.l1, ts, d, self.smooth, t, inside);
+        let c = 2.0 * self.zeta * (G / l).sqrt();
+        let (s, co) = if nonlinear {
+            (x[0].sin(), x[0].cos())
+        } else {
+            (x[0], 1.0)
+        };
+        (u * co - G * s - 2.0 * dl * x[1] - l * c * x[1]) / l
+    }
+
+    /// RK4 from rest through the command, its spans cut at the pieces and the hoist's ends.
+    fn rk4(&self, cmd: &Command, nonlinear: bool) -> [f64; 2] {
+        let period = cmd.duration();
+        let mut cuts = vec![0.0, period];
+        for p in &cmd.pieces {
+            cuts.extend([p.t0, p.t1]);
+        }
+        cuts.extend([self.start * period, (self.start + self.duration) * period]);
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        let mut x = [0.0f64; 2];
+        for w in cuts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let mid = 0.5 * (a + b);
+            let piece: Option<&Piece> = cmd.pieces.iter().find(|p| p.t0 <= mid && mid < p.t1);
+            let u = |t: f64| piece.map_or(0.0, |p| p.acceleration(t));
+            let n = ((b - a) / 2e-4).ceil().max(1.0) as usize;
+            let h = (b - a) / n as f64;
+            let f = |t: f64, x: [f64; 2]| [x[1], self.accel(period, nonlinear, t, mid, x, u(t))];
+            for k in 0..n {
+                let t = a + k as f64 * h;
+                let k1 = f(t, x);
+                let k2 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]],
+                );
+                let k3 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]],
+                );
+                let k4 = f(t + h, [x[0] + h * k3[0], x[1] + h * k3[1]]);
+                for i in 0..2 {
+                    x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+        }
+        x
+    }
+}
+
+fn tight() -> SimOptions {
+    SimOptions {
+        rtol: 1e-12,
+        atol: 1e-14,
+        ..SimOptions::default()
+    }
+}
+
+fn cases() -> Vec<Case> {
+    vec![
+        // lowering, smooth, over the whole manoeuvre
+        Case {
+            l0: 0.3,
+            l1: 0.6,
+            zeta: 0.0,
+            start: 0.0,
+            duration: 1.0,
+            smooth: true,
+        },
+        // raising, linear ramp inside the manoeuvre (two kinks), damped
+        Case {
+            l0: 0.6,
+            l1: 0.3,
+            zeta: 0.03,
+            start: 0.15,
+            duration: 0.6,
+            smooth: false,
+        },
+    ]
+}
+
+fn commands() -> Vec<Command> {
+    vec![
+        // steps (jumps of ü) with a free (ü = 0) cruise in the middle
+        Command::from_steps(&[(0.0, 1.5), (0.5, -1.5), (1.5, -1.5), (2.0, 1.5)]),
+        // a polynomial PSC
+        Command::psc(&[0.6, -0.3, 0.2, 0.1], 1.1, 0.4),
+    ]
+}
+
+/// psc's sampled run and its free-step end state match the RK4, nonlinear and linear.
+#[test]
+fn hoisted_pendulum_matches_rk4() {
+    for (ic, case) in cases().iter().enumerate() {
+        let plant = case.plant();
+        let ss = plant.linear().state_space();
+        for (jc, cmd) in commands().iter().enumerate() {
+            for nonlinear in [true, false] {
+                let want = case.rk4(cmd, nonlinear);
+                let tr = simulate(&plant, &ss, cmd, nonlinear, tight()).unwrap();
+                let free = integrate_final(&plant, &ss, cmd, nonlinear, tight()).unwrap();
+                let scale = want[0].abs().max(want[1].abs());
+                assert!(scale > 1e-2, "case {ic}, command {jc}: it swings");
+                for got in [&tr.final_state, &free] {
+                    for i in 0..2 {
+                        assert!(
+                            (got[i] - want[i]).abs() < 1e-8,
+                            "case {ic}, command {jc}, nonlinear {nonlinear}: {got:?} vs {want:?}"
+                        );
+                    }
+                }
+            }
+        }
+        // The hoist matters: a fixed pendulum ends elsewhere.
+        let fixed: Plant = PendulumPlant::new(case.l0, G, case.zeta).into();
+        let fss = fixed.linear().state_space();
+        let cmd = &commands()[0];
+        let a = integrate_final(&fixed, &fss, cmd, true, tight()).unwrap();
+        let b = integrate_final(&plant, &ss, cmd, true, tight()).unwrap();
+        assert!((a[0] - b[0]).abs() + (a[1] - b[1]).abs() > 1e-3);
+    }
+}
+
+/// A hoist to the pendulum's own length (zero rate) is no hoist, bit for bit, through the
+/// problem schema too.
+#[test]
+fn zero_rate_hoist_is_no_hoist_bit_for_bit() {
+    use psc::internals::problem::{HoistShapeSpec, HoistSpec, PlantSpec};
+    let spec = |hoist| PlantSpec::Pendulum {
+        cable_length: 0.45,
+        gravity: G,
+        damping_ratio: 0.02,
+        hoist,
+    };
+    let none = Plant::from_spec(&spec(None));
+    let zero = Plant::from_spec(&spec(Some(HoistSpec {
+        to: 0.45,
+        start: 0.1,
+        duration: 0.5,
+        shape: HoistShapeSpec::Linear,
+    })));
+    assert!(zero.is_time_invariant());
+    let ss = none.linear().state_space();
+    for cmd in commands() {
+        for nonlinear in [true, false] {
+            let a = simulate(&none, &ss, &cmd, nonlinear, tight()).unwrap();
+            let b = simulate(&zero, &ss, &cmd, nonlinear, tight()).unwrap();
+            assert_eq!(a.states, b.states);
+            assert_eq!(a.final_state, b.final_state);
+            assert_eq!(a.steps, b.steps);
+        }
+    }
+}
+
+/// An exact fixed-length command (its acceleration and deceleration each last one period
+/// 2π/ω(l₀), so the fixed pendulum ends at rest) flown on the hoisted pendulum leaves a
+/// residual: measured against TORB's of the same move (both flown on the same hoisted
+/// plant, each hoisting over its own T), and by the RK4 as the second route.
+#[test]
+fn fixed_length_command_leaves_a_residual_on_the_hoist() {
+    let case = Case {
+        l0: 0.3,
+        l1: 0.6,
+        zeta: 0.0,
+        start: 0.0,
+        duration: 1.0,
+        smooth: true,
+    };
+    let plant = case.plant();
+    let ss = plant.linear().state_space();
+    let fixed: Plant = PendulumPlant::new(case.l0, G, 0.0).into();
+    let fss = fixed.linear().state_space();
+    // d = 0.6 m at a_max = 0.9 m/s²: TORB with v_max = 0.3 m/s accelerates for 1/3 s.
+    let (a, v) = (0.9, 0.3);
+    let torb = Command::from_steps(&[(0.0, a), (v / a, -a), (0.6 / v, -a), (0.6 / v + v / a, a)]);
+    // The period-long design: the same cruise speed v, reached with a = v / P.
+    let p = 2.0 * PI / (G / case.l0).sqrt();
+    let ad = v / p;
+    let design = Command::from_steps(&[(0.0, ad), (p, -ad), (0.6 / v, -ad), (0.6 / v + p, ad)]);
+    let on_fixed = vib_amp(
+        &fixed,
+        &integrate_final(&fixed, &fss, &design, false, tight()).unwrap(),
+    );
+    let torb_fixed = vib_amp(
+        &fixed,
+        &integrate_final(&fixed, &fss, &torb, false, tight()).unwrap(),
+    );
+    assert!(
+        on_fixed < 1e-8 * torb_fixed,
+        "{on_fixed:e} vs {torb_fixed:e}"
+    );
+    let res = |cmd: &Command| {
+        let x = integrate_final(&plant, &ss, cmd, false, tight()).unwrap();
+        let y = case.rk4(cmd, false);
+        assert!((x[0] - y[0]).abs() < 1e-8 && (x[1] - y[1]).abs() < 1e-8);
+        // Eq. 25 at the end length: ω(l_end) weights the rate.
+        let w = (G / case.l1).sqrt();
+        assert!((vib_amp(&plant, &x) - x[0].hypot(x[1] / w)).abs() < 1e-14);
+        x[0].hypot(x[1] / w)
+    };
+    let (r_design, r_torb) = (res(&design), res(&torb));
+    let ratio = r_design / r_torb;
+    eprintln!(
+        "fixed-length design on the hoist: {r_design:e} rad, TORB {r_torb:e} rad, {:.3} %",
+        100.0 * ratio
+    );
+    // About 22 % of TORB's (the RK4 above checks both end states to 1e-8).
+    assert!((0.1..0.4).contains(&ratio), "{ratio:e}");
+}
