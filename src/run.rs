@@ -57,9 +57,12 @@ fn metrics_and_response(
 
 /// Builds the design plant of a validated problem and checks its physics and scales.
 pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, InputError> {
-    let plant = Plant::from_spec(&problem.plant);
+    // A hoisting plant: designs (and the baselines' shapers) at l(0), flown with TORB on the
+    // hoisted simulation plant (issue 22's `"hoist": "start"`).
+    let flown = Plant::from_spec(&problem.plant);
+    let plant = flown.at_start_length();
     crate::bounds::check_scales(problem, &plant)?;
-    let sim_plant = plant.simulation_plant(&problem.simulation);
+    let sim_plant = flown.simulation_plant(&problem.simulation);
     crate::bounds::check_scales(problem, &sim_plant).map_err(|e| {
         InputError::new(
             format!("simulation (its plant: {})", e.path),

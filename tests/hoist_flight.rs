@@ -269,3 +269,50 @@ fn fixed_length_command_leaves_a_residual_on_the_hoist() {
     // About 22 % of TORB's (the RK4 above checks both end states to 1e-8).
     assert!((0.1..0.4).contains(&ratio), "{ratio:e}");
 }
+
+/// End to end: on a problem whose pendulum lowers from 0.3 m to 0.6 m, the designs are made at
+/// l(0) (exact there: their check passes) and flown with TORB on the hoist; the reported Vib%
+/// is the RK4's nonlinear residual of each (over its own T) relative to TORB's, ω at l_end.
+#[test]
+fn designs_at_the_start_length_fly_on_the_hoist() {
+    use psc::internals::problem::load_problem;
+    use psc::internals::result::DesignStatus;
+    use psc::internals::run::run_problem;
+    let text = r#"{ "name": "hoist-flight",
+      "plant": {"kind": "pendulum", "cable_length": 0.3, "hoist": {"to": 0.6}},
+      "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+      "designs": [{"label": "unsmooth", "smoothness": "unsmooth", "tau": "min"},
+                  {"label": "smooth", "smoothness": "smooth", "tau": "min"}] }"#;
+    let problem = load_problem(text).unwrap();
+    let r = run_problem(&problem).unwrap();
+    let case = Case {
+        l0: 0.3,
+        l1: 0.6,
+        zeta: 0.0,
+        start: 0.0,
+        duration: 1.0,
+        smooth: true,
+    };
+    let w_end = (G / case.l1).sqrt();
+    let amp = |x: [f64; 2]| x[0].hypot(x[1] / w_end);
+    let torb = psc::internals::command::torb(&problem.limits);
+    let torb_nl = amp(case.rk4(&torb, true));
+    for d in &r.designs {
+        assert_eq!(d.status, DesignStatus::Ok, "{}: {:?}", d.label, d.reason);
+        let c = d.basis_coefficients.as_ref().unwrap();
+        let cmd = Command::psc(c, d.tau.unwrap(), d.cruise_time.unwrap());
+        let pct = 100.0 * amp(case.rk4(&cmd, true)) / torb_nl;
+        let reported = d.metrics.as_ref().unwrap().vib_pct_of_torb;
+        eprintln!(
+            "{}: Vib% on the hoist {pct:.6} here, {reported:.6} reported",
+            d.label
+        );
+        assert!(
+            (pct - reported).abs() < 1e-5 * pct,
+            "{}: {pct} vs {reported}",
+            d.label
+        );
+        // A fixed-length design leaves a real residual on the hoist (≈ 26 % of TORB's).
+        assert!(pct > 5.0 && pct < 60.0, "{}: {pct}", d.label);
+    }
+}

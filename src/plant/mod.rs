@@ -119,6 +119,12 @@ pub trait PlantKind: Clone + Into<Plant> {
         None
     }
 
+    /// The plant designs are made on: a hoisting plant's at its length l(0), without the
+    /// hoist (the design field `"hoist": "start"` of issue 22); every other plant itself.
+    fn at_start_length(&self) -> Plant {
+        self.clone().into()
+    }
+
     /// The simulated plant: this one with `simulation.modes` / `damping_ratio` applied where
     /// the kind has them.
     fn simulation_plant(&self, _sim: &SimulationSpec) -> Plant {
@@ -384,6 +390,11 @@ impl Plant {
     /// Whether the model is the same at every t ([`PlantKind::is_time_invariant`]).
     pub fn is_time_invariant(&self) -> bool {
         each_kind!(self, p => p.is_time_invariant())
+    }
+
+    /// The plant at its start length, without a hoist ([`PlantKind::at_start_length`]).
+    pub fn at_start_length(&self) -> Plant {
+        each_kind!(self, p => p.at_start_length())
     }
 
     /// The hoisted plant of a command of duration `duration` ([`PlantKind::hoisted`]).

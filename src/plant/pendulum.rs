@@ -99,6 +99,10 @@ impl PlantKind for PendulumPlant {
         .ok()
     }
 
+    fn at_start_length(&self) -> Plant {
+        self.clone().with_hoist(None).into()
+    }
+
     fn model_kinks(&self, duration: f64) -> Vec<f64> {
         self.hoisted(duration)
             .map_or_else(Vec::new, |h| h.hoist.kinks())

@@ -18,6 +18,8 @@ pub(super) struct PlantInfo {
     pub(super) tank: Option<(f64, f64)>,
     /// Coordinates / modes of the design plant (N).
     pub(super) coordinates: usize,
+    /// Whether the plant flies a hoist that changes its length.
+    pub(super) hoists: bool,
 }
 
 impl PlantInfo {
@@ -112,6 +114,7 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
                 kind: "suspended_tank",
                 tank: Some((depth, height)),
                 coordinates: modes + 1,
+                hoists: false,
             })
         }
         PlantSpec::Matrices { m, c, k, b } => {
@@ -145,6 +148,7 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
                 kind: "matrices",
                 tank: None,
                 coordinates: n,
+                hoists: false,
             })
         }
         PlantSpec::Modal {
@@ -177,6 +181,7 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
                 kind: "modal",
                 tank: None,
                 coordinates: n,
+                hoists: false,
             })
         }
         PlantSpec::Pendulum {
@@ -190,12 +195,12 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
             check_in("plant.damping_ratio", *damping_ratio, FRACTION)?;
             if let Some(h) = hoist {
                 validate_hoist(h)?;
-                wired_hoist(h, *cable_length)?;
             }
             Ok(PlantInfo {
                 kind: "pendulum",
                 tank: None,
                 coordinates: 1,
+                hoists: hoist.is_some_and(|h| h.to != *cable_length),
             })
         }
     }
@@ -233,8 +238,9 @@ fn wired_hoist(h: &HoistSpec, from: f64) -> Check {
         "plant.hoist.to",
         num(h.to),
         format!(
-            "must equal plant.cable_length ({}) for now: a hoist that changes the length is \
-             not yet wired into the plant and the simulator (issue 22)",
+            "must equal plant.cable_length ({}) for now: the simulator flies a pendulum's hoist, \
+             but the suspended tank's (HoistedTank) is not yet wired into its plant and the \
+             simulator (issue 22)",
             num(from)
         ),
     )
