@@ -110,6 +110,18 @@ impl Case {
     }
 }
 
+/// 0.3 m → 0.6 m, smooth, over the whole manoeuvre, undamped.
+fn lowering() -> Case {
+    Case {
+        l0: 0.3,
+        l1: 0.6,
+        zeta: 0.0,
+        start: 0.0,
+        duration: 1.0,
+        smooth: true,
+    }
+}
+
 fn tight() -> SimOptions {
     SimOptions {
         rtol: 1e-12,
@@ -120,15 +132,7 @@ fn tight() -> SimOptions {
 
 fn cases() -> Vec<Case> {
     vec![
-        // lowering, smooth, over the whole manoeuvre
-        Case {
-            l0: 0.3,
-            l1: 0.6,
-            zeta: 0.0,
-            start: 0.0,
-            duration: 1.0,
-            smooth: true,
-        },
+        lowering(),
         // raising, linear ramp inside the manoeuvre (two kinks), damped
         Case {
             l0: 0.6,
@@ -220,14 +224,7 @@ fn zero_rate_hoist_is_no_hoist_bit_for_bit() {
 /// plant, each hoisting over its own T), and by the RK4 as the second route.
 #[test]
 fn fixed_length_command_leaves_a_residual_on_the_hoist() {
-    let case = Case {
-        l0: 0.3,
-        l1: 0.6,
-        zeta: 0.0,
-        start: 0.0,
-        duration: 1.0,
-        smooth: true,
-    };
+    let case = lowering();
     let plant = case.plant();
     let ss = plant.linear().state_space();
     let fixed: Plant = PendulumPlant::new(case.l0, G, 0.0).into();
@@ -285,14 +282,7 @@ fn designs_at_the_start_length_fly_on_the_hoist() {
                   {"label": "smooth", "smoothness": "smooth", "tau": "min"}] }"#;
     let problem = load_problem(text).unwrap();
     let r = run_problem(&problem).unwrap();
-    let case = Case {
-        l0: 0.3,
-        l1: 0.6,
-        zeta: 0.0,
-        start: 0.0,
-        duration: 1.0,
-        smooth: true,
-    };
+    let case = lowering();
     let w_end = (G / case.l1).sqrt();
     let amp = |x: [f64; 2]| x[0].hypot(x[1] / w_end);
     let torb = psc::internals::command::torb(&problem.limits);
