@@ -113,6 +113,18 @@ pub trait PlantKind: Clone + Into<Plant> {
         true
     }
 
+    /// The time-varying plant a command of duration `duration` flies, where the plant hoists
+    /// and the simulator can fly it (the pendulum so far); `None`: time-invariant.
+    fn hoisted(&self, _duration: f64) -> Option<hoist::HoistedPendulum> {
+        None
+    }
+
+    /// The plant designs are made on: a hoisting plant's at its length l(0), without the
+    /// hoist (the design field `"hoist": "start"` of issue 22); every other plant itself.
+    fn at_start_length(&self) -> Plant {
+        self.clone().into()
+    }
+
     /// The simulated plant: this one with `simulation.modes` / `damping_ratio` applied where
     /// the kind has them.
     fn simulation_plant(&self, _sim: &SimulationSpec) -> Plant {
@@ -334,8 +346,10 @@ impl Plant {
                 cable_length,
                 gravity,
                 damping_ratio,
-                hoist: _,
-            } => PendulumPlant::new(*cable_length, *gravity, *damping_ratio).into(),
+                hoist,
+            } => PendulumPlant::new(*cable_length, *gravity, *damping_ratio)
+                .with_hoist(hoist.as_ref().map(hoist::Hoist::from_spec))
+                .into(),
         }
     }
 
@@ -376,6 +390,16 @@ impl Plant {
     /// Whether the model is the same at every t ([`PlantKind::is_time_invariant`]).
     pub fn is_time_invariant(&self) -> bool {
         each_kind!(self, p => p.is_time_invariant())
+    }
+
+    /// The plant at its start length, without a hoist ([`PlantKind::at_start_length`]).
+    pub fn at_start_length(&self) -> Plant {
+        each_kind!(self, p => p.at_start_length())
+    }
+
+    /// The hoisted plant of a command of duration `duration` ([`PlantKind::hoisted`]).
+    pub fn hoisted(&self, duration: f64) -> Option<hoist::HoistedPendulum> {
+        each_kind!(self, p => p.hoisted(duration))
     }
 
     /// Number of coordinates N.
