@@ -304,12 +304,12 @@ impl HoistedPendulum {
         2.0 * self.damping_ratio * self.frequency(t)
     }
 
-    /// The nonlinear model l θ̈ + 2 l̇ θ̇ + l c θ̇ + g sin θ = ü cos θ: dx = [θ̇, θ̈].
+    /// The nonlinear model l θ̈ + 2 l̇ θ̇ + l c θ̇ + g sin θ = ü cos θ: dx = [θ̇, θ̈] ([`Self::rhs`]
+    /// at t, l(t) from the profile's piece that holds t).
     pub fn nonlinear_rhs(&self, t: f64, x: &[f64; 2], acc: f64) -> [f64; 2] {
-        let (l, dl, _) = self.hoist.state(t);
-        let (s, c) = x[0].sin_cos();
-        let ddth = (acc * c - self.gravity * s - 2.0 * dl * x[1]) / l - self.damping(t) * x[1];
-        [x[1], ddth]
+        let mut dx = [0.0; 2];
+        self.rhs(t, t, true, x, acc, &mut dx);
+        dx
     }
 }
 
@@ -320,8 +320,10 @@ impl HoistedPendulum {
     /// for the simulator.
     pub fn rhs(&self, t: f64, inside: f64, nonlinear: bool, x: &[f64], acc: f64, dx: &mut [f64]) {
         let (l, dl, _) = self.hoist.state_on(t, inside);
+        // fdlibm's kernels, as the fixed-length pendulum and the tank: the digits of a swing
+        // angle do not depend on the platform's libm.
         let (s, c) = if nonlinear {
-            x[0].sin_cos()
+            crate::numeric::sin_cos(x[0])
         } else {
             (x[0], 1.0)
         };
