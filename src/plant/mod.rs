@@ -125,6 +125,12 @@ pub trait PlantKind: Clone + Into<Plant> {
         self.clone().into()
     }
 
+    /// The plant at the hoist's mean length l̄ = (l₀ + l_end)/2, without the hoist (the design
+    /// field `"hoist": "mean"` of issue 22); every plant that does not hoist itself.
+    fn at_mean_length(&self) -> Plant {
+        self.clone().into()
+    }
+
     /// The simulated plant: this one with `simulation.modes` / `damping_ratio` applied where
     /// the kind has them.
     fn simulation_plant(&self, _sim: &SimulationSpec) -> Plant {
@@ -395,6 +401,11 @@ impl Plant {
     /// The plant at its start length, without a hoist ([`PlantKind::at_start_length`]).
     pub fn at_start_length(&self) -> Plant {
         each_kind!(self, p => p.at_start_length())
+    }
+
+    /// The plant at the hoist's mean length, without a hoist ([`PlantKind::at_mean_length`]).
+    pub fn at_mean_length(&self) -> Plant {
+        each_kind!(self, p => p.at_mean_length())
     }
 
     /// The hoisted plant of a command of duration `duration` ([`PlantKind::hoisted`]).

@@ -103,6 +103,18 @@ impl PlantKind for PendulumPlant {
         self.clone().with_hoist(None).into()
     }
 
+    fn at_mean_length(&self) -> Plant {
+        match &self.hoist {
+            Some(h) => PendulumPlant::new(
+                0.5 * (self.cable_length + h.to),
+                self.gravity,
+                self.damping_ratio,
+            )
+            .into(),
+            None => self.clone().into(),
+        }
+    }
+
     fn model_kinks(&self, duration: f64) -> Vec<f64> {
         self.hoisted(duration)
             .map_or_else(Vec::new, |h| h.hoist.kinks())
