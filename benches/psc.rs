@@ -80,6 +80,7 @@ fn exact_design(c: &mut Criterion) {
                 degree,
                 smoothness,
                 limits: &setup.problem.limits,
+                stage: psc::internals::design::Stage::Acceleration,
             };
             eprintln!(
                 "exact_design n={modes} {name}: tau = {} s, {} coefficients",

@@ -8,7 +8,7 @@ use crate::command::{Command, basis};
 use crate::design::DesignSolution;
 use crate::design::program::SolverReport;
 use crate::problem::{DesignSpec, ObjectiveSpec, Smoothness};
-use crate::result::{
+use crate::result::{StageOut, 
     BaselineResult, CheckOut, DesignResult, DesignStatus, FrontierFamily, FrontierOut,
     FrontierPoint, MetricsOut, PlantSummary, ProblemResult, SimulationSummary, SolverOut,
 };
@@ -91,6 +91,8 @@ pub struct SolvedDesign {
     pub basis: Basis,
     /// Coefficients m + 1.
     pub coefficient_count: usize,
+    /// On a hoisting plant, what the design is made for (`aware`, `start` or `mean`).
+    pub hoist: Option<crate::problem::HoistDesign>,
     /// `ok`, `infeasible` or `check_failed`.
     pub status: DesignStatus,
     /// Why it is infeasible or failed its check.
@@ -142,8 +144,17 @@ impl SolvedDesign {
             coefficients: sol.map(|s| basis::to_monomial_seconds(&s.coefficients, s.tau)),
             basis: self.basis.name().into(),
             basis_coefficients: sol.map(|s| s.coefficients.clone()),
+            hoist: self.hoist.map(|h| h.name().to_string()),
+            deceleration: sol.and_then(|s| s.deceleration.as_deref()).map(|d| StageOut {
+                coefficients: basis::to_monomial_seconds(&d.coefficients, d.tau),
+                basis_coefficients: d.coefficients.clone(),
+                max_abs_acceleration: d.max_abs_acceleration,
+                max_abs_jerk: crate::design::max_abs_jerk(&d.coefficients, d.tau).0,
+                row_residual: d.row_residual,
+                objective_value: d.objective_value,
+            }),
             max_abs_acceleration: sol.map(|s| s.max_abs_acceleration),
-            max_abs_jerk: sol.map(|s| crate::design::max_abs_jerk(&s.coefficients, s.tau).0),
+            max_abs_jerk: sol.map(|s| s.max_abs_jerk().0),
             jerk_steps: c.is_some() && self.smoothness() == Smoothness::Unsmooth,
             acceleration_bound: sol.map(|s| s.bound_assurance.clone()),
             linear_residual: c.map(|c| c.linear_residual),

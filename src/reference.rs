@@ -153,6 +153,39 @@ pub struct Setup {
     pub torb_linear: Reference,
     /// The problem's baselines, typed (`run::prepare` parses them).
     pub baselines: Vec<Baseline>,
+    /// On a hoisting plant, the design plants of `"hoist": "mean"` and `"aware"` (in that
+    /// order) with TORB's references there; `plant` above is `"start"`'s.
+    pub hoisting: Option<Box<[DesignPlant; 2]>>,
+}
+
+/// A plant designs are made on, with TORB's references there (the design-plant checks).
+#[derive(Debug, Clone)]
+pub struct DesignPlant {
+    /// The plant.
+    pub plant: Plant,
+    /// Its state space (at rest).
+    pub ss: StateSpace,
+    /// Nonlinear TORB's Vib% reference on it.
+    pub torb_vib: Reference,
+    /// TORB's linear residual reference on it.
+    pub torb_linear: Reference,
+    /// Whether it is the simulation plant (its nonlinear check is then the metrics').
+    pub is_sim: bool,
+}
+
+/// The design plant of a design spec and its references ([`Setup::design_plant`]).
+#[derive(Debug, Clone, Copy)]
+pub struct DesignPlantRef<'a> {
+    /// The plant.
+    pub plant: &'a Plant,
+    /// Its state space.
+    pub ss: &'a StateSpace,
+    /// Nonlinear TORB's Vib% reference on it.
+    pub torb_vib: Reference,
+    /// TORB's linear residual reference on it.
+    pub torb_linear: Reference,
+    /// Whether it is the simulation plant.
+    pub is_sim: bool,
 }
 
 /// One baseline, typed: a shaper designed on chosen coupled modes.
@@ -231,7 +264,76 @@ impl Setup {
             torb_linear_residual,
             torb_linear,
             baselines,
+            hoisting: None,
         })
+    }
+
+    /// This setup for the hoisting plant `flown` (the problem's plant with its hoist, design
+    /// modes): the design plants of `"hoist": "mean"` and `"aware"` and TORB's references on
+    /// them. Unchanged where `flown` does not hoist.
+    pub fn with_hoisting(mut self, flown: &Plant) -> Result<Setup, SimError> {
+        if flown.is_time_invariant() {
+            return Ok(self);
+        }
+        let a_max = self.problem.limits.max_acceleration;
+        let design_plant = |plant: Plant| -> Result<DesignPlant, SimError> {
+            let ss = plant.linear().state_space();
+            let torb_vib = torb_reference(
+                &plant,
+                &ss,
+                &self.torb_cmd,
+                true,
+                self.opts,
+                self.amplitude,
+                a_max,
+            )?;
+            let residual = max_abs(&sim::simulate_final(
+                &plant,
+                &ss,
+                &self.torb_cmd,
+                false,
+                self.opts,
+            )?);
+            let torb_linear = Reference::choose(residual, max_abs(&step_state(&plant, a_max)));
+            let is_sim = plant.key() == self.sim_plant.key();
+            Ok(DesignPlant {
+                plant,
+                ss,
+                torb_vib,
+                torb_linear,
+                is_sim,
+            })
+        };
+        let mean = design_plant(flown.at_mean_length())?;
+        let aware = design_plant(flown.clone())?;
+        self.hoisting = Some(Box::new([mean, aware]));
+        Ok(self)
+    }
+
+    /// The plant `spec` is designed on, with TORB's references there: the setup's plant, or
+    /// on a hoisting plant the one its `hoist` names (default `aware`).
+    pub fn design_plant(&self, spec: &crate::problem::DesignSpec) -> DesignPlantRef<'_> {
+        use crate::problem::HoistDesign;
+        fn at(d: &DesignPlant) -> DesignPlantRef<'_> {
+            DesignPlantRef {
+                plant: &d.plant,
+                ss: &d.ss,
+                torb_vib: d.torb_vib,
+                torb_linear: d.torb_linear,
+                is_sim: d.is_sim,
+            }
+        }
+        match (&self.hoisting, spec.hoist.unwrap_or_default()) {
+            (Some(h), HoistDesign::Mean) => at(&h[0]),
+            (Some(h), HoistDesign::Aware) => at(&h[1]),
+            _ => DesignPlantRef {
+                plant: &self.plant,
+                ss: &self.ss,
+                torb_vib: self.torb_vib_design,
+                torb_linear: self.torb_linear,
+                is_sim: self.sim_is_design,
+            },
+        }
     }
 
     /// The nonlinear simulation of a command on the simulation plant.

@@ -256,6 +256,25 @@ pub struct TauSearchOut {
     pub bisections: Option<usize>,
 }
 
+/// The deceleration stage of a hoist-aware design (`designs[i].deceleration`).
+#[derive(Debug, Clone, Serialize)]
+pub struct StageOut {
+    /// Monomial coefficients a_k of ü_d in t' = t − (T − τ) in seconds (output only; flown as
+    /// −ü_d).
+    pub coefficients: Vec<f64>,
+    /// Legendre coefficients c_k of ü_d(s), s = t'/τ (m/s²).
+    pub basis_coefficients: Vec<f64>,
+    /// Exact max |ü| over the stage (m/s²).
+    pub max_abs_acceleration: f64,
+    /// Exact max |u⃛| over the stage (m/s³).
+    pub max_abs_jerk: f64,
+    /// Largest |E c − f| of its scaled equality rows (distance row included).
+    pub row_residual: f64,
+    /// The objective's measure on this stage.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objective_value: Option<f64>,
+}
+
 /// One designed command and everything known about it.
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignResult {
@@ -299,6 +318,14 @@ pub struct DesignResult {
     /// Legendre coefficients of ü(s), s = t/τ: the full-precision design.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub basis_coefficients: Option<Vec<f64>>,
+    /// On a hoisting plant, what the design is made for: `aware` (exact for l(t), two
+    /// stages), `start` (exact at l(0)) or `mean` (exact at (l₀ + l_end)/2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hoist: Option<String>,
+    /// A hoist-aware design's deceleration stage, with its own coefficients (one more than
+    /// the acceleration stage's): ü = −Σ c_k P̃_k((t − T + τ)/τ) on [T − τ, T].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deceleration: Option<StageOut>,
     /// Exact max |ü| (m/s²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_abs_acceleration: Option<f64>,

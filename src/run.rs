@@ -79,7 +79,7 @@ pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, Error> {
         .enumerate()
         .map(|(i, b)| baseline_plan(&plant, i, b, n))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(Setup::new(problem, plant, sim_plant, baselines)?)
+    Ok(Setup::new(problem, plant, sim_plant, baselines)?.with_hoisting(&flown)?)
 }
 
 /// Types `baselines[i]` on a plant of `n` coupled modes: the shaper exists at every chosen
@@ -414,6 +414,10 @@ fn unsolved(
         objective: DesignObjective::of(spec),
         basis: Basis::Legendre,
         coefficient_count: design_degree(&setup.plant, spec) + 1,
+        hoist: setup
+            .hoisting
+            .as_ref()
+            .map(|_| spec.hoist.unwrap_or_default()),
         status: DesignStatus::Ok,
         reason: None,
         search,
@@ -440,33 +444,31 @@ pub(crate) const DISTANCE_RTOL: f64 = 1e-9;
 /// ends (quadrature).
 fn check_design(
     setup: &Setup,
+    spec: &crate::problem::DesignSpec,
     cmd: &Command,
     metrics: &MetricsOut,
 ) -> Result<(CheckOut, f64), SimError> {
+    let dp = setup.design_plant(spec);
     // Integrated, not the closed form: the closed form goes through the same residual rows as
     // the design, and this check is meant to be the independent route.
     let lin_res = max_abs(&crate::sim::integrate_final(
-        &setup.plant,
-        &setup.ss,
-        cmd,
-        false,
-        setup.opts,
+        dp.plant, dp.ss, cmd, false, setup.opts,
     )?);
-    let nl_design = if setup.sim_is_design {
+    let nl_design = if dp.is_sim {
         metrics.vib_amp
     } else {
         setup.amplitude.measure(
-            &setup.plant,
-            &crate::sim::simulate_final(&setup.plant, &setup.ss, cmd, true, setup.opts)?,
+            dp.plant,
+            &crate::sim::simulate_final(dp.plant, dp.ss, cmd, true, setup.opts)?,
         )
     };
     let check = &setup.problem.check;
     let max_vib = check.max_vib_pct.unwrap_or(DEFAULT_CHECK_VIB_PCT);
     let max_lin = check.max_linear_residual.unwrap_or(DEFAULT_CHECK_LINEAR);
-    let lin_rel = lin_res / setup.torb_linear.amplitude;
-    let nl_pct = setup.torb_vib_design.pct(nl_design);
-    let step = setup.torb_linear.kind == ReferenceKind::Step
-        || setup.torb_vib_design.kind == ReferenceKind::Step;
+    let lin_rel = lin_res / dp.torb_linear.amplitude;
+    let nl_pct = dp.torb_vib.pct(nl_design);
+    let step =
+        dp.torb_linear.kind == ReferenceKind::Step || dp.torb_vib.kind == ReferenceKind::Step;
     let end = end_check(cmd, &setup.problem.limits);
     let distance_ok = end.distance_error_m.abs() <= DISTANCE_RTOL * setup.problem.limits.distance;
     Ok((
@@ -522,7 +524,7 @@ fn pending(setup: &Setup, mut design: SolvedDesign, outcome: DesignOutcome) -> P
         }
     };
     let v_f = setup.problem.limits.max_velocity;
-    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
+    let cmd = sol.command(v_f);
     Pending {
         design,
         solved: Some((sol, cmd)),
@@ -544,7 +546,7 @@ fn finish_design(
         Some(h) => metrics_and_response(setup, &cmd, h).map(|(m, c)| (m, Some(c)))?,
         None => (metrics(setup, &cmd)?, None),
     };
-    let (check, lin_res) = check_design(setup, &cmd, &metrics)?;
+    let (check, lin_res) = check_design(setup, &design.spec, &cmd, &metrics)?;
     if !check.passed {
         let d = setup.problem.limits.distance;
         let distance = if check.end.distance_error_m.abs() > DISTANCE_RTOL * d {

@@ -3,7 +3,6 @@
 //! feasibility), the feasible range (`scan`), and the shortest τ whose robustness band reaches
 //! `width_target`.
 
-use crate::command::Command;
 use crate::design::{
     self, DesignContext, DesignOutcome, InfeasibleKind, objective_from_spec, rows,
 };
@@ -133,7 +132,7 @@ impl WidthTarget {
             DesignOutcome::Ok(sol) => sol,
             other => return other,
         };
-        let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(v_f));
+        let cmd = sol.command(v_f);
         // Only the band: grown from nominal, stopped at its edges.
         let w = match self.plan.band(0, &cmd) {
             Ok((w, _, _)) => w,
@@ -307,13 +306,15 @@ fn solve_with(
             solver: None,
         };
     }
+    let dp = setup.design_plant(spec);
     let ctx = DesignContext {
-        plant: &setup.plant,
-        ss: &setup.ss,
+        plant: dp.plant,
+        ss: dp.ss,
         tau,
-        degree: design_degree(&setup.plant, spec),
+        degree: design_degree(dp.plant, spec),
         smoothness: spec.smoothness,
         limits: &setup.problem.limits,
+        stage: crate::design::Stage::Acceleration,
     };
     design::solve_at(&ctx, objective)
 }
@@ -551,7 +552,7 @@ where
     }
     let a_max = limits.max_acceleration;
     let jerk_active = limits.max_jerk.is_some_and(|j| {
-        design::max_abs_jerk(&best.coefficients, best.tau).0 >= j * (1.0 - ACTIVE_ACCEL_RTOL)
+        best.max_abs_jerk().0 >= j * (1.0 - ACTIVE_ACCEL_RTOL)
     });
     let active_constraint = if best.max_abs_acceleration >= a_max * (1.0 - ACTIVE_ACCEL_RTOL) {
         "max_acceleration".to_string()

@@ -60,6 +60,7 @@ fn check(
         degree,
         smoothness: sm,
         limits: lim,
+        stage: psc::internals::design::Stage::Acceleration,
     };
     match solve_at(&ctx, &Energy { jerk: false }) {
         DesignOutcome::Ok(sol) => {
@@ -195,7 +196,7 @@ proptest! {
         let sm = Smoothness::Smooth;
         let ss = plant.linear().state_space();
         let m0 = rows::minimal_coefficients(plant.coordinates(), sm) - 1;
-        let ctx0 = DesignContext { plant: &plant, ss: &ss, tau, degree: m0, smoothness: sm, limits: &lim };
+        let ctx0 = DesignContext { plant: &plant, ss: &ss, tau, degree: m0, smoothness: sm, limits: &lim, stage: psc::internals::design::Stage::Acceleration };
         let DesignOutcome::Ok(minimal) = solve_at(&ctx0, &Energy { jerk: false }) else {
             return Ok(()); // no minimal design at this τ: nothing to compare
         };

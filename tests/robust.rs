@@ -60,6 +60,7 @@ fn ctx(setup: &Setup, tau: f64, degree: usize) -> DesignContext<'_> {
         degree,
         smoothness: Smoothness::Smooth,
         limits: &setup.problem.limits,
+        stage: psc::internals::design::Stage::Acceleration,
     }
 }
 

@@ -60,6 +60,7 @@ fn solve(problem: &Problem, spec: &DesignSpec, options: &SolveOptions) -> Design
             degree,
             smoothness: spec.smoothness,
             limits,
+            stage: psc::internals::design::Stage::Acceleration,
         };
         design::solve_at_with(&ctx, objective.as_ref(), options)
     };

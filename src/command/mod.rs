@@ -83,7 +83,15 @@ impl Command {
     /// assert!((cmd.position_at(&[2.5])[0] - 0.6).abs() < 1e-15);
     /// ```
     pub fn psc(coefficients: &[f64], tau: f64, cruise_time: f64) -> Command {
-        let poly = |sign: f64| Shape::Polynomial {
+        Command::stages(coefficients, coefficients, tau, cruise_time)
+    }
+
+    /// A rest-to-rest manoeuvre whose stages have their own coefficients: ü_a on [0, τ], the
+    /// cruise of t_c, and −ü_d on [τ + t_c, 2τ + t_c] (a hoist-aware design; it moves d where
+    /// the first moments of ü_a and ü_d agree, the design's distance row). [`Command::psc`]
+    /// is ü_a = ü_d.
+    pub fn stages(accel: &[f64], decel: &[f64], tau: f64, cruise_time: f64) -> Command {
+        let poly = |coefficients: &[f64], sign: f64| Shape::Polynomial {
             coefficients: coefficients.to_vec(),
             tau,
             sign,
@@ -91,7 +99,7 @@ impl Command {
         let mut pieces = vec![Piece {
             t0: 0.0,
             t1: tau,
-            shape: poly(1.0),
+            shape: poly(accel, 1.0),
         }];
         if cruise_time > 0.0 {
             pieces.push(Piece {
@@ -103,7 +111,7 @@ impl Command {
         pieces.push(Piece {
             t0: tau + cruise_time,
             t1: 2.0 * tau + cruise_time,
-            shape: poly(-1.0),
+            shape: poly(decel, -1.0),
         });
         Command { pieces }
     }

@@ -26,7 +26,23 @@ pub const ACCEL_TOLERANCE: f64 = 1e-9;
 /// the final, exactly checked maximum over a_max.
 const ACCEL_MARGIN: f64 = 1e-8;
 
+/// Which stage of the manoeuvre a design context is for (issue 22 item 4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stage {
+    /// The acceleration stage [0, τ]. On a time-invariant plant the deceleration stage is −ü
+    /// of the same coefficients, so this is the whole design.
+    Acceleration,
+    /// The deceleration stage [T − τ, T] of a hoist-aware design, flown as −ü_d with its own
+    /// coefficients (one more than the acceleration stage's): its first moment is held to the
+    /// acceleration stage's distance s_a (m), so that s_a + s_d = v_f τ and T = τ + d/v_f.
+    Deceleration {
+        /// s_a of the acceleration stage (m).
+        accel_distance: f64,
+    },
+}
+
 /// Everything an objective may need to add rows to the program.
+#[derive(Clone, Copy)]
 pub struct DesignContext<'a> {
     /// The design plant.
     pub plant: &'a Plant,
@@ -40,6 +56,64 @@ pub struct DesignContext<'a> {
     pub smoothness: Smoothness,
     /// Distance, v_f and a_max.
     pub limits: &'a Limits,
+    /// The stage designed: the acceleration stage, or a hoist-aware design's deceleration.
+    pub stage: Stage,
+}
+
+impl DesignContext<'_> {
+    /// T = 2τ + t_c = τ + d/v_f, as the command's pieces end (the hoist's period).
+    pub fn manoeuvre_time(&self) -> f64 {
+        let cruise = cruise_distance(self.tau, self.limits).unwrap_or(0.0);
+        2.0 * self.tau + cruise / self.limits.max_velocity
+    }
+
+    /// Where the stage starts in the manoeuvre (s): 0, or T − τ for the deceleration.
+    pub fn stage_start(&self) -> f64 {
+        match self.stage {
+            Stage::Acceleration => 0.0,
+            Stage::Deceleration { .. } => self.manoeuvre_time() - self.tau,
+        }
+    }
+
+    /// Whether the design plant hoists: the design is then made for l(t), stage by stage.
+    pub fn hoist_aware(&self) -> bool {
+        !self.plant.is_time_invariant()
+    }
+
+    /// The residual rows (2N × (m + 1)) of `plant` after `span` s from the stage's start, for
+    /// ü = P̃_k(t'/span), t' the time in the stage, from rest: the exact Eq.-20 rows
+    /// ([`rows::residual_rows`]) on a time-invariant plant, the adjoint rows of its LTV model
+    /// over its own l(t) on a hoisting one ([`ltv_rows::stage_rows`]). The one route every
+    /// objective's perturbed plants take, so each sees the hoist the design sees.
+    pub fn stage_rows_of(&self, plant: &Plant, span: f64, m: usize) -> DMatrix<f64> {
+        match plant.hoisted(self.manoeuvre_time()) {
+            Some(h) => {
+                let t0 = self.stage_start();
+                ltv_rows::stage_rows(&h, t0, t0 + span, m)
+            }
+            None => rows::residual_rows(&plant.linear().state_space(), span, m),
+        }
+    }
+
+    /// The exact rows of this stage: Eq. 20–23 on the design plant, with the hoist-aware
+    /// rows of the LTV model where it hoists, and for a deceleration stage the distance row
+    /// ∫₀¹ (1 − s) ü_d ds = s_a/τ² (s_a + s_d = v_f τ).
+    pub fn exact_rows(&self) -> rows::ExactRows {
+        let v_f = self.limits.max_velocity;
+        if !self.hoist_aware() {
+            return rows::exact_rows(self.ss, self.tau, self.smoothness, self.degree, v_f);
+        }
+        let residual = self.stage_rows_of(self.plant, self.tau, self.degree);
+        let mut r = rows::exact_rows_from(residual, self.tau, self.smoothness, self.degree, v_f);
+        if let Stage::Deceleration { accel_distance } = self.stage {
+            let k = r.matrix.nrows();
+            r.matrix = r.matrix.insert_row(k, 0.0);
+            r.matrix
+                .set_row(k, &nalgebra::RowDVector::from_vec(basis::distance_row(self.degree)));
+            r.rhs = r.rhs.insert_row(k, accel_distance / (self.tau * self.tau));
+        }
+        r
+    }
 }
 
 /// A solved design at one τ.
@@ -67,8 +141,13 @@ pub struct DesignSolution {
     pub bound_assurance: String,
     /// The program's solver report (None for a square system).
     pub solver: Option<SolverReport>,
-    /// The objective's own measure at the solution (None for a square system).
+    /// The objective's own measure at the solution (None for a square system); of a
+    /// hoist-aware design, the larger of its two stages'.
     pub objective_value: Option<f64>,
+    /// A hoist-aware design's deceleration stage: its own coefficients c_d (flown as
+    /// −Σ c_d,k P̃_k((t − T + τ)/τ)) and their numbers, `accel_distance` its own first moment
+    /// τ² ∫(1 − s) ü_d ds (= s_a). None: the deceleration is −ü of `coefficients`.
+    pub deceleration: Option<Box<DesignSolution>>,
 }
 
 impl DesignSolution {
@@ -79,6 +158,23 @@ impl DesignSolution {
     /// T = 2τ + t_c = τ + d/v_f.
     pub fn manoeuvre_time(&self, v_f: f64) -> f64 {
         2.0 * self.tau + self.cruise_time(v_f)
+    }
+    /// The command: ü on [0, τ], the cruise, and −ü (or a hoist-aware design's own −ü_d) on
+    /// [T − τ, T].
+    pub fn command(&self, v_f: f64) -> crate::command::Command {
+        let decel = self.deceleration.as_ref().map_or(&self.coefficients, |d| &d.coefficients);
+        crate::command::Command::stages(&self.coefficients, decel, self.tau, self.cruise_time(v_f))
+    }
+    /// Exact max |u⃛| over both stages (m/s³) and where (s from the stage's start).
+    pub fn max_abs_jerk(&self) -> (f64, f64) {
+        let a = max_abs_jerk(&self.coefficients, self.tau);
+        match &self.deceleration {
+            Some(d) => {
+                let b = max_abs_jerk(&d.coefficients, self.tau);
+                if b.0 > a.0 { b } else { a }
+            }
+            None => a,
+        }
     }
 }
 
@@ -146,6 +242,7 @@ impl InfeasibleKind {
 ///     plant: &plant, ss: &ss, tau: 1.27,
 ///     degree: psc::internals::search::design_degree(&plant, spec),
 ///     smoothness: spec.smoothness, limits: &problem.limits,
+///     stage: psc::internals::design::Stage::Acceleration,
 /// };
 /// let DesignOutcome::Ok(sol) = solve_at(&ctx, objective_from_spec(None).as_ref()) else { panic!() };
 /// // The mean of ü over the stage is its Legendre c₀ = v_f/τ; Table 3's smooth T = 3.27 s.
@@ -157,8 +254,54 @@ pub fn solve_at(ctx: &DesignContext, objective: &dyn Objective) -> DesignOutcome
     solve_at_with(ctx, objective, &SolveOptions::DEFAULT)
 }
 
-/// Solves one design at a fixed τ, the program solved as `options` say.
+/// Solves one design at a fixed τ, the program solved as `options` say. On a hoisting design
+/// plant the two stages are designed in turn: the acceleration stage on l(t) over [0, τ], then
+/// the deceleration stage on l(t) over [T − τ, T] with one more coefficient, spent on the
+/// distance row that keeps s_a + s_d = v_f τ; the same objective spends each stage's freedom.
 pub fn solve_at_with(
+    ctx: &DesignContext,
+    objective: &dyn Objective,
+    options: &SolveOptions,
+) -> DesignOutcome {
+    let accel = solve_stage(ctx, objective, options);
+    if !ctx.hoist_aware() || ctx.stage != Stage::Acceleration {
+        return accel;
+    }
+    let DesignOutcome::Ok(mut sol) = accel else {
+        return accel;
+    };
+    let decel_ctx = DesignContext {
+        degree: ctx.degree + 1,
+        stage: Stage::Deceleration {
+            accel_distance: sol.accel_distance,
+        },
+        ..*ctx
+    };
+    match solve_stage(&decel_ctx, objective, options) {
+        DesignOutcome::Ok(d) => {
+            sol.max_abs_acceleration = sol.max_abs_acceleration.max(d.max_abs_acceleration);
+            sol.row_residual = sol.row_residual.max(d.row_residual);
+            sol.objective_value = match (sol.objective_value, d.objective_value) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
+            sol.deceleration = Some(Box::new(d));
+            DesignOutcome::Ok(sol)
+        }
+        DesignOutcome::Infeasible {
+            kind,
+            reason,
+            solver,
+        } => DesignOutcome::Infeasible {
+            kind,
+            reason: format!("deceleration stage [T − τ, T]: {reason}"),
+            solver,
+        },
+    }
+}
+
+/// One stage's design at a fixed τ (the whole design on a time-invariant plant).
+fn solve_stage(
     ctx: &DesignContext,
     objective: &dyn Objective,
     options: &SolveOptions,
@@ -177,13 +320,7 @@ pub fn solve_at_with(
             solver: None,
         };
     };
-    let rows = rows::exact_rows(
-        ctx.ss,
-        ctx.tau,
-        ctx.smoothness,
-        ctx.degree,
-        ctx.limits.max_velocity,
-    );
+    let rows = ctx.exact_rows();
     let extra = with_objective_equalities(ctx, objective, &rows);
     let (e, f) = match &extra {
         Some((e, f)) => (e, f),
@@ -559,6 +696,7 @@ fn checked_solution(
         bound_assurance: assurance,
         solver: report,
         objective_value,
+        deceleration: None,
     })
 }
 

@@ -188,7 +188,18 @@ pub fn exact_rows(
     m: usize,
     v_f: f64,
 ) -> ExactRows {
-    let residual = residual_rows(ss, tau, m);
+    exact_rows_from(residual_rows(ss, tau, m), tau, smoothness, m, v_f)
+}
+
+/// The exact rows of a PSC with m + 1 coefficients at τ whose residual rows R(τ) are
+/// `residual` (a time-invariant plant's Eq. 20, or a hoisting stage's LTV rows).
+pub fn exact_rows_from(
+    residual: DMatrix<f64>,
+    tau: f64,
+    smoothness: Smoothness,
+    m: usize,
+    v_f: f64,
+) -> ExactRows {
     let ns = residual.nrows();
     let nb = smoothness.boundary_rows();
     let mut e = DMatrix::zeros(ns + 1 + nb, m + 1);

@@ -550,6 +550,35 @@ pub struct DesignSpec {
     /// This design's sampled trajectory (overrides the problem's `export`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub export: Option<ExportSpec>,
+    /// On a hoisting plant: design for the hoist (`aware`, the default), at the start length
+    /// l(0) (`start`) or at the mean length (l₀ + l_end)/2 (`mean`); every design is flown on
+    /// the hoisted plant. Only allowed where `plant.hoist` changes the length.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hoist: Option<HoistDesign>,
+}
+
+/// What a design on a hoisting plant is made for (`designs[i].hoist`, issue 22 item 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum HoistDesign {
+    /// Exact for l(t): two stages with their own coefficients on the LTV plant.
+    #[default]
+    Aware,
+    /// Exact at the fixed start length l(0), flown on the hoist.
+    Start,
+    /// Exact at the fixed mean length (l₀ + l_end)/2, flown on the hoist.
+    Mean,
+}
+
+impl HoistDesign {
+    /// The name in problem and result files.
+    pub fn name(self) -> &'static str {
+        match self {
+            HoistDesign::Aware => "aware",
+            HoistDesign::Start => "start",
+            HoistDesign::Mean => "mean",
+        }
+    }
 }
 
 /// Robust objectives (issue 3), tagged by `"kind"`.

@@ -420,6 +420,7 @@ mod tests {
             degree: 16,
             smoothness: crate::problem::Smoothness::Smooth,
             limits: &limits,
+            stage: crate::design::Stage::Acceleration,
         };
         let DesignOutcome::Ok(sol) = solve_at(&ctx, objective_from_spec(None).as_ref()) else {
             panic!("no design")

@@ -40,19 +40,15 @@ pub fn frequency_derivative_rows(plant: &Plant, tau: f64, m: usize) -> Vec<DMatr
 /// Relative FD step of the depth / cable-length sensitivities.
 const FD_STEP: f64 = 1e-5;
 
-/// p ∂x(τ)/∂p (p = depth or cable length, so per relative change) of the acceleration-stage
-/// residual state of a plant that carries `parameter` ([`Plant::has_parameter`]): central
-/// difference with relative step 1e-5 of the residual rows of the rebuilt plants, unweighted
-/// (2N × (m+1)).
-pub fn parameter_derivative_rows(
-    plant: &Plant,
-    parameter: Parameter,
-    tau: f64,
-    m: usize,
-) -> DMatrix<f64> {
+/// p ∂x/∂p (p = depth or cable length, so per relative change) of the stage residual state
+/// of the context's plant, which carries `parameter` ([`Plant::has_parameter`]): central
+/// difference with relative step 1e-5 of the stage rows of the rebuilt plants
+/// ([`DesignContext::stage_rows_of`]: on a hoisting plant each flies its own, scaled l(t)),
+/// unweighted (2N × (m+1)).
+pub fn parameter_derivative_rows(ctx: &DesignContext, parameter: Parameter) -> DMatrix<f64> {
     let at = |f: f64| {
-        let plant = plant.perturbed(parameter, f);
-        rows::residual_rows(&plant.linear().state_space(), tau, m)
+        let plant = ctx.plant.perturbed(parameter, f);
+        ctx.stage_rows_of(&plant, ctx.tau, ctx.degree)
     };
     (at(FD_STEP) - at(-FD_STEP)) / (2.0 * FD_STEP)
 }
@@ -112,6 +108,9 @@ impl Derivative {
         let mut blocks = Vec::new();
         for p in &self.parameters {
             match p.as_str() {
+                "frequencies" if ctx.hoist_aware() => {
+                    return Err("derivative parameter `frequencies` is not defined on a hoist-aware design (a hoisting plant's frequencies change during the move): use `cable_length`".into());
+                }
                 "frequencies" => {
                     blocks.extend(frequency_derivative_rows(ctx.plant, ctx.tau, ctx.degree))
                 }
@@ -122,9 +121,7 @@ impl Derivative {
                         Parameter::CableLength
                     };
                     needs_tank(ctx.plant.has_parameter(which).then_some(()), "derivative")?;
-                    blocks.push(parameter_derivative_rows(
-                        ctx.plant, which, ctx.tau, ctx.degree,
-                    ));
+                    blocks.push(parameter_derivative_rows(ctx, which));
                 }
                 other => return Err(format!("unknown derivative parameter `{other}`")),
             }
@@ -151,13 +148,7 @@ impl Derivative {
             })
             .collect();
         let d = stack_rows(&blocks, ctx.degree + 1);
-        let ex = rows::exact_rows(
-            ctx.ss,
-            ctx.tau,
-            ctx.smoothness,
-            ctx.degree,
-            ctx.limits.max_velocity,
-        );
+        let ex = ctx.exact_rows();
         let (cp, z) = program::eliminate(&ex.matrix, &ex.rhs, 1e-9 * (1.0 + ex.rhs.amax())).ok()?;
         let free = z.ncols();
         let dz = &d * &z;
@@ -321,7 +312,22 @@ mod tests {
         let ex = rows::exact_rows(&ss, tau, crate::problem::Smoothness::Smooth, m, 0.3);
         let (_, z) = program::eliminate(&ex.matrix, &ex.rhs, 1e-9).unwrap();
         let freq = stack_rows(&frequency_derivative_rows(&plant, tau, m), m + 1) * &z;
-        let depth = parameter_derivative_rows(&plant, Parameter::Depth, tau, m) * &z;
+        let limits = crate::problem::Limits {
+            distance: 0.6,
+            max_velocity: 0.3,
+            max_acceleration: 0.9,
+            max_jerk: None,
+        };
+        let ctx = DesignContext {
+            plant: &plant,
+            ss: &ss,
+            tau,
+            degree: m,
+            smoothness: crate::problem::Smoothness::Smooth,
+            limits: &limits,
+            stage: crate::design::Stage::Acceleration,
+        };
+        let depth = parameter_derivative_rows(&ctx, Parameter::Depth) * &z;
         // Each depth row (restricted to the null space) as a combination of frequency rows.
         let ft = freq.transpose();
         let fit = ft

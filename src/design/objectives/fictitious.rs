@@ -82,6 +82,9 @@ impl Staged for Fictitious {
     }
     /// The targets; an error names a mode index out of range.
     fn prepare(&self, ctx: &DesignContext) -> Result<Vec<FictitiousTarget>, String> {
+        if ctx.hoist_aware() {
+            return Err("objective `fictitious` is not defined on a hoist-aware design: its targets ω_i(1 ± Δ) belong to a time-invariant plant".into());
+        }
         let modes = undamped_modes(ctx.plant);
         let (a, t1) = (
             ctx.limits.max_acceleration,

@@ -6,7 +6,6 @@ use super::{
     torb_stage_state,
 };
 use crate::design::program::NormRow;
-use crate::design::rows;
 use crate::plant::{Factors, Parameter};
 use nalgebra::DMatrix;
 
@@ -66,10 +65,15 @@ impl Minimax {
     /// Eq.-25-weighted residual rows of each sample divided by its V_torb (2N × (m+1) each).
     pub(crate) fn sample_rows(&self, ctx: &DesignContext) -> Result<Vec<DMatrix<f64>>, String> {
         let plant = ctx.plant;
-        needs_tank(
-            plant.has_parameter(Parameter::Depth).then_some(()),
-            "minimax",
-        )?;
+        if self.depth.is_some() {
+            needs_tank(
+                plant.has_parameter(Parameter::Depth).then_some(()),
+                "minimax",
+            )?;
+        }
+        if self.cable_length.is_some() && !plant.has_parameter(Parameter::CableLength) {
+            return Err("objective `minimax` over `cable_length` needs a plant with a cable (suspended_tank or pendulum)".into());
+        }
         Ok(self
             .factors()
             .into_iter()
@@ -78,14 +82,13 @@ impl Minimax {
                     depth: f,
                     cable_length: g,
                 });
-                let ss = plant.linear().state_space();
                 let (w, om) = (plant.vib_weights(), plant.vib_frequencies());
-                let wr = eq25_weighted(&rows::residual_rows(&ss, ctx.tau, ctx.degree), &w, &om);
+                let wr = eq25_weighted(&ctx.stage_rows_of(&plant, ctx.tau, ctx.degree), &w, &om);
                 let torb = eq25_weighted(
                     &DMatrix::from_column_slice(
                         2 * w.len(),
                         1,
-                        torb_stage_state(&ss, ctx).as_slice(),
+                        torb_stage_state(&plant, ctx).as_slice(),
                     ),
                     &w,
                     &om,

@@ -21,7 +21,7 @@ pub mod peak_elevation;
 use super::DesignContext;
 use super::program::Program;
 use super::rows;
-use crate::plant::{PlantKey, StateSpace};
+use crate::plant::PlantKey;
 use crate::problem::{ObjectiveSpec, Smoothness};
 use nalgebra::{DMatrix, DVector};
 use std::sync::{Arc, Mutex};
@@ -190,6 +190,8 @@ struct ContextKey {
     degree: usize,
     smoothness: Smoothness,
     limits: [u64; 3],
+    /// The stage, and a deceleration stage's s_a (bits).
+    stage: Option<u64>,
 }
 
 impl ContextKey {
@@ -203,6 +205,12 @@ impl ContextKey {
             degree: ctx.degree,
             smoothness: ctx.smoothness,
             limits: [l.distance, l.max_velocity, l.max_acceleration].map(f64::to_bits),
+            stage: match ctx.stage {
+                crate::design::Stage::Acceleration => None,
+                crate::design::Stage::Deceleration { accel_distance } => {
+                    Some(accel_distance.to_bits())
+                }
+            },
         }
     }
 }
@@ -230,11 +238,12 @@ pub(crate) fn eq25_amplitude(weighted: &[f64]) -> f64 {
     (0..n).map(|i| weighted[i].hypot(weighted[n + i])).sum()
 }
 
-/// Acceleration-stage residual state of TORB: a_max held for v_f/a_max seconds from rest.
-fn torb_stage_state(ss: &StateSpace, ctx: &DesignContext) -> DVector<f64> {
+/// Stage residual state of TORB on `plant`: a_max held for v_f/a_max seconds from rest at the
+/// stage's start (on a hoisting plant over its own l(t), [`DesignContext::stage_rows_of`]).
+fn torb_stage_state(plant: &crate::plant::Plant, ctx: &DesignContext) -> DVector<f64> {
     let a = ctx.limits.max_acceleration;
     let t1 = ctx.limits.max_velocity / a;
-    rows::residual_rows(ss, t1, 0).column(0) * a
+    ctx.stage_rows_of(plant, t1, 0).column(0) * a
 }
 
 fn stack_rows(blocks: &[DMatrix<f64>], cols: usize) -> DMatrix<f64> {
@@ -274,10 +283,11 @@ fn dot(row: impl Iterator<Item = f64>, c: &[f64]) -> f64 {
 
 /// Coefficients beyond the minimal count of the exact rows.
 fn free_coefficients(ctx: &DesignContext) -> usize {
-    (ctx.degree + 1).saturating_sub(rows::minimal_coefficients(
-        ctx.plant.coordinates(),
-        ctx.smoothness,
-    ))
+    // A deceleration stage's extra coefficient is spent on its distance row.
+    let distance_row = usize::from(matches!(ctx.stage, crate::design::Stage::Deceleration { .. }));
+    (ctx.degree + 1).saturating_sub(
+        rows::minimal_coefficients(ctx.plant.coordinates(), ctx.smoothness) + distance_row,
+    )
 }
 
 /// What objective `kind` needs of a tank (`found`: the plant has it), or why not.
@@ -378,6 +388,7 @@ pub(crate) mod tests {
             degree: 12,
             smoothness: Smoothness::Smooth,
             limits: &limits,
+            stage: crate::design::Stage::Acceleration,
         };
         let shared = Shared::new(Counting(AtomicUsize::new(0)));
         let obj: &dyn Objective = &shared;

@@ -1,7 +1,7 @@
 //! The rules of `simulation`, `designs` (labels, τ, degrees, objectives) and `export`.
 
 use super::super::{
-    DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, MAX_DESIGNS, MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES,
+    DEFAULT_DT, DesignSpec, HoistDesign, EXPORT_RATE_HZ, MAX_DESIGNS, MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES,
     MAX_MODES, MONTE_CARLO_COLUMNS, ObjectiveSpec, Problem, SimulationSpec, TauKeyword, TauSpec,
     label_file_part,
 };
@@ -13,6 +13,9 @@ use super::super::checks::*;
 
 const ENERGY_MEASURES: &[&str] = &["acceleration", "jerk"];
 const DERIVATIVE_PARAMETERS: &[&str] = &["frequencies", "depth", "cable_length"];
+
+/// Why the frequency derivative does not apply to a hoist-aware design.
+const TIME_VARYING_FREQUENCIES: &str = "\"frequencies\" is not defined on a hoist-aware design: a hoisting plant's frequencies change during the move (use \"cable_length\" (or \"depth\"), or `\"hoist\": \"start\"`/`\"mean\"` on this design)";
 
 /// Returns the effective output step.
 pub(super) fn validate_simulation(
@@ -178,6 +181,15 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
         }
         check_in(&path, w, interval(0.0, false, 2.0, true))?;
     }
+    if let Some(h) = d.hoist
+        && !plant.hoists
+    {
+        return fail(
+            format!("{at}.hoist"),
+            json(h.name()),
+            "only allowed on a hoisting plant (a plant.hoist whose `to` differs from the cable length)",
+        );
+    }
     match &d.objective {
         Some(o) => validate_objective(&format!("{at}.objective"), o, plant, d, at),
         None => Ok(()),
@@ -239,6 +251,9 @@ fn validate_objective(
 ) -> Check {
     let kind = objective_kind(o);
     let field = |name: &str| format!("{at}.{name}");
+    // A design for the hoist itself (the default on a hoisting plant) sees a time-varying
+    // plant: objectives defined by fixed frequencies do not apply there.
+    let aware = plant.hoists && d.hoist.unwrap_or_default() == HoistDesign::Aware;
     match o {
         ObjectiveSpec::Energy { measure } => {
             return measure
@@ -254,8 +269,13 @@ fn validate_objective(
             for (k, p) in ps.iter().enumerate() {
                 let item = format!("{path}[{k}]");
                 one_of(&item, p, DERIVATIVE_PARAMETERS)?;
-                if p != "frequencies" {
+                if p == "cable_length" {
+                    plant.cable_only(&item, json(p), "; use \"frequencies\"")?;
+                } else if p != "frequencies" {
                     plant.tank_only(&item, json(p), "; use \"frequencies\"")?;
+                }
+                if p == "frequencies" && aware {
+                    return fail(item, json(p), TIME_VARYING_FREQUENCIES);
                 }
             }
             no_duplicates(
@@ -266,12 +286,30 @@ fn validate_objective(
         }
         ObjectiveSpec::Derivative {
             parameters: None, ..
-        } => {}
+        } => {
+            if aware {
+                return fail(
+                    field("parameters"),
+                    "[\"frequencies\"] (the default)",
+                    TIME_VARYING_FREQUENCIES,
+                );
+            }
+        }
         ObjectiveSpec::Fictitious {
             delta,
             modes,
             v_tol,
         } => {
+            if aware {
+                return fail(
+                    field("kind"),
+                    json(kind),
+                    "is not defined on a hoist-aware design: its fictitious frequencies ω_i(1 ± Δ) \
+                     belong to a time-invariant plant, and a hoisting plant's frequencies change \
+                     during the move (use `minimax` or `derivative` over `cable_length`, or \
+                     `\"hoist\": \"start\"`/`\"mean\"` on this design)",
+                );
+            }
             check_in(&field("delta"), *delta, HALF_WIDTH)?;
             check_in(&field("v_tol"), *v_tol, FRACTION)?;
             if let Some(ms) = modes {
@@ -288,6 +326,13 @@ fn validate_objective(
         }
         ObjectiveSpec::PeakElevation { max_surface } => {
             plant.tank_only(&field("kind"), json(kind), "")?;
+            if aware {
+                return fail(
+                    field("kind"),
+                    json(kind),
+                    crate::design::objectives::peak_elevation::PEAK_ON_HOIST,
+                );
+            }
             check_opt(&field("max_surface"), *max_surface, POSITIVE)?;
         }
         ObjectiveSpec::Minimax {
@@ -295,7 +340,10 @@ fn validate_objective(
             cable_length,
             points,
         } => {
-            plant.tank_only(&field("kind"), json(kind), "")?;
+            match depth {
+                Some(dv) => plant.tank_only(&field("depth"), num(*dv), "")?,
+                None => plant.cable_only(&field("kind"), json(kind), "")?,
+            }
             if depth.is_none() && cable_length.is_none() {
                 return fail(
                     at,
