@@ -1,0 +1,272 @@
+//! Hoist-aware designs (issue 22 items 4 and 6): a design for l(t) is exact on the hoisted
+//! plant, checked by a classical RK4 written here of the linear pendulum
+//! l θ̈ + 2 l̇ θ̇ + 2ζ√(g/l) l θ̇ + g θ = ü with l(t) written out below (not psc's profile, not
+//! psc's rows), and by psc's own DOP853 at rtol 1e-13 (a second integrator, not the LTV
+//! collocation that built the rows). Every command moves exactly d and ends at rest within
+//! |ü| ≤ a_max; the fixed-length designs (`start`, `mean`) leave a residual that is measured.
+//! The rules of `designs[i].hoist` and of the objectives that do not apply to a hoisting plant.
+
+use psc::internals::command::{Command, Piece};
+use psc::internals::problem::load_problem;
+use psc::internals::run::{design, prepare};
+use psc::internals::sim::{SimOptions, integrate_final};
+
+const G: f64 = 9.81;
+
+/// l, l̇ of a hoist from l0 to l1 over [ts, ts + d] (s), constant outside; `inside`: the RK4
+/// span holding t lies in the window.
+fn length(h: &Hoist, period: f64, t: f64, inside: bool) -> (f64, f64) {
+    let (ts, d) = (h.start * period, h.duration * period);
+    let s = ((t - ts) / d).clamp(0.0, 1.0);
+    let (f, df) = if h.smooth {
+        (
+            10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
+            30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4),
+        )
+    } else {
+        (s, 1.0)
+    };
+    let dl = if inside { (h.l1 - h.l0) * df / d } else { 0.0 };
+    (h.l0 + (h.l1 - h.l0) * f, dl)
+}
+
+#[derive(Clone, Copy)]
+struct Hoist {
+    l0: f64,
+    l1: f64,
+    zeta: f64,
+    start: f64,
+    duration: f64,
+    smooth: bool,
+}
+
+impl Hoist {
+    fn json(&self) -> String {
+        format!(
+            r#"{{"kind": "pendulum", "cable_length": {}, "gravity": {G}, "damping_ratio": {},
+                "hoist": {{"to": {}, "start": {}, "duration": {}, "shape": "{}"}}}}"#,
+            self.l0,
+            self.zeta,
+            self.l1,
+            self.start,
+            self.duration,
+            if self.smooth { "smooth" } else { "linear" }
+        )
+    }
+
+    /// The linear end state [θ, θ̇] at T of `cmd` from rest, by RK4 (step ≤ 1e-4 s) on spans
+    /// cut at the command's pieces and the hoist's ends.
+    fn rk4(&self, cmd: &Command) -> [f64; 2] {
+        let period = cmd.duration();
+        let mut cuts = vec![0.0, period];
+        for p in &cmd.pieces {
+            cuts.extend([p.t0, p.t1]);
+        }
+        cuts.extend([self.start * period, (self.start + self.duration) * period]);
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        let mut x = [0.0f64; 2];
+        for w in cuts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let mid = 0.5 * (a + b);
+            let (ts, te) = (self.start * period, (self.start + self.duration) * period);
+            let inside = mid > ts && mid < te;
+            let piece: Option<&Piece> = cmd.pieces.iter().find(|p| p.t0 <= mid && mid < p.t1);
+            let u = |t: f64| piece.map_or(0.0, |p| p.acceleration(t));
+            let f = |t: f64, x: [f64; 2]| {
+                let (l, dl) = length(self, period, t, inside);
+                let c = 2.0 * self.zeta * (G / l).sqrt();
+                [x[1], (u(t) - G * x[0] - 2.0 * dl * x[1] - l * c * x[1]) / l]
+            };
+            let n = ((b - a) / 1e-4).ceil().max(1.0) as usize;
+            let h = (b - a) / n as f64;
+            for k in 0..n {
+                let t = a + k as f64 * h;
+                let k1 = f(t, x);
+                let k2 = f(t + h / 2.0, [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]]);
+                let k3 = f(t + h / 2.0, [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]]);
+                let k4 = f(t + h, [x[0] + h * k3[0], x[1] + h * k3[1]]);
+                for i in 0..2 {
+                    x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+        }
+        x
+    }
+}
+
+/// Eq. 25 of a pendulum state at the end length: |(θ, θ̇/ω(l_end))|.
+fn amplitude(h: &Hoist, x: [f64; 2]) -> f64 {
+    x[0].hypot(x[1] / (G / h.l1).sqrt())
+}
+
+const DESIGNS: &str = r#"[
+    {"label": "smooth", "smoothness": "smooth", "tau": "min"},
+    {"label": "unsmooth", "smoothness": "unsmooth", "tau": "min"},
+    {"label": "semismooth", "smoothness": "semismooth", "tau": 1.2},
+    {"label": "minimax", "smoothness": "smooth", "tau": "min", "extra_degrees": 3,
+     "objective": {"kind": "minimax", "cable_length": 0.2, "points": 5}},
+    {"label": "derivative", "smoothness": "smooth", "tau": 1.1, "extra_degrees": 2,
+     "objective": {"kind": "derivative", "parameters": ["cable_length"]}},
+    {"label": "energy", "smoothness": "smooth", "tau": 1.3, "extra_degrees": 2},
+    {"label": "start", "smoothness": "smooth", "tau": "min", "hoist": "start"},
+    {"label": "mean", "smoothness": "smooth", "tau": "min", "hoist": "mean"}
+]"#;
+
+fn problem(h: &Hoist) -> String {
+    format!(
+        r#"{{"name": "hoist-design", "plant": {},
+            "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+            "designs": {DESIGNS}}}"#,
+        h.json()
+    )
+}
+
+fn hoists() -> Vec<Hoist> {
+    let lowering = Hoist {
+        l0: 0.3,
+        l1: 0.6,
+        zeta: 0.0,
+        start: 0.0,
+        duration: 1.0,
+        smooth: true,
+    };
+    vec![
+        lowering,
+        // raising on a linear ramp inside the manoeuvre (two kinks), damped
+        Hoist {
+            l0: 0.6,
+            l1: 0.3,
+            zeta: 0.02,
+            start: 0.2,
+            duration: 0.5,
+            smooth: false,
+        },
+    ]
+}
+
+/// Every hoist-aware design is exact on the hoisted plant: its linear residual, by the RK4
+/// here and by DOP853 at rtol 1e-13, is ≤ 1e-8 of TORB's there; it moves d, ends at rest and
+/// keeps |ü| ≤ a_max on both stages; its stages have their own coefficients. The fixed-length
+/// designs leave at least 1 % of TORB's residual.
+#[test]
+fn aware_designs_are_exact_on_the_hoisted_plant() {
+    let tight = SimOptions {
+        rtol: 1e-13,
+        atol: 1e-16,
+        ..SimOptions::default()
+    };
+    for h in hoists() {
+        let p = load_problem(&problem(&h)).unwrap();
+        let setup = prepare(&p).unwrap();
+        let torb = setup.torb_cmd.clone();
+        let torb_rk4 = amplitude(&h, h.rk4(&torb));
+        let flown = &setup.sim_plant;
+        let torb_dop = integrate_final(flown, &setup.sim_ss, &torb, false, tight).unwrap();
+        let torb_dop = amplitude(&h, [torb_dop[0], torb_dop[1]]);
+        assert!((torb_rk4 - torb_dop).abs() < 1e-8 * torb_rk4, "{torb_rk4} {torb_dop}");
+        for spec in &p.designs {
+            let d = design(&setup, spec).unwrap();
+            let cmd = d.command().unwrap_or_else(|| panic!("{}: {:?}", spec.label, d.reason));
+            let rk4 = amplitude(&h, h.rk4(cmd)) / torb_rk4;
+            let x = integrate_final(flown, &setup.sim_ss, cmd, false, tight).unwrap();
+            let dop = amplitude(&h, [x[0], x[1]]) / torb_dop;
+            let (u, v) = cmd.end_state();
+            println!(
+                "l {} -> {}: {:<10} T = {:.2} s  residual/TORB: RK4 {rk4:.3e}, DOP853 {dop:.3e}",
+                h.l0,
+                h.l1,
+                spec.label,
+                cmd.duration()
+            );
+            assert!((u - 0.6).abs() < 1e-12 && v.abs() < 1e-12, "{}: {u} {v}", spec.label);
+            let peak = (0..=20000)
+                .map(|k| cmd.acceleration(cmd.duration() * k as f64 / 20000.0).abs())
+                .fold(0.0, f64::max);
+            assert!(peak <= 0.9 * (1.0 + 1e-9), "{}: {peak}", spec.label);
+            let sol = &d.commanded.as_ref().unwrap().solution;
+            if spec.hoist.is_none() {
+                assert!(rk4 < 1e-8 && dop < 1e-8, "{}: {rk4:e} {dop:e}", spec.label);
+                let dec = sol.deceleration.as_ref().expect("two stages");
+                assert_eq!(dec.coefficients.len(), sol.coefficients.len() + 1);
+                // s_a + s_d = v_f τ: the first moments agree (the distance row)
+                assert!((dec.accel_distance - sol.accel_distance).abs() < 1e-13);
+                let diff = dec.coefficients[2..sol.coefficients.len()]
+                    .iter()
+                    .zip(&sol.coefficients[2..])
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(diff > 1e-3, "{}: stages alike ({diff:e})", spec.label);
+            } else {
+                assert!(sol.deceleration.is_none());
+                assert!(rk4 > 1e-2, "{}: {rk4:e}", spec.label);
+            }
+        }
+    }
+}
+
+/// The result file names what each design was made for and carries the deceleration stage.
+#[test]
+fn result_names_the_hoist_design_and_the_deceleration_stage() {
+    let h = hoists()[0];
+    let p = load_problem(&problem(&h)).unwrap();
+    let r = psc::internals::run::run_problem(&p).unwrap();
+    let json = serde_json::to_value(&r).unwrap();
+    let designs = json["designs"].as_array().unwrap();
+    for d in designs {
+        let label = d["label"].as_str().unwrap();
+        let hoist = d["hoist"].as_str().unwrap();
+        assert_eq!(hoist, if ["start", "mean"].contains(&label) { label } else { "aware" });
+        assert_eq!(d["deceleration"].is_object(), hoist == "aware", "{label}");
+        assert_eq!(d["status"], "ok", "{label}: {}", d["reason"]);
+    }
+    let dec = &designs[0]["deceleration"];
+    let n = designs[0]["basis_coefficients"].as_array().unwrap().len();
+    assert_eq!(dec["basis_coefficients"].as_array().unwrap().len(), n + 1);
+}
+
+fn refusal(plant: &str, design: &str) -> (String, String) {
+    let text = format!(
+        r#"{{"name": "x", "plant": {plant},
+            "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+            "designs": [{design}]}}"#
+    );
+    match load_problem(&text) {
+        Ok(_) => panic!("accepted: {design}"),
+        Err(e) => (e.path.clone(), e.to_string()),
+    }
+}
+
+/// `hoist` only on a hoisting plant; objectives defined by fixed frequencies are refused on a
+/// hoist-aware design (and accepted on a `start` one); minimax over the cable on a pendulum.
+#[test]
+fn hoist_rules() {
+    let fixed = r#"{"kind": "pendulum", "cable_length": 0.3}"#;
+    let hoisting = hoists()[0].json();
+    let (path, msg) = refusal(fixed, r#"{"label": "a", "smoothness": "smooth", "tau": "min", "hoist": "mean"}"#);
+    assert_eq!(path, "designs[0].hoist", "{msg}");
+    let fict = r#"{"label": "a", "smoothness": "smooth", "tau": "min", "extra_degrees": 2, "objective": {"kind": "fictitious"}}"#;
+    let (path, msg) = refusal(&hoisting, fict);
+    assert_eq!(path, "designs[0].objective.kind", "{msg}");
+    assert!(msg.contains("hoist-aware"), "{msg}");
+    let deriv = r#"{"label": "a", "smoothness": "smooth", "tau": "min", "extra_degrees": 2, "objective": {"kind": "derivative"}}"#;
+    let (path, msg) = refusal(&hoisting, deriv);
+    assert_eq!(path, "designs[0].objective.parameters", "{msg}");
+    let ok = |plant: &str, design: &str| {
+        let text = format!(
+            r#"{{"name": "x", "plant": {plant},
+                "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+                "designs": [{design}]}}"#
+        );
+        load_problem(&text).unwrap_or_else(|e| panic!("{design}: {e}"));
+    };
+    ok(&hoisting, &fict.replace(r#""tau": "min","#, r#""tau": "min", "hoist": "start","#));
+    ok(&hoisting, &deriv.replace(r#""tau": "min","#, r#""tau": "min", "hoist": "mean","#));
+    let minimax = r#"{"label": "a", "smoothness": "smooth", "tau": "min", "extra_degrees": 2, "objective": {"kind": "minimax", "cable_length": 0.1}}"#;
+    ok(fixed, minimax);
+    let (path, msg) = refusal(
+        fixed,
+        r#"{"label": "a", "smoothness": "smooth", "tau": "min", "extra_degrees": 2, "objective": {"kind": "minimax", "depth": 0.1}}"#,
+    );
+    assert_eq!(path, "designs[0].objective.depth", "{msg}");
+}
