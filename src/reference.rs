@@ -199,6 +199,8 @@ pub struct Baseline {
     pub modes: Vec<usize>,
     /// Whether `modes` is every coupled mode (the result then omits them).
     pub all_modes: bool,
+    /// On a hoisting plant, the length it is designed at (`start` or `mean`); None elsewhere.
+    pub hoist: Option<crate::problem::HoistDesign>,
 }
 
 /// A simulated TORB amplitude with its step-amplitude fallback on `plant`.
@@ -313,6 +315,11 @@ impl Setup {
     /// The plant `spec` is designed on, with TORB's references there: the setup's plant, or
     /// on a hoisting plant the one its `hoist` names (default `aware`).
     pub fn design_plant(&self, spec: &crate::problem::DesignSpec) -> DesignPlantRef<'_> {
+        self.plant_for(spec.hoist.unwrap_or_default())
+    }
+
+    /// The design plant of `hoist` on a hoisting plant, the setup's plant on any other.
+    pub fn plant_for(&self, hoist: crate::problem::HoistDesign) -> DesignPlantRef<'_> {
         use crate::problem::HoistDesign;
         fn at(d: &DesignPlant) -> DesignPlantRef<'_> {
             DesignPlantRef {
@@ -323,7 +330,7 @@ impl Setup {
                 is_sim: d.is_sim,
             }
         }
-        match (&self.hoisting, spec.hoist.unwrap_or_default()) {
+        match (&self.hoisting, hoist) {
             (Some(h), HoistDesign::Mean) => at(&h[0]),
             (Some(h), HoistDesign::Aware) => at(&h[1]),
             _ => DesignPlantRef {

@@ -154,6 +154,9 @@ pub struct BaselineResult {
     /// The coupled modes (0-based) the shaper was designed on, where not every mode.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub modes: Option<Vec<usize>>,
+    /// On a hoisting plant, the length the shaper is designed at: `mean` or `start`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hoist: Option<String>,
     /// Manoeuvre time T (s).
     #[serde(serialize_with = "ser_time")]
     pub manoeuvre_time: f64,

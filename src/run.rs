@@ -77,7 +77,7 @@ pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, Error> {
         .baselines
         .iter()
         .enumerate()
-        .map(|(i, b)| baseline_plan(&plant, i, b, n))
+        .map(|(i, b)| baseline_plan(&plant, i, b, n, !flown.is_time_invariant()))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Setup::new(problem, plant, sim_plant, baselines)?.with_hoisting(&flown)?)
 }
@@ -89,8 +89,28 @@ fn baseline_plan(
     i: usize,
     b: &crate::problem::BaselineSpec,
     n: usize,
+    hoists: bool,
 ) -> Result<Baseline, InputError> {
+    use crate::problem::HoistDesign;
     let at = format!("baselines[{i}]");
+    let hoist = match (b.hoist(), hoists) {
+        (Some(h), false) => {
+            return Err(InputError::new(
+                format!("{at}.hoist"),
+                format!("{:?}", h.name()),
+                "only allowed on a hoisting plant (a plant.hoist whose `to` differs from the cable length)",
+            ));
+        }
+        (Some(HoistDesign::Aware), true) => {
+            return Err(InputError::new(
+                format!("{at}.hoist"),
+                "\"aware\"",
+                "must be \"mean\" or \"start\": a shaper is designed at the frequencies of one fixed length",
+            ));
+        }
+        (h, true) => Some(h.unwrap_or(HoistDesign::Mean)),
+        (None, false) => None,
+    };
     let kind_path = match b {
         crate::problem::BaselineSpec::Name(_) => at.clone(),
         crate::problem::BaselineSpec::Chosen(_) => format!("{at}.kind"),
@@ -130,6 +150,7 @@ fn baseline_plan(
         label: b.label().to_string(),
         all_modes: modes.len() == n && modes.iter().enumerate().all(|(k, &m)| k == m),
         modes,
+        hoist,
     })
 }
 
@@ -325,6 +346,7 @@ fn problem_result(
         torb: BaselineResult {
             label: "torb".into(),
             modes: None,
+            hoist: None,
             manoeuvre_time: setup.torb_cmd.duration(),
             max_abs_acceleration: setup.torb_cmd.max_abs_acceleration(),
             metrics: MetricsOut {
@@ -356,9 +378,13 @@ pub(crate) const SHAPER_V_TOL: f64 = 0.05;
 /// convolution), applied to TORB. Damping ratios: a modal plant's own; a tank's liquid damping
 /// for its sloshing-dominated modes (all but the first); zero otherwise.
 pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<SolvedBaseline, SimError> {
-    let all = setup.plant.vib_frequencies();
+    let dp = b.hoist.map_or_else(
+        || setup.plant_for(crate::problem::HoistDesign::Start),
+        |h| setup.plant_for(h),
+    );
+    let all = dp.plant.vib_frequencies();
     let freqs: Vec<f64> = b.modes.iter().map(|&m| all[m]).collect();
-    let zeta = |m: usize| setup.plant.shaper_damping(m).map_or(0.0, |z| z.0);
+    let zeta = |m: usize| dp.plant.shaper_damping(m).map_or(0.0, |z| z.0);
     let parts: Vec<Shaper> = b
         .modes
         .iter()
@@ -368,9 +394,10 @@ pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<SolvedBaseline
         .expect("run::prepare caps the impulses (shapers::MAX_IMPULSES)");
     let steps = shaper.shape_steps(&command::torb_steps(&setup.problem.limits));
     let cmd = Command::from_steps(&steps);
-    let lin = crate::sim::simulate_final(&setup.plant, &setup.ss, &cmd, false, setup.opts)?;
+    let lin = crate::sim::simulate_final(dp.plant, dp.ss, &cmd, false, setup.opts)?;
     let out = BaselineResult {
         label: b.label.clone(),
+        hoist: b.hoist.map(|h| h.name().to_string()),
         modes: (!b.all_modes).then(|| b.modes.clone()),
         manoeuvre_time: cmd.duration(),
         max_abs_acceleration: cmd.max_abs_acceleration(),

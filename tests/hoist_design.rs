@@ -83,8 +83,14 @@ impl Hoist {
             for k in 0..n {
                 let t = a + k as f64 * h;
                 let k1 = f(t, x);
-                let k2 = f(t + h / 2.0, [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]]);
-                let k3 = f(t + h / 2.0, [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]]);
+                let k2 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]],
+                );
+                let k3 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]],
+                );
                 let k4 = f(t + h, [x[0] + h * k3[0], x[1] + h * k3[1]]);
                 for i in 0..2 {
                     x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -164,10 +170,15 @@ fn aware_designs_are_exact_on_the_hoisted_plant() {
         let flown = &setup.sim_plant;
         let torb_dop = integrate_final(flown, &setup.sim_ss, &torb, false, tight).unwrap();
         let torb_dop = amplitude(&h, [torb_dop[0], torb_dop[1]]);
-        assert!((torb_rk4 - torb_dop).abs() < 1e-8 * torb_rk4, "{torb_rk4} {torb_dop}");
+        assert!(
+            (torb_rk4 - torb_dop).abs() < 1e-8 * torb_rk4,
+            "{torb_rk4} {torb_dop}"
+        );
         for spec in &p.designs {
             let d = design(&setup, spec).unwrap();
-            let cmd = d.command().unwrap_or_else(|| panic!("{}: {:?}", spec.label, d.reason));
+            let cmd = d
+                .command()
+                .unwrap_or_else(|| panic!("{}: {:?}", spec.label, d.reason));
             let rk4 = amplitude(&h, h.rk4(cmd)) / torb_rk4;
             let x = integrate_final(flown, &setup.sim_ss, cmd, false, tight).unwrap();
             let dop = amplitude(&h, [x[0], x[1]]) / torb_dop;
@@ -179,7 +190,11 @@ fn aware_designs_are_exact_on_the_hoisted_plant() {
                 spec.label,
                 cmd.duration()
             );
-            assert!((u - 0.6).abs() < 1e-12 && v.abs() < 1e-12, "{}: {u} {v}", spec.label);
+            assert!(
+                (u - 0.6).abs() < 1e-12 && v.abs() < 1e-12,
+                "{}: {u} {v}",
+                spec.label
+            );
             let peak = (0..=20000)
                 .map(|k| cmd.acceleration(cmd.duration() * k as f64 / 20000.0).abs())
                 .fold(0.0, f64::max);
@@ -216,7 +231,14 @@ fn result_names_the_hoist_design_and_the_deceleration_stage() {
     for d in designs {
         let label = d["label"].as_str().unwrap();
         let hoist = d["hoist"].as_str().unwrap();
-        assert_eq!(hoist, if ["start", "mean"].contains(&label) { label } else { "aware" });
+        assert_eq!(
+            hoist,
+            if ["start", "mean"].contains(&label) {
+                label
+            } else {
+                "aware"
+            }
+        );
         assert_eq!(d["deceleration"].is_object(), hoist == "aware", "{label}");
         assert_eq!(d["status"], "ok", "{label}: {}", d["reason"]);
     }
@@ -243,7 +265,10 @@ fn refusal(plant: &str, design: &str) -> (String, String) {
 fn hoist_rules() {
     let fixed = r#"{"kind": "pendulum", "cable_length": 0.3}"#;
     let hoisting = hoists()[0].json();
-    let (path, msg) = refusal(fixed, r#"{"label": "a", "smoothness": "smooth", "tau": "min", "hoist": "mean"}"#);
+    let (path, msg) = refusal(
+        fixed,
+        r#"{"label": "a", "smoothness": "smooth", "tau": "min", "hoist": "mean"}"#,
+    );
     assert_eq!(path, "designs[0].hoist", "{msg}");
     let fict = r#"{"label": "a", "smoothness": "smooth", "tau": "min", "extra_degrees": 2, "objective": {"kind": "fictitious"}}"#;
     let (path, msg) = refusal(&hoisting, fict);
@@ -260,8 +285,14 @@ fn hoist_rules() {
         );
         load_problem(&text).unwrap_or_else(|e| panic!("{design}: {e}"));
     };
-    ok(&hoisting, &fict.replace(r#""tau": "min","#, r#""tau": "min", "hoist": "start","#));
-    ok(&hoisting, &deriv.replace(r#""tau": "min","#, r#""tau": "min", "hoist": "mean","#));
+    ok(
+        &hoisting,
+        &fict.replace(r#""tau": "min","#, r#""tau": "min", "hoist": "start","#),
+    );
+    ok(
+        &hoisting,
+        &deriv.replace(r#""tau": "min","#, r#""tau": "min", "hoist": "mean","#),
+    );
     let minimax = r#"{"label": "a", "smoothness": "smooth", "tau": "min", "extra_degrees": 2, "objective": {"kind": "minimax", "cable_length": 0.1}}"#;
     ok(fixed, minimax);
     let (path, msg) = refusal(

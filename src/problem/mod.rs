@@ -161,6 +161,10 @@ pub struct BaselineChoice {
     /// Its label in the results (default: the kind).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub label: Option<String>,
+    /// On a hoisting plant, the length whose frequencies the shaper is designed at: `mean`
+    /// ((l₀ + l_end)/2, the default) or `start` (l(0)); only there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hoist: Option<HoistDesign>,
 }
 
 impl<'de> Deserialize<'de> for BaselineSpec {
@@ -200,6 +204,14 @@ impl BaselineSpec {
         match self {
             BaselineSpec::Name(_) => None,
             BaselineSpec::Chosen(c) => c.modes.as_deref(),
+        }
+    }
+
+    /// The `hoist` it names, where it names one.
+    pub fn hoist(&self) -> Option<HoistDesign> {
+        match self {
+            BaselineSpec::Name(_) => None,
+            BaselineSpec::Chosen(c) => c.hoist,
         }
     }
 
