@@ -278,8 +278,8 @@ fn designs_at_the_start_length_fly_on_the_hoist() {
     let text = r#"{ "name": "hoist-flight",
       "plant": {"kind": "pendulum", "cable_length": 0.3, "hoist": {"to": 0.6}},
       "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
-      "designs": [{"label": "unsmooth", "smoothness": "unsmooth", "tau": "min"},
-                  {"label": "smooth", "smoothness": "smooth", "tau": "min"}] }"#;
+      "designs": [{"label": "unsmooth", "smoothness": "unsmooth", "tau": "min", "hoist": "start"},
+                  {"label": "smooth", "smoothness": "smooth", "tau": "min", "hoist": "start"}] }"#;
     let problem = load_problem(text).unwrap();
     let r = run_problem(&problem).unwrap();
     let case = lowering();

@@ -9,9 +9,6 @@ use crate::design::rows;
 use crate::plant::StateSpace;
 use nalgebra::DMatrix;
 
-/// Why the peak-elevation objective is refused on a hoist-aware design.
-pub const PEAK_ON_HOIST: &str = "objective `peak_elevation` is not available on a hoist-aware design yet: its sampled surface rows march a time-invariant plant (use `\"hoist\": \"start\"`/`\"mean\"` on this design, or `minimax`/`derivative` over `cable_length`)";
-
 /// Minimise the peak free-surface elevation at the wall, max_t |δ(t)|, δ = Σ_i q_i (Eq. 14
 /// with unit mode functions at x = ±W/2), sampled at t_k = τk/K, K = max(100, 8(m+1)), over the
 /// acceleration stage: an LP in (c, r) with ±δ(t_k) ≤ r. Optional `max_surface` (m) also caps
@@ -76,7 +73,7 @@ impl Staged for PeakElevation {
     }
     fn prepare(&self, ctx: &DesignContext) -> Result<DMatrix<f64>, String> {
         if ctx.hoist_aware() {
-            return Err(PEAK_ON_HOIST.into());
+            return Err(crate::problem::PEAK_ON_HOIST.into());
         }
         Self::surface_output(ctx)
     }

@@ -330,7 +330,7 @@ fn validate_objective(
                 return fail(
                     field("kind"),
                     json(kind),
-                    crate::design::objectives::peak_elevation::PEAK_ON_HOIST,
+                    super::super::PEAK_ON_HOIST,
                 );
             }
             check_opt(&field("max_surface"), *max_surface, POSITIVE)?;
