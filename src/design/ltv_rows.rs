@@ -145,6 +145,45 @@ fn direct_rows(model: &dyn LtvModel, t0: f64, t1: f64, m: usize, opts: LtvOption
     )
 }
 
+/// The states x(t₀ + kτ/K), k = 1..=K (K = `samples`), of the stage [t₀, t₁] from rest as
+/// rows in c (2N × (m + 1) each), ü = Σ_k c_k P̃_k((t − t₀)/τ): the direct route marched from
+/// sample to sample (a kink at a sample time jumps there, before the sample is taken).
+pub fn sampled_rows(
+    model: &dyn LtvModel,
+    (t0, t1): (f64, f64),
+    m: usize,
+    samples: usize,
+) -> Vec<DMatrix<f64>> {
+    let tau = t1 - t0;
+    let opts = LtvOptions::default();
+    let kinks = model.kinks();
+    let mut vals = vec![0.0; m + 1];
+    let mut x = DMatrix::zeros(model.states(), m + 1);
+    let mut out = Vec::with_capacity(samples);
+    let mut a = t0;
+    for k in 1..=samples {
+        let b = if k == samples {
+            t1
+        } else {
+            t0 + tau * k as f64 / samples as f64
+        };
+        let forcing = |t: f64, bt: &DVector<f64>| {
+            basis::values_into((t - t0) / tau, &mut vals);
+            bt * nalgebra::RowDVector::from_row_slice(&vals)
+        };
+        x = march(model, a, b, x, forcing, opts);
+        if k < samples
+            && kinks.contains(&b)
+            && let Some(j) = model.jump(b)
+        {
+            x = j * x;
+        }
+        out.push(x.clone());
+        a = b;
+    }
+    out
+}
+
 /// x(t₁) of ẋ = A(t) x + b(t) ü(t) from x(t₀) = `x0`: the LTV integrator on its own (ü must
 /// be smooth between t₀, t₁ and the plant's kinks for the full order).
 pub fn propagate(
@@ -424,6 +463,55 @@ mod tests {
         };
         let rows = stage_rows(&pend, 0.4, 0.4 + tau, m);
         assert_rows_close(&rows, &residual_rows(&ss, tau, m), 1e-12, "pendulum");
+    }
+
+    /// Sampled LTV states: at a zero-rate hoist they are the time-invariant samples of
+    /// `peak_elevation::stage_states` (a second marching scheme, modal or matrix-exponential
+    /// panels) to 1e-12, and on a linear hoist with kinks inside the stage (the tank's jumps,
+    /// one of them at a sample time) each sample times c is the forward propagation of that
+    /// command to the sample time, and the last sample is the adjoint rows.
+    #[test]
+    fn sampled_rows_are_the_states_along_the_stage() {
+        use crate::design::objectives::stage_states;
+        let (tau, m, k) = (1.2, 9, 24);
+        let mut p = TankParams::paper(2);
+        p.damping_ratio = 0.02;
+        let ss = Plant::Tank(TankPlant::new(p.clone()))
+            .linear()
+            .state_space();
+        let lti = stage_states(&ss, tau, k, m);
+        let fixed = HoistedTank {
+            params: p.clone(),
+            hoist: HoistProfile::constant(p.cable_length),
+        };
+        for (a, b) in sampled_rows(&fixed, (0.3, 0.3 + tau), m, k).iter().zip(&lti) {
+            assert_rows_close(a, b, 1e-12, "zero-rate samples");
+        }
+        // kinks at 0.25·3 = 0.75 s (a sample time: 0.75 = 0.15 + 12·0.05) and 1.5 s (after)
+        let hoist = Hoist {
+            to: 0.5,
+            start: 0.25,
+            duration: 0.25,
+            shape: HoistShape::Linear,
+        };
+        let model = tank(2, 0.0, hoist, 3.0);
+        let (t0, t1) = (0.15, 0.15 + tau);
+        let c = [0.25, -0.2, 0.1, 0.12, -0.08, 0.05, 0.02, -0.01, 0.005, 0.002];
+        let acc = |t: f64| basis::eval(&c, (t - t0) / tau);
+        let samples = sampled_rows(&model, (t0, t1), m, k);
+        let cv = DVector::from_column_slice(&c);
+        for (i, x) in samples.iter().enumerate() {
+            let t = t0 + tau * (i + 1) as f64 / k as f64;
+            let mut direct = propagate(&model, t0, t, &DVector::zeros(6), &acc, LtvOptions::default());
+            if (t - 0.75).abs() < 1e-12 {
+                direct = model.jump(0.75).unwrap() * direct;
+            }
+            let got = x * &cv;
+            let scale = direct.amax().max(1e-300);
+            assert!((got - &direct).amax() <= 1e-11 * scale, "sample {i} at t = {t}");
+        }
+        let adj = stage_rows(&model, t0, t1, m);
+        assert_rows_close(&samples[k - 1], &adj, 1e-11, "last sample");
     }
 
     /// The rows are the end state of the command they describe: R c against the integrator

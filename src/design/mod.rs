@@ -84,13 +84,18 @@ impl DesignContext<'_> {
         !self.plant.is_time_invariant()
     }
 
+    /// The LTV model `plant` flies over this context's manoeuvre, where it hoists.
+    pub fn hoisted(&self, plant: &Plant) -> Option<impl crate::plant::hoist::LtvModel + use<>> {
+        plant.hoisted(self.manoeuvre_time())
+    }
+
     /// The residual rows (2N × (m + 1)) of `plant` after `span` s from the stage's start, for
     /// ü = P̃_k(t'/span), t' the time in the stage, from rest: the exact Eq.-20 rows
     /// ([`rows::residual_rows`]) on a time-invariant plant, the adjoint rows of its LTV model
     /// over its own l(t) on a hoisting one ([`ltv_rows::stage_rows`]). The one route every
     /// objective's perturbed plants take, so each sees the hoist the design sees.
     pub fn stage_rows_of(&self, plant: &Plant, span: f64, m: usize) -> DMatrix<f64> {
-        match plant.hoisted(self.manoeuvre_time()) {
+        match self.hoisted(plant) {
             Some(h) => {
                 let t0 = self.stage_start();
                 ltv_rows::stage_rows(&h, t0, t0 + span, m)

@@ -569,9 +569,6 @@ pub struct DesignSpec {
     pub hoist: Option<HoistDesign>,
 }
 
-/// Why the peak-elevation objective is refused on a hoist-aware design.
-pub const PEAK_ON_HOIST: &str = "objective `peak_elevation` is not available on a hoist-aware design yet: its sampled surface rows march a time-invariant plant (use `\"hoist\": \"start\"`/`\"mean\"` on this design, or `minimax`/`derivative` over `cable_length`)";
-
 /// What a design on a hoisting plant is made for (`designs[i].hoist`, issue 22 item 6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]

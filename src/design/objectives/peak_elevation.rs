@@ -32,8 +32,21 @@ impl PeakElevation {
         100.max(8 * (ctx.degree + 1))
     }
 
+    /// The outputs O x(τk/K) of the stage as rows in c ((K·r) × (m+1)): [`stage_outputs`] on a
+    /// time-invariant plant, the LTV states of the stage's own stretch of l(t) on a hoisting
+    /// one ([`crate::design::ltv_rows::sampled_rows`]).
     fn rows_of(ctx: &DesignContext, out: &DMatrix<f64>, samples: usize) -> DMatrix<f64> {
-        stage_outputs(ctx.ss, ctx.tau, samples, ctx.degree, None, out)
+        let Some(h) = ctx.hoisted(ctx.plant) else {
+            return stage_outputs(ctx.ss, ctx.tau, samples, ctx.degree, None, out);
+        };
+        let t0 = ctx.stage_start();
+        let states = crate::design::ltv_rows::sampled_rows(&h, (t0, t0 + ctx.tau), ctx.degree, samples);
+        let r = out.nrows();
+        let mut rows = DMatrix::zeros(samples * r, ctx.degree + 1);
+        for (k, x) in states.iter().enumerate() {
+            rows.view_mut((k * r, 0), (r, ctx.degree + 1)).copy_from(&(out * x));
+        }
+        rows
     }
 
     /// δ = Σ_i q_i as a row on the state [Θ; Θ̇] (Θ = [φ, q_1..q_n]).
@@ -48,6 +61,9 @@ impl PeakElevation {
     /// max_k |δ(t_k)| of one command c over K samples (m): one march of a single input.
     fn peak_on(ctx: &DesignContext, out: &DMatrix<f64>, c: &[f64], samples: usize) -> f64 {
         let cv = DMatrix::from_column_slice(c.len(), 1, c);
+        if ctx.hoist_aware() {
+            return (Self::rows_of(ctx, out, samples) * cv).amax();
+        }
         stage_outputs(ctx.ss, ctx.tau, samples, ctx.degree, Some(&cv), out).amax()
     }
 
@@ -72,9 +88,6 @@ impl Staged for PeakElevation {
         }
     }
     fn prepare(&self, ctx: &DesignContext) -> Result<DMatrix<f64>, String> {
-        if ctx.hoist_aware() {
-            return Err(crate::problem::PEAK_ON_HOIST.into());
-        }
         Self::surface_output(ctx)
     }
     fn build_with(

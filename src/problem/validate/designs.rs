@@ -326,13 +326,6 @@ fn validate_objective(
         }
         ObjectiveSpec::PeakElevation { max_surface } => {
             plant.tank_only(&field("kind"), json(kind), "")?;
-            if aware {
-                return fail(
-                    field("kind"),
-                    json(kind),
-                    super::super::PEAK_ON_HOIST,
-                );
-            }
             check_opt(&field("max_surface"), *max_surface, POSITIVE)?;
         }
         ObjectiveSpec::Minimax {
