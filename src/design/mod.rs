@@ -276,8 +276,19 @@ pub fn solve_at_with(
     if !ctx.hoist_aware() || ctx.stage != Stage::Acceleration {
         return accel;
     }
-    let DesignOutcome::Ok(mut sol) = accel else {
-        return accel;
+    let mut sol = match accel {
+        DesignOutcome::Ok(sol) => sol,
+        DesignOutcome::Infeasible {
+            kind,
+            reason,
+            solver,
+        } => {
+            return DesignOutcome::Infeasible {
+                kind,
+                reason: format!("acceleration stage [0, τ]: {reason}"),
+                solver,
+            };
+        }
     };
     let decel_ctx = DesignContext {
         degree: ctx.degree + 1,
