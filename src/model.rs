@@ -294,15 +294,22 @@ impl SolvedProblem {
     }
 }
 
-/// The command of a design entry of a result JSON (`tau`, `cruise_time` and
-/// `basis_coefficients`), where it has one: the one way back from a result file a user hands
+/// The command of a design entry of a result JSON (`tau`, `cruise_time`,
+/// `basis_coefficients` and a hoist-aware design's `deceleration.basis_coefficients`), where it
+/// has one: the one way back from a result file a user hands
 /// in (`psc.design(…, result=…)`); psc's own stages keep the command itself.
 pub fn command_from_json(design: &serde_json::Value) -> Option<Command> {
     let num = |k: &str| design.get(k).and_then(serde_json::Value::as_f64);
     let coefficients: Vec<f64> =
         serde_json::from_value(design.get("basis_coefficients")?.clone()).ok()?;
-    Some(Command::psc(
+    // A hoist-aware design's deceleration stage has coefficients of its own.
+    let decel: Vec<f64> = match design.get("deceleration") {
+        Some(d) => serde_json::from_value(d.get("basis_coefficients")?.clone()).ok()?,
+        None => coefficients.clone(),
+    };
+    Some(Command::stages(
         &coefficients,
+        &decel,
         num("tau")?,
         num("cruise_time")?,
     ))

@@ -245,6 +245,16 @@ fn result_names_the_hoist_design_and_the_deceleration_stage() {
     let dec = &designs[0]["deceleration"];
     let n = designs[0]["basis_coefficients"].as_array().unwrap().len();
     assert_eq!(dec["basis_coefficients"].as_array().unwrap().len(), n + 1);
+    // The way back from a result file rebuilds both stages: the same end state as the
+    // design's own command (moves d, ends at rest) and the same ü on the deceleration stage.
+    let setup = prepare(&p).unwrap();
+    let own = design(&setup, &p.designs[0]).unwrap();
+    let own = own.command().unwrap();
+    let back = psc::internals::model::command_from_json(&designs[0]).unwrap();
+    let t = own.duration() - 0.3;
+    assert!((back.acceleration(t) - own.acceleration(t)).abs() < 1e-12);
+    let (u, v) = back.end_state();
+    assert!((u - 0.6).abs() < 1e-12 && v.abs() < 1e-12, "{u} {v}");
 }
 
 fn refusal(plant: &str, design: &str) -> (String, String) {
