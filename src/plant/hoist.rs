@@ -12,8 +12,10 @@
 //! θ̈ + (2 l̇/l + c) θ̇ + ω² θ = ü/l. The tank's equations with l(t) and the modelling
 //! assumptions are derived in `docs/hoisting.md`.
 //!
-//! The pendulum flies its hoist (`PendulumPlant::hoisted`, the simulator's time-aware path);
-//! the tank's `HoistedTank` is not wired into the simulator yet.
+//! Both hoisting kinds fly through one interface, [`Hoisted`] (what `Plant::hoisted` returns):
+//! an [`LtvModel`] for the exact rows and the linear end state, and a time-aware right-hand
+//! side (linear and nonlinear) with the state jumps at the kinks for the simulator, which
+//! sees nothing else of the kind.
 
 use super::{LinearModel, Plant, TankParams, TankPlant};
 use nalgebra::{DMatrix, DVector};
@@ -77,6 +79,24 @@ impl Hoist {
                 crate::problem::HoistShapeSpec::Smooth => HoistShape::Smooth,
                 crate::problem::HoistShapeSpec::Linear => HoistShape::Linear,
             },
+        }
+    }
+
+    /// The hoist's part of a plant key: to, start, duration, shape (0 smooth, 1 linear).
+    pub fn key_values(&self) -> [f64; 4] {
+        let shape = match self.shape {
+            HoistShape::Smooth => 0.0,
+            HoistShape::Linear => 1.0,
+        };
+        [self.to, self.start, self.duration, shape]
+    }
+
+    /// The same hoist with its end length scaled by `factor` (a cable-length perturbation
+    /// scales the whole profile, issue 22 item 7; the start length is the plant's own).
+    pub fn scaled(self, factor: f64) -> Hoist {
+        Hoist {
+            to: self.to * factor,
+            ..self
         }
     }
 
@@ -424,10 +444,23 @@ impl HoistedTank {
     /// f_θ = −2 M_l l̇ θ̇ − l̈ Σ m_i q_i and f_i = 2 m_i l̇ θ̇ through the same arrowhead mass
     /// matrix: y_i = f_i/m_i + l_i y_θ, (I_eq + Σ m q² − Σ m l²) y_θ = f_θ + Σ l_i f_i. At
     /// l̇ = l̈ = 0 it is Eq. 18 bit for bit. l̈ is the regular part (the linear shape's
-    /// impulses are [`LtvModel::jump`] of the linear model).
+    /// impulses are the state jumps of [`HoistedTank::jump_state`]).
     pub fn nonlinear_rhs(&self, t: f64, x: &[f64], acc: f64, dx: &mut [f64]) {
-        let (_, dl, ddl) = self.hoist.state(t);
+        self.rhs(t, t, true, x, acc, dx)
+    }
+
+    /// ẋ at time t, l(t) on the profile's piece that holds `inside`
+    /// ([`HoistProfile::state_on`]), for the simulator: the nonlinear model (`nonlinear`, as
+    /// [`HoistedTank::nonlinear_rhs`]) or the linear H6 solved through the same arrowhead
+    /// mass matrix at q = 0: q̈_i = l_i θ̈ + ρ_i, ρ_i = g θ − ω_i² q_i − 2ζω_i q̇_i + 2 l̇ θ̇ − ü,
+    /// (I_eq − Σ m l²) θ̈ = M_l (ü − g θ − 2 l̇ θ̇) + (g − l̈) Σ m q + Σ m_i l_i ρ_i.
+    pub fn rhs(&self, t: f64, inside: f64, nonlinear: bool, x: &[f64], acc: f64, dx: &mut [f64]) {
+        let (_, dl, ddl) = self.hoist.state_on(t, inside);
         let tank = self.tank_at(t);
+        if !nonlinear {
+            linear_tank_rhs(&tank, dl, ddl, x, acc, dx);
+            return;
+        }
         super::nonlinear::tank_rhs(&tank, x, acc, dx);
         if dl == 0.0 && ddl == 0.0 {
             return;
@@ -453,6 +486,136 @@ impl HoistedTank {
         for (i, l) in tank.li.iter().enumerate() {
             dx[n + 2 + i] += per_mass + l * y_th;
         }
+    }
+}
+
+impl HoistedTank {
+    /// The state jump at a kink t of the linear shape, in place: x(t⁺) from x(t⁻). There
+    /// l̈ = [l̇] δ(t − t_k), and l̈ enters H4 only as the term l̈ Σ m_i q_i of the θ row (H5 has
+    /// none; every other hoist term is bounded and integrates to nothing across t_k). So
+    /// M(Θ) ΔΘ̇ = −[l̇] (Σ m_i q_i) e_θ with Θ continuous, M(Θ) the nonlinear arrowhead mass
+    /// matrix [[I_eq + Σ m q², −m lᵀ], [−m l, diag(m)]] at l(t_k): Δθ̇ = y, Δq̇_i = l_i y,
+    /// (I_eq + Σ m q² − Σ m l²) y = −[l̇] Σ m_i q_i. The linear model's jump
+    /// ([`LtvModel::jump`], J = I − [l̇] M⁻¹E) is the same without Σ m q² (second order in q),
+    /// so the two agree to first order (a test). `nonlinear = false` applies J.
+    pub fn jump_state(&self, t: f64, nonlinear: bool, x: &mut [f64]) {
+        if !nonlinear {
+            if let Some(j) = self.jump(t) {
+                let y = j * DVector::from_column_slice(x);
+                x.copy_from_slice(y.as_slice());
+            }
+            return;
+        }
+        let jump = self.hoist.rate_jump(t);
+        if jump == 0.0 {
+            return;
+        }
+        let tank = self.tank_at(t);
+        let n = self.params.modes;
+        let (mut sum_mq, mut sum_mqq) = (0.0, 0.0);
+        for (m, q) in tank.masses.iter().zip(&x[1..=n]) {
+            sum_mq += m * q;
+            sum_mqq += m * q * q;
+        }
+        let y = -jump * sum_mq / (tank.arrow_pivot + sum_mqq);
+        x[n + 1] += y;
+        for (i, l) in tank.li.iter().enumerate() {
+            x[n + 2 + i] += l * y;
+        }
+    }
+}
+
+/// The linear H6 of the tank `tank` (built at l(t)) with rate `dl` and acceleration `ddl`
+/// ([`HoistedTank::rhs`]).
+fn linear_tank_rhs(tank: &TankPlant, dl: f64, ddl: f64, x: &[f64], acc: f64, dx: &mut [f64]) {
+    let n = tank.params.modes;
+    let g = tank.params.gravity;
+    let (th, dth) = (x[0], x[n + 1]);
+    let (mut sum_mq, mut sum_lmr) = (0.0, 0.0);
+    for (i, t) in tank.mode_terms.iter().enumerate() {
+        let (q, dq) = (x[1 + i], x[n + 2 + i]);
+        sum_mq += t.mass * q;
+        let rho = g * th - t.omega2 * q - t.zeta2_omega * dq + 2.0 * dl * dth - acc;
+        sum_lmr += t.lever_mass * rho;
+        dx[n + 2 + i] = rho;
+    }
+    let r_th = tank.m_l * (acc - g * th - 2.0 * dl * dth) + (g - ddl) * sum_mq;
+    let ddth = (r_th + sum_lmr) / tank.arrow_pivot;
+    dx[..=n].copy_from_slice(&x[n + 1..]);
+    dx[n + 1] = ddth;
+    for (i, t) in tank.mode_terms.iter().enumerate() {
+        dx[n + 2 + i] += t.lever * ddth;
+    }
+}
+
+/// A hoisting plant of one command, whatever its kind: what `Plant::hoisted` returns and all
+/// the simulator and the exact rows see of it. An [`LtvModel`] (forwarding to its kind), with
+/// the time-aware right-hand side and the state jumps at the kinks.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Hoisted {
+    /// The plain pendulum with a hoist.
+    Pendulum(HoistedPendulum),
+    /// The suspended tank with a hoist.
+    Tank(HoistedTank),
+}
+
+/// `$body` with `$h` bound to the hoisted kind.
+macro_rules! each_hoisted {
+    ($hoisted:expr, $h:ident => $body:expr) => {
+        match $hoisted {
+            Hoisted::Pendulum($h) => $body,
+            Hoisted::Tank($h) => $body,
+        }
+    };
+}
+
+impl Hoisted {
+    /// l(t) of the command.
+    pub fn profile(&self) -> &HoistProfile {
+        each_hoisted!(self, h => &h.hoist)
+    }
+
+    /// The cable length l(t) (m): l₀ before the hoist, l_end after it.
+    pub fn length(&self, t: f64) -> f64 {
+        self.profile().length(t)
+    }
+
+    /// ẋ at time t, l(t) on the profile's piece that holds `inside` (a time of the
+    /// integrator's current span, which holds no kink): the nonlinear model (`nonlinear`) or
+    /// the linear one.
+    pub fn rhs(&self, t: f64, inside: f64, nonlinear: bool, x: &[f64], acc: f64, dx: &mut [f64]) {
+        each_hoisted!(self, h => h.rhs(t, inside, nonlinear, x, acc, dx))
+    }
+
+    /// The state jump at kink t, in place (x(t⁻) → x(t⁺)): the tank's at the linear shape's
+    /// kinks ([`HoistedTank::jump_state`]); none for the pendulum, whose equation has no l̈.
+    pub fn jump_state(&self, t: f64, nonlinear: bool, x: &mut [f64]) {
+        match self {
+            Hoisted::Pendulum(_) => {}
+            Hoisted::Tank(h) => h.jump_state(t, nonlinear, x),
+        }
+    }
+}
+
+impl LtvModel for Hoisted {
+    fn states(&self) -> usize {
+        each_hoisted!(self, h => h.states())
+    }
+
+    fn state_space(&self, t: f64) -> (DMatrix<f64>, DVector<f64>) {
+        each_hoisted!(self, h => h.state_space(t))
+    }
+
+    fn kinks(&self) -> Vec<f64> {
+        each_hoisted!(self, h => h.kinks())
+    }
+
+    fn jump(&self, t: f64) -> Option<DMatrix<f64>> {
+        each_hoisted!(self, h => h.jump(t))
+    }
+
+    fn rate_bound(&self, t: f64) -> f64 {
+        each_hoisted!(self, h => h.rate_bound(t))
     }
 }
 
@@ -716,6 +879,49 @@ mod tests {
                 "column {j}: {fd} vs {column}"
             );
         }
+    }
+
+    /// The simulator's linear right-hand side of the hoisted tank (H6 through the arrowhead)
+    /// is A(t) x + b(t) ü of `linear_at`'s matrices (M⁻¹ by a general solve), where l̇ and l̈
+    /// are not zero; and at a kink of the linear shape the nonlinear jump tends to the linear
+    /// J x at small amplitude (its difference is of third order: Σ m q² in the pivot).
+    #[test]
+    fn tank_linear_rhs_and_jumps_match_the_ltv_model() {
+        let (tank, t) = lowering_tank(3);
+        let (a, b) = tank.state_space(t);
+        let x = [0.02, 0.003, -0.001, 0.0005, -0.1, 0.02, 0.01, -0.004];
+        let mut dx = [0.0; 8];
+        tank.rhs(t, t, false, &x, 0.7, &mut dx);
+        let want = &a * DVector::from_column_slice(&x) + &b * 0.7;
+        for i in 0..8 {
+            assert!((dx[i] - want[i]).abs() < 1e-12 * (1.0 + want[i].abs()), "{i}");
+        }
+        let mut p = TankParams::paper(2);
+        p.cable_length = 0.6;
+        let linear = Hoist {
+            shape: HoistShape::Linear,
+            ..Hoist::to(0.3)
+        }
+        .with_window(0.1, 0.8);
+        let tank = HoistedTank::new(p, &linear, 3.0).unwrap();
+        for k in tank.kinks() {
+            let j = tank.jump(k).unwrap();
+            for eps in [1e-2, 1e-4] {
+                let x0 = [eps, 0.5 * eps, -0.3 * eps, 2.0 * eps, -eps, 0.1 * eps];
+                let (mut lin, mut nl) = (x0, x0);
+                tank.jump_state(k, false, &mut lin);
+                tank.jump_state(k, true, &mut nl);
+                let jx = &j * DVector::from_column_slice(&x0);
+                for i in 0..6 {
+                    assert!((lin[i] - jx[i]).abs() < 1e-15, "{i}");
+                    // positions are continuous; the jump itself is first order in q
+                    assert!((nl[i] - lin[i]).abs() < 10.0 * eps.powi(3), "{eps} {i}");
+                }
+                assert_eq!(&nl[..3], &x0[..3]);
+                assert!((nl[3] - x0[3]).abs() > 1e-3 * eps, "it jumps");
+            }
+        }
+        assert!(tank.jump(1.5).is_none());
     }
 
     /// At zero rate the hoisted nonlinear model is the tank's Eq. 18, bit for bit.

@@ -114,9 +114,16 @@ pub trait PlantKind: Clone + Into<Plant> {
     }
 
     /// The time-varying plant a command of duration `duration` flies, where the plant hoists
-    /// and the simulator can fly it (the pendulum so far); `None`: time-invariant.
-    fn hoisted(&self, _duration: f64) -> Option<hoist::HoistedPendulum> {
+    /// (the pendulum, the tank): one interface, [`hoist::Hoisted`] (an `LtvModel` with the
+    /// simulator's time-aware right-hand side and state jumps); `None`: time-invariant.
+    fn hoisted(&self, _duration: f64) -> Option<hoist::Hoisted> {
         None
+    }
+
+    /// The plant at the hoist's end length l_end, without the hoist (the scale checks of the
+    /// hoist's extreme lengths); every plant that does not hoist itself.
+    fn at_end_length(&self) -> Plant {
+        self.clone().into()
     }
 
     /// The plant designs are made on: a hoisting plant's at its length l(0), without the
@@ -328,7 +335,7 @@ impl Plant {
                 cable_length,
                 gravity,
                 modes,
-                hoist: _,
+                hoist,
             } => TankPlant::new(TankParams::from_spec(
                 container,
                 liquid,
@@ -336,6 +343,7 @@ impl Plant {
                 *gravity,
                 *modes,
             ))
+            .with_hoist(hoist.as_ref().map(hoist::Hoist::from_spec))
             .into(),
             PlantSpec::Matrices { m, c, k, b } => matrices::from_spec(m, c.as_deref(), k, b).into(),
             PlantSpec::Modal {
@@ -409,8 +417,13 @@ impl Plant {
     }
 
     /// The hoisted plant of a command of duration `duration` ([`PlantKind::hoisted`]).
-    pub fn hoisted(&self, duration: f64) -> Option<hoist::HoistedPendulum> {
+    pub fn hoisted(&self, duration: f64) -> Option<hoist::Hoisted> {
         each_kind!(self, p => p.hoisted(duration))
+    }
+
+    /// The plant at the hoist's end length, without a hoist ([`PlantKind::at_end_length`]).
+    pub fn at_end_length(&self) -> Plant {
+        each_kind!(self, p => p.at_end_length())
     }
 
     /// Number of coordinates N.

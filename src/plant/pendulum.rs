@@ -8,7 +8,7 @@
 //! θ̈ = (ü cos θ − g sin θ)/l − 2ζω θ̇. Linearised, l θ̈ + 2ζω l θ̇ + g θ = ü: M = [l],
 //! C = [2ζω l], K = [g], B = [1] (the tank's I_eq = m l², M_l = m l divided by m l).
 
-use super::hoist::{Hoist, HoistShape, HoistedPendulum};
+use super::hoist::{Hoist, Hoisted, HoistedPendulum};
 use super::{Factors, KindSummary, LinearModel, Parameter, Plant, PlantKey, PlantKind, StateSpace};
 use nalgebra::{DMatrix, DVector};
 
@@ -87,7 +87,7 @@ impl PlantKind for PendulumPlant {
 
     /// The hoisted pendulum of a command of duration `duration` (validation keeps the profile
     /// valid for every positive duration).
-    fn hoisted(&self, duration: f64) -> Option<HoistedPendulum> {
+    fn hoisted(&self, duration: f64) -> Option<Hoisted> {
         let h = self.hoist.as_ref()?;
         HoistedPendulum::new(
             self.cable_length,
@@ -97,6 +97,14 @@ impl PlantKind for PendulumPlant {
             duration,
         )
         .ok()
+        .map(Hoisted::Pendulum)
+    }
+
+    fn at_end_length(&self) -> Plant {
+        match &self.hoist {
+            Some(h) => PendulumPlant::new(h.to, self.gravity, self.damping_ratio).into(),
+            None => self.clone().into(),
+        }
     }
 
     fn at_start_length(&self) -> Plant {
@@ -117,7 +125,7 @@ impl PlantKind for PendulumPlant {
 
     fn model_kinks(&self, duration: f64) -> Vec<f64> {
         self.hoisted(duration)
-            .map_or_else(Vec::new, |h| h.hoist.kinks())
+            .map_or_else(Vec::new, |h| h.profile().kinks())
     }
 
     /// θ̈ = (ü cos θ − g sin θ)/l − 2ζω θ̇ (scalar; the side-by-side lanes carry tanks only).
@@ -154,10 +162,7 @@ impl PlantKind for PendulumPlant {
     fn with_factors(&self, f: Factors) -> Plant {
         let l = self.cable_length * (1.0 + f.cable_length);
         // A cable-length perturbation scales the whole profile (issue 22 item 7).
-        let hoist = self.hoist.map(|h| Hoist {
-            to: h.to * (1.0 + f.cable_length),
-            ..h
-        });
+        let hoist = self.hoist.map(|h| h.scaled(1.0 + f.cable_length));
         PendulumPlant::new(l, self.gravity, self.damping_ratio)
             .with_hoist(hoist)
             .into()
@@ -172,11 +177,7 @@ impl PlantKind for PendulumPlant {
     fn key(&self) -> PlantKey {
         let mut values = vec![self.cable_length, self.gravity, self.damping_ratio];
         if let Some(h) = &self.hoist {
-            let shape = match h.shape {
-                HoistShape::Smooth => 0.0,
-                HoistShape::Linear => 1.0,
-            };
-            values.extend([h.to, h.start, h.duration, shape]);
+            values.extend(h.key_values());
         }
         PlantKey {
             kind: self.kind(),

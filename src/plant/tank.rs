@@ -1,6 +1,7 @@
 //! The suspended tank: a container of liquid on a rigid cable, Graham–Rodriguez sloshing modes
 //! (Eq. 26) coupled to the pendulum; linear Eq. 19, nonlinear Eq. 18 (in [`super::nonlinear`]).
 
+use super::hoist::{Hoist, Hoisted, HoistedTank};
 use super::linear::LinearModel;
 use super::nonlinear::tank_rhs;
 use super::{Factors, KindSummary, Parameter, Plant, PlantKey, PlantKind, StateSpace};
@@ -88,6 +89,9 @@ pub struct TankPlant {
     /// The per-mode constants of Eq. 18, in mode order.
     pub(super) mode_terms: Vec<ModeTerms>,
     pub(super) linear: LinearModel,
+    /// The hoist it flies (`None`: a fixed length; a zero-rate hoist is `None`, so it is bit
+    /// for bit the fixed tank).
+    hoist: Option<Hoist>,
 }
 
 /// The constant products of mode i in Eq. 18b, formed once per plant (each the same
@@ -211,7 +215,27 @@ impl TankPlant {
                 k: kk,
                 b: bb,
             },
+            hoist: None,
         }
+    }
+
+    /// This tank hoisted by `hoist` during each command (l(0) = `cable_length`); a hoist to
+    /// its own length (zero rate) leaves it as it is.
+    pub fn with_hoist(mut self, hoist: Option<Hoist>) -> TankPlant {
+        self.hoist = hoist.filter(|h| h.to != self.params.cable_length);
+        self
+    }
+
+    /// The hoist it flies, if any.
+    pub fn hoist(&self) -> Option<&Hoist> {
+        self.hoist.as_ref()
+    }
+
+    /// The same tank at cable length `l`, without a hoist.
+    fn at_length(&self, l: f64) -> TankPlant {
+        let mut p = self.params.clone();
+        p.cable_length = l;
+        TankPlant::new(p)
     }
 
     /// The pendulum estimate ω_0 = sqrt(g / l_eff), l_eff = l_c (jib to container centre of mass).
@@ -282,11 +306,56 @@ impl PlantKind for TankPlant {
         if let Some(z) = sim.damping_ratio {
             p.damping_ratio = z;
         }
-        TankPlant::new(p).into()
+        TankPlant::new(p).with_hoist(self.hoist).into()
     }
 
     fn has_nonlinear_model(&self) -> bool {
         true
+    }
+
+    fn is_time_invariant(&self) -> bool {
+        self.hoist.is_none()
+    }
+
+    /// The hoisted tank of a command of duration `duration` (validation keeps the profile
+    /// valid for every positive duration).
+    fn hoisted(&self, duration: f64) -> Option<Hoisted> {
+        let h = self.hoist.as_ref()?;
+        HoistedTank::new(self.params.clone(), h, duration)
+            .ok()
+            .map(Hoisted::Tank)
+    }
+
+    fn model_kinks(&self, duration: f64) -> Vec<f64> {
+        self.hoisted(duration)
+            .map_or_else(Vec::new, |h| h.profile().kinks())
+    }
+
+    fn at_start_length(&self) -> Plant {
+        self.clone().with_hoist(None).into()
+    }
+
+    fn at_mean_length(&self) -> Plant {
+        match &self.hoist {
+            Some(h) => self.at_length(0.5 * (self.params.cable_length + h.to)).into(),
+            None => self.clone().into(),
+        }
+    }
+
+    fn at_end_length(&self) -> Plant {
+        match &self.hoist {
+            Some(h) => self.at_length(h.to).into(),
+            None => self.clone().into(),
+        }
+    }
+
+    /// The coupled natural frequencies (Eq. 2); on a hoisting tank those at the end length,
+    /// where the residual vibration lives (as the pendulum's ω(l_end)).
+    fn vib_frequencies(&self) -> Vec<f64> {
+        match &self.hoist {
+            Some(h) => self.at_length(h.to).linear.natural_frequencies(),
+            None => self.linear.natural_frequencies(),
+        }
     }
 
     /// Eq. 18a/18b.
@@ -321,25 +390,29 @@ impl PlantKind for TankPlant {
     fn with_damping_ratio(&self, zeta: f64) -> Plant {
         let mut p = self.params.clone();
         p.damping_ratio = zeta;
-        TankPlant::new(p).into()
+        TankPlant::new(p).with_hoist(self.hoist).into()
     }
 
     fn key(&self) -> PlantKey {
         let p = &self.params;
+        let mut values = vec![
+            p.width,
+            p.height,
+            p.container_mass,
+            p.container_inertia,
+            p.depth,
+            p.density,
+            p.damping_ratio,
+            p.cable_length,
+            p.gravity,
+            p.modes as f64,
+        ];
+        if let Some(h) = &self.hoist {
+            values.extend(h.key_values());
+        }
         PlantKey {
             kind: self.kind(),
-            values: vec![
-                p.width,
-                p.height,
-                p.container_mass,
-                p.container_inertia,
-                p.depth,
-                p.density,
-                p.damping_ratio,
-                p.cable_length,
-                p.gravity,
-                p.modes as f64,
-            ],
+            values,
         }
     }
 
@@ -389,12 +462,15 @@ impl PlantKind for TankPlant {
 
 /// The tank rebuilt with liquid depth h(1 + depth_factor) and cable length l(1 + cable_factor)
 /// (relative changes; a zero factor leaves its parameter bit for bit as it is). The one
-/// tank perturbation of psc: robust objectives sample their bands with it.
+/// tank perturbation of psc: robust objectives sample their bands with it. A hoist goes
+/// with it, its profile scaled with the cable length (issue 22 item 7).
 pub fn perturbed_tank(t: &TankPlant, depth_factor: f64, cable_factor: f64) -> Plant {
     let mut p = t.params.clone();
     p.depth *= 1.0 + depth_factor;
     p.cable_length *= 1.0 + cable_factor;
-    TankPlant::new(p).into()
+    TankPlant::new(p)
+        .with_hoist(t.hoist.map(|h| h.scaled(1.0 + cable_factor)))
+        .into()
 }
 
 #[cfg(test)]

@@ -25,6 +25,7 @@
 //! | `metrics.rs` | Eq. 25, the envelope amplitude, the metrics of a manoeuvre |
 
 use crate::command::Command;
+use crate::plant::hoist::{Hoisted, LtvModel};
 use crate::plant::{Plant, StateSpace};
 pub use crate::problem::Amplitude;
 
@@ -112,23 +113,65 @@ pub(crate) fn simulate_final(
     }
 }
 
-/// The linear end state of a hoisting plant: the LTV integrator of `design::ltv_rows`, piece by
-/// piece of the command (ü smooth inside each; it cuts at the hoist's kinks itself).
-fn hoisted_linear_final(h: &crate::plant::hoist::HoistedPendulum, cmd: &Command) -> Vec<f64> {
+/// The linear end state of a hoisting plant: the LTV integrator of `design::ltv_rows` over the
+/// command's spans (pieces and the gaps between them, each cut at the hoist's kinks: ü smooth
+/// and no kink inside), the state jumping at every kink it reaches, T included (the end state
+/// is x(T⁺), after the hoist stops).
+fn hoisted_linear_final(h: &Hoisted, cmd: &Command) -> Vec<f64> {
     use crate::design::ltv_rows::{LtvOptions, propagate};
-    let mut x = nalgebra::DVector::zeros(2);
+    let mut x = vec![0.0; h.states()];
+    let mut kinks = Kinks::new(Some(h));
     let mut t = 0.0f64;
     for p in &cmd.pieces {
-        if p.t0 > t {
-            x = propagate(h, t, p.t0, &x, &|_| 0.0, LtvOptions::default());
-        }
-        let (a, b) = (t.max(p.t0), p.t1);
-        if b > a {
-            x = propagate(h, a, b, &x, &|s| p.acceleration(s), LtvOptions::default());
+        for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
+            for (a, b) in stepper::spans(t0, t1, &kinks.times) {
+                if b > a {
+                    let acc = |s: f64| piece.map_or(0.0, |p: &crate::command::Piece| p.acceleration(s));
+                    let x0 = nalgebra::DVector::from_column_slice(&x);
+                    let y = propagate(h, a, b, &x0, &acc, LtvOptions::default());
+                    x.copy_from_slice(y.as_slice());
+                }
+                kinks.cross(b, false, &mut x);
+            }
         }
         t = t.max(p.t1);
     }
-    x.as_slice().to_vec()
+    kinks.cross(cmd.duration(), false, &mut x);
+    x
+}
+
+/// The hoist's kinks of one command, in order, and the next one not yet crossed: a simulation
+/// that reaches time t crosses every kink ≤ t (within the 1e-12 s its stops merge by),
+/// applying the state jump there ([`Hoisted::jump_state`]). Empty for a time-invariant plant.
+pub(super) struct Kinks<'a> {
+    hoisted: Option<&'a Hoisted>,
+    pub(super) times: Vec<f64>,
+    next: usize,
+}
+
+impl<'a> Kinks<'a> {
+    pub(super) fn new(hoisted: Option<&'a Hoisted>) -> Kinks<'a> {
+        let mut times = hoisted.map_or_else(Vec::new, |h| h.kinks());
+        times.sort_by(f64::total_cmp);
+        Kinks {
+            hoisted,
+            times,
+            next: 0,
+        }
+    }
+
+    /// Applies the jumps of the kinks not yet crossed up to time `t` to `x`.
+    pub(super) fn cross(&mut self, t: f64, nonlinear: bool, x: &mut [f64]) {
+        while let Some(&k) = self.times.get(self.next) {
+            if k > t + 1e-12 {
+                break;
+            }
+            if let Some(h) = self.hoisted {
+                h.jump_state(k, nonlinear, x);
+            }
+            self.next += 1;
+        }
+    }
 }
 
 /// The state at the end of the command by DOP853 with free step sizes: steps stop only at the
@@ -166,22 +209,24 @@ pub fn integrate_final_counted(
         integ.h_max = opts.dt;
     }
     let hoisted = plant.hoisted(cmd.duration());
-    let kinks = plant.model_kinks(cmd.duration());
+    let mut kinks = Kinks::new(hoisted.as_ref());
     let mut t = 0.0f64;
     for p in &cmd.pieces {
         for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
-            for (a, b) in stepper::spans(t0, t1, &kinks) {
+            for (a, b) in stepper::spans(t0, t1, &kinks.times) {
                 let rhs = PlantRhs {
                     plant,
                     ss,
                     nonlinear,
-                    hoisted: hoisted.map(|h| (h, 0.5 * (a + b))),
+                    hoisted: hoisted.as_ref().map(|h| (h, 0.5 * (a + b))),
                 };
                 integ.advance(&rhs, piece, a, b, &mut y)?;
+                kinks.cross(b, nonlinear, &mut y);
             }
         }
         t = t.max(p.t1);
     }
+    kinks.cross(cmd.duration(), nonlinear, &mut y);
     Ok((y, integ.steps[0], integ.rejected[0]))
 }
 

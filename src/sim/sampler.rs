@@ -2,7 +2,8 @@
 //! interpolant), and one integration can go on at rest past the command.
 
 use super::stepper::{PlantRhs, Stepper};
-use super::{MAX_SAMPLES, SimError, SimOptions, Trajectory};
+use super::{Kinks, MAX_SAMPLES, SimError, SimOptions, Trajectory};
+use crate::plant::hoist::Hoisted;
 use crate::command::Command;
 use crate::plant::{Plant, StateSpace};
 
@@ -44,7 +45,9 @@ struct Sampler<'a> {
     ss: &'a StateSpace,
     nonlinear: bool,
     /// The hoisted plant of the manoeuvre (`Plant::hoisted`), where the plant hoists.
-    hoisted: Option<crate::plant::hoist::HoistedPendulum>,
+    hoisted: Option<&'a Hoisted>,
+    /// Its kinks, crossed (the state jumping) as the integration reaches them.
+    kinks: Kinks<'a>,
     samples: Vec<f64>,
     integ: Stepper<f64>,
     y: Vec<f64>,
@@ -60,7 +63,7 @@ impl<'a> Sampler<'a> {
         nonlinear: bool,
         opts: SimOptions,
         samples: Vec<f64>,
-        period: f64,
+        hoisted: Option<&'a Hoisted>,
     ) -> Sampler<'a> {
         #[cfg(test)]
         SAMPLED_RUNS.with(|c| c.set(c.get() + 1));
@@ -69,7 +72,8 @@ impl<'a> Sampler<'a> {
             plant,
             ss,
             nonlinear,
-            hoisted: plant.hoisted(period),
+            hoisted,
+            kinks: Kinks::new(hoisted),
             states: Vec::with_capacity(samples.len()),
             samples,
             integ: Stepper::new(dim, opts),
@@ -102,6 +106,7 @@ impl<'a> Sampler<'a> {
                 self.integ.advance(&rhs, piece, t, stop, &mut self.y)?;
                 self.t = stop;
             }
+            self.kinks.cross(self.t, self.nonlinear, &mut self.y);
             while let Some(&s) = self.samples.get(self.states.len()) {
                 if (s - self.t).abs() >= 1e-9 {
                     break;
@@ -150,7 +155,8 @@ pub fn simulate(
 ) -> Result<Trajectory, SimError> {
     let samples = sample_times(cmd.duration(), opts.dt)?;
     let stops = stops_of(cmd, &samples, &plant.model_kinks(cmd.duration()));
-    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples, cmd.duration());
+    let hoisted = plant.hoisted(cmd.duration());
+    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples, hoisted.as_ref());
     s.run(cmd, &stops)?;
     Ok(s.trajectory(0, s.states.len()))
 }
@@ -257,7 +263,8 @@ pub fn simulate_continued(
             }),
         });
     }
-    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples, cmd.duration());
+    let hoisted = plant.hoisted(cmd.duration());
+    let mut s = Sampler::new(plant, ss, nonlinear, opts, samples, hoisted.as_ref());
     s.run(cmd, &own_stops)?;
     let k = s.states.len().min(own.len());
     let manoeuvre = s.trajectory(0, k);

@@ -7,7 +7,7 @@ use super::tableau::{A, C, E3, E5, ERROR_TERMS, STAGE_TERMS};
 use super::{MAX_STEPS, SimError, SimOptions};
 use crate::command::Piece;
 use crate::numeric::lanes::{Lane, MAX_WIDTH};
-use crate::plant::hoist::HoistedPendulum;
+use crate::plant::hoist::Hoisted;
 use crate::plant::{Plant, StateSpace};
 
 /// A right-hand side ẋ = f(u, x) under a forcing value u, on values of the lane type `V`.
@@ -30,7 +30,7 @@ pub(super) struct PlantRhs<'a> {
     /// The hoisted plant of this command (`Plant::hoisted`), flown instead where present, and
     /// a time inside the span being integrated (which holds no kink of the hoist): at the
     /// span's ends l̇ is the limit from inside.
-    pub(super) hoisted: Option<(HoistedPendulum, f64)>,
+    pub(super) hoisted: Option<(&'a Hoisted, f64)>,
 }
 
 impl Rhs<f64> for PlantRhs<'_> {

@@ -90,7 +90,6 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
             if let Some(h) = hoist {
                 validate_hoist(h)?;
                 length_ratio("plant.hoist.to", h.to, w, LENGTH_RATIO)?;
-                wired_hoist(h, *cable_length)?;
             }
             // Liquid mass per unit depth ρ W h (kg/m, the model's m_f).
             let mf = liquid.density * w * depth;
@@ -114,7 +113,7 @@ pub(super) fn validate_plant(plant: &PlantSpec) -> Result<PlantInfo, InputError>
                 kind: "suspended_tank",
                 tank: Some((depth, height)),
                 coordinates: modes + 1,
-                hoists: false,
+                hoists: hoist.is_some_and(|h| h.to != *cable_length),
             })
         }
         PlantSpec::Matrices { m, c, k, b } => {
@@ -226,25 +225,6 @@ fn validate_hoist(h: &HoistSpec) -> Check {
 
 /// Fractions of T a hoist may last: (0, 1].
 const HOIST_DURATION: Interval = interval(0.0, false, 1.0, true);
-
-/// A hoist that changes the length is not flown yet: the plant and the simulator are still
-/// the fixed-length ones, and accepting it would report a fixed-length plant's numbers. A hoist
-/// to the plant's own cable length is no hoist and runs as today's plant.
-fn wired_hoist(h: &HoistSpec, from: f64) -> Check {
-    if h.to == from {
-        return Ok(());
-    }
-    fail(
-        "plant.hoist.to",
-        num(h.to),
-        format!(
-            "must equal plant.cable_length ({}) for now: the simulator flies a pendulum's hoist, \
-             but the suspended tank's (HoistedTank) is not yet wired into its plant and the \
-             simulator (issue 22)",
-            num(from)
-        ),
-    )
-}
 
 /// An N×N matrix with finite entries.
 fn square(path: &str, a: &[Vec<f64>], n: usize) -> Check {
