@@ -10,6 +10,8 @@
 //! | fixed-τ samples (τ + d/v_f)/dt | ≤ 4 × `MAX_TORB_SAMPLES` | the same |
 //! | τ candidates (d/v_f − v_f/a_max)/tau_grid | ≤ `MAX_TAU_CANDIDATES` | time of the τ search |
 //! | ρ̄·T (ω_max + ‖L⁻¹CL⁻ᵀ‖_F, times the longest T) | ≤ `MAX_STIFFNESS_NUMBER` | integrator steps and quadrature panels |
+//! | a hoisting plant at l_end | every check of this table, failures naming `plant.hoist.to` | the flown plant reaches that length |
+//! | (2 max\|l̇\|/l_min + √(max\|l̈\|/l_min))·T of a hoist | ≤ `MAX_STIFFNESS_NUMBER` | the hoist's terms add this rate |
 //! | v_f/a_max | ≥ `MIN_RAMP_FRACTION` · T_TORB | shorter ramps are impulses the integrator cannot resolve |
 //! | ω_min·T_TORB | ≥ `MIN_SLOWNESS_NUMBER` | a slower mode is a rigid-body motion to the command; ψ̇/ω overflows |
 //! | static deflection max \|K⁻¹B\|·a_max | in [1e-100, 1e100] | residuals and references stay normal doubles |
@@ -54,6 +56,46 @@ pub(crate) fn check_scales(p: &Problem, plant: &Plant) -> Result<(), InputError>
     check_stiffness(plant)?;
     check_excitation(p, plant)?;
     check_time_scales(p, plant)
+}
+
+/// Checks a hoisting plant (`flown`, the plant a problem file gives) at the hoist's extreme
+/// lengths before anything is simulated: the plant at the end length l_end (without the hoist;
+/// the start length is the design plant [`check_scales`] sees) passes the same checks, and the
+/// hoist's own rates stay resolvable: (2 max|l̇| / l_min + √(max|l̈| / l_min))·T ≤
+/// `MAX_STIFFNESS_NUMBER`, the rate the l̇ terms (2 l̇/l on θ̇) and the l̈ terms (l̈ Σ m q on
+/// θ) add to ρ̄. It is a number of the hoist alone (the profile scales with T: l̇·T and l̈·T²
+/// do not depend on it). Failures name `plant.hoist.to`. A plant without a hoist passes.
+pub(crate) fn check_hoist_scales(p: &Problem, flown: &Plant) -> Result<(), InputError> {
+    let Some(h) = flown.hoisted(1.0) else {
+        return Ok(());
+    };
+    let profile = h.profile();
+    let to = num(profile.to);
+    let at_end = |e: InputError| {
+        fail(
+            "plant.hoist.to",
+            to.clone(),
+            format!(
+                "the plant at the hoist's end length l_end = {to} m fails the check of {}: {}",
+                e.path, e.allowed
+            ),
+        )
+    };
+    check_scales(p, &flown.at_end_length()).map_err(at_end)?;
+    let l_min = profile.min_length();
+    let rate = 2.0 * profile.max_rate() / l_min + (profile.max_acceleration() / l_min).sqrt();
+    if rate.is_nan() || rate > MAX_STIFFNESS_NUMBER {
+        return Err(fail(
+            "plant.hoist.to",
+            to.clone(),
+            format!(
+                "the hoist from {} m to {to} m over {} of T has (2 max|l̇|/l_min + √(max|l̈|/l_min))·T = {rate:.3e}, the rate its l̇ and l̈ terms add to the integrator's; at most {MAX_STIFFNESS_NUMBER:e} (hoist less far, or to a longer cable)",
+                num(profile.from),
+                num(profile.duration)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Checks the work of the problem and its perturbed plants once: the robustness work first

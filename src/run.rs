@@ -62,6 +62,7 @@ pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, Error> {
     let flown = Plant::from_spec(&problem.plant);
     let plant = flown.at_start_length();
     crate::bounds::check_scales(problem, &plant)?;
+    crate::bounds::check_hoist_scales(problem, &flown)?;
     let sim_plant = flown.simulation_plant(&problem.simulation);
     crate::bounds::check_scales(problem, &sim_plant).map_err(|e| {
         InputError::new(
