@@ -269,12 +269,14 @@ class Summary(TypedDict):
 
 # --- arrays ---------------------------------------------------------------------------------
 
-class Simulation(TypedDict):
+class Simulation(TypedDict, total=False):
+    # every key always present but cable_length, which only a hoisting plant has
     t: FloatArray  # (len,), the last exactly T (or t_end)
     theta: FloatArray  # (len,)
     q: FloatArray  # (len, n)
     q_sum: FloatArray  # (len,)
     x: FloatArray  # (len, 2N)
+    cable_length: FloatArray  # (len,), l(t) in m: l0 at 0, l_end from the hoist's end on
 
 class Grid(TypedDict):
     depth_factors: FloatArray  # (m,)
@@ -390,7 +392,8 @@ class Design:
         self, dt: Optional[float] = None, nonlinear: bool = True, t_end: Optional[float] = None
     ) -> Simulation:
         """Simulation from rest on the problem's simulation plant (SI units), at rest after T to t_end
-        (dt 1e-6 to 1 s, at most 1e6 outputs t_end/dt: psc.InputError otherwise)."""
+        (dt 1e-6 to 1 s, at most 1e6 outputs t_end/dt: psc.InputError otherwise); on a hoisting
+        plant also 'cable_length', l(t) in m (absent on a plant that does not hoist)."""
     def sweep(self, parameter: SweepParameter, factors: ArrayLike) -> FloatArray:
         """Vib% of TORB with parameter × (1 + factor), one value per factor in (−0.95, 3]."""
 

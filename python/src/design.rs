@@ -251,7 +251,9 @@ impl Design {
     /// same grid, the last exactly at t_end) to show the residual vibration. Returns numpy
     /// float64 arrays, time first: 't' (len), 'theta' (the first coordinate, rad, len), 'q'
     /// (the other coordinates, len × n: sloshing modes in m), 'q_sum' (Σ q_i, m, len) and 'x'
-    /// (the whole state [θ, q, θ̇, q̇], len × 2N). dt must be 1e-6 to 1 s (as simulation.dt)
+    /// (the whole state [θ, q, θ̇, q̇], len × 2N); on a hoisting plant also 'cable_length'
+    /// (l(t) in m, len: l₀ at t = 0, l_end from the hoist's end on; the key is absent on a
+    /// plant that does not hoist). dt must be 1e-6 to 1 s (as simulation.dt)
     /// and t_end/dt at most 1e6 outputs (as an export's rows): psc.InputError naming `dt` or
     /// `t_end` otherwise.
     #[pyo3(signature = (dt=None, nonlinear=true, t_end=None))]
@@ -314,6 +316,10 @@ impl Design {
             d.set_item("q", PyArray2::from_owned_array(py, q))?;
             d.set_item("q_sum", PyArray1::from_vec(py, q_sum))?;
             d.set_item("x", PyArray2::from_owned_array(py, x))?;
+            if let Some(h) = setup.sim_plant.hoisted(duration) {
+                let l: Vec<f64> = samples.iter().map(|s| h.length(s.0)).collect();
+                d.set_item("cable_length", PyArray1::from_vec(py, l))?;
+            }
             Ok(d)
         })
     }

@@ -1,0 +1,51 @@
+"""Design.simulate on a hoisting plant exposes the cable length l(t) (issue 22): l(0) = l0,
+l(T) = l_end, the smooth quintic in between (written out here), constant after T; a plant
+that does not hoist has no such key."""
+
+import numpy as np
+import psc
+
+
+def pendulum(hoist=None):
+    plant = {"kind": "pendulum", "cable_length": 0.3}
+    if hoist is not None:
+        plant["hoist"] = hoist
+    return {
+        "name": "hoist-l-of-t",
+        "plant": plant,
+        "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+        "designs": [{"label": "smooth", "smoothness": "smooth", "tau": "min"}],
+    }
+
+
+def test_simulate_exposes_the_cable_length_of_a_smooth_lowering():
+    d = psc.design(pendulum({"to": 0.6}), "smooth")
+    T = d.manoeuvre_time
+    s = d.simulate(dt=1e-3, t_end=T + 0.5)
+    t, l = s["t"], s["cable_length"]
+    assert l.shape == t.shape
+    assert l[0] == 0.3
+    k = int(np.searchsorted(t, T))
+    assert t[k] == T and l[k] == 0.6
+    # Monotone for a lowering, strictly inside the manoeuvre, then at rest at l_end.
+    assert np.all(np.diff(l) >= 0) and np.all(np.diff(l[: k + 1]) > 0)
+    assert np.all(l[k:] == 0.6)
+    # The smooth shape 10σ³ − 15σ⁴ + 6σ⁵, σ = t/T, over the manoeuvre.
+    sigma = t[: k + 1] / T
+    want = 0.3 + 0.3 * (10 * sigma**3 - 15 * sigma**4 + 6 * sigma**5)
+    assert np.max(np.abs(l[: k + 1] - want)) < 1e-14
+
+
+def test_a_raising_window_and_no_hoist():
+    d = psc.design(pendulum({"to": 0.2, "start": 0.25, "duration": 0.5, "shape": "linear"}), "smooth")
+    T = d.manoeuvre_time
+    s = d.simulate(dt=1e-3)
+    t, l = s["t"], s["cable_length"]
+    assert l[0] == 0.3 and l[-1] == 0.2 and t[-1] == T
+    assert np.all(np.diff(l) <= 0)
+    mid = (t > 0.3 * T) & (t < 0.7 * T)
+    assert np.allclose(l[mid], 0.3 - 0.1 * (t[mid] / T - 0.25) / 0.5, rtol=0, atol=1e-14)
+    assert np.all(l[t <= 0.25 * T] == 0.3)
+    # Without a hoist (or with one to the cable's own length) there is no cable_length key.
+    for p in (pendulum(), pendulum({"to": 0.3})):
+        assert "cable_length" not in psc.design(p, "smooth").simulate()
