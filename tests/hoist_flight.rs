@@ -581,11 +581,13 @@ impl TankCase {
 }
 
 /// The two tank hoists of issue 22: a smooth lowering 0.3 → 0.6 m over the manoeuvre, and a
-/// linear raising 0.6 → 0.3 m inside it (kinks at 0.1 T and 0.9 T), damped, two modes.
+/// linear raising 0.6 → 0.3 m inside it (kinks at 0.1 T and 0.9 T), damped, two modes; and a
+/// linear lowering over the whole manoeuvre (its last kink, and jump, at T itself).
 fn tank_cases() -> Vec<TankCase> {
     vec![
         TankCase::new(2, 0.0, 0.3, 0.6, 0.0, 1.0, true),
         TankCase::new(2, 0.02, 0.6, 0.3, 0.1, 0.8, false),
+        TankCase::new(1, 0.01, 0.3, 0.6, 0.0, 1.0, false),
     ]
 }
 
@@ -635,12 +637,17 @@ fn hoisted_tank_matches_rk4() {
 /// (which matches the RK4 with them, above), nonlinear and linear.
 #[test]
 fn tank_kink_jumps_are_flown() {
-    let case = &tank_cases()[1];
-    let plant = case.plant();
-    let ss = plant.linear().state_space();
+    for case in &tank_cases()[1..] {
+        let plant = case.plant();
+        let ss = plant.linear().state_space();
+        kinks_matter(case, &plant, &ss);
+    }
+}
+
+fn kinks_matter(case: &TankCase, plant: &Plant, ss: &psc::internals::plant::StateSpace) {
     for cmd in &commands() {
         for nonlinear in [true, false] {
-            let got = integrate_final(&plant, &ss, cmd, nonlinear, tight()).unwrap();
+            let got = integrate_final(plant, ss, cmd, nonlinear, tight()).unwrap();
             let with = case.rk4_with(cmd, nonlinear, true);
             let without = case.rk4_with(cmd, nonlinear, false);
             assert!(max_diff(&got, &with) < 1e-8);

@@ -476,6 +476,37 @@ pub fn perturbed_tank(t: &TankPlant, depth_factor: f64, cable_factor: f64) -> Pl
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A hoisting tank: time-varying, Vib% frequencies those of the tank built at l_end, the
+    /// hoist in its key and kept by the rebuilt plants, scaled with a cable-length factor.
+    #[test]
+    fn a_hoisting_tank_carries_its_hoist() {
+        let hoist = Hoist::to(0.6);
+        let tank = TankPlant::new(paper_params(2)).with_hoist(Some(hoist));
+        let at = |l: f64| {
+            let mut p = paper_params(2);
+            p.cable_length = l;
+            Plant::from(TankPlant::new(p))
+        };
+        assert!(!tank.is_time_invariant());
+        assert_eq!(tank.vib_frequencies(), at(0.6).vib_frequencies());
+        assert_eq!(tank.at_end_length().key(), at(0.6).key());
+        assert_eq!(tank.at_mean_length().key(), at(0.5 * (0.3 + 0.6)).key());
+        assert_eq!(tank.at_start_length().key(), at(0.3).key());
+        assert_ne!(tank.key(), at(0.3).key());
+        assert_eq!(tank.model_kinks(2.0), vec![0.0, 2.0]);
+        let scaled = tank.with_factors(Factors {
+            depth: 0.0,
+            cable_length: 0.1,
+        });
+        let end = scaled.at_end_length().key();
+        assert!((end.values[7] - 0.66).abs() < 1e-15, "{end:?}");
+        let damped = tank.with_damping_ratio(0.05);
+        assert!(!damped.is_time_invariant());
+        // A zero-rate hoist is no hoist.
+        let zero = TankPlant::new(paper_params(2)).with_hoist(Some(Hoist::to(0.3)));
+        assert!(zero.is_time_invariant() && zero.hoist().is_none());
+    }
     use crate::plant::linear_rhs;
 
     fn paper_params(modes: usize) -> TankParams {
