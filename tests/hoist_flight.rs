@@ -8,6 +8,7 @@
 use psc::internals::command::{Command, Piece};
 use psc::internals::plant::hoist::{Hoist, HoistShape};
 use psc::internals::plant::{PendulumPlant, Plant};
+use psc::internals::problem::{HoistSpec, PlantSpec};
 use psc::internals::sim::{SimOptions, integrate_final, simulate, vib_amp};
 use std::f64::consts::PI;
 
@@ -29,6 +30,21 @@ fn length(l0: f64, l1: f64, ts: f64, d: f64, smooth: bool, t: f64, inside: bool)
     (l0 + (l1 - l0) * f, dl)
 }
 
+/// The hoist to `to` over [start, start + duration] (fractions of T), smooth or linear.
+fn hoist(to: f64, start: f64, duration: f64, smooth: bool) -> Hoist {
+    let shape = if smooth {
+        HoistShape::Smooth
+    } else {
+        HoistShape::Linear
+    };
+    Hoist {
+        to,
+        start,
+        duration,
+        shape,
+    }
+}
+
 struct Case {
     l0: f64,
     l1: f64,
@@ -40,17 +56,7 @@ struct Case {
 
 impl Case {
     fn plant(&self) -> Plant {
-        let shape = if self.smooth {
-            HoistShape::Smooth
-        } else {
-            HoistShape::Linear
-        };
-        let hoist = Hoist {
-            to: self.l1,
-            start: self.start,
-            duration: self.duration,
-            shape,
-        };
+        let hoist = hoist(self.l1, self.start, self.duration, self.smooth);
         PendulumPlant::new(self.l0, G, self.zeta)
             .with_hoist(Some(hoist))
             .into()
@@ -154,29 +160,54 @@ fn commands() -> Vec<Command> {
     ]
 }
 
-/// psc's sampled run and its free-step end state match the RK4, nonlinear and linear.
+/// psc's sampled run, its free-step end state and its end state without samples (linear: the
+/// LTV integrator) of `plant` under every command match `rk4`, nonlinear and linear, to 1e-8.
+fn assert_matches_rk4(plant: &Plant, rk4: impl Fn(&Command, bool) -> Vec<f64>, what: &str) {
+    use psc::internals::sim::simulate_final_many;
+    let ss = plant.linear().state_space();
+    for (jc, cmd) in commands().iter().enumerate() {
+        for nonlinear in [true, false] {
+            let want = rk4(cmd, nonlinear);
+            let tr = simulate(plant, &ss, cmd, nonlinear, tight()).unwrap();
+            let free = integrate_final(plant, &ss, cmd, nonlinear, tight()).unwrap();
+            let end = simulate_final_many(&[(plant, &ss, nonlinear)], cmd, tight())
+                .pop()
+                .unwrap()
+                .unwrap();
+            let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(scale > 1e-2, "{what}, command {jc}: it swings");
+            for (route, got) in [
+                ("sampled", &tr.final_state),
+                ("free", &free),
+                ("final", &end),
+            ] {
+                let d = max_diff(got, &want);
+                assert!(
+                    d < 1e-8,
+                    "{what}, command {jc}, nonlinear {nonlinear}, {route}: {d:e}\n{got:?}\n{want:?}"
+                );
+            }
+        }
+    }
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+}
+
+/// psc's runs on the hoisting pendulum match the RK4.
 #[test]
 fn hoisted_pendulum_matches_rk4() {
     for (ic, case) in cases().iter().enumerate() {
         let plant = case.plant();
         let ss = plant.linear().state_space();
-        for (jc, cmd) in commands().iter().enumerate() {
-            for nonlinear in [true, false] {
-                let want = case.rk4(cmd, nonlinear);
-                let tr = simulate(&plant, &ss, cmd, nonlinear, tight()).unwrap();
-                let free = integrate_final(&plant, &ss, cmd, nonlinear, tight()).unwrap();
-                let scale = want[0].abs().max(want[1].abs());
-                assert!(scale > 1e-2, "case {ic}, command {jc}: it swings");
-                for got in [&tr.final_state, &free] {
-                    for i in 0..2 {
-                        assert!(
-                            (got[i] - want[i]).abs() < 1e-8,
-                            "case {ic}, command {jc}, nonlinear {nonlinear}: {got:?} vs {want:?}"
-                        );
-                    }
-                }
-            }
-        }
+        assert_matches_rk4(
+            &plant,
+            |c, nl| case.rk4(c, nl).to_vec(),
+            &format!("pendulum {ic}"),
+        );
         // The hoist matters: a fixed pendulum ends elsewhere.
         let fixed: Plant = PendulumPlant::new(case.l0, G, case.zeta).into();
         let fss = fixed.linear().state_space();
@@ -191,13 +222,20 @@ fn hoisted_pendulum_matches_rk4() {
 /// problem schema too.
 #[test]
 fn zero_rate_hoist_is_no_hoist_bit_for_bit() {
-    use psc::internals::problem::{HoistShapeSpec, HoistSpec, PlantSpec};
-    let spec = |hoist| PlantSpec::Pendulum {
+    assert_zero_rate_is_no_hoist(|hoist| PlantSpec::Pendulum {
         cable_length: 0.45,
         gravity: G,
         damping_ratio: 0.02,
         hoist,
-    };
+    });
+}
+
+/// The plant of `spec` with a zero-rate hoist (to its own cable length 0.45 m, a linear
+/// window) is the plant without one: same key, identical sampled states, end states and step
+/// counts, nonlinear and linear.
+fn assert_zero_rate_is_no_hoist(spec: impl Fn(Option<HoistSpec>) -> PlantSpec) {
+    use psc::internals::problem::HoistShapeSpec;
+    use psc::internals::sim::integrate_final_counted;
     let none = Plant::from_spec(&spec(None));
     let zero = Plant::from_spec(&spec(Some(HoistSpec {
         to: 0.45,
@@ -206,6 +244,7 @@ fn zero_rate_hoist_is_no_hoist_bit_for_bit() {
         shape: HoistShapeSpec::Linear,
     })));
     assert!(zero.is_time_invariant());
+    assert_eq!(none.key(), zero.key());
     let ss = none.linear().state_space();
     for cmd in commands() {
         for nonlinear in [true, false] {
@@ -213,7 +252,11 @@ fn zero_rate_hoist_is_no_hoist_bit_for_bit() {
             let b = simulate(&zero, &ss, &cmd, nonlinear, tight()).unwrap();
             assert_eq!(a.states, b.states);
             assert_eq!(a.final_state, b.final_state);
-            assert_eq!(a.steps, b.steps);
+            assert_eq!((a.steps, a.rejected), (b.steps, b.rejected));
+            assert_eq!(
+                integrate_final_counted(&none, &ss, &cmd, nonlinear, tight()).unwrap(),
+                integrate_final_counted(&zero, &ss, &cmd, nonlinear, tight()).unwrap()
+            );
         }
     }
 }
@@ -389,17 +432,7 @@ impl TankCase {
     }
 
     fn plant(&self) -> Plant {
-        let shape = if self.smooth {
-            HoistShape::Smooth
-        } else {
-            HoistShape::Linear
-        };
-        let hoist = Hoist {
-            to: self.l1,
-            start: self.start,
-            duration: self.duration,
-            shape,
-        };
+        let hoist = hoist(self.l1, self.start, self.duration, self.smooth);
         TankPlant::new(self.p.clone())
             .with_hoist(Some(hoist))
             .into()
@@ -591,45 +624,13 @@ fn tank_cases() -> Vec<TankCase> {
     ]
 }
 
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-}
-
-/// psc's sampled run, its free-step end state and (linear) its LTV end state match the RK4,
-/// nonlinear and linear, on both tank hoists.
+/// psc's runs on the hoisting tanks match the RK4.
 #[test]
 fn hoisted_tank_matches_rk4() {
-    use psc::internals::sim::simulate_final_many;
     for (ic, case) in tank_cases().iter().enumerate() {
         let plant = case.plant();
         assert!(!plant.is_time_invariant());
-        let ss = plant.linear().state_space();
-        for (jc, cmd) in commands().iter().enumerate() {
-            for nonlinear in [true, false] {
-                let want = case.rk4(cmd, nonlinear);
-                let tr = simulate(&plant, &ss, cmd, nonlinear, tight()).unwrap();
-                let free = integrate_final(&plant, &ss, cmd, nonlinear, tight()).unwrap();
-                let end = simulate_final_many(&[(&plant, &ss, nonlinear)], cmd, tight())
-                    .pop()
-                    .unwrap()
-                    .unwrap();
-                let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                assert!(scale > 1e-2, "case {ic}, command {jc}: it swings");
-                for (what, got) in [
-                    ("sampled", &tr.final_state),
-                    ("free", &free),
-                    ("final", &end),
-                ] {
-                    let d = max_diff(got, &want);
-                    assert!(
-                        d < 1e-8,
-                        "case {ic}, command {jc}, nonlinear {nonlinear}, {what}: {d:e}\n{got:?}\n{want:?}"
-                    );
-                }
-            }
-        }
+        assert_matches_rk4(&plant, |c, nl| case.rk4(c, nl), &format!("tank {ic}"));
     }
 }
 
@@ -660,8 +661,8 @@ fn kinks_matter(case: &TankCase, plant: &Plant, ss: &psc::internals::plant::Stat
 /// counts, nonlinear and linear, through the problem schema.
 #[test]
 fn zero_rate_tank_hoist_is_no_hoist_bit_for_bit() {
-    use psc::internals::problem::{Container, HoistShapeSpec, HoistSpec, Liquid, PlantSpec};
-    let spec = |hoist| PlantSpec::SuspendedTank {
+    use psc::internals::problem::{Container, Liquid};
+    assert_zero_rate_is_no_hoist(|hoist| PlantSpec::SuspendedTank {
         container: Container {
             width: 0.25,
             height: 0.5,
@@ -677,33 +678,7 @@ fn zero_rate_tank_hoist_is_no_hoist_bit_for_bit() {
         gravity: G,
         modes: 2,
         hoist,
-    };
-    let none = Plant::from_spec(&spec(None));
-    let zero = Plant::from_spec(&spec(Some(HoistSpec {
-        to: 0.45,
-        start: 0.1,
-        duration: 0.5,
-        shape: HoistShapeSpec::Linear,
-    })));
-    assert!(zero.is_time_invariant());
-    assert_eq!(none.key(), zero.key());
-    let ss = none.linear().state_space();
-    for cmd in commands() {
-        for nonlinear in [true, false] {
-            let a = simulate(&none, &ss, &cmd, nonlinear, tight()).unwrap();
-            let b = simulate(&zero, &ss, &cmd, nonlinear, tight()).unwrap();
-            assert_eq!(a.states, b.states);
-            assert_eq!(a.final_state, b.final_state);
-            assert_eq!((a.steps, a.rejected), (b.steps, b.rejected));
-            let (fa, fb) = (
-                psc::internals::sim::integrate_final_counted(&none, &ss, &cmd, nonlinear, tight())
-                    .unwrap(),
-                psc::internals::sim::integrate_final_counted(&zero, &ss, &cmd, nonlinear, tight())
-                    .unwrap(),
-            );
-            assert_eq!(fa, fb);
-        }
-    }
+    });
 }
 
 /// End to end through the binary: a problem file whose tank lowers 0.3 → 0.6 m (smooth) runs

@@ -126,7 +126,7 @@ fn hoisted_linear_final(h: &Hoisted, cmd: &Command) -> Vec<f64> {
         for (piece, t0, t1) in [(None, t, p.t0), (Some(p), t.max(p.t0), p.t1)] {
             for (a, b) in stepper::spans(t0, t1, &kinks.times) {
                 if b > a {
-                    let acc = |s: f64| piece.map_or(0.0, |p: &crate::command::Piece| p.acceleration(s));
+                    let acc = |s: f64| piece.map_or(0.0, |p| p.acceleration(s));
                     let x0 = nalgebra::DVector::from_column_slice(&x);
                     let y = propagate(h, a, b, &x0, &acc, LtvOptions::default());
                     x.copy_from_slice(y.as_slice());
