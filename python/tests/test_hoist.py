@@ -49,3 +49,18 @@ def test_a_raising_window_and_no_hoist():
     # Without a hoist (or with one to the cable's own length) there is no cable_length key.
     for p in (pendulum(), pendulum({"to": 0.3})):
         assert "cable_length" not in psc.design(p, "smooth").simulate()
+
+
+def test_the_export_of_a_hoisting_plant_has_the_cable_length(tmp_path):
+    p = pendulum({"to": 0.6})
+    p["export"] = {"rate_hz": 200}
+    r = psc.solve(p, out=tmp_path)
+    assert r.trajectory_columns == ["t_s", "u_m", "u_dot_m_per_s", "u_ddot_m_per_s2", "theta_rad", "cable_length_m"]
+    a = r.trajectories["smooth"]
+    T = psc.design(p, "smooth").manoeuvre_time
+    assert a[0, -1] == 0.3 and a[-1, -1] == 0.6 and abs(a[-1, 0] - T) < 1e-12
+    sigma = a[:, 0] / T
+    assert np.max(np.abs(a[:, -1] - (0.3 + 0.3 * (10 * sigma**3 - 15 * sigma**4 + 6 * sigma**5)))) < 1e-14
+    # The file holds the same rows (as text).
+    header = (tmp_path / "hoist-l-of-t-smooth-trajectory.csv").read_text().splitlines()[0]
+    assert header.endswith(",cable_length_m")

@@ -18,10 +18,16 @@ use crate::run::{ExportPoints, ProblemRun};
 use crate::sim::SimError;
 
 /// The header of a trajectory file on `plant`: θ and Σ q_i for tanks, else the first
-/// coordinate and the sum of the others ([`Plant::response_labels`]).
+/// coordinate and the sum of the others ([`Plant::response_labels`]); on a hoisting plant
+/// then the cable length l(t) (`cable_length_m`).
 pub fn trajectory_header(plant: &Plant) -> String {
     let response = plant.response_labels();
-    format!("t_s,u_m,u_dot_m_per_s,u_ddot_m_per_s2,{response}")
+    let hoist = if plant.is_time_invariant() {
+        ""
+    } else {
+        ",cable_length_m"
+    };
+    format!("t_s,u_m,u_dot_m_per_s,u_ddot_m_per_s2,{response}{hoist}")
 }
 
 /// The sample times: k / rate_hz on the grid (printed) and the time each row is evaluated at
@@ -102,6 +108,7 @@ fn rows(
     let (printed, eval) = sample_times(cmd.duration(), rate_hz);
     let kin = cmd.kinematics_at(&eval);
     let n = setup.sim_plant.coordinates();
+    let hoisted = setup.sim_plant.hoisted(cmd.duration());
     let last = printed.len() - 1;
     let mut out = Vec::with_capacity(printed.len());
     for (k, (t, q)) in printed.iter().zip(&kin).enumerate() {
@@ -115,6 +122,9 @@ fn rows(
         let mut row = vec![*t, q.position, q.velocity, q.acceleration, x[0]];
         if n > 1 {
             row.push(x[1]);
+        }
+        if let Some(h) = &hoisted {
+            row.push(h.length(eval[k]));
         }
         out.push(row);
     }
