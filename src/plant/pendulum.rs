@@ -85,6 +85,23 @@ impl PlantKind for PendulumPlant {
         self.hoist.is_none()
     }
 
+    /// On a hoisting pendulum M = [l(t)], C = [2 l̇ + 2ζω(t) l], K = [g], B = [1] (H3).
+    fn linear_at(&self, t: f64, duration: f64) -> std::borrow::Cow<'_, LinearModel> {
+        match self.hoisted(duration) {
+            Some(Hoisted::Pendulum(h)) => {
+                let (l, dl, _) = h.hoist.state(t);
+                let one = |x: f64| DMatrix::from_element(1, 1, x);
+                std::borrow::Cow::Owned(LinearModel {
+                    m: one(l),
+                    c: one(2.0 * dl + h.damping(t) * l),
+                    k: one(self.gravity),
+                    b: DVector::from_element(1, 1.0),
+                })
+            }
+            _ => std::borrow::Cow::Borrowed(&self.linear),
+        }
+    }
+
     /// The hoisted pendulum of a command of duration `duration` (validation keeps the profile
     /// valid for every positive duration).
     fn hoisted(&self, duration: f64) -> Option<Hoisted> {
@@ -212,6 +229,22 @@ impl PlantKind for PendulumPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A hoisting pendulum's model at t gives the state space of its LTV model (H3).
+    #[test]
+    fn hoisting_model_at_t_is_the_ltv_model() {
+        use crate::plant::hoist::LtvModel;
+        let plant: Plant = PendulumPlant::new(0.3, 9.81, 0.04)
+            .with_hoist(Some(Hoist::to(0.6)))
+            .into();
+        for t in [0.3, 1.1, 1.9] {
+            let ss = plant.linear_at(t, 2.0).state_space();
+            let (a, b) = plant.hoisted(2.0).unwrap().state_space(t);
+            assert!((ss.a - a).amax() < 1e-14 && (ss.b - b).amax() < 1e-14, "{t}");
+        }
+        assert!(plant.at_end_length().is_time_invariant());
+        assert_eq!(plant.at_end_length().vib_frequencies(), plant.vib_frequencies());
+    }
 
     /// The linear model's eigenproblem gives ω² = g/l, and the one mode's participation is
     /// that of θ̈ + ω² θ = ü / l.

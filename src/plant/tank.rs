@@ -317,6 +317,14 @@ impl PlantKind for TankPlant {
         self.hoist.is_none()
     }
 
+    /// On a hoisting tank its LTV model at t (H7: `HoistedTank::linear_at`).
+    fn linear_at(&self, t: f64, duration: f64) -> std::borrow::Cow<'_, LinearModel> {
+        match self.hoisted(duration) {
+            Some(Hoisted::Tank(h)) => std::borrow::Cow::Owned(h.linear_at(t)),
+            _ => std::borrow::Cow::Borrowed(&self.linear),
+        }
+    }
+
     /// The hoisted tank of a command of duration `duration` (validation keeps the profile
     /// valid for every positive duration).
     fn hoisted(&self, duration: f64) -> Option<Hoisted> {
@@ -477,7 +485,7 @@ pub fn perturbed_tank(t: &TankPlant, depth_factor: f64, cable_factor: f64) -> Pl
 mod tests {
     use super::*;
 
-    /// A hoisting tank: time-varying, Vib% frequencies those of the tank built at l_end, the
+    /// A hoisting tank: time-varying (its model at t the LTV model's), Vib% frequencies those of the tank built at l_end, the
     /// hoist in its key and kept by the rebuilt plants, scaled with a cable-length factor.
     #[test]
     fn a_hoisting_tank_carries_its_hoist() {
@@ -501,6 +509,13 @@ mod tests {
         });
         let end = scaled.at_end_length().key();
         assert!((end.values[7] - 0.66).abs() < 1e-15, "{end:?}");
+        // The model at t is the LTV model's.
+        use crate::plant::hoist::LtvModel;
+        let plant = Plant::from(tank.clone());
+        let (a, b) = plant.hoisted(2.0).unwrap().state_space(0.7);
+        let ss = plant.linear_at(0.7, 2.0).state_space();
+        assert_eq!((ss.a, ss.b), (a, b));
+        assert_ne!(plant.linear_at(0.7, 2.0).c, plant.linear().c);
         let damped = tank.with_damping_ratio(0.05);
         assert!(!damped.is_time_invariant());
         // A zero-rate hoist is no hoist.
