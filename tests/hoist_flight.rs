@@ -161,10 +161,12 @@ fn commands() -> Vec<Command> {
 }
 
 /// psc's sampled run, its free-step end state and its end state without samples (linear: the
-/// LTV integrator) of `plant` under every command match `rk4`, nonlinear and linear, to 1e-8.
+/// LTV integrator) of `plant` under every command match `rk4`, nonlinear and linear, to 1e-10
+/// (about 1e-12 is seen: RK4 at 1e-4 s, psc at rtol 1e-12).
 fn assert_matches_rk4(plant: &Plant, rk4: impl Fn(&Command, bool) -> Vec<f64>, what: &str) {
     use psc::internals::sim::simulate_final_many;
     let ss = plant.linear().state_space();
+    let mut worst = 0.0f64;
     for (jc, cmd) in commands().iter().enumerate() {
         for nonlinear in [true, false] {
             let want = rk4(cmd, nonlinear);
@@ -182,13 +184,15 @@ fn assert_matches_rk4(plant: &Plant, rk4: impl Fn(&Command, bool) -> Vec<f64>, w
                 ("final", &end),
             ] {
                 let d = max_diff(got, &want);
+                worst = worst.max(d);
                 assert!(
-                    d < 1e-8,
+                    d < 1e-10,
                     "{what}, command {jc}, nonlinear {nonlinear}, {route}: {d:e}\n{got:?}\n{want:?}"
                 );
             }
         }
     }
+    eprintln!("{what}: psc against the RK4, at most {worst:e}");
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {

@@ -15,6 +15,11 @@
 //! form (lanes are IEEE +, −, ×, ÷ without fusion; sin θ, cos θ come from
 //! `numeric::sin_cos`), so speed work here must not move a digit of `results/`.
 //!
+//! A hoisting plant is flown through the one interface `plant::hoist::Hoisted` that
+//! `Plant::hoisted` returns (its time-aware right-hand side, its kinks as span ends and its
+//! state jumps there, applied as each run reaches a kink, T included); the simulator names no
+//! plant kind.
+//!
 //! | file | holds |
 //! |---|---|
 //! | `tableau.rs` | DOP853's coefficients and which are nonzero |
