@@ -8,7 +8,7 @@
 //! θ̈ = (ü cos θ − g sin θ)/l − 2ζω θ̇. Linearised, l θ̈ + 2ζω l θ̇ + g θ = ü: M = [l],
 //! C = [2ζω l], K = [g], B = [1] (the tank's I_eq = m l², M_l = m l divided by m l).
 
-use super::hoist::{Hoist, HoistShape, HoistedPendulum};
+use super::hoist::{Hoist, Hoisted, HoistedPendulum};
 use super::{Factors, KindSummary, LinearModel, Parameter, Plant, PlantKey, PlantKind, StateSpace};
 use nalgebra::{DMatrix, DVector};
 
@@ -85,9 +85,26 @@ impl PlantKind for PendulumPlant {
         self.hoist.is_none()
     }
 
+    /// On a hoisting pendulum M = [l(t)], C = [2 l̇ + 2ζω(t) l], K = [g], B = [1] (H3).
+    fn linear_at(&self, t: f64, duration: f64) -> std::borrow::Cow<'_, LinearModel> {
+        match self.hoisted(duration) {
+            Some(Hoisted::Pendulum(h)) => {
+                let (l, dl, _) = h.hoist.state(t);
+                let one = |x: f64| DMatrix::from_element(1, 1, x);
+                std::borrow::Cow::Owned(LinearModel {
+                    m: one(l),
+                    c: one(2.0 * dl + h.damping(t) * l),
+                    k: one(self.gravity),
+                    b: DVector::from_element(1, 1.0),
+                })
+            }
+            _ => std::borrow::Cow::Borrowed(&self.linear),
+        }
+    }
+
     /// The hoisted pendulum of a command of duration `duration` (validation keeps the profile
     /// valid for every positive duration).
-    fn hoisted(&self, duration: f64) -> Option<HoistedPendulum> {
+    fn hoisted(&self, duration: f64) -> Option<Hoisted> {
         let h = self.hoist.as_ref()?;
         HoistedPendulum::new(
             self.cable_length,
@@ -97,6 +114,14 @@ impl PlantKind for PendulumPlant {
             duration,
         )
         .ok()
+        .map(Hoisted::Pendulum)
+    }
+
+    fn at_end_length(&self) -> Plant {
+        match &self.hoist {
+            Some(h) => PendulumPlant::new(h.to, self.gravity, self.damping_ratio).into(),
+            None => self.clone().into(),
+        }
     }
 
     fn at_start_length(&self) -> Plant {
@@ -117,7 +142,7 @@ impl PlantKind for PendulumPlant {
 
     fn model_kinks(&self, duration: f64) -> Vec<f64> {
         self.hoisted(duration)
-            .map_or_else(Vec::new, |h| h.hoist.kinks())
+            .map_or_else(Vec::new, |h| h.profile().kinks())
     }
 
     /// θ̈ = (ü cos θ − g sin θ)/l − 2ζω θ̇ (scalar; the side-by-side lanes carry tanks only).
@@ -154,10 +179,7 @@ impl PlantKind for PendulumPlant {
     fn with_factors(&self, f: Factors) -> Plant {
         let l = self.cable_length * (1.0 + f.cable_length);
         // A cable-length perturbation scales the whole profile (issue 22 item 7).
-        let hoist = self.hoist.map(|h| Hoist {
-            to: h.to * (1.0 + f.cable_length),
-            ..h
-        });
+        let hoist = self.hoist.map(|h| h.scaled(1.0 + f.cable_length));
         PendulumPlant::new(l, self.gravity, self.damping_ratio)
             .with_hoist(hoist)
             .into()
@@ -172,11 +194,7 @@ impl PlantKind for PendulumPlant {
     fn key(&self) -> PlantKey {
         let mut values = vec![self.cable_length, self.gravity, self.damping_ratio];
         if let Some(h) = &self.hoist {
-            let shape = match h.shape {
-                HoistShape::Smooth => 0.0,
-                HoistShape::Linear => 1.0,
-            };
-            values.extend([h.to, h.start, h.duration, shape]);
+            values.extend(h.key_values());
         }
         PlantKey {
             kind: self.kind(),
@@ -211,6 +229,22 @@ impl PlantKind for PendulumPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A hoisting pendulum's model at t gives the state space of its LTV model (H3).
+    #[test]
+    fn hoisting_model_at_t_is_the_ltv_model() {
+        use crate::plant::hoist::LtvModel;
+        let plant: Plant = PendulumPlant::new(0.3, 9.81, 0.04)
+            .with_hoist(Some(Hoist::to(0.6)))
+            .into();
+        for t in [0.3, 1.1, 1.9] {
+            let ss = plant.linear_at(t, 2.0).state_space();
+            let (a, b) = plant.hoisted(2.0).unwrap().state_space(t);
+            assert!((ss.a - a).amax() < 1e-14 && (ss.b - b).amax() < 1e-14, "{t}");
+        }
+        assert!(plant.at_end_length().is_time_invariant());
+        assert_eq!(plant.at_end_length().vib_frequencies(), plant.vib_frequencies());
+    }
 
     /// The linear model's eigenproblem gives ω² = g/l, and the one mode's participation is
     /// that of θ̈ + ω² θ = ü / l.

@@ -1,6 +1,7 @@
 //! The suspended tank: a container of liquid on a rigid cable, Graham–Rodriguez sloshing modes
 //! (Eq. 26) coupled to the pendulum; linear Eq. 19, nonlinear Eq. 18 (in [`super::nonlinear`]).
 
+use super::hoist::{Hoist, Hoisted, HoistedTank};
 use super::linear::LinearModel;
 use super::nonlinear::tank_rhs;
 use super::{Factors, KindSummary, Parameter, Plant, PlantKey, PlantKind, StateSpace};
@@ -88,6 +89,9 @@ pub struct TankPlant {
     /// The per-mode constants of Eq. 18, in mode order.
     pub(super) mode_terms: Vec<ModeTerms>,
     pub(super) linear: LinearModel,
+    /// The hoist it flies (`None`: a fixed length; a zero-rate hoist is `None`, so it is bit
+    /// for bit the fixed tank).
+    hoist: Option<Hoist>,
 }
 
 /// The constant products of mode i in Eq. 18b, formed once per plant (each the same
@@ -211,7 +215,27 @@ impl TankPlant {
                 k: kk,
                 b: bb,
             },
+            hoist: None,
         }
+    }
+
+    /// This tank hoisted by `hoist` during each command (l(0) = `cable_length`); a hoist to
+    /// its own length (zero rate) leaves it as it is.
+    pub fn with_hoist(mut self, hoist: Option<Hoist>) -> TankPlant {
+        self.hoist = hoist.filter(|h| h.to != self.params.cable_length);
+        self
+    }
+
+    /// The hoist it flies, if any.
+    pub fn hoist(&self) -> Option<&Hoist> {
+        self.hoist.as_ref()
+    }
+
+    /// The same tank at cable length `l`, without a hoist.
+    fn at_length(&self, l: f64) -> TankPlant {
+        let mut p = self.params.clone();
+        p.cable_length = l;
+        TankPlant::new(p)
     }
 
     /// The pendulum estimate ω_0 = sqrt(g / l_eff), l_eff = l_c (jib to container centre of mass).
@@ -282,11 +306,64 @@ impl PlantKind for TankPlant {
         if let Some(z) = sim.damping_ratio {
             p.damping_ratio = z;
         }
-        TankPlant::new(p).into()
+        TankPlant::new(p).with_hoist(self.hoist).into()
     }
 
     fn has_nonlinear_model(&self) -> bool {
         true
+    }
+
+    fn is_time_invariant(&self) -> bool {
+        self.hoist.is_none()
+    }
+
+    /// On a hoisting tank its LTV model at t (H7: `HoistedTank::linear_at`).
+    fn linear_at(&self, t: f64, duration: f64) -> std::borrow::Cow<'_, LinearModel> {
+        match self.hoisted(duration) {
+            Some(Hoisted::Tank(h)) => std::borrow::Cow::Owned(h.linear_at(t)),
+            _ => std::borrow::Cow::Borrowed(&self.linear),
+        }
+    }
+
+    /// The hoisted tank of a command of duration `duration` (validation keeps the profile
+    /// valid for every positive duration).
+    fn hoisted(&self, duration: f64) -> Option<Hoisted> {
+        let h = self.hoist.as_ref()?;
+        HoistedTank::new(self.params.clone(), h, duration)
+            .ok()
+            .map(Hoisted::Tank)
+    }
+
+    fn model_kinks(&self, duration: f64) -> Vec<f64> {
+        self.hoisted(duration)
+            .map_or_else(Vec::new, |h| h.profile().kinks())
+    }
+
+    fn at_start_length(&self) -> Plant {
+        self.clone().with_hoist(None).into()
+    }
+
+    fn at_mean_length(&self) -> Plant {
+        match &self.hoist {
+            Some(h) => self.at_length(0.5 * (self.params.cable_length + h.to)).into(),
+            None => self.clone().into(),
+        }
+    }
+
+    fn at_end_length(&self) -> Plant {
+        match &self.hoist {
+            Some(h) => self.at_length(h.to).into(),
+            None => self.clone().into(),
+        }
+    }
+
+    /// The coupled natural frequencies (Eq. 2); on a hoisting tank those at the end length,
+    /// where the residual vibration lives (as the pendulum's ω(l_end)).
+    fn vib_frequencies(&self) -> Vec<f64> {
+        match &self.hoist {
+            Some(h) => self.at_length(h.to).linear.natural_frequencies(),
+            None => self.linear.natural_frequencies(),
+        }
     }
 
     /// Eq. 18a/18b.
@@ -321,25 +398,29 @@ impl PlantKind for TankPlant {
     fn with_damping_ratio(&self, zeta: f64) -> Plant {
         let mut p = self.params.clone();
         p.damping_ratio = zeta;
-        TankPlant::new(p).into()
+        TankPlant::new(p).with_hoist(self.hoist).into()
     }
 
     fn key(&self) -> PlantKey {
         let p = &self.params;
+        let mut values = vec![
+            p.width,
+            p.height,
+            p.container_mass,
+            p.container_inertia,
+            p.depth,
+            p.density,
+            p.damping_ratio,
+            p.cable_length,
+            p.gravity,
+            p.modes as f64,
+        ];
+        if let Some(h) = &self.hoist {
+            values.extend(h.key_values());
+        }
         PlantKey {
             kind: self.kind(),
-            values: vec![
-                p.width,
-                p.height,
-                p.container_mass,
-                p.container_inertia,
-                p.depth,
-                p.density,
-                p.damping_ratio,
-                p.cable_length,
-                p.gravity,
-                p.modes as f64,
-            ],
+            values,
         }
     }
 
@@ -389,17 +470,58 @@ impl PlantKind for TankPlant {
 
 /// The tank rebuilt with liquid depth h(1 + depth_factor) and cable length l(1 + cable_factor)
 /// (relative changes; a zero factor leaves its parameter bit for bit as it is). The one
-/// tank perturbation of psc: robust objectives sample their bands with it.
+/// tank perturbation of psc: robust objectives sample their bands with it. A hoist goes
+/// with it, its profile scaled with the cable length (issue 22 item 7).
 pub fn perturbed_tank(t: &TankPlant, depth_factor: f64, cable_factor: f64) -> Plant {
     let mut p = t.params.clone();
     p.depth *= 1.0 + depth_factor;
     p.cable_length *= 1.0 + cable_factor;
-    TankPlant::new(p).into()
+    TankPlant::new(p)
+        .with_hoist(t.hoist.map(|h| h.scaled(1.0 + cable_factor)))
+        .into()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A hoisting tank: time-varying (its model at t the LTV model's), Vib% frequencies those of the tank built at l_end, the
+    /// hoist in its key and kept by the rebuilt plants, scaled with a cable-length factor.
+    #[test]
+    fn a_hoisting_tank_carries_its_hoist() {
+        let hoist = Hoist::to(0.6);
+        let tank = TankPlant::new(paper_params(2)).with_hoist(Some(hoist));
+        let at = |l: f64| {
+            let mut p = paper_params(2);
+            p.cable_length = l;
+            Plant::from(TankPlant::new(p))
+        };
+        assert!(!tank.is_time_invariant());
+        assert_eq!(tank.vib_frequencies(), at(0.6).vib_frequencies());
+        assert_eq!(tank.at_end_length().key(), at(0.6).key());
+        assert_eq!(tank.at_mean_length().key(), at(0.5 * (0.3 + 0.6)).key());
+        assert_eq!(tank.at_start_length().key(), at(0.3).key());
+        assert_ne!(tank.key(), at(0.3).key());
+        assert_eq!(tank.model_kinks(2.0), vec![0.0, 2.0]);
+        let scaled = tank.with_factors(Factors {
+            depth: 0.0,
+            cable_length: 0.1,
+        });
+        let end = scaled.at_end_length().key();
+        assert!((end.values[7] - 0.66).abs() < 1e-15, "{end:?}");
+        // The model at t is the LTV model's.
+        use crate::plant::hoist::LtvModel;
+        let plant = Plant::from(tank.clone());
+        let (a, b) = plant.hoisted(2.0).unwrap().state_space(0.7);
+        let ss = plant.linear_at(0.7, 2.0).state_space();
+        assert_eq!((ss.a, ss.b), (a, b));
+        assert_ne!(plant.linear_at(0.7, 2.0).c, plant.linear().c);
+        let damped = tank.with_damping_ratio(0.05);
+        assert!(!damped.is_time_invariant());
+        // A zero-rate hoist is no hoist.
+        let zero = TankPlant::new(paper_params(2)).with_hoist(Some(Hoist::to(0.3)));
+        assert!(zero.is_time_invariant() && zero.hoist().is_none());
+    }
     use crate::plant::linear_rhs;
 
     fn paper_params(modes: usize) -> TankParams {
