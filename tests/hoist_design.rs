@@ -311,3 +311,75 @@ fn hoist_rules() {
     );
     assert_eq!(path, "designs[0].objective.depth", "{msg}");
 }
+
+/// On a hoisting tank (the paper's, n = 1 and n = 2) every hoist-aware design leaves ≤ 1e-8 of
+/// TORB's linear residual, by DOP853 at rtol 1e-13 (tests/hoist_flight.rs checks that
+/// integrator against an RK4 of the tank's equations with l(t) written in the test): smooth
+/// lowering and a linear raising with kinks inside the move; minimal, minimax and derivative
+/// over the cable, and peak elevation. Each moves d and ends at rest; the `start` design
+/// leaves at least 1 % of TORB's residual.
+#[test]
+fn aware_designs_are_exact_on_a_hoisting_tank() {
+    let tight = SimOptions {
+        rtol: 1e-13,
+        atol: 1e-16,
+        ..SimOptions::default()
+    };
+    let designs = r#"[
+        {"label": "smooth", "smoothness": "smooth", "tau": 1.4},
+        {"label": "unsmooth", "smoothness": "unsmooth", "tau": "min"},
+        {"label": "minimax", "smoothness": "smooth", "tau": 1.4, "extra_degrees": 3,
+         "objective": {"kind": "minimax", "cable_length": 0.2, "depth": 0.1, "points": 3}},
+        {"label": "derivative", "smoothness": "smooth", "tau": 1.4, "extra_degrees": 3,
+         "objective": {"kind": "derivative", "parameters": ["cable_length", "depth"]}},
+        {"label": "peak", "smoothness": "smooth", "tau": 1.4, "extra_degrees": 3,
+         "objective": {"kind": "peak_elevation"}},
+        {"label": "start", "smoothness": "smooth", "tau": 1.4, "hoist": "start"}]"#;
+    let hoists = [
+        (0.3, r#"{"to": 0.6}"#, 1, "1.4"),
+        (
+            0.6,
+            r#"{"to": 0.3, "start": 0.1, "duration": 0.7, "shape": "linear"}"#,
+            2,
+            "2.0",
+        ),
+    ];
+    for (l0, hoist, modes, tau) in hoists {
+        let designs = designs.replace("1.4", tau);
+        let text = format!(
+            r#"{{"name": "tank-hoist", "plant": {{"kind": "suspended_tank",
+                "container": {{"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01}},
+                "liquid": {{"depth": 0.025, "density": 1000.0}}, "cable_length": {l0},
+                "modes": {modes}, "hoist": {hoist}}},
+                "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
+                "designs": {designs}}}"#
+        );
+        let p = load_problem(&text).unwrap();
+        let setup = prepare(&p).unwrap();
+        let amp = |x: &[f64]| x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let (plant, ss) = (&setup.sim_plant, &setup.sim_ss);
+        let torb = amp(&integrate_final(plant, ss, &setup.torb_cmd, false, tight).unwrap());
+        for spec in &p.designs {
+            let d = design(&setup, spec).unwrap();
+            let cmd = d
+                .command()
+                .unwrap_or_else(|| panic!("{}: {:?}", spec.label, d.reason));
+            let r = amp(&integrate_final(plant, ss, cmd, false, tight).unwrap()) / torb;
+            println!(
+                "tank from {l0}, n = {modes}: {:<10} residual/TORB {r:.3e}",
+                spec.label
+            );
+            let (u, v) = cmd.end_state();
+            assert!(
+                (u - 0.6).abs() < 1e-12 && v.abs() < 1e-12,
+                "{}: {u} {v}",
+                spec.label
+            );
+            if spec.hoist.is_none() {
+                assert!(r < 1e-8, "{}: {r:e}", spec.label);
+            } else {
+                assert!(r > 1e-2, "{}: {r:e}", spec.label);
+            }
+        }
+    }
+}
