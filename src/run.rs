@@ -71,7 +71,7 @@ pub fn prepare(problem: &crate::problem::ValidProblem) -> Result<Setup, Error> {
             e.allowed,
         )
     })?;
-    crate::search::check_design_work(problem, &plant, &sim_plant)?;
+    crate::search::check_design_work(problem, &plant, &sim_plant, &flown)?;
     crate::bounds::check_perturbations(problem, &plant, &sim_plant)?;
     let n = plant.vib_frequencies().len();
     let baselines = problem

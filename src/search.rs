@@ -363,6 +363,69 @@ fn grid_candidates(limits: &Limits, grid: f64) -> usize {
 /// on N = 21 with F = 20 2.5 µs and with F = 24 3.4 µs per unit; a 22-point frontier of the
 /// N = 6 design 1.3 µs; energy solves in a τ search about 4 µs.
 pub(crate) fn solve_cost(plant: &Plant, spec: &DesignSpec) -> f64 {
+    solve_cost_on(plant, spec, None)
+}
+
+/// Solve units of one exact LTV rows computation on the hoisting plant `flown` (its 2N
+/// adjoints through Gauss collocation, `design::ltv_rows`): one LU of size 16N per panel,
+/// max(2, ρ̄ d/v_f) panels (ρ̄ the larger spectral radius at l₀ and l_end), at 1.2·10⁻¹⁰ s per
+/// (16N)³ per panel and 3.3 µs per unit: measured on one core over τ searches of hoisting
+/// n = 3, 6 and 10 tanks (2, 9 and 43 ms per rows computation; the model gives 5, 13 and
+/// 63 ms).
+pub(crate) fn ltv_rows_cost(flown: &Plant, limits: &Limits) -> f64 {
+    let rho = flown
+        .linear()
+        .state_space()
+        .spectral_radius
+        .max(flown.at_end_length().linear().state_space().spectral_radius);
+    let panels = (rho * limits.distance / limits.max_velocity).max(2.0);
+    let size = 16.0 * flown.coordinates() as f64;
+    panels * size.powi(3) * LTV_SECONDS_PER_FLOP_UNIT / SECONDS_PER_SOLVE_UNIT
+}
+
+/// Seconds per (16N)³ of one collocation panel (nalgebra's LU and solves, measured).
+const LTV_SECONDS_PER_FLOP_UNIT: f64 = 1.2e-10;
+/// Seconds per solve unit (README, "What each option costs").
+const SECONDS_PER_SOLVE_UNIT: f64 = 3.3e-6;
+
+/// LTV rows computations of one hoist-aware solve of `spec`, both stages: the stage's exact
+/// rows, and each perturbed plant's rows (minimax: each sample and its TORB reference;
+/// derivative: two per physical parameter, one more with `as_rows`; peak elevation: its
+/// sampled march, about one computation).
+fn ltv_rows_per_solve(spec: &DesignSpec) -> f64 {
+    let objective = match &spec.objective {
+        Some(ObjectiveSpec::Minimax {
+            depth,
+            cable_length,
+            points,
+        }) => {
+            2 * design::objectives::Minimax::new(*depth, *cable_length, *points)
+                .factors()
+                .len()
+        }
+        Some(ObjectiveSpec::Derivative {
+            parameters,
+            as_rows,
+        }) => 2 * parameters.as_ref().map_or(0, Vec::len) + usize::from(*as_rows),
+        Some(ObjectiveSpec::PeakElevation { .. }) => 1,
+        _ => 0,
+    };
+    2.0 * (1 + objective) as f64
+}
+
+/// [`solve_cost`], and on a hoisting plant `ltv` = the units of one LTV rows computation
+/// ([`ltv_rows_cost`]): a hoist-aware design adds its rows ([`ltv_rows_per_solve`]).
+fn solve_cost_on(plant: &Plant, spec: &DesignSpec, ltv: Option<f64>) -> f64 {
+    let aware = spec.hoist.unwrap_or_default() == crate::problem::HoistDesign::Aware;
+    let rows = match ltv {
+        Some(units) if aware => units * ltv_rows_per_solve(spec),
+        _ => 0.0,
+    };
+    rows + fixed_solve_cost(plant, spec)
+}
+
+/// [`solve_cost`] of the program alone.
+fn fixed_solve_cost(plant: &Plant, spec: &DesignSpec) -> f64 {
     let samples = match &spec.objective {
         Some(ObjectiveSpec::Minimax {
             depth,
@@ -420,10 +483,16 @@ pub(crate) fn check_design_work(
     p: &Problem,
     plant: &Plant,
     sim_plant: &Plant,
+    flown: &Plant,
 ) -> Result<(), InputError> {
     use crate::error::message_number as n;
     let band = width_band_cost(p, plant, sim_plant);
-    let costs: Vec<f64> = p.designs.iter().map(|d| solve_cost(plant, d)).collect();
+    let ltv = (!flown.is_time_invariant()).then(|| ltv_rows_cost(flown, &p.limits));
+    let costs: Vec<f64> = p
+        .designs
+        .iter()
+        .map(|d| solve_cost_on(plant, d, ltv))
+        .collect();
     let per_candidate: Vec<f64> = p
         .designs
         .iter()
@@ -493,6 +562,14 @@ pub(crate) fn check_design_work(
                 )
             } else {
                 String::new()
+            } + &match ltv {
+                Some(units) if per_candidate[i] > fixed_solve_cost(plant, d) => format!(
+                    ", of which the hoist-aware LTV rows {} ({} rows computations of {} units each: both stages, and the objective's perturbed plants)",
+                    n(units * ltv_rows_per_solve(d)),
+                    ltv_rows_per_solve(d),
+                    n(units)
+                ),
+                _ => String::new(),
             }
         ),
     ))
