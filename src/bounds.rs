@@ -110,6 +110,7 @@ fn check_bands(p: &Problem, plant: &Plant) -> Result<(), InputError> {
             let factors = Factors {
                 depth: fd,
                 cable_length: fc,
+                ..Factors::default()
             };
             if !plant.with_factors(factors).has_positive_stiffness() {
                 return Err(fail(
@@ -152,10 +153,24 @@ pub fn check_factor_plants(
 }
 
 fn stiff_units(shape: &SweepShape, sim_plant: &Plant) -> Result<(), InputError> {
+    // A perturbed plant of a hoisting plant flies its own hoist (issue 22 item 7): one that
+    // lost it (a kind whose perturbations drop the hoist) would report fixed-length numbers.
+    let hoists = !sim_plant.is_time_invariant();
+    let lost = |u: &crate::robustness::UnitPlant| u.plant.is_time_invariant() == hoists;
     match shape
         .unit_plants(sim_plant)
-        .find(|u| !u.plant.has_positive_stiffness())
+        .find(|u| lost(u) || !u.plant.has_positive_stiffness())
     {
+        Some(u) if lost(&u) => Err(fail(
+            u.field.clone(),
+            "",
+            format!(
+                "{} the perturbed `{}` plant does not fly plant.hoist: this study is not available on a hoisting `{}` plant yet",
+                u.at,
+                u.plant.kind(),
+                sim_plant.kind()
+            ),
+        )),
         Some(u) => Err(fail(
             u.field.clone(),
             "",

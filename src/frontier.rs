@@ -14,10 +14,11 @@ use crate::result::{BaselineResult, FrontierOut, FrontierPoint, ParetoOut, Paret
 use crate::robustness::RobustnessOut;
 
 /// The widths' parameters, in output order.
-pub const PARAMETERS: [Parameter; 3] = [
+pub const PARAMETERS: [Parameter; 4] = [
     Parameter::Depth,
     Parameter::CableLength,
     Parameter::Frequency,
+    Parameter::HoistEnd,
 ];
 
 /// Widths whose "shortest T that reaches width w" the Markdown report lists.
@@ -30,6 +31,7 @@ impl Widths {
             Parameter::Depth => self.depth,
             Parameter::CableLength => self.cable_length,
             Parameter::Frequency => self.frequency,
+            Parameter::HoistEnd => self.hoist_end,
         }
     }
 
@@ -46,6 +48,7 @@ impl Widths {
                 Parameter::Depth => w.depth = Some(width),
                 Parameter::CableLength => w.cable_length = Some(width),
                 Parameter::Frequency => w.frequency = Some(width),
+                Parameter::HoistEnd => w.hoist_end = Some(width),
             }
             if open {
                 w.open.push(p.name().to_string());
@@ -62,6 +65,7 @@ impl Widths {
             (Parameter::Depth, &r.depth),
             (Parameter::CableLength, &r.cable_length),
             (Parameter::Frequency, &r.frequency),
+            (Parameter::HoistEnd, &r.hoist_end),
         ]
         .into_iter()
         .filter_map(|(p, s)| s.as_ref().map(|s| (p, s.width, s.open)))
@@ -77,6 +81,7 @@ impl ParetoOut {
             Parameter::Depth => self.depth.as_ref(),
             Parameter::CableLength => self.cable_length.as_ref(),
             Parameter::Frequency => self.frequency.as_ref(),
+            Parameter::HoistEnd => self.hoist_end.as_ref(),
         }
     }
 }
@@ -130,6 +135,7 @@ pub(crate) fn complete(f: &mut FrontierOut, widths: Vec<Widths>, baselines: &[Ba
             Parameter::Depth => &mut pareto.depth,
             Parameter::CableLength => &mut pareto.cable_length,
             Parameter::Frequency => &mut pareto.frequency,
+            Parameter::HoistEnd => &mut pareto.hoist_end,
         } = set;
     }
     f.pareto = pareto;

@@ -435,6 +435,9 @@ pub struct Widths {
     /// Of the frequency sweep.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frequency: Option<f64>,
+    /// Of the hoist-end sweep.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hoist_end: Option<f64>,
     /// The parameters whose band reaches an end of the sweep (the width is a lower bound).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub open: Vec<String>,
@@ -464,6 +467,9 @@ pub struct ParetoOut {
     /// Of the frequency widths.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frequency: Option<Vec<ParetoPoint>>,
+    /// Of the hoist-end widths.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hoist_end: Option<Vec<ParetoPoint>>,
 }
 
 /// One point of a Pareto set: a family's (with its τ) or a baseline's (no τ).

@@ -62,6 +62,9 @@ pub struct RobustnessOut {
     /// Against every natural frequency.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frequency: Option<SweepOut>,
+    /// Against the hoist's change of length (hoisting plants).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hoist_end: Option<SweepOut>,
     /// Over depth × cable length.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grid: Option<GridOut>,
@@ -108,10 +111,11 @@ pub struct SweepShape {
 impl SweepShape {
     /// The layout of a problem's robustness block.
     pub fn new(spec: &RobustnessSpec) -> SweepShape {
-        let list: [(Parameter, &Option<SweepSpec>); 3] = [
+        let list: [(Parameter, &Option<SweepSpec>); 4] = [
             (Parameter::Depth, &spec.depth),
             (Parameter::CableLength, &spec.cable_length),
             (Parameter::Frequency, &spec.frequency),
+            (Parameter::HoistEnd, &spec.hoist_end),
         ];
         let sweeps = list
             .iter()
@@ -205,6 +209,7 @@ impl SweepShape {
             depth: None,
             cable_length: None,
             frequency: None,
+            hoist_end: None,
             grid: None,
             monte_carlo: None,
         };
@@ -214,6 +219,7 @@ impl SweepShape {
                 Parameter::Depth => out.depth = s,
                 Parameter::CableLength => out.cable_length = s,
                 Parameter::Frequency => out.frequency = s,
+                Parameter::HoistEnd => out.hoist_end = s,
             }
         }
         let mut k = self.sweep_unit_count();
@@ -351,9 +357,12 @@ impl SweepShape {
         crate::interrupt::check();
         let s = &self.monte_carlo.as_ref().expect("a Monte Carlo block").1[i];
         let plant = monte_carlo::sample_plant(base, s);
-        let zeta = s
+        let mut zeta = s
             .damping_ratio
             .map_or(String::new(), |z| format!(", damping ratio {z}"));
+        if let Some(h) = s.hoist_end_factor {
+            zeta.push_str(&format!(", hoist-end factor {h}"));
+        }
         UnitPlant {
             nonlinear: plant.has_nonlinear_model(),
             plant,

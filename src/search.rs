@@ -572,38 +572,38 @@ where
     }
 }
 
-/// The sweep behind `width_target`: the problem's own depth (tank) or frequency sweep and
-/// tolerance where given, else ±30% on 61 points at 5%.
+/// The sweep behind `width_target`: the problem's own depth (tank), cable-length (a hoisting
+/// plant, whose frequency sweep is undefined) or frequency sweep and tolerance where given,
+/// else ±30% on 61 points at 5%.
 fn width_plan(setup: &Setup) -> Result<(SweepPlan, Parameter), Error> {
     use crate::problem::{RobustnessSpec, SweepSpec};
     let given = setup.problem.robustness.as_ref();
-    let tank = setup.plant.has_parameter(Parameter::Depth);
+    let param = if setup.plant.has_parameter(Parameter::Depth) {
+        Parameter::Depth
+    } else if !setup.sim_plant.is_time_invariant() {
+        Parameter::CableLength
+    } else {
+        Parameter::Frequency
+    };
     let sweep = given
-        .and_then(|r| {
-            if tank {
-                r.depth.clone()
-            } else {
-                r.frequency.clone()
-            }
+        .and_then(|r| match param {
+            Parameter::Depth => r.depth.clone(),
+            Parameter::CableLength => r.cable_length.clone(),
+            _ => r.frequency.clone(),
         })
         .unwrap_or(SweepSpec {
             range: [-0.3, 0.3],
             points: 61,
         });
+    let only = |p: Parameter| (param == p).then(|| sweep.clone());
     let spec = RobustnessSpec {
-        depth: tank.then(|| sweep.clone()),
-        cable_length: None,
-        frequency: (!tank).then_some(sweep),
+        depth: only(Parameter::Depth),
+        cable_length: only(Parameter::CableLength),
+        frequency: only(Parameter::Frequency),
+        hoist_end: None,
         grid: None,
         tolerance_pct: given.map_or(5.0, |r| r.tolerance_pct),
         monte_carlo: None,
     };
-    Ok((
-        SweepPlan::new(setup, &spec)?,
-        if tank {
-            Parameter::Depth
-        } else {
-            Parameter::Frequency
-        },
-    ))
+    Ok((SweepPlan::new(setup, &spec)?, param))
 }

@@ -177,7 +177,11 @@ fn pareto_sets_are_the_undominated_points() {
     let f = frontier(&result);
     for p in PARAMETERS {
         let Some(set) = f.pareto.get(p) else {
-            assert_eq!(p, psc::internals::reference::Parameter::Frequency);
+            use psc::internals::reference::Parameter;
+            assert!(
+                matches!(p, Parameter::Frequency | Parameter::HoistEnd),
+                "{p:?}"
+            );
             continue;
         };
         // Every ok point and every baseline, collected here from the points themselves.

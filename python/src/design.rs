@@ -106,8 +106,9 @@ fn parameter(name: &str) -> PyResult<Parameter> {
         "depth" => Ok(Parameter::Depth),
         "cable_length" => Ok(Parameter::CableLength),
         "frequency" => Ok(Parameter::Frequency),
+        "hoist_end" => Ok(Parameter::HoistEnd),
         _ => Err(PyValueError::new_err(format!(
-            "parameter = {name:?}: must be 'depth', 'cable_length' or 'frequency'"
+            "parameter = {name:?}: must be 'depth', 'cable_length', 'frequency' or 'hoist_end'"
         ))),
     }
 }
@@ -135,6 +136,11 @@ fn sweep_values(
                 none()
             },
             frequency: if param == Parameter::Frequency {
+                s.clone()
+            } else {
+                none()
+            },
+            hoist_end: if param == Parameter::HoistEnd {
                 s
             } else {
                 none()
@@ -153,6 +159,7 @@ fn sweep_values(
             Parameter::Depth => out.depth,
             Parameter::CableLength => out.cable_length,
             Parameter::Frequency => out.frequency,
+            Parameter::HoistEnd => out.hoist_end,
         };
         Ok(s.map(|s| s.points).unwrap_or_default())
     };

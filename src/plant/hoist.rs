@@ -15,7 +15,7 @@
 //! The pendulum flies its hoist (`PendulumPlant::hoisted`, the simulator's time-aware path);
 //! the tank's `HoistedTank` is not wired into the simulator yet.
 
-use super::{LinearModel, Plant, TankParams, TankPlant};
+use super::{Factors, LinearModel, Plant, TankParams, TankPlant};
 use nalgebra::{DMatrix, DVector};
 
 /// The time law of the hoist in normalised phase σ ∈ [0, 1].
@@ -86,6 +86,34 @@ impl Hoist {
             start,
             duration,
             ..self
+        }
+    }
+
+    /// The hoist of a plant whose nominal start length is `from` (m), perturbed by `f` (issue
+    /// 22 item 7), the one place every plant kind perturbs its hoist: `hoist_end` changes the
+    /// length the hoist travels, l_end → l₀ + (1 + f.hoist_end)(l_end − l₀) with l₀ kept, and
+    /// `cable_length` then scales the whole profile (l₀ and l_end alike, as the plant's own
+    /// length l₀ → (1 + f.cable_length) l₀). A zero factor leaves `to` bit for bit; window and
+    /// shape are kept.
+    ///
+    /// ```
+    /// use psc::internals::plant::{Factors, hoist::Hoist};
+    /// let h = Hoist::to(0.6);
+    /// let f = Factors { hoist_end: 0.2, ..Factors::default() };
+    /// assert!((h.perturbed(0.3, f).to - (0.3 + 1.2 * 0.3)).abs() < 1e-15);
+    /// let f = Factors { cable_length: -0.1, ..Factors::default() };
+    /// assert_eq!(h.perturbed(0.3, f).to, 0.6 * 0.9);
+    /// assert_eq!(h.perturbed(0.3, Factors::default()), h);
+    /// ```
+    pub fn perturbed(&self, from: f64, f: Factors) -> Hoist {
+        let to = if f.hoist_end == 0.0 {
+            self.to
+        } else {
+            from + (1.0 + f.hoist_end) * (self.to - from)
+        };
+        Hoist {
+            to: to * (1.0 + f.cable_length),
+            ..*self
         }
     }
 

@@ -39,6 +39,9 @@ pub enum Parameter {
     CableLength,
     /// Every natural frequency: K → (1+f)² K, C → (1+f) C (same mode shapes and damping ratios).
     Frequency,
+    /// The hoist's change of length: l_end → l₀ + (1+f)(l_end − l₀), l₀ kept (hoisting plants;
+    /// [`hoist::Hoist::perturbed`]).
+    HoistEnd,
 }
 
 impl Parameter {
@@ -48,6 +51,7 @@ impl Parameter {
             Parameter::Depth => "depth",
             Parameter::CableLength => "cable_length",
             Parameter::Frequency => "frequency",
+            Parameter::HoistEnd => "hoist_end",
         }
     }
 }
@@ -59,8 +63,10 @@ impl Parameter {
 pub struct Factors {
     /// Liquid depth h.
     pub depth: f64,
-    /// Cable length l.
+    /// Cable length l (on a hoisting plant the whole profile: l₀ and l_end).
     pub cable_length: f64,
+    /// The hoist's change of length l_end − l₀ (hoisting plants, [`hoist::Hoist::perturbed`]).
+    pub hoist_end: f64,
 }
 
 /// Everything a plant is built from, by value: two plants with equal keys have equal models
@@ -177,7 +183,8 @@ pub trait PlantKind: Clone + Into<Plant> {
     }
 
     /// The plant with every natural frequency scaled by `s` (K → s² K, C → s C): by default a
-    /// `matrices` plant of the scaled model.
+    /// `matrices` plant of the scaled model (time-invariant: validation refuses frequency
+    /// perturbations of a hoisting plant, whose frequencies change during the move).
     fn with_frequency_scale(&self, s: f64) -> Plant {
         Plant::Matrices(self.linear().scaled(s))
     }
@@ -482,8 +489,8 @@ impl Plant {
         each_kind!(self, p => p.with_factors(factors))
     }
 
-    /// The plant with one parameter perturbed by a relative `factor` (depth and cable length:
-    /// where the kind has them, else unchanged; frequency: every plant).
+    /// The plant with one parameter perturbed by a relative `factor` (depth, cable length and
+    /// the hoist's end: where the kind has them, else unchanged; frequency: every plant).
     ///
     /// ```
     /// use psc::internals::{plant::{Parameter, Plant}, problem::PlantSpec};
@@ -498,11 +505,15 @@ impl Plant {
         match parameter {
             Parameter::Depth => self.with_factors(Factors {
                 depth: factor,
-                cable_length: 0.0,
+                ..Factors::default()
             }),
             Parameter::CableLength => self.with_factors(Factors {
-                depth: 0.0,
                 cable_length: factor,
+                ..Factors::default()
+            }),
+            Parameter::HoistEnd => self.with_factors(Factors {
+                hoist_end: factor,
+                ..Factors::default()
             }),
             Parameter::Frequency => each_kind!(self, p => p.with_frequency_scale(1.0 + factor)),
         }

@@ -147,17 +147,22 @@ impl PlantKind for PendulumPlant {
         vec![self.damping_ratio]
     }
 
+    /// The cable length always; the frequencies on a fixed length only (a hoisting
+    /// pendulum's frequency changes during the move); the hoist's end where it hoists.
     fn has_parameter(&self, parameter: Parameter) -> bool {
-        parameter != Parameter::Depth
+        match parameter {
+            Parameter::Depth => false,
+            Parameter::CableLength => true,
+            Parameter::Frequency => self.hoist.is_none(),
+            Parameter::HoistEnd => self.hoist.is_some(),
+        }
     }
 
+    /// A cable-length perturbation scales the whole profile, a hoist-end one the length the
+    /// hoist travels ([`Hoist::perturbed`], issue 22 item 7).
     fn with_factors(&self, f: Factors) -> Plant {
         let l = self.cable_length * (1.0 + f.cable_length);
-        // A cable-length perturbation scales the whole profile (issue 22 item 7).
-        let hoist = self.hoist.map(|h| Hoist {
-            to: h.to * (1.0 + f.cable_length),
-            ..h
-        });
+        let hoist = self.hoist.map(|h| h.perturbed(self.cable_length, f));
         PendulumPlant::new(l, self.gravity, self.damping_ratio)
             .with_hoist(hoist)
             .into()

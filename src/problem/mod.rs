@@ -614,9 +614,12 @@ pub struct RobustnessSpec {
     /// Sweep of the cable length (tanks).
     #[serde(default)]
     pub cable_length: Option<SweepSpec>,
-    /// Sweep of every natural frequency.
+    /// Sweep of every natural frequency (not on a hoisting plant).
     #[serde(default)]
     pub frequency: Option<SweepSpec>,
+    /// Sweep of the hoist's change of length (hoisting plants): l_end → l₀ + (1 + f)(l_end − l₀).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hoist_end: Option<SweepSpec>,
     /// Depth × cable-length grid (tanks).
     #[serde(default)]
     pub grid: Option<GridSpec>,
@@ -640,7 +643,8 @@ pub(crate) const MAX_MONTE_CARLO_DAMPING: f64 = 0.5;
 
 /// `"monte_carlo": {"samples": 2000, "seed": 7, "depth": {"normal": 0.1}, "cable_length":
 /// {"uniform": 0.2}, "damping_ratio": {"uniform": [0.0, 0.02]}}`: every sample draws, from its
-/// own stream of (seed, sample index), depth, cable length and damping ratio in that order.
+/// own stream of (seed, sample index), depth, cable length, damping ratio and the hoist's end
+/// in that order.
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MonteCarloSpec {
@@ -659,6 +663,10 @@ pub struct MonteCarloSpec {
     /// Absolute range of the damping ratio (tank: every sloshing mode's; modal: every mode's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_ratio: Option<RatioSpread>,
+    /// Relative spread of the hoist's change of length l_end − l₀ (hoisting plants), drawn
+    /// after the others.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hoist_end: Option<Spread>,
 }
 
 /// A relative factor: `{"normal": σ}` (truncated to ±3σ) or `{"uniform": w}` (on [−w, w]).

@@ -66,7 +66,7 @@ fn metric_cells(m: Option<&MetricsOut>) -> [String; 5] {
 
 /// The width cells depth_width, cable_width, frequency_width.
 fn width_cells(r: Option<&RobustnessOut>) -> [String; 3] {
-    SWEEPS.map(|(_, _, _, get)| num(r.and_then(get).map(|s| s.width)))
+    std::array::from_fn(|i| num(r.and_then(SWEEPS[i].3).map(|s| s.width)))
 }
 
 fn baseline_row(out: &mut String, kind: &str, b: &BaselineResult) {
@@ -114,7 +114,7 @@ pub fn designs_csv(result: &ProblemResult) -> String {
 
 /// Every sweep point of every design and baseline (TORB too, if it was swept), in long
 /// format under [`SWEEP_HEADER`]: owner (torb, design or baseline), label, parameter
-/// (depth, cable_length or frequency), relative factor (nominal × (1 + factor)), Vib% of
+/// (depth, cable_length, frequency or hoist_end), relative factor (nominal × (1 + factor)), Vib% of
 /// TORB. `None` when nothing was swept.
 pub fn sweep_csv(result: &ProblemResult) -> Option<String> {
     let mut owners: Vec<(&str, &str, Option<&RobustnessOut>)> =
@@ -182,7 +182,8 @@ pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
         text(&names.join(";"))
     };
     let width_cells = |w: Option<&Widths>| -> Vec<String> {
-        let mut cells: Vec<String> = PARAMETERS
+        // The header's three width columns (a hoist-end width is in the JSON and Markdown).
+        let mut cells: Vec<String> = PARAMETERS[..3]
             .iter()
             .map(|&p| num(w.and_then(|w| w.get(p))))
             .collect();

@@ -221,17 +221,32 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
         );
     }
     feasible_sets(&mut s, r);
+    // A hoist-end column only where some command swept the hoist's end (issue 22).
+    let hoist_end = r
+        .designs
+        .iter()
+        .filter_map(|d| d.robustness.as_ref())
+        .chain(r.baselines.iter().filter_map(|b| b.robustness.as_ref()))
+        .any(|rb| rb.hoist_end.is_some());
     let widths = |rb: Option<&crate::robustness::RobustnessOut>| -> Option<String> {
         let rb = rb.filter(|rb| {
-            rb.depth.is_some() || rb.cable_length.is_some() || rb.frequency.is_some()
+            rb.depth.is_some()
+                || rb.cable_length.is_some()
+                || rb.frequency.is_some()
+                || rb.hoist_end.is_some()
         })?;
         let w = |s: &Option<crate::robustness::SweepOut>| {
             s.as_ref().map_or("–".to_string(), |s| {
                 format!("{}{:.3}", if s.open { "≥ " } else { "" }, s.width)
             })
         };
+        let extra = if hoist_end {
+            format!(" | {}", w(&rb.hoist_end))
+        } else {
+            String::new()
+        };
         Some(format!(
-            "{} | {} | {}",
+            "{} | {} | {}{extra}",
             w(&rb.depth),
             w(&rb.cable_length),
             w(&rb.frequency)
@@ -255,9 +270,14 @@ pub(crate) fn markdown(r: &ProblemResult) -> String {
             .iter()
             .find_map(|d| d.robustness.as_ref())
             .map_or(5.0, |x| x.tolerance_pct);
+        let (head, rule) = if hoist_end {
+            (" hoist end |", "---|")
+        } else {
+            ("", "")
+        };
         let _ = writeln!(
             s,
-            "\nInsensitivity: width of the contiguous band around nominal with Vib% of TORB ≤ {tol}% (fraction of nominal; ≥ where the band reaches the end of the sweep).\n\n| command | T (s) | depth | cable length | frequency |\n|---|---|---|---|---|"
+            "\nInsensitivity: width of the contiguous band around nominal with Vib% of TORB ≤ {tol}% (fraction of nominal; ≥ where the band reaches the end of the sweep).\n\n| command | T (s) | depth | cable length | frequency |{head}\n|---|---|---|---|---|{rule}"
         );
         for row in rob_rows {
             let _ = writeln!(s, "{row}");

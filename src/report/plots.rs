@@ -192,7 +192,9 @@ pub(crate) fn command_figure(
 
 /// The swept parameters: key, panel title, x-axis label, accessor.
 pub(super) type SweepOf = fn(&RobustnessOut) -> Option<&SweepOut>;
-pub(super) const SWEEPS: [(&str, &str, &str, SweepOf); 3] = [
+/// The first three are the fixed width columns of the designs CSV; the hoist's end (issue 22)
+/// is drawn and listed in the sweeps CSV where swept.
+pub(super) const SWEEPS: [(&str, &str, &str, SweepOf); 4] = [
     ("depth", "liquid depth h", "depth change (%)", |r| {
         r.depth.as_ref()
     }),
@@ -207,6 +209,12 @@ pub(super) const SWEEPS: [(&str, &str, &str, SweepOf); 3] = [
         "natural frequencies",
         "frequency change (%)",
         |r| r.frequency.as_ref(),
+    ),
+    (
+        "hoist_end",
+        "hoist end length l_end − l₀",
+        "change of l_end − l₀ (%)",
+        |r| r.hoist_end.as_ref(),
     ),
 ];
 
@@ -545,6 +553,7 @@ pub(super) mod fixtures {
             depth: Some(sweep(scale)),
             cable_length: Some(sweep(0.7 * scale)),
             frequency: (scale > 1.0).then(|| sweep(1.3 * scale)),
+            hoist_end: None,
             grid: grid.then_some(GridOut {
                 depth_factors,
                 cable_factors,

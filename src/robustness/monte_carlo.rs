@@ -6,7 +6,7 @@
 //! whether 10 or 2000 samples are drawn, on every platform and thread count (ChaCha's output is
 //! fixed by its specification; `Cargo.lock` pins `rand_distr`'s normal algorithm). In that
 //! stream the configured quantities are drawn in a fixed order: depth, cable length, damping
-//! ratio. A `{"normal": σ}` factor is σ·z with z standard normal, redrawn (in the same stream)
+//! ratio, the hoist's end (last, so that adding it left the other draws as they were). A `{"normal": σ}` factor is σ·z with z standard normal, redrawn (in the same stream)
 //! until |z| ≤ 3: truncated at ±3σ. A `{"uniform": w}` factor is w·(2u − 1), u uniform on
 //! [0, 1); a damping range `{"uniform": [a, b]}` gives a + (b − a)·u.
 //!
@@ -39,6 +39,8 @@ pub struct Sample {
     pub cable_factor: f64,
     /// The liquid's (tank) or every mode's (modal) damping ratio; None: the plant's own.
     pub damping_ratio: Option<f64>,
+    /// The hoist's change of length × (1 + factor) (`Factors::hoist_end`); None: not drawn.
+    pub hoist_end_factor: Option<f64>,
 }
 
 fn spread(rng: &mut ChaCha8Rng, s: Spread) -> f64 {
@@ -63,10 +65,12 @@ pub fn draw(spec: &MonteCarloSpec, index: usize) -> Sample {
         let u: f64 = rng.random();
         a + (b - a) * u
     });
+    let hoist_end_factor = spec.hoist_end.map(|s| spread(&mut rng, s));
     Sample {
         depth_factor,
         cable_factor,
         damping_ratio,
+        hoist_end_factor,
     }
 }
 
@@ -75,14 +79,15 @@ pub fn samples(spec: &MonteCarloSpec) -> Vec<Sample> {
     (0..spec.samples).map(|i| draw(spec, i)).collect()
 }
 
-/// The plant of one sample, built on `base` (the simulation plant): its depth and cable
-/// length changed by the sample's factors where the kind has them, then every mode's damping
+/// The plant of one sample, built on `base` (the simulation plant): its depth, cable length
+/// and hoist's end changed by the sample's factors where the kind has them, then every mode's damping
 /// ratio set to the sample's ([`Plant::with_damping_ratio`]; validation refuses a damping
 /// spread on a plant without one).
 pub fn sample_plant(base: &Plant, s: &Sample) -> Plant {
     let p = base.with_factors(Factors {
         depth: s.depth_factor,
         cable_length: s.cable_factor,
+        hoist_end: s.hoist_end_factor.unwrap_or(0.0),
     });
     match s.damping_ratio {
         Some(z) => p.with_damping_ratio(z),
@@ -181,6 +186,7 @@ mod tests {
             depth: Some(Spread::Normal(0.1)),
             cable_length: Some(Spread::Uniform(0.2)),
             damping_ratio: Some(RatioSpread::Uniform([0.0, 0.02])),
+            hoist_end: None,
         }
     }
 

@@ -77,6 +77,7 @@ impl Minimax {
                 let plant = plant.with_factors(Factors {
                     depth: f,
                     cable_length: g,
+                    ..Factors::default()
                 });
                 let ss = plant.linear().state_space();
                 let (w, om) = (plant.vib_weights(), plant.vib_frequencies());

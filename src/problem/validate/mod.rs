@@ -14,7 +14,7 @@ pub use designs::validate_sampling;
 use designs::{validate_designs, validate_exports, validate_simulation};
 use plant::validate_plant;
 pub use studies::validate_factors;
-use studies::{validate_baselines, validate_frontier, validate_robustness};
+use studies::{hoist_lengths, validate_baselines, validate_frontier, validate_robustness};
 
 use super::checks::*;
 
@@ -61,25 +61,8 @@ pub fn validate_problem(p: &Problem) -> Check {
     )?;
     validate_designs(&p.designs, &plant, dt)?;
     validate_exports(p)?;
-    if plant.hoists {
-        // Designs are made at l(0) and flown, with TORB and the baselines, on the hoisted
-        // plant; the studies that perturb the plant do not carry the hoist yet.
-        let study = [
-            ("robustness", p.robustness.is_some()),
-            ("frontier", p.frontier.is_some()),
-        ];
-        if let Some((path, _)) = study.iter().find(|s| s.1) {
-            return fail(
-                *path,
-                "",
-                "is not yet available on a hoisting plant (issue 22: the sweeps, grids, Monte \
-                 Carlo and the frontier perturb a fixed-length model); drop plant.hoist or this \
-                 study",
-            );
-        }
-    }
     if let Some(r) = &p.robustness {
-        validate_robustness(r, &plant)?;
+        validate_robustness(r, &plant, hoist_lengths(&p.plant))?;
     }
     if let Some(f) = &p.frontier {
         validate_frontier(p, f, dt)?;

@@ -2,7 +2,7 @@
 //! `frontier`, `baselines`, and the binding's relative factors.
 
 use super::super::{
-    BaselineSpec, FrontierSpec, MAX_FRONTIER_POINTS, MAX_MONTE_CARLO_DAMPING,
+    BaselineSpec, FrontierSpec, PlantSpec, MAX_FRONTIER_POINTS, MAX_MONTE_CARLO_DAMPING,
     MAX_MONTE_CARLO_SAMPLES, MAX_NORMAL_SD, MAX_UNIFORM_HALF_WIDTH, MonteCarloSpec, Problem,
     RatioSpread, RobustnessSpec, Spread, SweepSpec,
 };
@@ -27,15 +27,17 @@ pub(super) fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check
             "needs at least one design: each design is a family solved at every τ of the range",
         );
     }
-    let swept = p
-        .robustness
-        .as_ref()
-        .is_some_and(|r| r.depth.is_some() || r.cable_length.is_some() || r.frequency.is_some());
+    let swept = p.robustness.as_ref().is_some_and(|r| {
+        r.depth.is_some()
+            || r.cable_length.is_some()
+            || r.frequency.is_some()
+            || r.hoist_end.is_some()
+    });
     if !swept {
         return fail(
             "frontier",
             json(f),
-            "needs robustness.depth, robustness.cable_length or robustness.frequency: the frontier's widths are read off those sweeps",
+            "needs robustness.depth, robustness.cable_length, robustness.frequency or robustness.hoist_end: the frontier's widths are read off those sweeps",
         );
     }
     count_in("frontier.tau.points", f.tau.points, 2, MAX_FRONTIER_POINTS)?;
@@ -72,24 +74,135 @@ pub(super) fn validate_frontier(p: &Problem, f: &FrontierSpec, dt: f64) -> Check
     Ok(())
 }
 
-pub(super) fn validate_robustness(r: &RobustnessSpec, plant: &PlantInfo) -> Check {
+/// (l₀, l_end) of a plant that hoists (`plant.hoist.to` ≠ `plant.cable_length`).
+pub(super) fn hoist_lengths(spec: &PlantSpec) -> Option<(f64, f64)> {
+    let (l0, hoist) = match spec {
+        PlantSpec::Pendulum {
+            cable_length,
+            hoist,
+            ..
+        }
+        | PlantSpec::SuspendedTank {
+            cable_length,
+            hoist,
+            ..
+        } => (*cable_length, hoist.as_ref()?),
+        _ => return None,
+    };
+    (hoist.to != l0).then_some((l0, hoist.to))
+}
+
+/// What a kind may sweep, for the refusals' hints ("; a `pendulum` plant may sweep …").
+fn sweepable(kind: &str) -> String {
+    match kind {
+        "suspended_tank" => {
+            "; a `suspended_tank` plant may sweep `depth`, `cable_length` and `frequency` (a hoisting one: not `frequency`)".into()
+        }
+        "pendulum" => {
+            "; a `pendulum` plant may sweep `cable_length` and `frequency` (a hoisting one: `cable_length` and `hoist_end`)".into()
+        }
+        _ => format!("; a `{kind}` plant may only sweep `frequency`"),
+    }
+}
+
+/// A cable-length perturbation: on the kinds that have a cable (tank, pendulum).
+fn cable_only(path: &str, value: String, plant: &PlantInfo) -> Check {
+    if plant.tank.is_some() || plant.kind == "pendulum" {
+        return Ok(());
+    }
+    fail(
+        path,
+        value,
+        format!(
+            "only allowed for a suspended_tank or pendulum plant (this plant is `{}`){}",
+            plant.kind,
+            sweepable(plant.kind)
+        ),
+    )
+}
+
+/// A frequency perturbation is undefined on a hoisting plant (issue 22 item 7): ω(t) changes
+/// during the move, so "every natural frequency × (1 + f)" names no plant.
+fn not_hoisting(path: &str, value: String, lengths: Option<(f64, f64)>) -> Check {
+    let Some((l0, l1)) = lengths else {
+        return Ok(());
+    };
+    fail(
+        path,
+        value,
+        format!(
+            "a frequency perturbation is not defined on a hoisting plant: its frequency √(g/l(t)) changes during the move (plant.cable_length = {} m → plant.hoist.to = {} m); perturb `cable_length` (the whole profile) or `hoist_end` (the hoist's end length) instead",
+            num(l0),
+            num(l1)
+        ),
+    )
+}
+
+/// A hoist-end perturbation: only on a hoisting plant, and every factor in `[a, b]` keeps the
+/// perturbed end length l₀ + (1 + f)(l_end − l₀) above 5 % of l_end (the bound every
+/// relative perturbation keeps) — the perturbed hoist stays a hoist of positive length.
+fn hoist_end_fits(path: &str, value: String, [a, b]: [f64; 2], lengths: Option<(f64, f64)>) -> Check {
+    let Some((l0, l1)) = lengths else {
+        return fail(
+            path,
+            value,
+            "only allowed on a hoisting plant (plant.hoist with plant.hoist.to ≠ plant.cable_length): a hoist_end factor scales the length the hoist travels, l_end − l₀",
+        );
+    };
+    for f in [a, b] {
+        let end = l0 + (1.0 + f) * (l1 - l0);
+        if !end.is_finite() || end <= 0.05 * l1 {
+            let allowed = format!(
+                "at factor {} the hoist's end length l₀ + (1 + f)(l_end − l₀) = {} + {}·({} − {}) = {} m must stay above 5 % of plant.hoist.to ({} m): narrow the {}",
+                num(f),
+                num(l0),
+                num(1.0 + f),
+                num(l1),
+                num(l0),
+                num(end),
+                num(0.05 * l1),
+                if path.contains("monte_carlo") {
+                    "spread (a normal one reaches ±3σ)"
+                } else {
+                    "range"
+                }
+            );
+            return fail(path, value, allowed);
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn validate_robustness(
+    r: &RobustnessSpec,
+    plant: &PlantInfo,
+    lengths: Option<(f64, f64)>,
+) -> Check {
     check_in(
         "robustness.tolerance_pct",
         r.tolerance_pct,
         interval(0.0, false, 100.0, true),
     )?;
-    let hint = format!("; a `{}` plant may only sweep `frequency`", plant.kind);
+    let lengths = lengths.filter(|_| plant.hoists);
+    let hint = sweepable(plant.kind);
     if let Some(s) = &r.depth {
         plant.tank_only("robustness.depth", json(s), &hint)?;
         sweep("robustness.depth", s)?;
         depth_fits("robustness.depth.range", s.range, plant, "")?;
     }
     if let Some(s) = &r.cable_length {
-        plant.tank_only("robustness.cable_length", json(s), &hint)?;
+        cable_only("robustness.cable_length", json(s), plant)?;
         sweep("robustness.cable_length", s)?;
     }
     if let Some(s) = &r.frequency {
+        not_hoisting("robustness.frequency", json(s), lengths)?;
         sweep("robustness.frequency", s)?;
+    }
+    if let Some(s) = &r.hoist_end {
+        hoist_end_fits("robustness.hoist_end", json(s), [0.0, 0.0], lengths)?;
+        sweep("robustness.hoist_end", s)?;
+        let range = format!("[{}, {}]", num(s.range[0]), num(s.range[1]));
+        hoist_end_fits("robustness.hoist_end.range", range, s.range, lengths)?;
     }
     if let Some(g) = &r.grid {
         plant.tank_only("robustness.grid", json(g), &hint)?;
@@ -107,12 +220,16 @@ pub(super) fn validate_robustness(r: &RobustnessSpec, plant: &PlantInfo) -> Chec
         depth_fits("robustness.grid.depth_range", effective, plant, note)?;
     }
     if let Some(m) = &r.monte_carlo {
-        validate_monte_carlo(m, plant)?;
+        validate_monte_carlo(m, plant, lengths)?;
     }
     Ok(())
 }
 
-fn validate_monte_carlo(m: &MonteCarloSpec, plant: &PlantInfo) -> Check {
+fn validate_monte_carlo(
+    m: &MonteCarloSpec,
+    plant: &PlantInfo,
+    lengths: Option<(f64, f64)>,
+) -> Check {
     let at = "robustness.monte_carlo";
     count_in(
         &format!("{at}.samples"),
@@ -120,22 +237,37 @@ fn validate_monte_carlo(m: &MonteCarloSpec, plant: &PlantInfo) -> Check {
         1,
         MAX_MONTE_CARLO_SAMPLES,
     )?;
-    if m.depth.is_none() && m.cable_length.is_none() && m.damping_ratio.is_none() {
+    if m.depth.is_none()
+        && m.cable_length.is_none()
+        && m.damping_ratio.is_none()
+        && m.hoist_end.is_none()
+    {
         return fail(
             at,
             json(m),
-            "must draw at least one of depth, cable_length, damping_ratio",
+            "must draw at least one of depth, cable_length, damping_ratio, hoist_end",
         );
     }
-    let hint = if plant.kind == "modal" {
-        "; a `modal` plant may only draw `damping_ratio`"
-    } else {
-        "; a `matrices` plant has nothing to draw"
+    let hint = match plant.kind {
+        "modal" => "; a `modal` plant may only draw `damping_ratio`",
+        "pendulum" => {
+            "; a `pendulum` plant may draw `cable_length`, `damping_ratio` and (hoisting) `hoist_end`"
+        }
+        _ => "; a `matrices` plant has nothing to draw",
     };
-    for (name, s) in [("depth", m.depth), ("cable_length", m.cable_length)] {
+    let draws = [
+        ("depth", m.depth),
+        ("cable_length", m.cable_length),
+        ("hoist_end", m.hoist_end),
+    ];
+    for (name, s) in draws {
         let Some(s) = s else { continue };
         let path = format!("{at}.{name}");
-        plant.tank_only(&path, json(&s), hint)?;
+        match name {
+            "depth" => plant.tank_only(&path, json(&s), hint)?,
+            "cable_length" => cable_only(&path, json(&s), plant)?,
+            _ => hoist_end_fits(&path, json(&s), [0.0, 0.0], lengths)?,
+        }
         let (key, x, hi, what) = match s {
             Spread::Normal(x) => (
                 "normal",
@@ -156,6 +288,9 @@ fn validate_monte_carlo(m: &MonteCarloSpec, plant: &PlantInfo) -> Check {
             Spread::Normal(x) => 3.0 * x,
             Spread::Uniform(x) => x,
         };
+        if name == "hoist_end" {
+            hoist_end_fits(&path, json(&s), [-reach, reach], lengths)?;
+        }
         if let (Some((depth, height)), "depth") = (plant.tank, name) {
             let deepest = depth * (1.0 + reach);
             if deepest >= height {
@@ -221,9 +356,10 @@ fn relative_range(path: &str, [a, b]: [f64; 2]) -> Check {
 }
 
 /// Relative factors evaluated one by one outside a problem file (the Python binding's
-/// `Design.sweep`), under a problem file's sweep bounds: `parameter` (`depth`, `cable_length`
-/// or `frequency`) is one the plant has, every factor is finite in (−0.95, 3] and the deepest
-/// depth stays below the container's height. Errors name `factors[i]`.
+/// `Design.sweep`), under a problem file's sweep bounds: `parameter` (`depth`, `cable_length`,
+/// `frequency` or `hoist_end`) is one the plant has (no frequency on a hoisting plant), every
+/// factor is finite in (−0.95, 3], the deepest depth stays below the container's height and
+/// the hoist's perturbed end length above 5 % of its own. Errors name `factors[i]`.
 ///
 /// ```
 /// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/paper-table3.json")).unwrap();
@@ -236,9 +372,16 @@ fn relative_range(path: &str, [a, b]: [f64; 2]) -> Check {
 /// ```
 pub fn validate_factors(p: &Problem, parameter: &str, factors: &[f64]) -> Check {
     let plant = validate_plant(&p.plant)?;
-    if parameter != "frequency" {
-        let hint = format!("; a `{}` plant may only sweep `frequency`", plant.kind);
-        plant.tank_only("parameter", format!("{parameter:?}"), &hint)?;
+    let lengths = hoist_lengths(&p.plant).filter(|_| plant.hoists);
+    let name = format!("{parameter:?}");
+    match parameter {
+        "frequency" => not_hoisting("parameter", name, lengths)?,
+        "cable_length" => cable_only("parameter", name, &plant)?,
+        "hoist_end" => hoist_end_fits("parameter", name, [0.0, 0.0], lengths)?,
+        _ => {
+            let hint = sweepable(plant.kind);
+            plant.tank_only("parameter", name, &hint)?;
+        }
     }
     let (lo, hi) = RELATIVE_FACTORS;
     for (i, &f) in factors.iter().enumerate() {
@@ -257,6 +400,11 @@ pub fn validate_factors(p: &Problem, parameter: &str, factors: &[f64]) -> Check 
         && let Some((i, &deepest)) = factors.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))
     {
         depth_fits(&format!("factors[{i}]"), [deepest, deepest], &plant, "")?;
+    }
+    if parameter == "hoist_end" {
+        for (i, &f) in factors.iter().enumerate() {
+            hoist_end_fits(&format!("factors[{i}]"), num(f), [f, f], lengths)?;
+        }
     }
     Ok(())
 }
