@@ -222,6 +222,35 @@ fn monte_carlo_and_frontier_run_on_a_hoisting_pendulum() {
     assert_eq!(mc["samples"], json!(24));
     let (p50, max) = (mc["p50"].as_f64().unwrap(), mc["max"].as_f64().unwrap());
     assert!(p50 > 0.0 && max >= p50);
+    // The Monte Carlo CSV lists each sample's drawn hoist-end factor.
+    let (_, csv) = outs[0]
+        .iter()
+        .find(|(n, _)| n == "hoist-robustness-monte-carlo.csv")
+        .expect("the Monte Carlo CSV");
+    let csv = String::from_utf8(csv.clone()).unwrap();
+    let mut lines = csv.lines();
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("sample,depth_factor,cable_factor,damping_ratio,hoist_end_factor,smooth,")
+    );
+    let problem = load(&p);
+    let spec = problem
+        .robustness
+        .as_ref()
+        .unwrap()
+        .monte_carlo
+        .as_ref()
+        .unwrap();
+    for (i, line) in lines.enumerate() {
+        let cell: f64 = line.split(',').nth(4).unwrap().parse().unwrap();
+        let drawn = draw(spec, i).hoist_end_factor.unwrap();
+        assert!(
+            (cell - drawn).abs() <= 1e-12,
+            "sample {i}: {cell} vs {drawn}"
+        );
+    }
     let f = &r["frontier"];
     for param in ["cable_length", "hoist_end"] {
         let set = f["pareto"][param]
@@ -236,4 +265,28 @@ fn monte_carlo_and_frontier_run_on_a_hoisting_pendulum() {
     let point = &f["families"][0]["points"][0]["widths"];
     assert!(point["hoist_end"].as_f64().is_some(), "{point}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `width_target` on a hoisting pendulum reads the cable-length band (its frequency band is
+/// undefined): the τ it picks reaches the target, and the grid point before it does not.
+#[test]
+fn width_target_reads_the_cable_length_band_on_a_hoist() {
+    let sweep =
+        json!({"tolerance_pct": 40.0, "cable_length": {"range": [-0.3, 0.3], "points": 13}});
+    let mut p = problem(0.3, 0.6, false, sweep);
+    p["designs"] =
+        json!([{"label": "smooth", "smoothness": "smooth", "tau": "min", "width_target": 0.55}]);
+    let result = run_problem(&load(&p)).unwrap();
+    let d = &result.designs[0];
+    let tau = d.tau.expect("a τ reaches the target");
+    let width =
+        |r: &psc::internals::robustness::RobustnessOut| r.cable_length.as_ref().unwrap().width;
+    assert!(width(d.robustness.as_ref().unwrap()) >= 0.55, "{tau}");
+    p["designs"] = json!([{"label": "smooth", "smoothness": "smooth", "tau": ((tau - 0.01) * 100.0).round() / 100.0}]);
+    let before = run_problem(&load(&p)).unwrap();
+    let b = &before.designs[0];
+    assert!(
+        b.robustness.as_ref().is_none_or(|r| width(r) < 0.55),
+        "τ − 0.01 also reaches it"
+    );
 }

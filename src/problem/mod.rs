@@ -59,6 +59,10 @@ pub(crate) fn json_schema() -> String {
 pub(crate) const MONTE_CARLO_COLUMNS: [&str; 4] =
     ["sample", "depth_factor", "cable_factor", "damping_ratio"];
 
+/// The Monte Carlo CSV's column after [`MONTE_CARLO_COLUMNS`] where `hoist_end` is drawn
+/// (design labels may not take it either).
+pub(crate) const HOIST_END_COLUMN: &str = "hoist_end_factor";
+
 /// A design label as part of a file name: characters outside [A-Za-z0-9._-] become '_'.
 pub(crate) fn label_file_part(label: &str) -> String {
     label

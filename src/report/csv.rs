@@ -227,7 +227,7 @@ pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
 }
 
 /// One row per Monte Carlo sample: its index, the drawn factors (damping_ratio empty where it
-/// is not drawn) and the Vib% of TORB of every command with a Monte Carlo report (designs by
+/// is not drawn; `hoist_end_factor` only where it is drawn) and the Vib% of TORB of every command with a Monte Carlo report (designs by
 /// label, then baselines as `<label> (shaper)`). `None` without `robustness.monte_carlo`.
 pub fn monte_carlo_csv(setup: &crate::reference::Setup, result: &ProblemResult) -> Option<String> {
     let spec = setup.problem.robustness.as_ref()?;
@@ -248,6 +248,11 @@ pub fn monte_carlo_csv(setup: &crate::reference::Setup, result: &ProblemResult) 
         return None;
     }
     let mut out = crate::problem::MONTE_CARLO_COLUMNS.join(",");
+    let hoist_end = spec.monte_carlo.as_ref().is_some_and(|m| m.hoist_end.is_some());
+    if hoist_end {
+        out.push(',');
+        out.push_str(crate::problem::HOIST_END_COLUMN);
+    }
     for (name, _) in &cols {
         out.push(',');
         out.push_str(&text(name));
@@ -260,6 +265,9 @@ pub fn monte_carlo_csv(setup: &crate::reference::Setup, result: &ProblemResult) 
             num(Some(smp.cable_factor)),
             num(smp.damping_ratio),
         ];
+        if hoist_end {
+            cells.push(num(smp.hoist_end_factor));
+        }
         cells.extend(cols.iter().map(|(_, v)| num(v.get(i).copied())));
         push_row(&mut out, &cells);
     }
