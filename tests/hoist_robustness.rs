@@ -6,7 +6,7 @@
 //! a Monte Carlo and a frontier run end to end, byte-identical on 1 and 2 threads.
 
 use psc::internals::command::Command;
-use psc::internals::problem::{ValidProblem, load_problem};
+use psc::internals::problem::{MonteCarloSpec, ValidProblem, load_problem};
 use psc::internals::robustness::monte_carlo::draw;
 use psc::internals::run::{design, prepare, run_problem};
 use psc::internals::sim::integrate_final;
@@ -57,6 +57,12 @@ fn command_of(p: &Value) -> Command {
     let setup = prepare(&problem).unwrap();
     let solved = design(&setup, &problem.designs[0]).unwrap();
     solved.command().expect("a command").clone()
+}
+
+/// The problem's Monte Carlo block.
+fn mc_spec(p: &ValidProblem) -> &MonteCarloSpec {
+    let r = p.robustness.as_ref().expect("a robustness block");
+    r.monte_carlo.as_ref().expect("a Monte Carlo block")
 }
 
 fn edited(p: &Value, l0: f64, l1: f64) -> Value {
@@ -140,18 +146,10 @@ fn monte_carlo_samples_are_the_edited_problems() {
     let out = result.designs[0]
         .robustness
         .as_ref()
-        .unwrap()
-        .monte_carlo
-        .as_ref()
-        .unwrap();
+        .and_then(|r| r.monte_carlo.as_ref());
+    let out = out.expect("a Monte Carlo report");
     let cmd = command_of(&p);
-    let spec = problem
-        .robustness
-        .as_ref()
-        .unwrap()
-        .monte_carlo
-        .as_ref()
-        .unwrap();
+    let spec = mc_spec(&problem);
     for (i, v) in out.vib_pct.iter().enumerate() {
         let s = draw(spec, i);
         let fh = s.hoist_end_factor.expect("drawn");
@@ -236,13 +234,7 @@ fn monte_carlo_and_frontier_run_on_a_hoisting_pendulum() {
             .starts_with("sample,depth_factor,cable_factor,damping_ratio,hoist_end_factor,smooth,")
     );
     let problem = load(&p);
-    let spec = problem
-        .robustness
-        .as_ref()
-        .unwrap()
-        .monte_carlo
-        .as_ref()
-        .unwrap();
+    let spec = mc_spec(&problem);
     for (i, line) in lines.enumerate() {
         let cell: f64 = line.split(',').nth(4).unwrap().parse().unwrap();
         let drawn = draw(spec, i).hoist_end_factor.unwrap();
