@@ -243,6 +243,39 @@ fn monte_carlo_and_frontier_run_on_a_hoisting_pendulum() {
             "sample {i}: {cell} vs {drawn}"
         );
     }
+    // The designs and frontier CSVs carry the hoist-end width as their last column.
+    for (name, rows) in [
+        ("hoist-robustness.csv", 4),
+        ("hoist-robustness-frontier.csv", 6),
+    ] {
+        let (_, bytes) = outs[0].iter().find(|(n, _)| n == name).expect(name);
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(lines[0].ends_with(",hoist_end_width"), "{name}");
+        assert_eq!(lines.len(), rows, "{name}");
+        for l in &lines[1..] {
+            let cell = l.rsplit(',').next().unwrap();
+            if l.starts_with("torb,") {
+                assert_eq!(cell, "", "TORB is not swept");
+                continue;
+            }
+            let w: f64 = cell.parse().unwrap_or_else(|_| panic!("{name}: {l}"));
+            assert!((0.0..=1.0).contains(&w), "{name}: {l}");
+        }
+    }
+    let smooth = r["designs"][0]["robustness"]["hoist_end"]["width"]
+        .as_f64()
+        .unwrap();
+    let (_, bytes) = outs[0]
+        .iter()
+        .find(|(n, _)| n == "hoist-robustness.csv")
+        .unwrap();
+    let row = String::from_utf8(bytes.clone()).unwrap();
+    let row = row.lines().nth(2).unwrap().to_string();
+    assert_eq!(
+        row.rsplit(',').next().unwrap().parse::<f64>().unwrap(),
+        smooth
+    );
     let f = &r["frontier"];
     for param in ["cable_length", "hoist_end"] {
         let set = f["pareto"][param]

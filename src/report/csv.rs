@@ -69,7 +69,12 @@ fn width_cells(r: Option<&RobustnessOut>) -> [String; 3] {
     std::array::from_fn(|i| num(r.and_then(SWEEPS[i].3).map(|s| s.width)))
 }
 
-fn baseline_row(out: &mut String, kind: &str, b: &BaselineResult) {
+/// The `hoist_end_width` cell after the three widths, where some command swept the hoist's end.
+fn hoist_end_cell(hoist_end: bool, r: Option<&RobustnessOut>) -> Option<String> {
+    hoist_end.then(|| num(r.and_then(|r| r.hoist_end.as_ref()).map(|s| s.width)))
+}
+
+fn baseline_row(out: &mut String, kind: &str, b: &BaselineResult, hoist_end: bool) {
     let mut cells = vec![
         kind.to_string(),
         text(&b.label),
@@ -82,15 +87,23 @@ fn baseline_row(out: &mut String, kind: &str, b: &BaselineResult) {
     ];
     cells.extend(metric_cells(Some(&b.metrics)));
     cells.extend(width_cells(b.robustness.as_ref()));
+    cells.extend(hoist_end_cell(hoist_end, b.robustness.as_ref()));
     push_row(out, &cells);
 }
 
 /// A row for TORB (`kind` torb), each design (design) and each baseline (baseline), under
-/// [`DESIGNS_HEADER`].
+/// [`DESIGNS_HEADER`] (and a last column `hoist_end_width` where the hoist's end was swept).
 pub fn designs_csv(result: &ProblemResult) -> String {
+    let hoist_end = std::iter::once(&result.torb.robustness)
+        .chain(result.designs.iter().map(|d| &d.robustness))
+        .chain(result.baselines.iter().map(|b| &b.robustness))
+        .any(|r| r.as_ref().is_some_and(|r| r.hoist_end.is_some()));
     let mut out = String::from(DESIGNS_HEADER);
+    if hoist_end {
+        out.push_str(",hoist_end_width");
+    }
     out.push('\n');
-    baseline_row(&mut out, "torb", &result.torb);
+    baseline_row(&mut out, "torb", &result.torb, hoist_end);
     for d in &result.designs {
         let mut cells = vec![
             "design".to_string(),
@@ -104,10 +117,11 @@ pub fn designs_csv(result: &ProblemResult) -> String {
         ];
         cells.extend(metric_cells(d.metrics.as_ref()));
         cells.extend(width_cells(d.robustness.as_ref()));
+        cells.extend(hoist_end_cell(hoist_end, d.robustness.as_ref()));
         push_row(&mut out, &cells);
     }
     for b in &result.baselines {
-        baseline_row(&mut out, "baseline", b);
+        baseline_row(&mut out, "baseline", b, hoist_end);
     }
     out
 }
@@ -159,7 +173,8 @@ pub fn sweep_csv(result: &ProblemResult) -> Option<String> {
 pub(crate) const FRONTIER_HEADER: &str = "kind,label,tau_s,manoeuvre_time_s,status,max_abs_acceleration,vib_pct_of_torb,depth_width,cable_width,frequency_width,open,pareto";
 
 /// The frontier: a row per (family, τ) point (`kind` family) and per baseline (baseline),
-/// under [`FRONTIER_HEADER`]; `open` lists the parameters whose band reaches the sweep's end
+/// under [`FRONTIER_HEADER`] (and a last column `hoist_end_width` where the hoist's end was
+/// swept); `open` lists the parameters whose band reaches the sweep's end
 /// (`;`-separated), `pareto` those whose Pareto set holds the point.
 pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
     use crate::frontier::PARAMETERS;
@@ -169,6 +184,7 @@ pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
         ("depth", &f.pareto.depth),
         ("cable_length", &f.pareto.cable_length),
         ("frequency", &f.pareto.frequency),
+        ("hoist_end", &f.pareto.hoist_end),
     ]
     .into_iter()
     .filter_map(|(n, s)| s.as_ref().map(|s| (n, s)))
@@ -182,7 +198,7 @@ pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
         text(&names.join(";"))
     };
     let width_cells = |w: Option<&Widths>| -> Vec<String> {
-        // The header's three width columns (a hoist-end width is in the JSON and Markdown).
+        // The header's three width columns (the hoist end's is last, where swept).
         let mut cells: Vec<String> = PARAMETERS[..3]
             .iter()
             .map(|&p| num(w.and_then(|w| w.get(p))))
@@ -190,7 +206,14 @@ pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
         cells.push(text(&w.map_or(String::new(), |w| w.open.join(";"))));
         cells
     };
+    let hoist_end = f.pareto.hoist_end.is_some();
+    let hoist_end_cell = |w: Option<&Widths>| {
+        hoist_end.then(|| num(w.and_then(|w| w.get(crate::reference::Parameter::HoistEnd))))
+    };
     let mut out = String::from(FRONTIER_HEADER);
+    if hoist_end {
+        out.push_str(",hoist_end_width");
+    }
     out.push('\n');
     for fam in &f.families {
         for p in &fam.points {
@@ -205,6 +228,7 @@ pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
             ];
             cells.extend(width_cells(p.widths.as_ref()));
             cells.push(on_front(&fam.label, Some(p.tau)));
+            cells.extend(hoist_end_cell(p.widths.as_ref()));
             push_row(&mut out, &cells);
         }
     }
@@ -221,6 +245,7 @@ pub fn frontier_csv(result: &ProblemResult) -> Option<String> {
         ];
         cells.extend(width_cells(Some(&b.widths)));
         cells.push(on_front(&b.label, None));
+        cells.extend(hoist_end_cell(Some(&b.widths)));
         push_row(&mut out, &cells);
     }
     Some(out)
