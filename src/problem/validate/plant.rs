@@ -36,6 +36,21 @@ impl PlantInfo {
             ),
         )
     }
+
+    /// A rule for plants with a cable: a suspended tank or a pendulum.
+    pub(super) fn cable_only(&self, path: &str, value: String, hint: &str) -> Check {
+        if self.tank.is_some() || self.kind == "pendulum" {
+            return Ok(());
+        }
+        fail(
+            path,
+            value,
+            format!(
+                "only allowed for a plant with a cable, suspended_tank or pendulum (this plant is `{}`){hint}",
+                self.kind
+            ),
+        )
+    }
 }
 
 /// A tank length over the width W: [`ratio`], with a hint where the two look like metres and

@@ -105,22 +105,6 @@ fn sweepable(kind: &str) -> String {
     }
 }
 
-/// A cable-length perturbation: on the kinds that have a cable (tank, pendulum).
-fn cable_only(path: &str, value: String, plant: &PlantInfo) -> Check {
-    if plant.tank.is_some() || plant.kind == "pendulum" {
-        return Ok(());
-    }
-    fail(
-        path,
-        value,
-        format!(
-            "only allowed for a suspended_tank or pendulum plant (this plant is `{}`){}",
-            plant.kind,
-            sweepable(plant.kind)
-        ),
-    )
-}
-
 /// A frequency perturbation is undefined on a hoisting plant (issue 22 item 7): ω(t) changes
 /// during the move, so "every natural frequency × (1 + f)" names no plant.
 fn not_hoisting(path: &str, value: String, lengths: Option<(f64, f64)>) -> Check {
@@ -191,7 +175,7 @@ pub(super) fn validate_robustness(
         depth_fits("robustness.depth.range", s.range, plant, "")?;
     }
     if let Some(s) = &r.cable_length {
-        cable_only("robustness.cable_length", json(s), plant)?;
+        plant.cable_only("robustness.cable_length", json(s), &hint)?;
         sweep("robustness.cable_length", s)?;
     }
     if let Some(s) = &r.frequency {
@@ -265,7 +249,7 @@ fn validate_monte_carlo(
         let path = format!("{at}.{name}");
         match name {
             "depth" => plant.tank_only(&path, json(&s), hint)?,
-            "cable_length" => cable_only(&path, json(&s), plant)?,
+            "cable_length" => plant.cable_only(&path, json(&s), hint)?,
             _ => hoist_end_fits(&path, json(&s), [0.0, 0.0], lengths)?,
         }
         let (key, x, hi, what) = match s {
@@ -376,7 +360,7 @@ pub fn validate_factors(p: &Problem, parameter: &str, factors: &[f64]) -> Check 
     let name = format!("{parameter:?}");
     match parameter {
         "frequency" => not_hoisting("parameter", name, lengths)?,
-        "cable_length" => cable_only("parameter", name, &plant)?,
+        "cable_length" => plant.cable_only("parameter", name, &sweepable(plant.kind))?,
         "hoist_end" => hoist_end_fits("parameter", name, [0.0, 0.0], lengths)?,
         _ => {
             let hint = sweepable(plant.kind);
