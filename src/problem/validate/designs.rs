@@ -2,7 +2,7 @@
 
 use super::super::{
     DEFAULT_DT, DesignSpec, EXPORT_RATE_HZ, MAX_DESIGNS, MAX_EXPORT_SAMPLES, MAX_EXTRA_DEGREES,
-    HOIST_END_COLUMN, MAX_MODES, MONTE_CARLO_COLUMNS, ObjectiveSpec, Problem, SimulationSpec, TauKeyword, TauSpec,
+    MAX_MODES, MONTE_CARLO_COLUMNS, ObjectiveSpec, Problem, SimulationSpec, TauKeyword, TauSpec,
     label_file_part,
 };
 use super::MAX_LABEL_LEN;
@@ -125,15 +125,16 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
     }
     let lower = d.label.to_lowercase();
     if MONTE_CARLO_COLUMNS.contains(&lower.as_str())
-        || lower == HOIST_END_COLUMN
+        || lower == super::super::HOIST_END_COLUMN
         || lower.ends_with(" (shaper)")
     {
         return fail(
             label,
             json(&d.label),
             format!(
-                "must not be one of the Monte Carlo CSV's own columns ({}, {HOIST_END_COLUMN}) or end in ` (shaper)` (the baselines' columns)",
-                MONTE_CARLO_COLUMNS.join(", ")
+                "must not be one of the Monte Carlo CSV's own columns ({}, {}) or end in ` (shaper)` (the baselines' columns)",
+                MONTE_CARLO_COLUMNS.join(", "),
+                super::super::HOIST_END_COLUMN
             ),
         );
     }
