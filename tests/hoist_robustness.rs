@@ -73,62 +73,78 @@ fn edited(p: &Value, l0: f64, l1: f64) -> Value {
     e
 }
 
-/// Each point of a hoist-end and of a cable-length sweep equals the command flown on the
-/// problem edited by hand, lowering (smooth hoist) and raising (linear hoist in a window).
+/// Each point of `p`'s hoist-end and cable-length sweeps (5 points each over ±0.2, plant
+/// hoisting from `l0` to `l1`) equals the nominal command flown on the problem edited by hand.
+fn check_sweeps(p: &Value, l0: f64, l1: f64) {
+    let result = run_problem(&load(p)).unwrap();
+    let rob = result.designs[0].robustness.as_ref().unwrap();
+    let cmd = command_of(p);
+    let he = rob.hoist_end.as_ref().unwrap();
+    let cl = rob.cable_length.as_ref().unwrap();
+    assert_eq!((he.points.len(), cl.points.len()), (5, 5));
+    let close = |sweep: f64, direct: f64, what: String| {
+        assert!(sweep.is_finite() && sweep > 0.0, "{what}: {sweep}");
+        let ok = (sweep - direct).abs() <= 1e-12 * direct.max(1.0);
+        assert!(ok, "{what} ({l0} → {l1}): sweep {sweep} vs edited {direct}");
+    };
+    for pt in &he.points {
+        let f = pt[0];
+        let end = if f == 0.0 {
+            l1
+        } else {
+            l0 + (1.0 + f) * (l1 - l0)
+        };
+        close(
+            pt[1],
+            vib_pct_on(&edited(p, l0, end), &cmd),
+            format!("hoist_end {f}"),
+        );
+    }
+    for pt in &cl.points {
+        let f = pt[0];
+        let e = edited(p, l0 * (1.0 + f), l1 * (1.0 + f));
+        close(pt[1], vib_pct_on(&e, &cmd), format!("cable_length {f}"));
+    }
+    // The hoist matters: the ends of the hoist-end sweep differ from its nominal point by
+    // more than integration noise, and the two sweeps share their nominal point.
+    let mid = he.points[2][1];
+    for end in [he.points[0][1], he.points[4][1]] {
+        assert!((end - mid).abs() > 1e-3 * mid, "{:?}", he.points);
+    }
+    assert!((cl.points[2][1] - mid).abs() <= 1e-12 * mid);
+}
+
+/// On a hoisting pendulum, lowering (smooth hoist) and raising (linear hoist in a window).
 #[test]
 fn sweep_points_are_the_edited_problems() {
     for (l0, l1, linear) in [(0.3, 0.6, false), (0.6, 0.3, true)] {
         let sweep = json!({"range": [-0.2, 0.2], "points": 5});
-        let p = problem(
-            l0,
-            l1,
-            linear,
-            json!({"hoist_end": sweep, "cable_length": sweep}),
-        );
-        let result = run_problem(&load(&p)).unwrap();
-        let rob = result.designs[0].robustness.as_ref().unwrap();
-        let cmd = command_of(&p);
-        let he = rob.hoist_end.as_ref().unwrap();
-        let cl = rob.cable_length.as_ref().unwrap();
-        assert_eq!((he.points.len(), cl.points.len()), (5, 5));
-        for pt in &he.points {
-            let f = pt[0];
-            let end = if f == 0.0 {
-                l1
-            } else {
-                l0 + (1.0 + f) * (l1 - l0)
-            };
-            let direct = vib_pct_on(&edited(&p, l0, end), &cmd);
-            assert!(pt[1].is_finite() && pt[1] > 0.0, "{pt:?}");
-            assert!(
-                (pt[1] - direct).abs() <= 1e-12 * direct.max(1.0),
-                "hoist_end {f} ({l0} → {l1}): sweep {} vs edited {direct}",
-                pt[1]
-            );
-        }
-        for pt in &cl.points {
-            let f = pt[0];
-            let direct = vib_pct_on(&edited(&p, l0 * (1.0 + f), l1 * (1.0 + f)), &cmd);
-            assert!(
-                (pt[1] - direct).abs() <= 1e-12 * direct.max(1.0),
-                "cable_length {f} ({l0} → {l1}): sweep {} vs edited {direct}",
-                pt[1]
-            );
-        }
-        // The hoist matters: the ends of the hoist-end sweep differ from its nominal point by
-        // more than integration noise, and the nominal point is the design's own Vib%.
-        let mid = he.points[2][1];
-        assert!(
-            (he.points[0][1] - mid).abs() > 1e-3 * mid,
-            "{:?}",
-            he.points
-        );
-        assert!(
-            (he.points[4][1] - mid).abs() > 1e-3 * mid,
-            "{:?}",
-            he.points
-        );
-        assert!((cl.points[2][1] - mid).abs() <= 1e-12 * mid);
+        let robustness = json!({"hoist_end": sweep, "cable_length": sweep});
+        check_sweeps(&problem(l0, l1, linear, robustness), l0, l1);
+    }
+}
+
+/// The same on a hoisting tank, wherever the simulator flies the tank's hoist (until then its
+/// problem is refused at `plant.hoist.to`, and only that refusal is accepted here): the
+/// tank's perturbations must carry its hoist and the hoist-end factor too.
+#[test]
+fn tank_sweep_points_are_the_edited_problems() {
+    let (l0, l1) = (0.3, 0.5);
+    let sweep = json!({"range": [-0.2, 0.2], "points": 5});
+    let mut p = problem(
+        l0,
+        l1,
+        false,
+        json!({"hoist_end": sweep, "cable_length": sweep}),
+    );
+    p["plant"] = json!({"kind": "suspended_tank",
+        "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+        "liquid": {"depth": 0.025, "density": 1000.0, "damping_ratio": 0.01},
+        "cable_length": l0, "modes": 1, "hoist": {"to": l1}});
+    p["designs"][0]["tau"] = json!(1.6);
+    match load_problem(&p.to_string()) {
+        Ok(_) => check_sweeps(&p, l0, l1),
+        Err(e) => assert_eq!(e.path, "plant.hoist.to", "{e}"),
     }
 }
 
@@ -255,8 +271,10 @@ fn monte_carlo_and_frontier_run_on_a_hoisting_pendulum() {
         assert_eq!(lines.len(), rows, "{name}");
         for l in &lines[1..] {
             let cell = l.rsplit(',').next().unwrap();
-            if l.starts_with("torb,") {
-                assert_eq!(cell, "", "TORB is not swept");
+            // TORB is not swept; a frontier point without a command has no width.
+            let unswept = l.starts_with("torb,") || l.split(',').nth(4) == Some("infeasible");
+            if unswept {
+                assert_eq!(cell, "", "{name}: {l}");
                 continue;
             }
             let w: f64 = cell.parse().unwrap_or_else(|_| panic!("{name}: {l}"));
@@ -287,8 +305,12 @@ fn monte_carlo_and_frontier_run_on_a_hoisting_pendulum() {
         }
     }
     assert!(f["pareto"].get("frequency").is_none());
-    let point = &f["families"][0]["points"][0]["widths"];
-    assert!(point["hoist_end"].as_f64().is_some(), "{point}");
+    let points = f["families"][0]["points"].as_array().unwrap();
+    let ok: Vec<&Value> = points.iter().filter(|p| p["status"] == "ok").collect();
+    assert!(!ok.is_empty(), "{points:?}");
+    for p in ok {
+        assert!(p["widths"]["hoist_end"].as_f64().is_some(), "{p}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
