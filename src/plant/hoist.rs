@@ -17,7 +17,7 @@
 //! side (linear and nonlinear) with the state jumps at the kinks for the simulator, which
 //! sees nothing else of the kind.
 
-use super::{LinearModel, Plant, TankParams, TankPlant};
+use super::{Factors, LinearModel, Plant, TankParams, TankPlant};
 use nalgebra::{DMatrix, DVector};
 
 /// The time law of the hoist in normalised phase σ ∈ [0, 1].
@@ -91,21 +91,40 @@ impl Hoist {
         [self.to, self.start, self.duration, shape]
     }
 
-    /// The same hoist with its end length scaled by `factor` (a cable-length perturbation
-    /// scales the whole profile, issue 22 item 7; the start length is the plant's own).
-    pub fn scaled(self, factor: f64) -> Hoist {
-        Hoist {
-            to: self.to * factor,
-            ..self
-        }
-    }
-
     /// The same hoist over the window [start, start + duration] (fractions of T).
     pub fn with_window(self, start: f64, duration: f64) -> Hoist {
         Hoist {
             start,
             duration,
             ..self
+        }
+    }
+
+    /// The hoist of a plant whose nominal start length is `from` (m), perturbed by `f` (issue
+    /// 22 item 7), the one place every plant kind perturbs its hoist: `hoist_end` changes the
+    /// length the hoist travels, l_end → l₀ + (1 + f.hoist_end)(l_end − l₀) with l₀ kept, and
+    /// `cable_length` then scales the whole profile (l₀ and l_end alike, as the plant's own
+    /// length l₀ → (1 + f.cable_length) l₀). A zero factor leaves `to` bit for bit; window and
+    /// shape are kept.
+    ///
+    /// ```
+    /// use psc::internals::plant::{Factors, hoist::Hoist};
+    /// let h = Hoist::to(0.6);
+    /// let f = Factors { hoist_end: 0.2, ..Factors::default() };
+    /// assert!((h.perturbed(0.3, f).to - (0.3 + 1.2 * 0.3)).abs() < 1e-15);
+    /// let f = Factors { cable_length: -0.1, ..Factors::default() };
+    /// assert_eq!(h.perturbed(0.3, f).to, 0.6 * 0.9);
+    /// assert_eq!(h.perturbed(0.3, Factors::default()), h);
+    /// ```
+    pub fn perturbed(&self, from: f64, f: Factors) -> Hoist {
+        let to = if f.hoist_end == 0.0 {
+            self.to
+        } else {
+            from + (1.0 + f.hoist_end) * (self.to - from)
+        };
+        Hoist {
+            to: to * (1.0 + f.cable_length),
+            ..*self
         }
     }
 

@@ -386,12 +386,26 @@ impl PlantKind for TankPlant {
         w
     }
 
-    fn has_parameter(&self, _parameter: Parameter) -> bool {
-        true
+    /// Depth and cable length always; the frequencies only at a fixed length (a hoisting
+    /// tank's change during the move), the hoist's end only on a hoisting tank.
+    fn has_parameter(&self, parameter: Parameter) -> bool {
+        match parameter {
+            Parameter::Depth | Parameter::CableLength => true,
+            Parameter::Frequency => self.hoist.is_none(),
+            Parameter::HoistEnd => self.hoist.is_some(),
+        }
     }
 
+    /// Depth and cable length × (1 + factor); the hoist perturbed with them
+    /// ([`Hoist::perturbed`]: a cable factor scales the whole profile, a hoist-end factor the
+    /// length the hoist travels).
     fn with_factors(&self, f: Factors) -> Plant {
-        perturbed_tank(self, f.depth, f.cable_length)
+        let mut p = self.params.clone();
+        p.depth *= 1.0 + f.depth;
+        p.cable_length *= 1.0 + f.cable_length;
+        TankPlant::new(p)
+            .with_hoist(self.hoist.map(|h| h.perturbed(self.params.cable_length, f)))
+            .into()
     }
 
     /// The liquid damping of every sloshing mode.
@@ -473,12 +487,11 @@ impl PlantKind for TankPlant {
 /// tank perturbation of psc: robust objectives sample their bands with it. A hoist goes
 /// with it, its profile scaled with the cable length (issue 22 item 7).
 pub fn perturbed_tank(t: &TankPlant, depth_factor: f64, cable_factor: f64) -> Plant {
-    let mut p = t.params.clone();
-    p.depth *= 1.0 + depth_factor;
-    p.cable_length *= 1.0 + cable_factor;
-    TankPlant::new(p)
-        .with_hoist(t.hoist.map(|h| h.scaled(1.0 + cable_factor)))
-        .into()
+    t.with_factors(Factors {
+        depth: depth_factor,
+        cable_length: cable_factor,
+        ..Factors::default()
+    })
 }
 
 #[cfg(test)]
@@ -506,6 +519,7 @@ mod tests {
         let scaled = tank.with_factors(Factors {
             depth: 0.0,
             cable_length: 0.1,
+            ..Factors::default()
         });
         let end = scaled.at_end_length().key();
         assert!((end.values[7] - 0.66).abs() < 1e-15, "{end:?}");

@@ -81,6 +81,7 @@ impl Minimax {
                 let plant = plant.with_factors(Factors {
                     depth: f,
                     cable_length: g,
+                    ..Factors::default()
                 });
                 let (w, om) = (plant.vib_weights(), plant.vib_frequencies());
                 let wr = eq25_weighted(&ctx.stage_rows_of(&plant, ctx.tau, ctx.degree), &w, &om);

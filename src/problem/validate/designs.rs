@@ -127,13 +127,17 @@ fn validate_design(at: &str, d: &DesignSpec, plant: &PlantInfo, dt: f64) -> Chec
         );
     }
     let lower = d.label.to_lowercase();
-    if MONTE_CARLO_COLUMNS.contains(&lower.as_str()) || lower.ends_with(" (shaper)") {
+    if MONTE_CARLO_COLUMNS.contains(&lower.as_str())
+        || lower == super::super::HOIST_END_COLUMN
+        || lower.ends_with(" (shaper)")
+    {
         return fail(
             label,
             json(&d.label),
             format!(
-                "must not be one of the Monte Carlo CSV's own columns ({}) or end in ` (shaper)` (the baselines' columns)",
-                MONTE_CARLO_COLUMNS.join(", ")
+                "must not be one of the Monte Carlo CSV's own columns ({}, {}) or end in ` (shaper)` (the baselines' columns)",
+                MONTE_CARLO_COLUMNS.join(", "),
+                super::super::HOIST_END_COLUMN
             ),
         );
     }
