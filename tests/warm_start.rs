@@ -21,6 +21,12 @@ use psc::internals::search::design_degree;
 /// clarabel's 1e-8 accuracy. Seen: at most 1.3e-8 with warm starts off, 5.6e-8 for clarabel
 /// alone.
 const OBJECTIVE: f64 = 1e-7;
+/// The same for a hoist-aware design (two stages designed in turn): its objective is the
+/// larger of the two stages', and the deceleration stage's depends on the acceleration stage's
+/// distance s_a (its distance row), which moves along the acceleration stage's (nearly) flat
+/// optimal face with the path. Seen: at most 7e-7 (the hoisting tank's derivative design with
+/// clarabel alone), 4e-7 on the hoisting pendulum's minimax design.
+const OBJECTIVE_TWO_STAGE: f64 = 1e-5;
 /// Largest coefficient difference, relative to 1 + max |c|. Seen: at most 1.5e-4 (the
 /// minimax design on hw04, an LP with a nearly flat optimal face), below 1e-5 elsewhere.
 const COEFFICIENTS: f64 = 1e-3;
@@ -46,16 +52,18 @@ fn problems() -> Vec<(String, ValidProblem)> {
 
 /// The design as `solve_spec` solves it (its fixed τ, or the smallest feasible one on its
 /// grid), with the program solved as `options` say.
-fn solve(problem: &Problem, spec: &DesignSpec, options: &SolveOptions) -> DesignSolution {
-    let plant = Plant::from_spec(&problem.plant);
-    let ss = plant.linear().state_space();
+fn solve(problem: &ValidProblem, spec: &DesignSpec, options: &SolveOptions) -> DesignSolution {
+    // The plant psc designs `spec` on (on a hoisting plant: its `hoist`, default aware).
+    let setup = psc::internals::run::prepare(problem).unwrap();
+    let dp = setup.design_plant(spec);
+    let (plant, ss) = (dp.plant, dp.ss);
     let objective = objective_from_spec(spec.objective.as_ref());
-    let degree = design_degree(&plant, spec);
+    let degree = design_degree(plant, spec);
     let limits = &problem.limits;
     let solve_at = |tau: f64| {
         let ctx = DesignContext {
-            plant: &plant,
-            ss: &ss,
+            plant,
+            ss,
             tau,
             degree,
             smoothness: spec.smoothness,
@@ -117,10 +125,12 @@ fn check_same_optimum(at: &str, reference: &DesignSolution, other: &DesignSoluti
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
         / scale;
     println!("{at}: objective {a:.12e} vs {b:.12e} (rel {rel:.1e}), coefficients {dc:.1e}");
-    assert!(
-        rel <= OBJECTIVE,
-        "{at}: objective {a} vs {b} (rel {rel:.3e})"
-    );
+    let tol = if reference.deceleration.is_some() {
+        OBJECTIVE_TWO_STAGE
+    } else {
+        OBJECTIVE
+    };
+    assert!(rel <= tol, "{at}: objective {a} vs {b} (rel {rel:.3e})");
     assert!(dc <= COEFFICIENTS, "{at}: coefficients differ by {dc:.3e}");
 }
 
