@@ -9,10 +9,7 @@ use psc::internals::design::{
     self, ACCEL_TOLERANCE, DesignContext, DesignOutcome, DesignSolution, SolveOptions,
     objective_from_spec,
 };
-use psc::internals::plant::Plant;
-use psc::internals::problem::{
-    DEFAULT_TAU_GRID, DesignSpec, Problem, TauSpec, ValidProblem, load_problem,
-};
+use psc::internals::problem::{DEFAULT_TAU_GRID, DesignSpec, TauSpec, ValidProblem, load_problem};
 use psc::internals::search::design_degree;
 
 /// Relative agreement of the objective values. The paths differ in more than rounding: each
