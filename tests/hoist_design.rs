@@ -1,104 +1,37 @@
 //! Hoist-aware designs (issue 22 items 4 and 6): a design for l(t) is exact on the hoisted
-//! plant, checked by a classical RK4 written here of the linear pendulum
-//! l θ̈ + 2 l̇ θ̇ + 2ζ√(g/l) l θ̇ + g θ = ü with l(t) written out below (not psc's profile, not
-//! psc's rows), and by psc's own DOP853 at rtol 1e-13 (a second integrator, not the LTV
+//! plant, checked by a classical RK4 of the linear pendulum
+//! l θ̈ + 2 l̇ θ̇ + 2ζ√(g/l) l θ̇ + g θ = ü with l(t) written out in `support/hoisted_pendulum.rs`
+//! (not psc's profile, not psc's rows), and by psc's own DOP853 at rtol 1e-13 (a second integrator, not the LTV
 //! collocation that built the rows). Every command moves exactly d and ends at rest within
 //! |ü| ≤ a_max; the fixed-length designs (`start`, `mean`) leave a residual that is measured.
 //! The rules of `designs[i].hoist` and of the objectives that do not apply to a hoisting plant.
 
-use psc::internals::command::{Command, Piece};
+use psc::internals::command::Command;
 use psc::internals::problem::load_problem;
 use psc::internals::run::{design, prepare};
 use psc::internals::sim::{SimOptions, integrate_final};
 
-const G: f64 = 9.81;
+#[path = "support/hoisted_pendulum.rs"]
+mod hoisted_pendulum;
+use hoisted_pendulum::{Case as Hoist, G};
 
-/// l, l̇ of a hoist from l0 to l1 over [ts, ts + d] (s), constant outside; `inside`: the RK4
-/// span holding t lies in the window.
-fn length(h: &Hoist, period: f64, t: f64, inside: bool) -> (f64, f64) {
-    let (ts, d) = (h.start * period, h.duration * period);
-    let s = ((t - ts) / d).clamp(0.0, 1.0);
-    let (f, df) = if h.smooth {
-        (
-            10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
-            30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4),
-        )
-    } else {
-        (s, 1.0)
-    };
-    let dl = if inside { (h.l1 - h.l0) * df / d } else { 0.0 };
-    (h.l0 + (h.l1 - h.l0) * f, dl)
+/// The problem file's `plant` of a hoisting pendulum.
+fn plant_json(h: &Hoist) -> String {
+    format!(
+        r#"{{"kind": "pendulum", "cable_length": {}, "gravity": {G}, "damping_ratio": {},
+            "hoist": {{"to": {}, "start": {}, "duration": {}, "shape": "{}"}}}}"#,
+        h.l0,
+        h.zeta,
+        h.l1,
+        h.start,
+        h.duration,
+        if h.smooth { "smooth" } else { "linear" }
+    )
 }
 
-#[derive(Clone, Copy)]
-struct Hoist {
-    l0: f64,
-    l1: f64,
-    zeta: f64,
-    start: f64,
-    duration: f64,
-    smooth: bool,
-}
-
-impl Hoist {
-    fn json(&self) -> String {
-        format!(
-            r#"{{"kind": "pendulum", "cable_length": {}, "gravity": {G}, "damping_ratio": {},
-                "hoist": {{"to": {}, "start": {}, "duration": {}, "shape": "{}"}}}}"#,
-            self.l0,
-            self.zeta,
-            self.l1,
-            self.start,
-            self.duration,
-            if self.smooth { "smooth" } else { "linear" }
-        )
-    }
-
-    /// The linear end state [θ, θ̇] at T of `cmd` from rest, by RK4 (step ≤ 1e-4 s) on spans
-    /// cut at the command's pieces and the hoist's ends.
-    fn rk4(&self, cmd: &Command) -> [f64; 2] {
-        let period = cmd.duration();
-        let mut cuts = vec![0.0, period];
-        for p in &cmd.pieces {
-            cuts.extend([p.t0, p.t1]);
-        }
-        cuts.extend([self.start * period, (self.start + self.duration) * period]);
-        cuts.sort_by(f64::total_cmp);
-        cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
-        let mut x = [0.0f64; 2];
-        for w in cuts.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let mid = 0.5 * (a + b);
-            let (ts, te) = (self.start * period, (self.start + self.duration) * period);
-            let inside = mid > ts && mid < te;
-            let piece: Option<&Piece> = cmd.pieces.iter().find(|p| p.t0 <= mid && mid < p.t1);
-            let u = |t: f64| piece.map_or(0.0, |p| p.acceleration(t));
-            let f = |t: f64, x: [f64; 2]| {
-                let (l, dl) = length(self, period, t, inside);
-                let c = 2.0 * self.zeta * (G / l).sqrt();
-                [x[1], (u(t) - G * x[0] - 2.0 * dl * x[1] - l * c * x[1]) / l]
-            };
-            let n = ((b - a) / 1e-4).ceil().max(1.0) as usize;
-            let h = (b - a) / n as f64;
-            for k in 0..n {
-                let t = a + k as f64 * h;
-                let k1 = f(t, x);
-                let k2 = f(
-                    t + h / 2.0,
-                    [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]],
-                );
-                let k3 = f(
-                    t + h / 2.0,
-                    [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]],
-                );
-                let k4 = f(t + h, [x[0] + h * k3[0], x[1] + h * k3[1]]);
-                for i in 0..2 {
-                    x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-                }
-            }
-        }
-        x
-    }
+/// The linear end state [θ, θ̇] at T of `cmd` from rest, by the RK4 (steps ≤ 1e-4 s).
+fn rk4(h: &Hoist, cmd: &Command) -> [f64; 2] {
+    h.rk4_with(cmd, false, 1e-4)
 }
 
 /// Eq. 25 of a pendulum state at the end length: |(θ, θ̇/ω(l_end))|.
@@ -124,7 +57,7 @@ fn problem(h: &Hoist) -> String {
         r#"{{"name": "hoist-design", "plant": {},
             "limits": {{"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9}},
             "designs": {DESIGNS}}}"#,
-        h.json()
+        plant_json(h)
     )
 }
 
@@ -166,7 +99,7 @@ fn aware_designs_are_exact_on_the_hoisted_plant() {
         let p = load_problem(&problem(&h)).unwrap();
         let setup = prepare(&p).unwrap();
         let torb = setup.torb_cmd.clone();
-        let torb_rk4 = amplitude(&h, h.rk4(&torb));
+        let torb_rk4 = amplitude(&h, rk4(&h, &torb));
         let flown = &setup.sim_plant;
         let torb_dop = integrate_final(flown, &setup.sim_ss, &torb, false, tight).unwrap();
         let torb_dop = amplitude(&h, [torb_dop[0], torb_dop[1]]);
@@ -179,7 +112,7 @@ fn aware_designs_are_exact_on_the_hoisted_plant() {
             let cmd = d
                 .command()
                 .unwrap_or_else(|| panic!("{}: {:?}", spec.label, d.reason));
-            let rk4 = amplitude(&h, h.rk4(cmd)) / torb_rk4;
+            let rk4 = amplitude(&h, rk4(&h, cmd)) / torb_rk4;
             let x = integrate_final(flown, &setup.sim_ss, cmd, false, tight).unwrap();
             let dop = amplitude(&h, [x[0], x[1]]) / torb_dop;
             let (u, v) = cmd.end_state();
@@ -274,7 +207,7 @@ fn refusal(plant: &str, design: &str) -> (String, String) {
 #[test]
 fn hoist_rules() {
     let fixed = r#"{"kind": "pendulum", "cable_length": 0.3}"#;
-    let hoisting = hoists()[0].json();
+    let hoisting = plant_json(&hoists()[0]);
     let (path, msg) = refusal(
         fixed,
         r#"{"label": "a", "smoothness": "smooth", "tau": "min", "hoist": "mean"}"#,
