@@ -62,14 +62,7 @@ fn problem(h: &Hoist) -> String {
 }
 
 fn hoists() -> Vec<Hoist> {
-    let lowering = Hoist {
-        l0: 0.3,
-        l1: 0.6,
-        zeta: 0.0,
-        start: 0.0,
-        duration: 1.0,
-        smooth: true,
-    };
+    let lowering = Hoist::lowering();
     vec![
         lowering,
         // raising on a linear ramp inside the manoeuvre (two kinks), damped

@@ -17,14 +17,7 @@ use hoisted_pendulum::{Case, G, hoist, length};
 
 /// 0.3 m → 0.6 m, smooth, over the whole manoeuvre, undamped.
 fn lowering() -> Case {
-    Case {
-        l0: 0.3,
-        l1: 0.6,
-        zeta: 0.0,
-        start: 0.0,
-        duration: 1.0,
-        smooth: true,
-    }
+    Case::lowering()
 }
 
 fn tight() -> SimOptions {

@@ -452,6 +452,19 @@ pub struct Limits {
     pub max_jerk: Option<f64>,
 }
 
+#[cfg(test)]
+impl Limits {
+    /// The paper's limits (d = 0.6 m, v_f = 0.3 m/s, a_max = 0.9 m/s², no jerk bound).
+    pub(crate) fn paper() -> Limits {
+        Limits {
+            distance: 0.6,
+            max_velocity: 0.3,
+            max_acceleration: 0.9,
+            max_jerk: None,
+        }
+    }
+}
+
 /// How commands are simulated (problem field `simulation`).
 #[derive(Debug, Clone, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]

@@ -457,12 +457,7 @@ mod tests {
         let base = TankPlant::new(TankParams::paper(5));
         let plant = Plant::Tank(base.clone());
         let ss = plant.linear().state_space();
-        let limits = crate::problem::Limits {
-            distance: 0.6,
-            max_velocity: 0.3,
-            max_acceleration: 0.9,
-            max_jerk: None,
-        };
+        let limits = crate::problem::Limits::paper();
         let ctx = DesignContext {
             plant: &plant,
             ss: &ss,

@@ -54,6 +54,18 @@ pub struct Case {
 }
 
 impl Case {
+    /// 0.3 m → 0.6 m, smooth, over the whole manoeuvre, undamped.
+    pub fn lowering() -> Case {
+        Case {
+            l0: 0.3,
+            l1: 0.6,
+            zeta: 0.0,
+            start: 0.0,
+            duration: 1.0,
+            smooth: true,
+        }
+    }
+
     pub fn plant(&self) -> Plant {
         let hoist = hoist(self.l1, self.start, self.duration, self.smooth);
         PendulumPlant::new(self.l0, G, self.zeta)

@@ -312,12 +312,7 @@ mod tests {
         let ex = rows::exact_rows(&ss, tau, crate::problem::Smoothness::Smooth, m, 0.3);
         let (_, z) = program::eliminate(&ex.matrix, &ex.rhs, 1e-9).unwrap();
         let freq = stack_rows(&frequency_derivative_rows(&plant, tau, m), m + 1) * &z;
-        let limits = crate::problem::Limits {
-            distance: 0.6,
-            max_velocity: 0.3,
-            max_acceleration: 0.9,
-            max_jerk: None,
-        };
+        let limits = crate::problem::Limits::paper();
         let ctx = DesignContext {
             plant: &plant,
             ss: &ss,
