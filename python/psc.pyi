@@ -25,7 +25,8 @@ ProgressArg = Union[None, bool, Callable[[int, int], Any]]
 
 DesignStatus = Literal["ok", "infeasible", "check_failed"]
 FileStatusName = Literal["ok", "bad_input", "simulation", "internal"]
-SweepParameter = Literal["depth", "cable_length", "frequency"]
+SweepParameter = Literal["depth", "cable_length", "frequency", "hoist_end"]
+HoistDesign = Literal["aware", "start", "mean"]
 Table = Literal["designs", "sweeps", "frontier", "monte_carlo"]
 Smoothness = Literal["unsmooth", "semismooth", "smooth"]
 Shaper = Literal["zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"]
@@ -111,6 +112,7 @@ class Robustness(TypedDict, total=False):
     depth: SweepReport
     cable_length: SweepReport
     frequency: SweepReport
+    hoist_end: SweepReport  # hoisting plants: l_end → l₀ + (1 + f)(l_end − l₀)
     grid: GridReport
     monte_carlo: MonteCarloReport
 
@@ -121,6 +123,7 @@ class EndCheck(TypedDict):
 class BaselineResult(TypedDict, total=False):
     label: str  # 'torb', a Shaper or a baseline's own label
     modes: List[int]  # only where designed on chosen modes
+    hoist: HoistDesign  # hoisting plants: the length the shaper is designed at ('mean', 'start')
     manoeuvre_time: float
     max_abs_acceleration: float
     metrics: Metrics
@@ -156,6 +159,14 @@ class TauSearch(TypedDict, total=False):
     active_constraint: ActiveConstraint
     bisections: int
 
+class StageResult(TypedDict, total=False):
+    coefficients: List[float]  # monomial in t − (T − τ), s; flown as −ü_d
+    basis_coefficients: List[float]  # Legendre, one more than the acceleration stage's
+    max_abs_acceleration: float
+    max_abs_jerk: float
+    row_residual: float
+    objective_value: float
+
 class DesignResult(TypedDict, total=False):
     label: str
     status: DesignStatus
@@ -172,6 +183,8 @@ class DesignResult(TypedDict, total=False):
     coefficients: List[float]  # monomial, t in s
     basis: str
     basis_coefficients: List[float]
+    hoist: HoistDesign  # hoisting plants: what the design is made for
+    deceleration: StageResult  # hoist-aware designs: the deceleration stage's own coefficients
     max_abs_acceleration: float  # m/s²
     max_abs_jerk: float  # m/s³ (interior maximum where jerk_steps)
     jerk_steps: bool  # unsmooth: ü steps at the stage ends
@@ -190,6 +203,7 @@ class Widths(TypedDict, total=False):
     depth: float
     cable_length: float
     frequency: float
+    hoist_end: float
     open: List[SweepParameter]
 
 class FrontierPoint(TypedDict, total=False):
@@ -229,6 +243,7 @@ class Pareto(TypedDict, total=False):
     depth: List[ParetoPoint]
     cable_length: List[ParetoPoint]
     frequency: List[ParetoPoint]
+    hoist_end: List[ParetoPoint]
 
 class Frontier(TypedDict):
     tolerance_pct: float
