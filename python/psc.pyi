@@ -328,7 +328,7 @@ class Result:
     def monte_carlo(self) -> Optional[MonteCarlo]: ...
     @property
     def frontier(self) -> Optional[Dict[str, FloatArray]]:
-        """family → (points, 7), columns `frontier_columns` (NaN where a point has none)."""
+        """family → (points, 8), columns `frontier_columns` (NaN where a point has none)."""
     @property
     def frontier_columns(self) -> List[str]: ...
     @property

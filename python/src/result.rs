@@ -18,7 +18,7 @@ use pyo3::types::PyDict;
 use std::sync::Arc;
 
 /// The columns of each family's array in `Result.frontier`.
-const FRONTIER_COLUMNS: [&str; 7] = [
+const FRONTIER_COLUMNS: [&str; 8] = [
     "tau_s",
     "manoeuvre_time_s",
     "max_abs_acceleration",
@@ -26,10 +26,17 @@ const FRONTIER_COLUMNS: [&str; 7] = [
     "depth_width",
     "cable_width",
     "frequency_width",
+    "hoist_end_width",
 ];
 
-/// The columns of `Result.monte_carlo['samples']`.
-const SAMPLE_COLUMNS: [&str; 3] = ["depth_factor", "cable_factor", "damping_ratio"];
+/// The columns of `Result.monte_carlo['samples']` (the last only where the hoist's end is
+/// drawn).
+const SAMPLE_COLUMNS: [&str; 4] = [
+    "depth_factor",
+    "cable_factor",
+    "damping_ratio",
+    "hoist_end_factor",
+];
 
 /// The tables of `to_dataframe`: the per-problem CSV files of the output registry.
 fn tables() -> impl Iterator<Item = (&'static str, OutputFile)> {
@@ -171,7 +178,8 @@ impl SolveResult {
     }
 
     /// None, or {'samples': ndarray (N, 3) of the drawn [depth_factor, cable_factor,
-    /// damping_ratio] (NaN where not drawn), 'columns': their names, 'seed': int,
+    /// damping_ratio] (NaN where not drawn; (N, 4) with hoist_end_factor where the hoist's end
+    /// is drawn), 'columns': their names, 'seed': int,
     /// 'vib_pct': {command: ndarray (N,)}}: every Monte Carlo sample, in index order.
     #[getter]
     fn monte_carlo<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
@@ -183,18 +191,24 @@ impl SolveResult {
                 return Ok(None);
             };
             let d = PyDict::new(py);
+            let hoist = samples.iter().any(|s| s.hoist_end_factor.is_some());
+            let columns = if hoist { 4 } else { 3 };
             let drawn = samples
                 .iter()
                 .map(|s| {
-                    vec![
+                    let mut row = vec![
                         s.depth_factor,
                         s.cable_factor,
                         s.damping_ratio.unwrap_or(f64::NAN),
-                    ]
+                    ];
+                    if hoist {
+                        row.push(s.hoist_end_factor.unwrap_or(f64::NAN));
+                    }
+                    row
                 })
                 .collect();
-            d.set_item("samples", rows(py, drawn, 3)?)?;
-            d.set_item("columns", SAMPLE_COLUMNS.to_vec())?;
+            d.set_item("samples", rows(py, drawn, columns)?)?;
+            d.set_item("columns", SAMPLE_COLUMNS[..columns].to_vec())?;
             d.set_item("seed", seed)?;
             let values = PyDict::new(py);
             for (key, r) in self.owners() {
@@ -207,9 +221,9 @@ impl SolveResult {
         })
     }
 
-    /// None, or {family label: ndarray (points, 7)}: each frontier point's [τ, T, max |ü|,
-    /// Vib% of TORB, depth, cable-length and frequency widths] (NaN where the point has none;
-    /// columns in `frontier_columns`).
+    /// None, or {family label: ndarray (points, 8)}: each frontier point's [τ, T, max |ü|,
+    /// Vib% of TORB, depth, cable-length, frequency and hoist-end widths] (NaN where the point
+    /// has none; columns in `frontier_columns`).
     #[getter]
     fn frontier<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         crate::errors::guard("Result.frontier", || {
@@ -233,6 +247,7 @@ impl SolveResult {
                             nan(w.and_then(|w| w.depth)),
                             nan(w.and_then(|w| w.cable_length)),
                             nan(w.and_then(|w| w.frequency)),
+                            nan(w.and_then(|w| w.hoist_end)),
                         ]
                     })
                     .collect();

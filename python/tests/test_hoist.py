@@ -64,3 +64,33 @@ def test_the_export_of_a_hoisting_plant_has_the_cable_length(tmp_path):
     # The file holds the same rows (as text).
     header = (tmp_path / "hoist-l-of-t-smooth-trajectory.csv").read_text().splitlines()[0]
     assert header.endswith(",cable_length_m")
+
+
+def test_monte_carlo_and_frontier_arrays_carry_the_hoist_end(tmp_path):
+    """A drawn hoist end is the fourth column of `monte_carlo['samples']`, equal to the Monte
+    Carlo CSV's `hoist_end_factor`; the frontier arrays' last column is the hoist-end width of
+    the JSON's points."""
+    import csv
+    import math
+
+    p = pendulum({"to": 0.6})
+    p["robustness"] = {
+        "hoist_end": {"range": [-0.2, 0.2], "points": 5},
+        "monte_carlo": {"samples": 20, "seed": 3, "hoist_end": {"uniform": 0.2}},
+    }
+    p["frontier"] = {"tau": {"range": [1.1, 1.3], "points": 3}}
+    r = psc.solve(p, out=tmp_path)
+    mc = r.monte_carlo
+    assert mc["columns"] == ["depth_factor", "cable_factor", "damping_ratio", "hoist_end_factor"]
+    assert mc["samples"].shape == (20, 4)
+    with open(tmp_path / "hoist-l-of-t-monte-carlo.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [float(x["hoist_end_factor"]) for x in rows] == list(mc["samples"][:, 3])
+    assert np.all(np.abs(mc["samples"][:, 3]) <= 0.2)
+    cols = r.frontier_columns
+    assert cols[-1] == "hoist_end_width"
+    for fam in r.to_dict()["frontier"]["families"]:
+        a = r.frontier[fam["label"]]
+        for row, point in zip(a, fam["points"]):
+            w = point.get("widths", {})
+            assert (math.isnan(row[-1]) and "hoist_end" not in w) or row[-1] == w["hoist_end"]
