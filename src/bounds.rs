@@ -107,7 +107,7 @@ pub(crate) fn check_perturbations(
     plant: &Plant,
     sim_plant: &Plant,
 ) -> Result<(), InputError> {
-    check_work(p, sim_plant.coordinates())?;
+    check_work(p, sim_plant.coordinates(), sim_plant.simulation_cost_factor())?;
     check_bands(p, plant)?;
     check_units(p, sim_plant)
 }
@@ -380,8 +380,9 @@ fn check_time_scales(p: &Problem, plant: &Plant) -> Result<(), InputError> {
 /// frontier's sweep points, ≤ [`MAX_ROBUSTNESS_UNITS`]) and their time, in coordinate
 /// simulations: (commands + 1) × units × N, the `+ 1` TORB's reference on each perturbed
 /// plant and N the simulation plant's coordinates (one simulation's cost grows about
-/// linearly with N), at most [`MAX_SIMULATION_WORK`]. Counted from the problem alone.
-fn check_work(p: &Problem, coordinates: usize) -> Result<(), InputError> {
+/// linearly with N), times the plant's cost factor (a hoisting tank's 20), at most
+/// [`MAX_SIMULATION_WORK`]. Counted from the problem alone.
+fn check_work(p: &Problem, coordinates: usize, factor: f64) -> Result<(), InputError> {
     let Some(r) = &p.robustness else {
         return Ok(());
     };
@@ -390,7 +391,7 @@ fn check_work(p: &Problem, coordinates: usize) -> Result<(), InputError> {
     let commands = p.designs.len() + p.baselines.len();
     let work = units * commands;
     let simulations = (commands + 1) as f64 * units as f64;
-    let weighted = simulations * coordinates as f64;
+    let weighted = simulations * coordinates as f64 * factor;
     if weighted > MAX_SIMULATION_WORK {
         let (path, value) = match &r.monte_carlo {
             Some(m) => ("robustness.monte_carlo.samples", m.samples.to_string()),
@@ -400,7 +401,12 @@ fn check_work(p: &Problem, coordinates: usize) -> Result<(), InputError> {
             path,
             value,
             format!(
-                "({commands} commands + TORB's reference) × {units} sweep, grid and Monte Carlo units × {coordinates} simulated coordinates = {} coordinate simulations; at most {MAX_SIMULATION_WORK:e} per problem (≈ 60 s on one core: fewer samples or points, fewer simulation.modes, or split the problem: README, \"What each option costs\")",
+                "({commands} commands + TORB's reference) × {units} sweep, grid and Monte Carlo units × {coordinates} simulated coordinates{} = {} coordinate simulations; at most {MAX_SIMULATION_WORK:e} per problem (≈ 60 s on one core: fewer samples or points, fewer simulation.modes, or split the problem: README, \"What each option costs\")",
+                if factor == 1.0 {
+                    String::new()
+                } else {
+                    format!(" × {} (a hoisting tank's simulation cost)", num(factor))
+                },
                 num(weighted)
             ),
         ));

@@ -161,6 +161,12 @@ pub trait PlantKind: Clone + Into<Plant> {
         linear_rhs(ss, x, acc, dx)
     }
 
+    /// What one simulation of this plant costs relative to a fixed-length plant of as many
+    /// coordinates (the simulation work of `bounds`): 1 for every kind but a hoisting tank.
+    fn simulation_cost_factor(&self) -> f64 {
+        1.0
+    }
+
     /// The undamped modes of the linear model.
     fn undamped_modes(&self) -> UndampedModes {
         self.linear().undamped_modes()
@@ -431,6 +437,11 @@ impl Plant {
     /// The plant at the hoist's end length, without a hoist ([`PlantKind::at_end_length`]).
     pub fn at_end_length(&self) -> Plant {
         each_kind!(self, p => p.at_end_length())
+    }
+
+    /// One simulation's cost relative to a fixed-length plant ([`PlantKind::simulation_cost_factor`]).
+    pub(crate) fn simulation_cost_factor(&self) -> f64 {
+        each_kind!(self, p => p.simulation_cost_factor())
     }
 
     /// Number of coordinates N.

@@ -289,6 +289,10 @@ impl TankParams {
     }
 }
 
+/// A hoisting tank's simulation cost relative to a fixed-length tank's
+/// ([`PlantKind::simulation_cost_factor`]).
+const HOISTING_SIMULATION_COST: f64 = 20.0;
+
 impl PlantKind for TankPlant {
     fn kind(&self) -> &'static str {
         "suspended_tank"
@@ -384,6 +388,17 @@ impl PlantKind for TankPlant {
         let mut w = vec![1.0 / self.params.depth; self.params.modes + 1];
         w[0] = 1.0;
         w
+    }
+
+    /// A hoisting tank's right-hand side rebuilds the tank at l(t) on every evaluation and
+    /// flies one sample at a time (no side-by-side lanes): measured 9, 17 and 18.5 times a
+    /// fixed-length tank's Monte Carlo on n = 3, 8 and 20.
+    fn simulation_cost_factor(&self) -> f64 {
+        if self.hoist.is_some() {
+            HOISTING_SIMULATION_COST
+        } else {
+            1.0
+        }
     }
 
     /// Depth and cable length always; the frequencies only at a fixed length (a hoisting
