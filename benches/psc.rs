@@ -123,6 +123,22 @@ fn residual_rows(c: &mut Criterion) {
     g.finish();
 }
 
+/// The exact LTV rest rows of one stage of a hoisting tank (n = 5, 0.3 → 0.6 m smooth hoist
+/// over T = 3.6 s, smooth minimal degree, the acceleration stage [0, 1.6] s): what a hoist-aware
+/// design pays per stage and per perturbed plant (README, "What each option costs").
+fn ltv_stage_rows(c: &mut Criterion) {
+    use psc::internals::design::ltv_rows;
+    use psc::internals::plant::hoist::Hoist;
+    let plant = Plant::Tank(TankPlant::new(paper_params(5)).with_hoist(Some(Hoist::to(0.6))));
+    let hoisted = plant.hoisted(3.6).expect("a hoisting tank");
+    let m = rows::minimal_coefficients(plant.coordinates(), Smoothness::Smooth) - 1;
+    let mut g = c.benchmark_group("ltv_stage_rows");
+    g.bench_function(format!("n5_m{m}"), |b| {
+        b.iter(|| ltv_rows::stage_rows(black_box(&hoisted), 0.0, 1.6, m))
+    });
+    g.finish();
+}
+
 /// One full nonlinear manoeuvre (Eq. 18, DOP 5(4), rtol 1e-10, dt 0.01), n = 5 smooth PSC.
 fn nonlinear_sim(c: &mut Criterion) {
     let (setup, sol) = min_tau_design(5, "smooth");
@@ -417,6 +433,7 @@ criterion_group!(
     exact_design,
     tau_min_search,
     residual_rows,
+    ltv_stage_rows,
     nonlinear_sim,
     nonlinear_end_state,
     run_problem_table3,
