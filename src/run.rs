@@ -379,10 +379,8 @@ pub(crate) const SHAPER_V_TOL: f64 = 0.05;
 /// convolution), applied to TORB. Damping ratios: a modal plant's own; a tank's liquid damping
 /// for its sloshing-dominated modes (all but the first); zero otherwise.
 pub(crate) fn run_baseline(setup: &Setup, b: &Baseline) -> Result<SolvedBaseline, SimError> {
-    let dp = b.hoist.map_or_else(
-        || setup.plant_for(crate::problem::HoistDesign::Start),
-        |h| setup.plant_for(h),
-    );
+    // Elsewhere than on a hoisting plant `plant_for` is the setup's plant whatever it is asked.
+    let dp = setup.plant_for(b.hoist.unwrap_or(crate::problem::HoistDesign::Start));
     let all = dp.plant.vib_frequencies();
     let freqs: Vec<f64> = b.modes.iter().map(|&m| all[m]).collect();
     let zeta = |m: usize| dp.plant.shaper_damping(m).map_or(0.0, |z| z.0);

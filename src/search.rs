@@ -72,7 +72,7 @@ fn solve_fixed_tau(setup: &Setup, spec: &DesignSpec, tau: f64) -> SpecSolve {
     // With `scan` the whole grid is searched anyway (and counted in the work cap);
     // otherwise only an infeasible τ pays for a search, to report the smallest
     // feasible one, and only when that search's worst case fits the cap.
-    let fallback = grid_candidates(limits, grid) as f64 * solve_cost(&setup.plant, spec);
+    let fallback = grid_candidates(limits, grid) as f64 * setup_solve_cost(setup, spec);
     let affordable = spec.scan || fallback <= MAX_DESIGN_WORK;
     if infeasible
         && !affordable
@@ -363,69 +363,6 @@ fn grid_candidates(limits: &Limits, grid: f64) -> usize {
 /// on N = 21 with F = 20 2.5 µs and with F = 24 3.4 µs per unit; a 22-point frontier of the
 /// N = 6 design 1.3 µs; energy solves in a τ search about 4 µs.
 pub(crate) fn solve_cost(plant: &Plant, spec: &DesignSpec) -> f64 {
-    solve_cost_on(plant, spec, None)
-}
-
-/// Solve units of one exact LTV rows computation on the hoisting plant `flown` (its 2N
-/// adjoints through Gauss collocation, `design::ltv_rows`): one LU of size 16N per panel,
-/// max(2, ρ̄ d/v_f) panels (ρ̄ the larger spectral radius at l₀ and l_end), at 1.2·10⁻¹⁰ s per
-/// (16N)³ per panel and 3.3 µs per unit: measured on one core over τ searches of hoisting
-/// n = 3, 6 and 10 tanks (2, 9 and 43 ms per rows computation; the model gives 5, 13 and
-/// 63 ms).
-pub(crate) fn ltv_rows_cost(flown: &Plant, limits: &Limits) -> f64 {
-    let rho = flown
-        .linear()
-        .state_space()
-        .spectral_radius
-        .max(flown.at_end_length().linear().state_space().spectral_radius);
-    let panels = (rho * limits.distance / limits.max_velocity).max(2.0);
-    let size = 16.0 * flown.coordinates() as f64;
-    panels * size.powi(3) * LTV_SECONDS_PER_FLOP_UNIT / SECONDS_PER_SOLVE_UNIT
-}
-
-/// Seconds per (16N)³ of one collocation panel (nalgebra's LU and solves, measured).
-const LTV_SECONDS_PER_FLOP_UNIT: f64 = 1.2e-10;
-/// Seconds per solve unit (README, "What each option costs").
-const SECONDS_PER_SOLVE_UNIT: f64 = 3.3e-6;
-
-/// LTV rows computations of one hoist-aware solve of `spec`, both stages: the stage's exact
-/// rows, and each perturbed plant's rows (minimax: each sample and its TORB reference;
-/// derivative: two per physical parameter, one more with `as_rows`; peak elevation: its
-/// sampled march, about one computation).
-fn ltv_rows_per_solve(spec: &DesignSpec) -> f64 {
-    let objective = match &spec.objective {
-        Some(ObjectiveSpec::Minimax {
-            depth,
-            cable_length,
-            points,
-        }) => {
-            2 * design::objectives::Minimax::new(*depth, *cable_length, *points)
-                .factors()
-                .len()
-        }
-        Some(ObjectiveSpec::Derivative {
-            parameters,
-            as_rows,
-        }) => 2 * parameters.as_ref().map_or(0, Vec::len) + usize::from(*as_rows),
-        Some(ObjectiveSpec::PeakElevation { .. }) => 1,
-        _ => 0,
-    };
-    2.0 * (1 + objective) as f64
-}
-
-/// [`solve_cost`], and on a hoisting plant `ltv` = the units of one LTV rows computation
-/// ([`ltv_rows_cost`]): a hoist-aware design adds its rows ([`ltv_rows_per_solve`]).
-fn solve_cost_on(plant: &Plant, spec: &DesignSpec, ltv: Option<f64>) -> f64 {
-    let aware = spec.hoist.unwrap_or_default() == crate::problem::HoistDesign::Aware;
-    let rows = match ltv {
-        Some(units) if aware => units * ltv_rows_per_solve(spec),
-        _ => 0.0,
-    };
-    rows + fixed_solve_cost(plant, spec)
-}
-
-/// [`solve_cost`] of the program alone.
-fn fixed_solve_cost(plant: &Plant, spec: &DesignSpec) -> f64 {
     let samples = match &spec.objective {
         Some(ObjectiveSpec::Minimax {
             depth,
@@ -438,6 +375,98 @@ fn fixed_solve_cost(plant: &Plant, spec: &DesignSpec) -> f64 {
     };
     let free = spec.extra_degrees.max(1) as f64;
     samples as f64 * plant.coordinates() as f64 * free * free
+}
+
+/// What exact LTV rows cost on a hoisting plant (`design::ltv_rows`: Gauss collocation, one LU
+/// of size 16N per panel): solve units per panel, and the panels of one rows computation,
+/// max(2, ρ̄ d/v_f) (ρ̄ the larger spectral radius at l₀ and l_end). Measured on one core at
+/// 1.2·10⁻¹⁰ s per (16N)³ per panel and 3.3 µs per unit over τ searches of hoisting n = 3, 6
+/// and 10 tanks (2, 9 and 43 ms per rows computation; the model gives 5, 13 and 63 ms).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LtvCost {
+    /// Solve units of one collocation panel.
+    per_panel: f64,
+    /// Panels of one rows computation.
+    panels: f64,
+}
+
+impl LtvCost {
+    /// The cost on `flown`, where it hoists.
+    pub(crate) fn of(flown: &Plant, limits: &Limits) -> Option<LtvCost> {
+        if flown.is_time_invariant() {
+            return None;
+        }
+        let rho = flown
+            .linear()
+            .state_space()
+            .spectral_radius
+            .max(flown.at_end_length().linear().state_space().spectral_radius);
+        let size = 16.0 * flown.coordinates() as f64;
+        Some(LtvCost {
+            per_panel: size.powi(3) * LTV_SECONDS_PER_FLOP_UNIT / SECONDS_PER_SOLVE_UNIT,
+            panels: (rho * limits.distance / limits.max_velocity).max(2.0),
+        })
+    }
+
+    /// Panels of one hoist-aware solve of `spec` on `plant`, both stages: each stage's exact
+    /// rows and each perturbed plant's (minimax: each sample and its TORB reference;
+    /// derivative: two per physical parameter, one more with `as_rows`), and peak elevation's
+    /// sampled marches (K samples to build, 4K to measure, K = max(100, 8(m + 2)) on the
+    /// longer stage, each sample at least 2 panels: at most 10K + 2 panels of rows).
+    fn panels_per_solve(self, plant: &Plant, spec: &DesignSpec) -> f64 {
+        let rows = match &spec.objective {
+            Some(ObjectiveSpec::Minimax {
+                depth,
+                cable_length,
+                points,
+            }) => {
+                2 * design::objectives::Minimax::new(*depth, *cable_length, *points)
+                    .factors()
+                    .len()
+            }
+            Some(ObjectiveSpec::Derivative {
+                parameters,
+                as_rows,
+            }) => 2 * parameters.as_ref().map_or(0, Vec::len) + usize::from(*as_rows),
+            _ => 0,
+        };
+        let sampled = match &spec.objective {
+            Some(ObjectiveSpec::PeakElevation { .. }) => {
+                let k = 100.max(8 * (design_degree(plant, spec) + 2)) as f64;
+                10.0 * k + 2.0 * self.panels
+            }
+            _ => 0.0,
+        };
+        2.0 * ((1 + rows) as f64 * self.panels + sampled)
+    }
+}
+
+/// Seconds per (16N)³ of one collocation panel (nalgebra's LU and solves, measured).
+const LTV_SECONDS_PER_FLOP_UNIT: f64 = 1.2e-10;
+/// Seconds per solve unit (README, "What each option costs").
+const SECONDS_PER_SOLVE_UNIT: f64 = 3.3e-6;
+
+/// The cost of one solve of `spec` on `plant` as the work cap counts it: [`solve_cost`], and
+/// for a hoist-aware design on a hoisting plant (`ltv`) its LTV rows
+/// ([`LtvCost::panels_per_solve`]).
+fn solve_cost_on(plant: &Plant, spec: &DesignSpec, ltv: Option<LtvCost>) -> f64 {
+    solve_cost(plant, spec) + ltv_solve_cost(plant, spec, ltv)
+}
+
+/// The LTV part of [`solve_cost_on`]: 0 unless `spec` is hoist-aware on a hoisting plant.
+fn ltv_solve_cost(plant: &Plant, spec: &DesignSpec, ltv: Option<LtvCost>) -> f64 {
+    match ltv {
+        Some(c) if spec.hoist.unwrap_or_default() == crate::problem::HoistDesign::Aware => {
+            c.per_panel * c.panels_per_solve(plant, spec)
+        }
+        _ => 0.0,
+    }
+}
+
+/// [`solve_cost_on`] on the plant the setup designs `spec` on.
+fn setup_solve_cost(setup: &Setup, spec: &DesignSpec) -> f64 {
+    let plant = setup.design_plant(spec).plant;
+    solve_cost_on(plant, spec, LtvCost::of(plant, &setup.problem.limits))
 }
 
 /// The most solves the τ policy of `spec` makes: 1 for a fixed τ (an infeasible one searches
@@ -475,8 +504,9 @@ fn width_band_cost(p: &Problem, plant: &Plant, sim_plant: &Plant) -> f64 {
     points as f64 * sim_plant.coordinates() as f64 * SIMULATION_UNITS_PER_COORDINATE
 }
 
-/// Bounds the design work of a problem: Σ over designs of [`policy_solves`] × ([`solve_cost`]
-/// plus, with `width_target`, its band's simulations: [`width_band_cost`]), plus every
+/// Bounds the design work of a problem: Σ over designs of [`policy_solves`] × ([`solve_cost_on`],
+/// a hoist-aware design's LTV rows included, plus, with `width_target`, its band's
+/// simulations: [`width_band_cost`]), plus every
 /// frontier point's solve (τ points × that design's cost), at most [`MAX_DESIGN_WORK`].
 /// Refused as bad input naming the field that dominates.
 pub(crate) fn check_design_work(
@@ -487,7 +517,7 @@ pub(crate) fn check_design_work(
 ) -> Result<(), InputError> {
     use crate::error::message_number as n;
     let band = width_band_cost(p, plant, sim_plant);
-    let ltv = (!flown.is_time_invariant()).then(|| ltv_rows_cost(flown, &p.limits));
+    let ltv = LtvCost::of(flown, &p.limits);
     let costs: Vec<f64> = p
         .designs
         .iter()
@@ -563,11 +593,12 @@ pub(crate) fn check_design_work(
             } else {
                 String::new()
             } + &match ltv {
-                Some(units) if per_candidate[i] > fixed_solve_cost(plant, d) => format!(
-                    ", of which the hoist-aware LTV rows {} ({} rows computations of {} units each: both stages, and the objective's perturbed plants)",
-                    n(units * ltv_rows_per_solve(d)),
-                    ltv_rows_per_solve(d),
-                    n(units)
+                Some(c) if ltv_solve_cost(plant, d, ltv) > 0.0 => format!(
+                    ", of which the hoist-aware LTV rows {} ({} collocation panels of {} units each, {} panels a rows computation: both stages, and the objective's perturbed plants and samples)",
+                    n(ltv_solve_cost(plant, d, ltv)),
+                    n(c.panels_per_solve(plant, d)),
+                    n(c.per_panel),
+                    n(c.panels)
                 ),
                 _ => String::new(),
             }

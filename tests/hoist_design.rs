@@ -309,3 +309,27 @@ fn aware_designs_are_exact_on_a_hoisting_tank() {
         }
     }
 }
+
+/// An infeasible fixed τ searches the grid for the smallest feasible τ only where that search
+/// fits the design-work cap, counted with a hoist-aware design's LTV rows: on an n = 20
+/// hoisting tank the 167 candidates would cost 6.4·10⁷ units, so the search is skipped and
+/// the reason says so (it used to run, uncounted, for 44 s).
+#[test]
+fn an_unaffordable_fallback_search_is_skipped_on_a_hoisting_tank() {
+    let text = r#"{"name": "fallback", "plant": {"kind": "suspended_tank",
+        "container": {"width": 0.25, "height": 0.5, "mass": 10.0, "inertia": 0.01},
+        "liquid": {"depth": 0.025, "density": 1000.0}, "cable_length": 0.3, "modes": 20,
+        "hoist": {"to": 0.6}},
+        "limits": {"distance": 0.6, "max_velocity": 0.3, "max_acceleration": 0.9},
+        "designs": [{"label": "a", "smoothness": "smooth", "tau": 0.5}]}"#;
+    let p = load_problem(text).unwrap();
+    let setup = prepare(&p).unwrap();
+    let d = design(&setup, &p.designs[0]).unwrap();
+    let reason = d.reason.clone().unwrap_or_default();
+    assert!(d.command().is_none(), "{reason}");
+    assert!(
+        reason.contains("the search for the smallest feasible τ was skipped"),
+        "{reason}"
+    );
+    assert!(d.search.smallest_feasible_tau.is_none());
+}
