@@ -142,7 +142,7 @@ fn ltv_stage_rows(c: &mut Criterion) {
 /// One full nonlinear manoeuvre (Eq. 18, DOP 5(4), rtol 1e-10, dt 0.01), n = 5 smooth PSC.
 fn nonlinear_sim(c: &mut Criterion) {
     let (setup, sol) = min_tau_design(5, "smooth");
-    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+    let cmd = sol.command(0.3);
     let traj = sim::simulate(&setup.plant, &setup.ss, &cmd, true, SimOptions::default()).unwrap();
     eprintln!(
         "nonlinear_sim n=5 smooth tau = {}: T = {:.3} s, {} steps, {} rejected",
@@ -194,7 +194,7 @@ fn flops_per_attempt(n: usize, m: usize) -> usize {
 /// beside the arithmetic of one run.
 fn nonlinear_end_state(c: &mut Criterion) {
     let (setup, sol) = min_tau_design(5, "smooth");
-    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+    let cmd = sol.command(0.3);
     let opts = SimOptions::default();
     let (_, steps, rejected) =
         sim::integrate_final_counted(&setup.plant, &setup.ss, &cmd, true, opts).unwrap();
@@ -282,7 +282,7 @@ fn robust_objectives(c: &mut Criterion) {
 fn figure11_sweep(c: &mut Criterion) {
     use rayon::prelude::*;
     let (_, sol) = min_tau_design(5, "smooth");
-    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+    let cmd = sol.command(0.3);
     let cases: Vec<TankParams> = (0..61)
         .map(|k| {
             let f = -0.3 + 0.6 * k as f64 / 60.0;
@@ -402,7 +402,7 @@ fn monte_carlo(c: &mut Criterion) {
     let DesignOutcome::Ok(sol) = out else {
         panic!("tau = 1.6 s is feasible")
     };
-    let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+    let cmd = sol.command(0.3);
     let spec = p.robustness.clone().unwrap();
     let plan = psc::internals::robustness::SweepPlan::new(&setup, &spec).unwrap();
     let m = plan.evaluate(&cmd).unwrap().monte_carlo.unwrap();

@@ -470,7 +470,7 @@ mod tests {
         let DesignOutcome::Ok(sol) = solve_at(&ctx, objective_from_spec(None).as_ref()) else {
             panic!("no design")
         };
-        let cmd = Command::psc(&sol.coefficients, sol.tau, sol.cruise_time(0.3));
+        let cmd = sol.command(0.3);
         let torb = crate::command::torb(&limits);
         let opts = SimOptions::default();
         let tight = SimOptions {
